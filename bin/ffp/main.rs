@@ -1,0 +1,25 @@
+//! `ffp`: the command-line front end of the feasible-force-polytope toolchain.
+//!
+//! Glue only: parse the arguments, run the subcommand, map errors to exit codes
+//! (0 success, 1 bad input or failed check, 2 usage error from clap).
+
+mod args;
+mod model_cmd;
+
+use std::process::ExitCode;
+
+use clap::Parser;
+
+fn main() -> ExitCode {
+    let cli = args::Cli::parse();
+    let result = match &cli.command {
+        args::Command::Model(a) => model_cmd::run(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,204 @@
+//! The table wire format: the single source of truth for reader and writer.
+//!
+//! Every integer and float is little-endian, whatever the host. A table
+//! starts with a fixed 16-byte preamble:
+//!
+//! | offset | size | field |
+//! |---|---|---|
+//! | 0 | 8 | [`MAGIC`] |
+//! | 8 | 4 | format version, `u32` ([`FORMAT_VERSION`]) |
+//! | 12 | 4 | endianness tag, `u32` [`ENDIAN_TAG`] written little-endian |
+//!
+//! A reader checks the magic first (is this a table at all?), then the
+//! endianness tag (was it written by a writer that honours the byte order?),
+//! then the version (can this reader understand the rest?).
+
+/// First eight bytes of every table.
+pub const MAGIC: [u8; 8] = *b"FFPTABLE";
+
+/// Version of the layout after the preamble. A reader accepts exactly this.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// Written as a little-endian `u32`; read back as anything else, the file's
+/// byte order is wrong.
+pub const ENDIAN_TAG: u32 = 0x0102_0304;
+
+/// Size of the preamble in bytes.
+pub const PREAMBLE_LEN: usize = 16;
+
+/// Version of the physical conventions (`docs/ffp-model.md`) a table's
+/// numbers follow; stored in the header so that a table is never read under
+/// other conventions.
+pub const CONVENTIONS: &str = "ffp-model/1";
+
+/// Why a table was rejected at load time.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LoadError {
+    /// Fewer bytes than the section being read needs.
+    Truncated {
+        /// Bytes needed.
+        needed: usize,
+        /// Bytes present.
+        present: usize,
+    },
+    /// The file does not start with [`MAGIC`]: it is not an ffp table.
+    BadMagic,
+    /// The endianness tag is not [`ENDIAN_TAG`] read little-endian.
+    BadEndianTag(u32),
+    /// A format version this reader does not understand.
+    UnsupportedVersion(u32),
+}
+
+impl core::fmt::Display for LoadError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            LoadError::Truncated { needed, present } => {
+                write!(f, "table truncated: needs {needed} bytes, has {present}")
+            }
+            LoadError::BadMagic => write!(f, "not an ffp table (bad magic)"),
+            LoadError::BadEndianTag(t) => {
+                write!(
+                    f,
+                    "bad endianness tag {t:#010x} (expected {ENDIAN_TAG:#010x})"
+                )
+            }
+            LoadError::UnsupportedVersion(v) => write!(
+                f,
+                "table format version {v} is not supported (this reader: {FORMAT_VERSION})"
+            ),
+        }
+    }
+}
+
+#[cfg(feature = "std")]
+impl std::error::Error for LoadError {}
+
+/// The checked preamble of a table.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Preamble {
+    /// The format version (equal to [`FORMAT_VERSION`] once checked).
+    pub version: u32,
+}
+
+impl Preamble {
+    /// The preamble bytes of a table of the current version.
+    #[allow(
+        clippy::indexing_slicing,
+        reason = "constant bounds, evaluated at compile time"
+    )]
+    pub const fn bytes() -> [u8; PREAMBLE_LEN] {
+        let mut out = [0u8; PREAMBLE_LEN];
+        let v = FORMAT_VERSION.to_le_bytes();
+        let t = ENDIAN_TAG.to_le_bytes();
+        let mut i = 0;
+        while i < 8 {
+            out[i] = MAGIC[i];
+            i += 1;
+        }
+        let mut i = 0;
+        while i < 4 {
+            out[8 + i] = v[i];
+            out[12 + i] = t[i];
+            i += 1;
+        }
+        out
+    }
+
+    /// Check the preamble at the start of `bytes`: magic, then endianness, then version.
+    ///
+    /// ```
+    /// use ffp_lookup::format::{LoadError, Preamble, FORMAT_VERSION};
+    /// let bytes = Preamble::bytes();
+    /// assert_eq!(Preamble::parse(&bytes)?.version, FORMAT_VERSION);
+    /// assert_eq!(Preamble::parse(b"not a table at all"), Err(LoadError::BadMagic));
+    /// # Ok::<(), LoadError>(())
+    /// ```
+    pub fn parse(bytes: &[u8]) -> Result<Preamble, LoadError> {
+        let head = bytes.get(..PREAMBLE_LEN).ok_or(LoadError::Truncated {
+            needed: PREAMBLE_LEN,
+            present: bytes.len(),
+        })?;
+        if head.get(..8) != Some(&MAGIC[..]) {
+            return Err(LoadError::BadMagic);
+        }
+        let tag = le_u32(head, 12).unwrap_or(0);
+        if tag != ENDIAN_TAG {
+            return Err(LoadError::BadEndianTag(tag));
+        }
+        let version = le_u32(head, 8).unwrap_or(0);
+        if version != FORMAT_VERSION {
+            return Err(LoadError::UnsupportedVersion(version));
+        }
+        Ok(Preamble { version })
+    }
+}
+
+/// The little-endian `u32` at `at`, if the bytes are there.
+pub fn le_u32(bytes: &[u8], at: usize) -> Option<u32> {
+    let b: [u8; 4] = bytes.get(at..at.checked_add(4)?)?.try_into().ok()?;
+    Some(u32::from_le_bytes(b))
+}
+
+#[cfg(test)]
+#[allow(clippy::indexing_slicing, reason = "tests")]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn preamble_round_trip() {
+        let b = Preamble::bytes();
+        assert_eq!(&b[..8], b"FFPTABLE");
+        assert_eq!(
+            Preamble::parse(&b),
+            Ok(Preamble {
+                version: FORMAT_VERSION
+            })
+        );
+    }
+
+    #[test]
+    fn every_truncation_is_rejected() {
+        let b = Preamble::bytes();
+        for n in 0..PREAMBLE_LEN {
+            assert_eq!(
+                Preamble::parse(&b[..n]),
+                Err(LoadError::Truncated {
+                    needed: PREAMBLE_LEN,
+                    present: n
+                })
+            );
+        }
+    }
+
+    #[test]
+    fn wrong_fields_are_named() {
+        let good = Preamble::bytes();
+        let mut b = good;
+        b[0] = b'X';
+        assert_eq!(Preamble::parse(&b), Err(LoadError::BadMagic));
+        let mut b = good;
+        b[12..16].copy_from_slice(&ENDIAN_TAG.to_be_bytes());
+        assert_eq!(
+            Preamble::parse(&b),
+            Err(LoadError::BadEndianTag(0x0403_0201))
+        );
+        let mut b = good;
+        b[8..12].copy_from_slice(&7u32.to_le_bytes());
+        assert_eq!(Preamble::parse(&b), Err(LoadError::UnsupportedVersion(7)));
+    }
+
+    #[test]
+    fn every_single_byte_flip_is_rejected() {
+        let good = Preamble::bytes();
+        for i in 0..PREAMBLE_LEN {
+            for bit in 0..8 {
+                let mut b = good;
+                b[i] ^= 1 << bit;
+                assert!(
+                    Preamble::parse(&b).is_err(),
+                    "flip of byte {i} bit {bit} accepted"
+                );
+            }
+        }
+    }
+}

@@ -1,0 +1,549 @@
+//! One configuration: the case file of `docs/case-format.md`, parsed and
+//! checked against the robot model.
+//!
+//! Parsing is two-stage. `serde` reads the JSON into raw structs that mirror
+//! the file (unknown `input` fields are errors, so a misspelt field is never
+//! silently ignored), and [`Case::from_json`] checks every value against the
+//! model and builds a [`Config`] indexed the model's way. Every error names
+//! the file, the field (as a path such as `input.mu.RF`) and the value.
+
+use std::fmt;
+use std::marker::PhantomData;
+use std::path::{Path, PathBuf};
+
+use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
+use serde::Deserialize;
+use serde::de::{MapAccess, Visitor};
+
+use crate::error::{Error, Result};
+use crate::robot::{LegSpec, Model};
+
+/// The case-file format tag this crate reads and writes.
+pub const CASE_FORMAT: &str = "ffp-case/1";
+
+/// Default gravity (m/s^2), world frame.
+pub const DEFAULT_GRAVITY: [f64; 3] = [0.0, 0.0, -9.81];
+
+/// A quaternion whose norm is within this of 1 is normalised; further off it
+/// is an error (it is more likely a typo than rounding).
+pub const QUATERNION_NORM_TOLERANCE: f64 = 1e-6;
+
+/// An extra bound `normal . f <= offset` on the manipulating foot's force (N).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Halfspace {
+    /// Outward normal (as written; not necessarily unit).
+    pub normal: Vector3<f64>,
+    /// Offset (N times |normal|).
+    pub offset: f64,
+}
+
+/// What a leg does in a configuration.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LegRole {
+    /// Leg 0: its foot pushes on the environment; the FFP is about its force.
+    Manipulating,
+    /// In contact with the ground, inside its friction pyramid.
+    Stance,
+    /// Neither: carries no contact force and must hold itself up.
+    Free,
+}
+
+/// One checked configuration, indexed as the model is.
+#[derive(Debug, Clone)]
+pub struct Config {
+    /// Base pose: base frame -> world.
+    pub world_from_base: Isometry3<f64>,
+    /// Joint positions in model order (rad or m).
+    pub q: Vec<f64>,
+    /// Index of the manipulating leg ("leg 0").
+    pub manip_leg: usize,
+    /// Indices of the stance legs, as listed in the file.
+    pub stance_legs: Vec<usize>,
+    /// Friction coefficient per leg (model leg order); 0 for legs that do not stand.
+    pub mu: Vec<f64>,
+    /// Faces `m` of the inscribed friction pyramid (>= 3).
+    pub pyramid_faces: usize,
+    /// Unit contact normal per leg, world frame.
+    pub contact_normals: Vec<Vector3<f64>>,
+    /// Foot radius (m): contact point = foot origin - radius * normal.
+    pub foot_radius: f64,
+    /// Torque box `[min, max]` per model joint (Nm).
+    pub torque_limits: Vec<[f64; 2]>,
+    /// Gravity, world frame (m/s^2), non-zero.
+    pub gravity: Vector3<f64>,
+    /// Extra bounds on the manipulating foot's force.
+    pub extra_force_halfspaces: Vec<Halfspace>,
+}
+
+impl Config {
+    /// The role of leg `leg`.
+    pub fn role(&self, leg: usize) -> LegRole {
+        if leg == self.manip_leg {
+            LegRole::Manipulating
+        } else if self.stance_legs.contains(&leg) {
+            LegRole::Stance
+        } else {
+            LegRole::Free
+        }
+    }
+}
+
+/// A loaded case file: model, configuration and (optionally) expected results.
+#[derive(Debug, Clone)]
+pub struct Case {
+    /// The case file.
+    pub path: PathBuf,
+    /// `name` from the file (or the file stem).
+    pub name: String,
+    /// `description` from the file.
+    pub description: String,
+    /// The URDF, resolved relative to the case file's folder.
+    pub urdf_path: PathBuf,
+    /// The robot model built from the URDF with the case's legs.
+    pub model: Model,
+    /// The checked configuration.
+    pub config: Config,
+    /// `expected`, untouched, when present.
+    pub expected: Option<serde_json::Value>,
+    /// Things worth telling the user that are not errors (mass-less links,
+    /// joint angles beyond their URDF limits).
+    pub warnings: Vec<String>,
+}
+
+// ---------------------------------------------------------------------------
+// Raw file structure.
+
+/// A JSON object read in file order; duplicate keys are an error.
+#[derive(Debug, Clone)]
+struct Ordered<V>(Vec<(String, V)>);
+
+impl<'de, V: Deserialize<'de>> Deserialize<'de> for Ordered<V> {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        struct V2<V>(PhantomData<V>);
+        impl<'de, V: Deserialize<'de>> Visitor<'de> for V2<V> {
+            type Value = Ordered<V>;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("an object")
+            }
+            fn visit_map<A: MapAccess<'de>>(
+                self,
+                mut map: A,
+            ) -> std::result::Result<Self::Value, A::Error> {
+                let mut out: Vec<(String, V)> = Vec::new();
+                while let Some(k) = map.next_key::<String>()? {
+                    if out.iter().any(|(e, _)| *e == k) {
+                        return Err(serde::de::Error::custom(format!("duplicate key `{k}`")));
+                    }
+                    let v = map.next_value()?;
+                    out.push((k, v));
+                }
+                Ok(Ordered(out))
+            }
+        }
+        d.deserialize_map(V2(PhantomData))
+    }
+}
+
+#[derive(Deserialize)]
+struct RawCase {
+    format: String,
+    #[serde(default)]
+    name: Option<String>,
+    #[serde(default)]
+    description: Option<String>,
+    input: RawInput,
+    #[serde(default)]
+    expected: Option<serde_json::Value>,
+}
+
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum RawMu {
+    One(f64),
+    PerLeg(Ordered<f64>),
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawHalfspace {
+    normal: [f64; 3],
+    offset: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawInput {
+    urdf: String,
+    base_position: [f64; 3],
+    base_quat_xyzw: [f64; 4],
+    joint_angles: Ordered<f64>,
+    #[serde(default)]
+    legs: Option<Ordered<String>>,
+    manip_leg: String,
+    stance_legs: Vec<String>,
+    mu: RawMu,
+    pyramid_faces: i64,
+    #[serde(default)]
+    contact_normals: Option<Ordered<[f64; 3]>>,
+    #[serde(default)]
+    foot_radius: Option<f64>,
+    #[serde(default)]
+    torque_limits: Option<Ordered<[f64; 2]>>,
+    #[serde(default)]
+    gravity: Option<[f64; 3]>,
+    #[serde(default)]
+    extra_force_halfspaces: Option<Vec<RawHalfspace>>,
+}
+
+// ---------------------------------------------------------------------------
+
+fn fmt_values(v: &[f64]) -> String {
+    let parts: Vec<String> = v.iter().map(|x| format!("{x}")).collect();
+    format!("[{}]", parts.join(", "))
+}
+
+impl Case {
+    /// Read and check a case file.
+    ///
+    /// ```
+    /// use ffp::{Case, Workspace, statics};
+    /// let case = Case::load("data/cases/anymal_b_nominal_LF.json".as_ref())?;
+    /// let mut ws = Workspace::new(&case.model);
+    /// statics::evaluate(&case.model, &mut ws, &case.config);
+    /// assert!((ws.mass() - 30.421396462).abs() < 1e-9);
+    /// # Ok::<(), ffp::Error>(())
+    /// ```
+    pub fn load(path: &Path) -> Result<Case> {
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+            file: path.to_path_buf(),
+            source,
+        })?;
+        Self::from_json(&text, path)
+    }
+
+    /// Parse and check case-file text; `path` names it in errors and anchors
+    /// the relative `urdf` path.
+    pub fn from_json(text: &str, path: &Path) -> Result<Case> {
+        let de = &mut serde_json::Deserializer::from_str(text);
+        let raw: RawCase = serde_path_to_error::deserialize(de).map_err(|e| {
+            let field = e.path().to_string();
+            let field = if field == "." {
+                "(top level)".into()
+            } else {
+                field
+            };
+            Error::case(path, field, "", e.into_inner().to_string())
+        })?;
+        if raw.format != CASE_FORMAT {
+            return Err(Error::case(
+                path,
+                "format",
+                format!("{:?}", raw.format),
+                format!("unsupported format, expected {CASE_FORMAT:?}"),
+            ));
+        }
+        let input = raw.input;
+        let folder = path.parent().unwrap_or_else(|| Path::new("."));
+        let urdf_path = folder.join(&input.urdf);
+
+        let spec = match &input.legs {
+            None => LegSpec::Anymal,
+            Some(map) => LegSpec::Named(map.0.clone()),
+        };
+        let text = std::fs::read_to_string(&urdf_path).map_err(|e| {
+            Error::case(
+                path,
+                "input.urdf",
+                format!("{:?}", input.urdf),
+                format!("cannot read {}: {e}", urdf_path.display()),
+            )
+        })?;
+        let (model, leg_error) = Model::from_urdf_str_unchecked_legs(&text, &urdf_path, &spec)?;
+        if let Some(e) = leg_error {
+            let field = if input.legs.is_some() {
+                format!("input.legs.{}", e.leg)
+            } else {
+                "input.legs".into()
+            };
+            return Err(Error::case(path, field, format!("{:?}", e.foot), e.problem));
+        }
+        let mut warnings = Vec::new();
+        if !model.massless_links().is_empty() {
+            warnings.push(format!(
+                "{} links carry no mass (no <inertial> in the URDF, read as mass 0): {}",
+                model.massless_links().len(),
+                model.massless_links().join(", ")
+            ));
+        }
+        let config = check_input(&input, &model, path, &mut warnings)?;
+        let name = raw.name.unwrap_or_else(|| {
+            path.file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default()
+        });
+        Ok(Case {
+            path: path.to_path_buf(),
+            name,
+            description: raw.description.unwrap_or_default(),
+            urdf_path,
+            model,
+            config,
+            expected: raw.expected,
+            warnings,
+        })
+    }
+}
+
+fn check_finite(path: &Path, field: &str, v: &[f64]) -> Result<()> {
+    if v.iter().all(|x| x.is_finite()) {
+        Ok(())
+    } else {
+        Err(Error::case(path, field, fmt_values(v), "non-finite number"))
+    }
+}
+
+fn leg_of(model: &Model, path: &Path, field: &str, name: &str) -> Result<usize> {
+    model.leg_index(name).ok_or_else(|| {
+        let known: Vec<&str> = model.legs().iter().map(|l| l.name.as_str()).collect();
+        Error::case(
+            path,
+            field,
+            format!("{name:?}"),
+            format!("unknown leg (the legs are {known:?})"),
+        )
+    })
+}
+
+fn unit_vector(path: &Path, field: &str, v: [f64; 3]) -> Result<Vector3<f64>> {
+    check_finite(path, field, &v)?;
+    let n = Vector3::from(v);
+    let norm = n.norm();
+    if norm < 1e-9 {
+        return Err(Error::case(path, field, fmt_values(&v), "zero vector"));
+    }
+    Ok(n / norm)
+}
+
+fn check_input(
+    input: &RawInput,
+    model: &Model,
+    path: &Path,
+    warnings: &mut Vec<String>,
+) -> Result<Config> {
+    // Base pose.
+    check_finite(path, "input.base_position", &input.base_position)?;
+    check_finite(path, "input.base_quat_xyzw", &input.base_quat_xyzw)?;
+    let [qx, qy, qz, qw] = input.base_quat_xyzw;
+    let quat = Quaternion::new(qw, qx, qy, qz);
+    let norm = quat.norm();
+    if (norm - 1.0).abs() > QUATERNION_NORM_TOLERANCE {
+        return Err(Error::case(
+            path,
+            "input.base_quat_xyzw",
+            fmt_values(&input.base_quat_xyzw),
+            format!(
+                "not a unit quaternion (norm {norm}; within {QUATERNION_NORM_TOLERANCE} of 1 it would be normalised)"
+            ),
+        ));
+    }
+    let world_from_base = Isometry3::from_parts(
+        Translation3::from(Vector3::from(input.base_position)),
+        UnitQuaternion::from_quaternion(quat),
+    );
+
+    // Joint angles: every moving joint, no unknown names.
+    let mut q = vec![f64::NAN; model.nq()];
+    for (name, value) in &input.joint_angles.0 {
+        let value = *value;
+        let field = format!("input.joint_angles.{name}");
+        let k = model.joint_index(name).ok_or_else(|| {
+            Error::case(
+                path,
+                &field,
+                format!("{value}"),
+                "unknown joint (not a moving joint of the URDF)",
+            )
+        })?;
+        check_finite(path, &field, &[value])?;
+        let [lo, hi] = model.joints()[k].position_limits;
+        if value < lo || value > hi {
+            warnings.push(format!(
+                "joint {name} = {value} rad is outside its URDF limits [{lo}, {hi}]"
+            ));
+        }
+        q[k] = value;
+    }
+    if let Some(k) = q.iter().position(|v| v.is_nan()) {
+        return Err(Error::case(
+            path,
+            format!("input.joint_angles.{}", model.joints()[k].name),
+            "",
+            "missing joint: every moving joint of the robot needs an angle",
+        ));
+    }
+
+    // Leg roles.
+    let manip_leg = leg_of(model, path, "input.manip_leg", &input.manip_leg)?;
+    if input.stance_legs.is_empty() {
+        return Err(Error::case(
+            path,
+            "input.stance_legs",
+            "[]",
+            "the stance set is empty: at least one leg must stand",
+        ));
+    }
+    let mut stance_legs = Vec::new();
+    for (i, name) in input.stance_legs.iter().enumerate() {
+        let field = format!("input.stance_legs[{i}]");
+        let leg = leg_of(model, path, &field, name)?;
+        if leg == manip_leg {
+            return Err(Error::case(
+                path,
+                field,
+                format!("{name:?}"),
+                "this leg is also `manip_leg`: a leg cannot both stand and manipulate",
+            ));
+        }
+        if stance_legs.contains(&leg) {
+            return Err(Error::case(
+                path,
+                field,
+                format!("{name:?}"),
+                "listed twice",
+            ));
+        }
+        stance_legs.push(leg);
+    }
+
+    // Friction.
+    let nl = model.legs().len();
+    let mut mu = vec![0.0; nl];
+    let check_mu = |field: &str, v: f64| -> Result<f64> {
+        check_finite(path, field, &[v])?;
+        if v <= 0.0 {
+            return Err(Error::case(path, field, format!("{v}"), "mu must be > 0"));
+        }
+        Ok(v)
+    };
+    match &input.mu {
+        RawMu::One(v) => {
+            let v = check_mu("input.mu", *v)?;
+            for &l in &stance_legs {
+                mu[l] = v;
+            }
+        }
+        RawMu::PerLeg(map) => {
+            let mut given = vec![false; nl];
+            for (name, v) in &map.0 {
+                let field = format!("input.mu.{name}");
+                let l = leg_of(model, path, &field, name)?;
+                let v = check_mu(&field, *v)?;
+                if stance_legs.contains(&l) {
+                    mu[l] = v;
+                }
+                given[l] = true;
+            }
+            if let Some(&l) = stance_legs.iter().find(|&&l| !given[l]) {
+                return Err(Error::case(
+                    path,
+                    format!("input.mu.{}", model.legs()[l].name),
+                    "",
+                    "missing: every stance leg needs a friction coefficient",
+                ));
+            }
+        }
+    }
+    if input.pyramid_faces < 3 {
+        return Err(Error::case(
+            path,
+            "input.pyramid_faces",
+            format!("{}", input.pyramid_faces),
+            "the friction pyramid needs at least 3 faces",
+        ));
+    }
+    let pyramid_faces = input.pyramid_faces as usize;
+
+    let mut contact_normals = vec![Vector3::z(); nl];
+    if let Some(map) = &input.contact_normals {
+        for (name, v) in &map.0 {
+            let field = format!("input.contact_normals.{name}");
+            let l = leg_of(model, path, &field, name)?;
+            contact_normals[l] = unit_vector(path, &field, *v)?;
+        }
+    }
+    let foot_radius = input.foot_radius.unwrap_or(0.0);
+    check_finite(path, "input.foot_radius", &[foot_radius])?;
+    if foot_radius < 0.0 {
+        return Err(Error::case(
+            path,
+            "input.foot_radius",
+            format!("{foot_radius}"),
+            "must be >= 0",
+        ));
+    }
+
+    // Torque limits: URDF effort unless overridden for a leg joint.
+    let mut torque_limits: Vec<[f64; 2]> = model
+        .joints()
+        .iter()
+        .map(|j| [-j.effort, j.effort])
+        .collect();
+    if let Some(map) = &input.torque_limits {
+        for (name, lim) in &map.0 {
+            let field = format!("input.torque_limits.{name}");
+            let value = fmt_values(lim);
+            let k = model
+                .joint_index(name)
+                .filter(|&k| model.legs().iter().any(|l| l.joints.contains(&k)))
+                .ok_or_else(|| Error::case(path, &field, &value, "not a leg joint"))?;
+            check_finite(path, &field, lim)?;
+            if lim[0] >= lim[1] {
+                return Err(Error::case(path, &field, &value, "min must be < max"));
+            }
+            torque_limits[k] = *lim;
+        }
+    }
+
+    let gravity = input.gravity.unwrap_or(DEFAULT_GRAVITY);
+    check_finite(path, "input.gravity", &gravity)?;
+    if Vector3::from(gravity).norm() == 0.0 {
+        return Err(Error::case(
+            path,
+            "input.gravity",
+            fmt_values(&gravity),
+            "gravity must be non-zero",
+        ));
+    }
+    let mut extra_force_halfspaces = Vec::new();
+    for (i, h) in input.extra_force_halfspaces.iter().flatten().enumerate() {
+        let field = format!("input.extra_force_halfspaces[{i}]");
+        check_finite(path, &format!("{field}.normal"), &h.normal)?;
+        check_finite(path, &format!("{field}.offset"), &[h.offset])?;
+        if Vector3::from(h.normal).norm() < 1e-12 {
+            return Err(Error::case(
+                path,
+                format!("{field}.normal"),
+                fmt_values(&h.normal),
+                "zero normal",
+            ));
+        }
+        extra_force_halfspaces.push(Halfspace {
+            normal: Vector3::from(h.normal),
+            offset: h.offset,
+        });
+    }
+
+    Ok(Config {
+        world_from_base,
+        q,
+        manip_leg,
+        stance_legs,
+        mu,
+        pyramid_faces,
+        contact_normals,
+        foot_radius,
+        torque_limits,
+        gravity: Vector3::from(gravity),
+        extra_force_halfspaces,
+    })
+}

@@ -1,0 +1,22 @@
+#![doc = include_str!("../README.md")]
+#![forbid(unsafe_code)]
+//!
+//! # Crate map
+//! - [`robot`]: the flat robot model from URDF, with legs.
+//! - [`config`]: one configuration (a case file), checked against the model.
+//! - [`kinematics`]: forward kinematics, contact points, Jacobians, CoM.
+//! - [`statics`]: gravity torques and the full model evaluation.
+//! - [`model_report`]: the `expected.model` JSON schema of case files.
+//! - [`error`]: the library's error type.
+
+pub mod config;
+pub mod error;
+pub mod kinematics;
+pub mod model_report;
+pub mod robot;
+pub mod statics;
+
+pub use config::{Case, Config, LegRole};
+pub use error::{Error, Result};
+pub use kinematics::Workspace;
+pub use robot::{LegSpec, Model};

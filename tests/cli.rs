@@ -1,0 +1,270 @@
+//! The CLI on bad input: one test per kind of mistake in a case file. Each
+//! must exit non-zero with a message that names the field (and the value).
+
+use std::path::Path;
+
+use serde_json::{Value, json};
+
+use crate::util;
+
+/// Write a copy of the nominal case with `edit` applied into a temp folder,
+/// with the URDF path made absolute, run `ffp model` on it, and return
+/// (exit success, stderr).
+fn run_edited(edit: impl FnOnce(&mut Value)) -> (bool, String) {
+    let dir = tempfile::tempdir().unwrap();
+    let text =
+        std::fs::read_to_string(util::root().join("tests/cases/b01_nominal_LF.json")).unwrap();
+    let mut v: Value = serde_json::from_str(&text).unwrap();
+    let urdf = util::root().join("data/robots/anymal_b/anymal_b.urdf");
+    v["input"]["urdf"] = json!(urdf.display().to_string());
+    edit(&mut v);
+    let path = dir.path().join("case.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&v).unwrap()).unwrap();
+    run_file(dir.path(), &path)
+}
+
+fn run_file(dir: &Path, path: &Path) -> (bool, String) {
+    let out = util::ffp(dir, &["model", path.to_str().unwrap()]);
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// Assert failure and that stderr names every one of `needles`.
+fn fails_naming(result: (bool, String), needles: &[&str]) {
+    let (ok, err) = result;
+    assert!(!ok, "expected failure, got success; stderr: {err}");
+    for n in needles {
+        assert!(err.contains(n), "stderr does not name {n:?}: {err}");
+    }
+    assert!(
+        err.contains("case.json"),
+        "stderr does not name the file: {err}"
+    );
+}
+
+#[test]
+fn the_unedited_case_is_accepted() {
+    let (ok, err) = run_edited(|_| {});
+    assert!(ok, "{err}");
+}
+
+#[test]
+fn unknown_joint() {
+    fails_naming(
+        run_edited(|v| v["input"]["joint_angles"]["LF_XYZ"] = json!(0.1)),
+        &["input.joint_angles.LF_XYZ", "unknown joint"],
+    );
+}
+
+#[test]
+fn missing_joint() {
+    fails_naming(
+        run_edited(|v| {
+            v["input"]["joint_angles"]
+                .as_object_mut()
+                .unwrap()
+                .remove("RH_KFE");
+        }),
+        &["input.joint_angles.RH_KFE", "missing joint"],
+    );
+}
+
+#[test]
+fn unknown_leg() {
+    fails_naming(
+        run_edited(|v| v["input"]["manip_leg"] = json!("XX")),
+        &["input.manip_leg", "\"XX\"", "unknown leg"],
+    );
+    fails_naming(
+        run_edited(|v| v["input"]["stance_legs"] = json!(["RF", "LH", "QQ"])),
+        &["input.stance_legs[2]", "\"QQ\"", "unknown leg"],
+    );
+}
+
+#[test]
+fn leg_in_both_roles() {
+    fails_naming(
+        run_edited(|v| v["input"]["stance_legs"] = json!(["RF", "LF", "RH"])),
+        &["input.stance_legs[1]", "\"LF\"", "manip_leg"],
+    );
+}
+
+#[test]
+fn non_finite_number() {
+    // JSON has no NaN or Infinity; a number out of f64 range is the way in.
+    let dir = tempfile::tempdir().unwrap();
+    let text =
+        std::fs::read_to_string(util::root().join("tests/cases/b01_nominal_LF.json")).unwrap();
+    let urdf = util::root().join("data/robots/anymal_b/anymal_b.urdf");
+    let text = text
+        .replace(
+            "\"../../data/robots/anymal_b/anymal_b.urdf\"",
+            &format!("{:?}", urdf.display().to_string()),
+        )
+        .replacen("0.48721425859328304", "1e999", 1);
+    let path = dir.path().join("case.json");
+    std::fs::write(&path, text).unwrap();
+    fails_naming(
+        run_file(dir.path(), &path),
+        &["input.base_position[2]", "out of range"],
+    );
+}
+
+#[test]
+fn quaternion_far_from_unit() {
+    fails_naming(
+        run_edited(|v| v["input"]["base_quat_xyzw"] = json!([0.0, 0.0, 0.0, 1.01])),
+        &["input.base_quat_xyzw", "1.01", "unit quaternion"],
+    );
+}
+
+#[test]
+fn quaternion_within_tolerance_is_normalised() {
+    let (ok, err) =
+        run_edited(|v| v["input"]["base_quat_xyzw"] = json!([0.0, 0.0, 0.0, 1.0000005]));
+    assert!(ok, "{err}");
+}
+
+#[test]
+fn mu_not_positive() {
+    fails_naming(
+        run_edited(|v| v["input"]["mu"]["LH"] = json!(0.0)),
+        &["input.mu.LH", "mu must be > 0"],
+    );
+    fails_naming(
+        run_edited(|v| v["input"]["mu"] = json!(-0.5)),
+        &["input.mu", "-0.5"],
+    );
+}
+
+#[test]
+fn mu_missing_for_a_stance_leg() {
+    fails_naming(
+        run_edited(|v| {
+            v["input"]["mu"].as_object_mut().unwrap().remove("RF");
+        }),
+        &["input.mu.RF", "missing"],
+    );
+}
+
+#[test]
+fn pyramid_with_fewer_than_three_faces() {
+    fails_naming(
+        run_edited(|v| v["input"]["pyramid_faces"] = json!(2)),
+        &["input.pyramid_faces", "= 2", "at least 3"],
+    );
+}
+
+#[test]
+fn torque_limit_min_not_below_max() {
+    fails_naming(
+        run_edited(|v| v["input"]["torque_limits"]["LF_KFE"] = json!([5.0, 5.0])),
+        &["input.torque_limits.LF_KFE", "[5, 5]", "min must be < max"],
+    );
+    fails_naming(
+        run_edited(|v| v["input"]["torque_limits"]["base_to_base_inertia"] = json!([-1.0, 1.0])),
+        &[
+            "input.torque_limits.base_to_base_inertia",
+            "not a leg joint",
+        ],
+    );
+}
+
+#[test]
+fn empty_stance_set() {
+    fails_naming(
+        run_edited(|v| v["input"]["stance_legs"] = json!([])),
+        &["input.stance_legs", "empty"],
+    );
+}
+
+#[test]
+fn zero_gravity() {
+    fails_naming(
+        run_edited(|v| v["input"]["gravity"] = json!([0.0, 0.0, 0.0])),
+        &["input.gravity", "non-zero"],
+    );
+}
+
+#[test]
+fn urdf_missing() {
+    fails_naming(
+        run_edited(|v| v["input"]["urdf"] = json!("no/such/robot.urdf")),
+        &["input.urdf", "no/such/robot.urdf", "cannot read"],
+    );
+}
+
+#[test]
+fn urdf_malformed() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("broken.urdf"),
+        "<robot name=\"x\"><link name=\"a\">",
+    )
+    .unwrap();
+    let text =
+        std::fs::read_to_string(util::root().join("tests/cases/b01_nominal_LF.json")).unwrap();
+    let mut v: Value = serde_json::from_str(&text).unwrap();
+    v["input"]["urdf"] = json!("broken.urdf");
+    let path = dir.path().join("case.json");
+    std::fs::write(&path, v.to_string()).unwrap();
+    let (ok, err) = run_file(dir.path(), &path);
+    assert!(!ok);
+    assert!(
+        err.contains("broken.urdf") && err.contains("malformed URDF"),
+        "{err}"
+    );
+}
+
+#[test]
+fn unknown_input_field() {
+    fails_naming(
+        run_edited(|v| v["input"]["friction"] = json!(0.5)),
+        &["friction", "unknown field"],
+    );
+}
+
+#[test]
+fn unknown_foot_link_in_legs() {
+    fails_naming(
+        run_edited(|v| v["input"]["legs"]["LF"] = json!("LF_TOE")),
+        &["input.legs.LF", "LF_TOE"],
+    );
+}
+
+#[test]
+fn zero_contact_normal_and_negative_radius() {
+    fails_naming(
+        run_edited(|v| v["input"]["contact_normals"]["RF"] = json!([0.0, 0.0, 0.0])),
+        &["input.contact_normals.RF", "zero vector"],
+    );
+    fails_naming(
+        run_edited(|v| v["input"]["foot_radius"] = json!(-0.01)),
+        &["input.foot_radius", "-0.01"],
+    );
+}
+
+#[test]
+fn missing_case_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = util::ffp(dir.path(), &["model", "case.json"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("case.json") && err.contains("cannot read"),
+        "{err}"
+    );
+}
+
+#[test]
+fn help_is_documentation() {
+    let out = util::ffp(&util::root(), &["model", "--help"]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("gravity torques") && text.contains("--json"),
+        "{text}"
+    );
+}

@@ -1,0 +1,7 @@
+//! Integration tests of ffp: one binary, one module per concern.
+
+mod alloc;
+mod cases;
+mod cli;
+mod kinematics;
+mod util;

@@ -1,0 +1,60 @@
+//! Shared helpers: paths, case loading, a seeded RNG, running the binary.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use ffp::Case;
+
+/// The repository root.
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Every reference case under `tests/cases`, sorted by name.
+pub fn case_paths() -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(root().join("tests/cases"))
+        .expect("tests/cases")
+        .map(|e| e.expect("dir entry").path())
+        .filter(|p| p.extension().is_some_and(|e| e == "json"))
+        .collect();
+    v.sort();
+    assert!(v.len() >= 8, "reference cases missing");
+    v
+}
+
+/// Load a reference case by file stem.
+pub fn case(stem: &str) -> Case {
+    Case::load(&root().join("tests/cases").join(format!("{stem}.json"))).expect("case loads")
+}
+
+/// SplitMix64: a small seeded generator, so tests are repeatable without a dependency.
+pub struct Rng(u64);
+
+impl Rng {
+    /// A generator from `seed`.
+    pub fn new(seed: u64) -> Self {
+        Rng(seed)
+    }
+    /// Uniform in [0, 1).
+    pub fn unit(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64
+    }
+    /// Uniform in [lo, hi).
+    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.unit()
+    }
+}
+
+/// Run the built `ffp` binary with `args` in `dir`.
+pub fn ffp(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_ffp"))
+        .current_dir(dir)
+        .args(args)
+        .output()
+        .expect("run ffp")
+}
