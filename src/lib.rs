@@ -7,14 +7,18 @@
 //! - [`kinematics`]: forward kinematics, contact points, Jacobians, CoM.
 //! - [`statics`]: gravity torques and the full model evaluation.
 //! - [`model_report`]: the `expected.model` JSON schema of case files.
+//! - [`polytope`]: the polytope engine (H/V conversion, sums, projections).
+//! - [`tolerance`]: the tolerances of the engine and the reports.
 //! - [`error`]: the library's error type.
 
 pub mod config;
 pub mod error;
 pub mod kinematics;
 pub mod model_report;
+pub mod polytope;
 pub mod robot;
 pub mod statics;
+pub mod tolerance;
 
 pub use config::{Case, Config, LegRole};
 pub use error::{Error, Result};

@@ -4,4 +4,5 @@ mod alloc;
 mod cases;
 mod cli;
 mod kinematics;
+mod polytope_basic;
 mod util;

@@ -1,0 +1,258 @@
+//! Turning raw results (candidate points, candidate rows, their incidence)
+//! into a checked [`Polytope`]: pick the vertices and the facets, find the
+//! affine hull, and verify the invariants cheaply.
+
+use std::collections::HashMap;
+
+use super::linalg::{self, AffineHull};
+use super::predicates;
+use super::{BitSet, HRep, Polytope, VRep};
+use crate::tolerance::Tolerances;
+
+/// A candidate constraint `normal . x <= offset` (unit normal).
+#[derive(Debug, Clone)]
+pub struct Row {
+    /// Unit normal.
+    pub normal: Vec<f64>,
+    /// Offset.
+    pub offset: f64,
+}
+
+/// Which candidates to prune.
+#[derive(Debug, Clone, Copy)]
+pub struct Prune {
+    /// Drop points that are not vertices (in a face's relative interior, or duplicates).
+    pub points: bool,
+    /// Drop rows that are not facets (redundant, implicit equalities, duplicates).
+    pub rows: bool,
+}
+
+/// Affine rank (dimension of the affine hull) of the selected points.
+fn affine_rank(pts: &VRep, sel: &[usize], scale: f64, tol: &Tolerances) -> usize {
+    if sel.len() <= 1 {
+        return 0;
+    }
+    let d = pts.dim();
+    let p0 = pts.point(sel[0]);
+    let diffs: Vec<f64> = sel[1..]
+        .iter()
+        .flat_map(|&i| pts.point(i).iter().zip(p0).map(|(a, b)| (a - b) / scale))
+        .collect();
+    let t = Tolerances {
+        rank: tol.rank.max(1e-12) * 100.0,
+        ..*tol
+    };
+    linalg::independent_rows(&diffs, d, 0..sel.len() - 1, d, &t).len()
+}
+
+/// Rank of the selected rows' normals projected on the hull directions.
+fn normal_rank(rows: &[Row], sel: &[usize], hull: &AffineHull, tol: &Tolerances) -> usize {
+    let r = hull.dim();
+    if r == 0 {
+        return 0;
+    }
+    let proj: Vec<f64> = sel
+        .iter()
+        .flat_map(|&i| {
+            let n = nalgebra::DVector::from_column_slice(&rows[i].normal);
+            (hull.basis.transpose() * n)
+                .iter()
+                .copied()
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    let t = Tolerances {
+        rank: tol.rank.max(1e-12) * 100.0,
+        ..*tol
+    };
+    linalg::independent_rows(&proj, r, 0..sel.len(), r, &t).len()
+}
+
+/// Build a polytope from candidates. `inc[p]` is the set of rows point `p`
+/// lies on. The hull of the kept points must be the polytope; the kept rows
+/// must describe it (callers guarantee this, the checks below confirm it).
+pub fn assemble(
+    pts: &VRep,
+    rows: &[Row],
+    inc: &[BitSet],
+    prune: Prune,
+    tol: &Tolerances,
+) -> Result<Polytope, String> {
+    let d = pts.dim();
+    if pts.is_empty() {
+        return Ok(Polytope::empty(d));
+    }
+    let scale = pts.flat().iter().fold(1.0f64, |m, x| m.max(x.abs()));
+    let hull = linalg::affine_hull(pts.flat(), d, tol);
+    let r = hull.dim();
+
+    // Vertices.
+    let mut keep_pts: Vec<usize> = Vec::new();
+    if r == 0 {
+        keep_pts.push(0);
+    } else if prune.points {
+        let mut seen: HashMap<BitSet, usize> = HashMap::new();
+        for (p, z) in inc.iter().enumerate() {
+            let sel: Vec<usize> = z.iter().collect();
+            if sel.len() < r || normal_rank(rows, &sel, &hull, tol) < r {
+                continue;
+            }
+            if seen.insert(z.clone(), p).is_none() {
+                keep_pts.push(p);
+            }
+        }
+    } else {
+        keep_pts = (0..pts.len()).collect();
+    }
+    let nv = keep_pts.len();
+    let v = VRep::from_points(d, keep_pts.iter().map(|&p| pts.point(p)));
+
+    // Per row, the kept vertices on it.
+    let mut on_row: Vec<Vec<usize>> = vec![Vec::new(); rows.len()];
+    for (k, &p) in keep_pts.iter().enumerate() {
+        for i in inc[p].iter() {
+            if i < rows.len() {
+                on_row[i].push(k);
+            }
+        }
+    }
+    let mut keep_rows: Vec<usize> = Vec::new();
+    if r > 0 {
+        let mut seen: HashMap<Vec<usize>, usize> = HashMap::new();
+        for (i, verts) in on_row.iter().enumerate() {
+            if prune.rows {
+                if verts.len() < r || verts.len() == nv {
+                    continue; // redundant, or tight everywhere (an implicit equality)
+                }
+                if affine_rank(&v, verts, scale, tol) + 1 < r {
+                    continue;
+                }
+                if seen.insert(verts.clone(), i).is_some() {
+                    continue;
+                }
+            }
+            keep_rows.push(i);
+        }
+    }
+
+    // Facets in the affine hull's terms; equalities from the hull.
+    let mut h = HRep::new(d);
+    for &i in &keep_rows {
+        let row = &rows[i];
+        if r == d {
+            h.push(&row.normal, row.offset);
+        } else {
+            // Project the normal onto the hull directions: for x in the hull,
+            // a . x = a_p . x + (a - a_p) . x0.
+            let a = nalgebra::DVector::from_column_slice(&row.normal);
+            let ap = &hull.basis * (hull.basis.transpose() * &a);
+            let x0 = nalgebra::DVector::from_column_slice(&hull.origin);
+            let norm = ap.norm();
+            if norm < 1e-12 {
+                continue;
+            }
+            let off = row.offset - (&a - &ap).dot(&x0);
+            let apn: Vec<f64> = ap.iter().map(|x| x / norm).collect();
+            h.push(&apn, off / norm);
+        }
+    }
+    for c in 0..hull.normals.ncols() {
+        let n: Vec<f64> = hull.normals.column(c).iter().copied().collect();
+        h.push_eq(&n, linalg::dot(&n, &hull.origin));
+    }
+    let mut incidence = vec![BitSet::new(keep_rows.len()); nv];
+    for (f, &i) in keep_rows.iter().enumerate() {
+        for &k in &on_row[i] {
+            incidence[k].insert(f);
+        }
+    }
+    let poly = Polytope {
+        dim: d,
+        aff_dim: r as i32,
+        h,
+        v,
+        incidence,
+        exact: false,
+    };
+    Ok(poly)
+}
+
+/// The cheap checks every result passes: every vertex satisfies every facet,
+/// equality and every extra constraint of `input`; every facet holds
+/// `aff_dim` affinely independent vertices; every vertex lies on at least
+/// `aff_dim` facets; in 3-D, every facet polygon meets as many other facets
+/// in an edge as it has vertices (a missing facet would leave a hole).
+pub fn verify(p: &Polytope, input: Option<&HRep>, tol: &Tolerances) -> Result<(), String> {
+    if p.is_empty() {
+        return Ok(());
+    }
+    let scale = p.scale();
+    let r = p.aff_dim as usize;
+    for (k, x) in p.v.points().enumerate() {
+        let viol = p.h.violation(x);
+        if predicates::violates(viol, scale, tol) {
+            return Err(format!(
+                "vertex {k} violates the result's own facets by {viol:e}"
+            ));
+        }
+        if let Some(h) = input {
+            let viol = h.violation(x);
+            if predicates::violates(viol, scale, tol) {
+                return Err(format!("vertex {k} violates the input by {viol:e}"));
+            }
+        }
+    }
+    if r == 0 {
+        return Ok(());
+    }
+    for (k, inc) in p.incidence.iter().enumerate() {
+        if inc.len() < r {
+            return Err(format!(
+                "vertex {k} lies on {} facets, fewer than {r}",
+                inc.len()
+            ));
+        }
+    }
+    let mut verts: Vec<Vec<usize>> = vec![Vec::new(); p.n_facets()];
+    for (k, inc) in p.incidence.iter().enumerate() {
+        for f in inc.iter() {
+            verts[f].push(k);
+        }
+    }
+    for (f, vs) in verts.iter().enumerate() {
+        if vs.len() < r || affine_rank(&p.v, vs, scale, tol) + 1 < r {
+            return Err(format!(
+                "facet {f} holds too few independent vertices ({})",
+                vs.len()
+            ));
+        }
+    }
+    if r == 3 {
+        // Count, per facet, the facets it shares at least two vertices with.
+        let mut shared = vec![0u32; p.n_facets()];
+        for (f, vs) in verts.iter().enumerate() {
+            let mut touched = Vec::new();
+            for &k in vs {
+                for g in p.incidence[k].iter() {
+                    if g != f {
+                        if shared[g] == 0 {
+                            touched.push(g);
+                        }
+                        shared[g] += 1;
+                    }
+                }
+            }
+            let edges = touched.iter().filter(|&&g| shared[g] >= 2).count();
+            for g in touched {
+                shared[g] = 0;
+            }
+            if edges != vs.len() {
+                return Err(format!(
+                    "facet {f} has {} vertices but meets {edges} facets in an edge",
+                    vs.len()
+                ));
+            }
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,232 @@
+//! The double description method on a polyhedral cone `{y : r_i . y <= 0}`.
+//!
+//! As in cddlib: find an initial simplicial cone from `n` independent rows,
+//! then add the remaining rows one at a time. A new row splits the current
+//! extreme rays into positive, zero and negative; every adjacent
+//! (positive, negative) pair gives a new ray on the row's hyperplane, and the
+//! positive rays go. Adjacency is decided combinatorially on zero sets
+//! (bitsets of the rows a ray lies on): two rays are adjacent iff their common
+//! zero set has at least `n - 2` rows and no third ray's zero set contains it.
+//! Generic over the number type; signs come from [`predicates`].
+
+use super::bitset::words;
+use super::field::Field;
+use super::linalg;
+use super::predicates::{self, Sign};
+use crate::tolerance::Tolerances;
+
+/// The extreme rays of a pointed cone and the rows each lies on.
+#[derive(Debug, Clone)]
+pub struct Rays<F> {
+    /// Homogeneous dimension.
+    pub n: usize,
+    /// Words per zero set.
+    pub words: usize,
+    /// Ray coordinates, `n` per ray.
+    pub coords: Vec<F>,
+    /// Zero sets, `words` per ray: bit `i` set when the ray lies on row `i`.
+    pub zero_sets: Vec<u64>,
+}
+
+impl<F: Field> Rays<F> {
+    /// Number of rays.
+    pub fn len(&self) -> usize {
+        self.coords.len() / self.n.max(1)
+    }
+
+    /// Whether there are no rays (the cone is `{0}`).
+    pub fn is_empty(&self) -> bool {
+        self.coords.is_empty()
+    }
+
+    /// Ray `r`.
+    pub fn ray(&self, r: usize) -> &[F] {
+        &self.coords[r * self.n..(r + 1) * self.n]
+    }
+
+    /// Zero set of ray `r`.
+    pub fn zero_set(&self, r: usize) -> &[u64] {
+        &self.zero_sets[r * self.words..(r + 1) * self.words]
+    }
+}
+
+/// Why the cone could not be described by extreme rays.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum DdError {
+    /// The rows have rank `rank < n`: the cone contains a line.
+    NotPointed {
+        /// Rank of the rows.
+        rank: usize,
+    },
+}
+
+/// Extreme rays of `{y in R^n : rows_i . y <= 0}` (rows row-major, `n` each).
+/// Rows are taken in the order `order` (initial cone from its first
+/// independent rows); rows not in `order` are ignored.
+pub fn extreme_rays<F: Field>(
+    rows: &[F],
+    n: usize,
+    order: &[usize],
+    tol: &Tolerances,
+) -> Result<Rays<F>, DdError> {
+    let nrows = rows.len() / n;
+    let words = nrows.div_ceil(64).max(1);
+    let initial = linalg::independent_rows(rows, n, order.iter().copied(), n, tol);
+    if initial.len() < n {
+        return Err(DdError::NotPointed {
+            rank: initial.len(),
+        });
+    }
+    // Initial rays: columns of -H0^{-1}; ray j lies on every initial row but j.
+    let h0: Vec<F> = initial
+        .iter()
+        .flat_map(|&i| rows[i * n..(i + 1) * n].iter().cloned())
+        .collect();
+    let mut rays = Rays {
+        n,
+        words,
+        coords: Vec::with_capacity(n * n * 4),
+        zero_sets: Vec::with_capacity(n * words * 4),
+    };
+    for j in 0..n {
+        let mut rhs = vec![F::zero(); n];
+        rhs[j] = F::one().neg();
+        let Some(mut r) = linalg::solve(&h0, &rhs, n) else {
+            return Err(DdError::NotPointed { rank: n - 1 });
+        };
+        F::normalize_ray(&mut r);
+        rays.coords.extend(r);
+        let mut z = vec![0u64; words];
+        for (k, &i) in initial.iter().enumerate() {
+            if k != j {
+                words::set(&mut z, i);
+            }
+        }
+        rays.zero_sets.extend(z);
+    }
+
+    let mut is_initial = vec![false; nrows];
+    for &i in &initial {
+        is_initial[i] = true;
+    }
+    let mut values: Vec<F> = Vec::new();
+    let mut signs: Vec<Sign> = Vec::new();
+    let mut next = Rays {
+        n,
+        words,
+        coords: Vec::new(),
+        zero_sets: Vec::new(),
+    };
+    let mut plus = Vec::new();
+    let mut minus = Vec::new();
+    let mut common = vec![0u64; words];
+    for &i in order {
+        if is_initial[i] {
+            continue;
+        }
+        add_row(
+            &mut rays,
+            &mut next,
+            &rows[i * n..(i + 1) * n],
+            i,
+            tol,
+            (&mut values, &mut signs, &mut plus, &mut minus, &mut common),
+        );
+        if rays.is_empty() {
+            break;
+        }
+    }
+    Ok(rays)
+}
+
+type Scratch<'a, F> = (
+    &'a mut Vec<F>,
+    &'a mut Vec<Sign>,
+    &'a mut Vec<usize>,
+    &'a mut Vec<usize>,
+    &'a mut Vec<u64>,
+);
+
+/// Intersect the cone with `row . y <= 0` (row index `i`).
+fn add_row<F: Field>(
+    rays: &mut Rays<F>,
+    next: &mut Rays<F>,
+    row: &[F],
+    i: usize,
+    tol: &Tolerances,
+    scratch: Scratch<'_, F>,
+) {
+    let (values, signs, plus, minus, common) = scratch;
+    let n = rays.n;
+    let w = rays.words;
+    let nr = rays.len();
+    values.clear();
+    signs.clear();
+    plus.clear();
+    minus.clear();
+    for r in 0..nr {
+        let v = linalg::dot_f(row, rays.ray(r));
+        let s = predicates::sign(&v, tol);
+        match s {
+            Sign::Positive => plus.push(r),
+            Sign::Negative => minus.push(r),
+            Sign::Zero => {}
+        }
+        values.push(v);
+        signs.push(s);
+    }
+    if plus.is_empty() {
+        for r in 0..nr {
+            if signs[r] == Sign::Zero {
+                words::set(&mut rays.zero_sets[r * w..(r + 1) * w], i);
+            }
+        }
+        return;
+    }
+    next.coords.clear();
+    next.zero_sets.clear();
+    // Survivors: negative and zero rays (zero ones now also lie on row i).
+    for r in 0..nr {
+        if signs[r] != Sign::Positive {
+            next.coords.extend_from_slice(rays.ray(r));
+            let start = next.zero_sets.len();
+            next.zero_sets.extend_from_slice(rays.zero_set(r));
+            if signs[r] == Sign::Zero {
+                words::set(&mut next.zero_sets[start..start + w], i);
+            }
+        }
+    }
+    let need = (n as u32).saturating_sub(2);
+    for &p in plus.iter() {
+        let zp = &rays.zero_sets[p * w..(p + 1) * w];
+        for &q in minus.iter() {
+            let zq = &rays.zero_sets[q * w..(q + 1) * w];
+            if words::and_count(zp, zq) < need {
+                continue;
+            }
+            let adjacent = (0..nr).all(|r| {
+                r == p || r == q || !words::and_subset(zp, zq, &rays.zero_sets[r * w..(r + 1) * w])
+            });
+            if !adjacent {
+                continue;
+            }
+            // new = v_p * ray_q - v_q * ray_p: both coefficients positive, and
+            // row . new = v_p v_q - v_q v_p = 0.
+            let (vp, vq) = (&values[p], &values[q]);
+            let start = next.coords.len();
+            for k in 0..n {
+                let c = vp
+                    .mul(&rays.coords[q * n + k])
+                    .sub(&vq.mul(&rays.coords[p * n + k]));
+                next.coords.push(c);
+            }
+            F::normalize_ray(&mut next.coords[start..start + n]);
+            for (c, (a, b)) in common.iter_mut().zip(zp.iter().zip(zq)) {
+                *c = a & b;
+            }
+            words::set(common, i);
+            next.zero_sets.extend_from_slice(common);
+        }
+    }
+    std::mem::swap(rays, next);
+}

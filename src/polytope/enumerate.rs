@@ -1,0 +1,282 @@
+//! H -> V: the vertices of `{x : A x <= b, E x = e}` by the double
+//! description method ([`super::dd`]).
+//!
+//! Floating-point path: equalities are eliminated (the problem is solved in
+//! their null space, so 12-D with 6 equalities is a 6-D problem), rows are
+//! normalised, the polytope is scaled to size 1, and the cone
+//! `{(x, t) : a.x - b t <= 0, t >= 0}` is enumerated. Its rays with `t > 0`
+//! are the vertices. The result is checked ([`super::assemble::verify`]); if
+//! it fails, the whole computation is redone in exact rationals.
+
+use num_rational::BigRational;
+
+use super::assemble::{self, Prune, Row};
+use super::dd::{self, DdError};
+use super::field::Field;
+use super::linalg;
+use super::predicates::{self, Sign};
+use super::{BitSet, HRep, Polytope, PolytopeError, VRep};
+use crate::tolerance::Tolerances;
+
+/// The vertices (and irredundant facets, affine hull, incidence) of `h`.
+///
+/// Errors: [`PolytopeError::Unbounded`] for an unbounded set,
+/// [`PolytopeError::NonFinite`] for NaN or infinite input. An empty set is
+/// not an error (`aff_dim == -1`).
+pub fn h_to_v(h: &HRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
+    if h.has_non_finite() {
+        return Err(PolytopeError::NonFinite);
+    }
+    match h_to_v_float(h, tol) {
+        Ok(p) => match assemble::verify(&p, Some(h), tol) {
+            Ok(()) => Ok(p),
+            Err(why) if tol.exact_fallback => h_to_v_exact(h, tol).map_err(|e| {
+                if e == PolytopeError::Unbounded {
+                    e
+                } else {
+                    PolytopeError::Numerical(why)
+                }
+            }),
+            Err(why) => Err(PolytopeError::Numerical(why)),
+        },
+        Err(PolytopeError::Numerical(why)) if tol.exact_fallback => {
+            h_to_v_exact(h, tol).map_err(|_| PolytopeError::Numerical(why))
+        }
+        Err(e) => Err(e),
+    }
+}
+
+/// The floating-point path alone, without checks or fallback (for tests and
+/// for callers that verify by other means).
+pub fn h_to_v_float(h: &HRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
+    let d = h.dim();
+    // 1. Equalities: x = x0 + N z.
+    let (x0, nbasis) = if h.n_eq() > 0 {
+        let e: Vec<f64> = h.eq_rows().flat_map(|(a, _)| a.iter().copied()).collect();
+        let f: Vec<f64> = h.eq_rows().map(|(_, b)| b).collect();
+        let p = h.n_eq();
+        let em = nalgebra::DMatrix::from_row_slice(p, d, &e);
+        let fv = nalgebra::DVector::from_column_slice(&f);
+        let pinv = em
+            .clone()
+            .pseudo_inverse(1e-12)
+            .map_err(|e| PolytopeError::Numerical(e.to_string()))?;
+        let x0 = &pinv * &fv;
+        let resid = (&em * &x0 - &fv).amax();
+        let fscale = f.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+        if predicates::violates(resid, fscale, tol) {
+            return Ok(Polytope::empty(d));
+        }
+        let (_, null) = linalg::row_and_null_space(&e, p, d, tol);
+        (x0.iter().copied().collect::<Vec<f64>>(), null)
+    } else {
+        (vec![0.0; d], nalgebra::DMatrix::identity(d, d))
+    };
+    let k = nbasis.ncols();
+
+    // 2. Rows in z, normalised; constant rows decided now.
+    let mut rows_z: Vec<(Vec<f64>, f64, usize)> = Vec::new();
+    for (i, (a, b)) in h.rows().enumerate() {
+        let an = a.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let av = nalgebra::DVector::from_column_slice(a);
+        let az: Vec<f64> = (nbasis.transpose() * &av).iter().copied().collect();
+        let bz = b - linalg::dot(a, &x0);
+        let nz = az.iter().map(|x| x * x).sum::<f64>().sqrt();
+        if an == 0.0 || nz <= 1e-12 * an {
+            // Constant on the subspace: 0 <= bz.
+            let slack = if an > 0.0 { bz / an } else { bz };
+            if slack < -tol.feasibility * (1.0 + linalg::dot(&x0, &x0).sqrt()) {
+                return Ok(Polytope::empty(d));
+            }
+            continue;
+        }
+        rows_z.push((az.iter().map(|x| x / nz).collect(), bz / nz, i));
+    }
+    if k == 0 {
+        // A single point x0.
+        if h.violation(&x0) > tol.feasibility * x0.iter().fold(1.0f64, |m, x| m.max(x.abs())) {
+            return Ok(Polytope::empty(d));
+        }
+        let pts = VRep::from_points(d, [&x0]);
+        return assemble::assemble(
+            &pts,
+            &[],
+            &[BitSet::new(0)],
+            Prune {
+                points: false,
+                rows: false,
+            },
+            tol,
+        )
+        .map_err(PolytopeError::Numerical);
+    }
+    if rows_z.is_empty() {
+        return Err(PolytopeError::Unbounded);
+    }
+    let scale = rows_z.iter().fold(0.0f64, |m, r| m.max(r.1.abs()));
+    let scale = if scale > 0.0 { scale } else { 1.0 };
+
+    // 3. Homogeneous rows (a, -b/scale), unit length; last row: -t <= 0.
+    let n = k + 1;
+    let m = rows_z.len();
+    let mut hom: Vec<f64> = Vec::with_capacity((m + 1) * n);
+    for (a, b, _) in &rows_z {
+        let bs = -b / scale;
+        let norm = (1.0 + bs * bs).sqrt();
+        hom.extend(a.iter().map(|x| x / norm));
+        hom.push(bs / norm);
+    }
+    hom.extend(std::iter::repeat_n(0.0, k));
+    hom.push(-1.0);
+    let order: Vec<usize> = std::iter::once(m).chain(0..m).collect();
+    let rays = match dd::extreme_rays(&hom, n, &order, tol) {
+        Ok(r) => r,
+        Err(DdError::NotPointed { .. }) => {
+            // The rows do not span: the set is empty or contains a line.
+            return lineality_case(&rows_z, k, d, tol);
+        }
+    };
+
+    // 4. Vertices from rays with t > 0; t = 0 means a recession direction.
+    let mut pts = VRep::new(d);
+    let mut inc = Vec::new();
+    for r in 0..rays.len() {
+        let y = rays.ray(r);
+        match predicates::sign(&y[k], tol) {
+            Sign::Positive => {}
+            _ => return Err(PolytopeError::Unbounded),
+        }
+        let z = nalgebra::DVector::from_iterator(k, y[..k].iter().map(|v| v / y[k] * scale));
+        let x: Vec<f64> = (&nbasis * z).iter().zip(&x0).map(|(a, b)| a + b).collect();
+        pts.push(&x);
+        let zs = rays.zero_set(r);
+        let mut b = BitSet::new(h.len());
+        for (j, (_, _, orig)) in rows_z.iter().enumerate() {
+            if super::bitset::words::get(zs, j) {
+                b.insert(*orig);
+            }
+        }
+        inc.push(b);
+    }
+    let rows = input_rows(h);
+    assemble::assemble(
+        &pts,
+        &rows,
+        &inc,
+        Prune {
+            points: false,
+            rows: true,
+        },
+        tol,
+    )
+    .map_err(PolytopeError::Numerical)
+}
+
+/// The input's inequalities with unit normals (zero rows kept as they are;
+/// they are never tight at a vertex of a bounded polytope... unless 0 <= 0).
+fn input_rows(h: &HRep) -> Vec<Row> {
+    h.rows()
+        .map(|(a, b)| {
+            let n = a.iter().map(|x| x * x).sum::<f64>().sqrt();
+            if n > 0.0 {
+                Row {
+                    normal: a.iter().map(|x| x / n).collect(),
+                    offset: b / n,
+                }
+            } else {
+                Row {
+                    normal: a.to_vec(),
+                    offset: b,
+                }
+            }
+        })
+        .collect()
+}
+
+/// The rows do not span `R^k`: restrict to their span; a non-empty result
+/// there means the set is unbounded along the complement.
+fn lineality_case(
+    rows_z: &[(Vec<f64>, f64, usize)],
+    k: usize,
+    d: usize,
+    tol: &Tolerances,
+) -> Result<Polytope, PolytopeError> {
+    let flat: Vec<f64> = rows_z.iter().flat_map(|r| r.0.iter().copied()).collect();
+    let (span, _) = linalg::row_and_null_space(&flat, rows_z.len(), k, tol);
+    let mut reduced = HRep::new(span.ncols());
+    for (a, b, _) in rows_z {
+        let av = nalgebra::DVector::from_column_slice(a);
+        let ar: Vec<f64> = (span.transpose() * av).iter().copied().collect();
+        reduced.push(&ar, *b);
+    }
+    let p = h_to_v(&reduced, tol)?;
+    if p.is_empty() {
+        Ok(Polytope::empty(d))
+    } else {
+        Err(PolytopeError::Unbounded)
+    }
+}
+
+/// The exact path: the same cone in rational arithmetic, equalities as pairs
+/// of inequalities, no scaling (exact arithmetic needs none).
+pub fn h_to_v_exact(h: &HRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
+    let d = h.dim();
+    let n = d + 1;
+    let q = |x: f64| <BigRational as Field>::from_f64(x);
+    let mut hom: Vec<BigRational> = Vec::new();
+    let mut origin: Vec<Option<usize>> = Vec::new();
+    for (i, (a, b)) in h.rows().enumerate() {
+        hom.extend(a.iter().map(|&x| q(x)));
+        hom.push(q(-b));
+        origin.push(Some(i));
+    }
+    for (a, b) in h.eq_rows() {
+        for s in [1.0, -1.0] {
+            hom.extend(a.iter().map(|&x| q(s * x)));
+            hom.push(q(-s * b));
+            origin.push(None);
+        }
+    }
+    let m = origin.len();
+    hom.extend(std::iter::repeat_n(q(0.0), d));
+    hom.push(q(-1.0));
+    let order: Vec<usize> = std::iter::once(m).chain(0..m).collect();
+    let rays = dd::extreme_rays(&hom, n, &order, tol).map_err(|_| PolytopeError::Unbounded)?;
+    let mut pts = VRep::new(d);
+    let mut inc = Vec::new();
+    for r in 0..rays.len() {
+        let y = rays.ray(r);
+        if y[d].signum_raw() <= 0 {
+            return Err(PolytopeError::Unbounded);
+        }
+        let x: Vec<f64> = y[..d]
+            .iter()
+            .map(|v| Field::to_f64(&v.div(&y[d])))
+            .collect();
+        pts.push(&x);
+        let zs = rays.zero_set(r);
+        let mut b = BitSet::new(h.len());
+        for (j, o) in origin.iter().enumerate() {
+            if let Some(i) = o
+                && super::bitset::words::get(zs, j)
+            {
+                b.insert(*i);
+            }
+        }
+        inc.push(b);
+    }
+    let rows = input_rows(h);
+    let mut p = assemble::assemble(
+        &pts,
+        &rows,
+        &inc,
+        Prune {
+            points: false,
+            rows: true,
+        },
+        tol,
+    )
+    .map_err(PolytopeError::Numerical)?;
+    p.exact = true;
+    Ok(p)
+}

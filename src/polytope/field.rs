@@ -1,0 +1,169 @@
+//! Number types the polytope algorithms run on: `f64` (fast, with a
+//! tolerance) and exact rationals (`BigRational`, slow, never wrong).
+//!
+//! The algorithms are generic over [`Field`], so the exact cross-check is a
+//! change of type, not a second implementation. Sign decisions are not made
+//! here but in [`super::predicates`].
+
+use num_bigint::BigInt;
+use num_rational::BigRational;
+use num_traits::{One, Signed, ToPrimitive, Zero};
+
+/// An ordered field the engine can compute in.
+pub trait Field: Clone + std::fmt::Debug + PartialEq {
+    /// Whether arithmetic is exact (then tolerances are ignored).
+    const EXACT: bool;
+    /// 0.
+    fn zero() -> Self;
+    /// 1.
+    fn one() -> Self;
+    /// The value of a finite `f64`, exactly for exact fields.
+    fn from_f64(x: f64) -> Self;
+    /// The nearest `f64`.
+    fn to_f64(&self) -> f64;
+    /// `self + o`.
+    fn add(&self, o: &Self) -> Self;
+    /// `self - o`.
+    fn sub(&self, o: &Self) -> Self;
+    /// `self * o`.
+    fn mul(&self, o: &Self) -> Self;
+    /// `self / o` (`o` non-zero).
+    fn div(&self, o: &Self) -> Self;
+    /// `-self`.
+    fn neg(&self) -> Self;
+    /// `|self|` as an `f64` (for pivot choice and scaling).
+    fn magnitude(&self) -> f64;
+    /// Exact sign for exact fields; for `f64`, the sign of the value.
+    fn signum_raw(&self) -> i8;
+    /// Rescale a ray (a vector known only up to a positive factor) to keep
+    /// its numbers tame: unit length for `f64`, primitive integers for
+    /// rationals.
+    fn normalize_ray(v: &mut [Self]);
+}
+
+impl Field for f64 {
+    const EXACT: bool = false;
+    #[inline]
+    fn zero() -> Self {
+        0.0
+    }
+    #[inline]
+    fn one() -> Self {
+        1.0
+    }
+    #[inline]
+    fn from_f64(x: f64) -> Self {
+        x
+    }
+    #[inline]
+    fn to_f64(&self) -> f64 {
+        *self
+    }
+    #[inline]
+    fn add(&self, o: &Self) -> Self {
+        self + o
+    }
+    #[inline]
+    fn sub(&self, o: &Self) -> Self {
+        self - o
+    }
+    #[inline]
+    fn mul(&self, o: &Self) -> Self {
+        self * o
+    }
+    #[inline]
+    fn div(&self, o: &Self) -> Self {
+        self / o
+    }
+    #[inline]
+    fn neg(&self) -> Self {
+        -self
+    }
+    #[inline]
+    fn magnitude(&self) -> f64 {
+        self.abs()
+    }
+    #[inline]
+    fn signum_raw(&self) -> i8 {
+        if *self > 0.0 {
+            1
+        } else if *self < 0.0 {
+            -1
+        } else {
+            0
+        }
+    }
+    #[inline]
+    fn normalize_ray(v: &mut [Self]) {
+        let n = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        if n > 0.0 {
+            for x in v.iter_mut() {
+                *x /= n;
+            }
+        }
+    }
+}
+
+impl Field for BigRational {
+    const EXACT: bool = true;
+    fn zero() -> Self {
+        Zero::zero()
+    }
+    fn one() -> Self {
+        One::one()
+    }
+    fn from_f64(x: f64) -> Self {
+        // Every finite f64 is a dyadic rational; from_float is exact.
+        BigRational::from_float(x).unwrap_or_else(Zero::zero)
+    }
+    fn to_f64(&self) -> f64 {
+        ToPrimitive::to_f64(self).unwrap_or(f64::NAN)
+    }
+    fn add(&self, o: &Self) -> Self {
+        self + o
+    }
+    fn sub(&self, o: &Self) -> Self {
+        self - o
+    }
+    fn mul(&self, o: &Self) -> Self {
+        self * o
+    }
+    fn div(&self, o: &Self) -> Self {
+        self / o
+    }
+    fn neg(&self) -> Self {
+        -self
+    }
+    fn magnitude(&self) -> f64 {
+        Field::to_f64(&self.abs())
+    }
+    fn signum_raw(&self) -> i8 {
+        if self.is_positive() {
+            1
+        } else if self.is_negative() {
+            -1
+        } else {
+            0
+        }
+    }
+    fn normalize_ray(v: &mut [Self]) {
+        // Multiply by the lcm of the denominators, divide by the gcd of the
+        // numerators: the primitive integer vector on the same ray.
+        use num_integer::Integer;
+        let mut lcm = BigInt::one();
+        for x in v.iter() {
+            lcm = lcm.lcm(x.denom());
+        }
+        let ints: Vec<BigInt> = v.iter().map(|x| x.numer() * (&lcm / x.denom())).collect();
+        let mut g = BigInt::zero();
+        for x in &ints {
+            g = g.gcd(x);
+        }
+        if g.is_zero() {
+            return;
+        }
+        for (x, i) in v.iter_mut().zip(ints) {
+            *x = BigRational::from_integer(i / &g);
+        }
+    }
+}

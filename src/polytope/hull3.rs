@@ -1,0 +1,342 @@
+//! The exact 3-D convex hull: incremental (Quickhull order, conflict lists)
+//! on Shewchuk's adaptive orientation predicate, so the triangulated hull is
+//! exactly right for the `f64` input; then exactly coplanar triangles are
+//! merged into one facet per plane.
+//!
+//! A point is added when it is strictly above some face. A face is visible
+//! from it when the point is strictly above the face's plane, or on the plane
+//! but outside the triangle; with that rule the visible region is a disk, the
+//! new triangles are never degenerate, and coplanar points extend the planar
+//! facet instead of piercing it.
+
+use super::assemble::{self, Prune, Row};
+use super::predicates::{self, Sign};
+use super::{BitSet, Polytope, PolytopeError, VRep};
+use crate::tolerance::Tolerances;
+
+#[derive(Debug, Clone)]
+struct Face {
+    /// Counter-clockwise seen from outside.
+    v: [usize; 3],
+    /// `nb[i]` is the face across edge `(v[i], v[i+1])`.
+    nb: [usize; 3],
+    alive: bool,
+    outside: Vec<usize>,
+}
+
+struct Hull<'a> {
+    p: &'a [[f64; 3]],
+    faces: Vec<Face>,
+}
+
+impl Hull<'_> {
+    fn orient(&self, f: usize, q: usize) -> Sign {
+        let [a, b, c] = self.faces[f].v;
+        predicates::orient3(&self.p[a], &self.p[b], &self.p[c], &self.p[q])
+    }
+
+    /// Whether `q`, known to lie on face `f`'s plane, is outside its triangle.
+    fn outside_in_plane(&self, f: usize, q: usize) -> bool {
+        let [a, b, c] = self.faces[f].v;
+        let (pa, pb, pc) = (self.p[a], self.p[b], self.p[c]);
+        let n = cross(sub(pb, pa), sub(pc, pa));
+        // Drop the axis of the largest normal component: an exact projection
+        // that keeps the triangle non-degenerate.
+        let ax = (0..3)
+            .max_by(|&i, &j| n[i].abs().total_cmp(&n[j].abs()))
+            .unwrap_or(2);
+        let pr = |v: [f64; 3]| match ax {
+            0 => [v[1], v[2]],
+            1 => [v[2], v[0]],
+            _ => [v[0], v[1]],
+        };
+        let s = predicates::orient2(pr(pa), pr(pb), pr(pc));
+        let pq = pr(self.p[q]);
+        [(pa, pb), (pb, pc), (pc, pa)].iter().any(|&(u, w)| {
+            let o = predicates::orient2(pr(u), pr(w), pq);
+            o != Sign::Zero && o != s
+        })
+    }
+
+    fn visible(&self, f: usize, q: usize) -> bool {
+        match self.orient(f, q) {
+            Sign::Positive => true,
+            Sign::Zero => self.outside_in_plane(f, q),
+            Sign::Negative => false,
+        }
+    }
+
+    /// Distance-like measure of `q` above face `f` (for picking the farthest point).
+    fn height(&self, f: usize, q: usize) -> f64 {
+        let [a, b, c] = self.faces[f].v;
+        let n = cross(sub(self.p[b], self.p[a]), sub(self.p[c], self.p[a]));
+        dot(n, sub(self.p[q], self.p[a]))
+    }
+}
+
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+/// Four points in general position, or `None` when the set is flat.
+fn initial_tetrahedron(p: &[[f64; 3]]) -> Option<[usize; 4]> {
+    let n = p.len();
+    let i0 = (0..n).min_by(|&a, &b| p[a][0].total_cmp(&p[b][0]))?;
+    let i1 = (0..n).max_by(|&a, &b| {
+        let da = sub(p[a], p[i0]);
+        let db = sub(p[b], p[i0]);
+        dot(da, da).total_cmp(&dot(db, db))
+    })?;
+    let line = sub(p[i1], p[i0]);
+    let i2 = (0..n).max_by(|&a, &b| {
+        let ca = cross(line, sub(p[a], p[i0]));
+        let cb = cross(line, sub(p[b], p[i0]));
+        dot(ca, ca).total_cmp(&dot(cb, cb))
+    })?;
+    let nrm = cross(line, sub(p[i2], p[i0]));
+    let i3 = (0..n).max_by(|&a, &b| {
+        dot(nrm, sub(p[a], p[i0]))
+            .abs()
+            .total_cmp(&dot(nrm, sub(p[b], p[i0])).abs())
+    })?;
+    if predicates::orient3(&p[i0], &p[i1], &p[i2], &p[i3]) == Sign::Zero {
+        // The float choice may have missed an exact non-coplanar point.
+        let i3 =
+            (0..n).find(|&q| predicates::orient3(&p[i0], &p[i1], &p[i2], &p[q]) != Sign::Zero)?;
+        return Some([i0, i1, i2, i3]);
+    }
+    Some([i0, i1, i2, i3])
+}
+
+/// The hull of a 3-D point set with one facet per plane. Falls back to the
+/// double-description hull when the set is (exactly) flat.
+pub fn hull(v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
+    assert_eq!(v.dim(), 3);
+    let pts: Vec<[f64; 3]> = v.points().map(|q| [q[0], q[1], q[2]]).collect();
+    let Some(t) = initial_tetrahedron(&pts) else {
+        return super::hull::v_to_h_dd(v, tol);
+    };
+    let mut h = Hull {
+        p: &pts,
+        faces: Vec::with_capacity(pts.len() * 2 + 8),
+    };
+    // Orient the tetrahedron: faces CCW from outside.
+    let [a, b, c, d] =
+        if predicates::orient3(&pts[t[0]], &pts[t[1]], &pts[t[2]], &pts[t[3]]) == Sign::Positive {
+            [t[0], t[2], t[1], t[3]]
+        } else {
+            t
+        };
+    // With d below (a, b, c): faces abc, adb, bdc, cda. Edges: abc e0=ab,
+    // e1=bc, e2=ca; adb e0=ad e1=db e2=ba; bdc e0=bd e1=dc e2=cb; cda e0=cd
+    // e1=da e2=ac.
+    let tet = [[a, b, c], [a, d, b], [b, d, c], [c, d, a]];
+    let nbs = [[1, 2, 3], [3, 2, 0], [1, 3, 0], [2, 1, 0]];
+    for (fv, nb) in tet.iter().zip(nbs) {
+        h.faces.push(Face {
+            v: *fv,
+            nb,
+            alive: true,
+            outside: Vec::new(),
+        });
+    }
+    for q in 0..pts.len() {
+        if t.contains(&q) {
+            continue;
+        }
+        if let Some(f) = (0..4).find(|&f| h.orient(f, q) == Sign::Positive) {
+            h.faces[f].outside.push(q);
+        }
+    }
+
+    let mut stack: Vec<usize> = (0..4).collect();
+    let mut visible: Vec<usize> = Vec::new();
+    let mut is_visible: Vec<bool> = vec![false; 4];
+    let mut horizon: Vec<(usize, usize, usize)> = Vec::new();
+    let mut start_of: Vec<usize> = vec![usize::MAX; pts.len()];
+    let mut end_of: Vec<usize> = vec![usize::MAX; pts.len()];
+    while let Some(f0) = stack.pop() {
+        if !h.faces[f0].alive || h.faces[f0].outside.is_empty() {
+            continue;
+        }
+        let q = *h.faces[f0]
+            .outside
+            .iter()
+            .max_by(|&&x, &&y| h.height(f0, x).total_cmp(&h.height(f0, y)))
+            .expect("non-empty");
+        // Visible region by search from f0.
+        visible.clear();
+        is_visible.resize(h.faces.len(), false);
+        visible.push(f0);
+        is_visible[f0] = true;
+        let mut k = 0;
+        horizon.clear();
+        while k < visible.len() {
+            let f = visible[k];
+            k += 1;
+            for e in 0..3 {
+                let g = h.faces[f].nb[e];
+                if is_visible[g] {
+                    continue;
+                }
+                if h.visible(g, q) {
+                    is_visible[g] = true;
+                    visible.push(g);
+                }
+            }
+        }
+        for &f in &visible {
+            for e in 0..3 {
+                let g = h.faces[f].nb[e];
+                if !is_visible[g] {
+                    horizon.push((h.faces[f].v[e], h.faces[f].v[(e + 1) % 3], g));
+                }
+            }
+        }
+        // New faces (a, b, q) on every horizon edge.
+        let first_new = h.faces.len();
+        for &(ea, eb, g) in &horizon {
+            let nf = h.faces.len();
+            h.faces.push(Face {
+                v: [ea, eb, q],
+                nb: [g, usize::MAX, usize::MAX],
+                alive: true,
+                outside: Vec::new(),
+            });
+            let gj = (0..3)
+                .find(|&j| h.faces[g].v[j] == eb && h.faces[g].v[(j + 1) % 3] == ea)
+                .expect("horizon edge in neighbour");
+            h.faces[g].nb[gj] = nf;
+            start_of[ea] = nf;
+            end_of[eb] = nf;
+        }
+        for nf in first_new..h.faces.len() {
+            let [ea, eb, _] = h.faces[nf].v;
+            h.faces[nf].nb[1] = start_of[eb];
+            h.faces[nf].nb[2] = end_of[ea];
+        }
+        is_visible.resize(h.faces.len(), false);
+        // Reassign the conflict points of the removed faces.
+        for vi in 0..visible.len() {
+            let f = visible[vi];
+            h.faces[f].alive = false;
+            let out = std::mem::take(&mut h.faces[f].outside);
+            for x in out {
+                if x == q {
+                    continue;
+                }
+                if let Some(nf) =
+                    (first_new..h.faces.len()).find(|&nf| h.orient(nf, x) == Sign::Positive)
+                {
+                    h.faces[nf].outside.push(x);
+                }
+            }
+        }
+        for &f in &visible {
+            is_visible[f] = false;
+        }
+        for nf in first_new..h.faces.len() {
+            if !h.faces[nf].outside.is_empty() {
+                stack.push(nf);
+            }
+        }
+    }
+    finish(&h, v, tol)
+}
+
+/// Merge exactly coplanar neighbours into facets and build the polytope.
+fn finish(h: &Hull<'_>, v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
+    let nf = h.faces.len();
+    let mut parent: Vec<usize> = (0..nf).collect();
+    fn find(parent: &mut [usize], mut x: usize) -> usize {
+        while parent[x] != x {
+            parent[x] = parent[parent[x]];
+            x = parent[x];
+        }
+        x
+    }
+    for f in 0..nf {
+        if !h.faces[f].alive {
+            continue;
+        }
+        for e in 0..3 {
+            let g = h.faces[f].nb[e];
+            if g < f {
+                continue;
+            }
+            // The vertex of g not on the shared edge.
+            let other = h.faces[g]
+                .v
+                .iter()
+                .copied()
+                .find(|x| !h.faces[f].v.contains(x))
+                .expect("distinct faces");
+            if h.orient(f, other) == Sign::Zero {
+                let (rf, rg) = (find(&mut parent, f), find(&mut parent, g));
+                parent[rf] = rg;
+            }
+        }
+    }
+    // Groups -> rows; normal by area-weighted sum (Newell), offset the max.
+    let mut group_of = vec![usize::MAX; nf];
+    let mut normals: Vec<[f64; 3]> = Vec::new();
+    let mut members: Vec<Vec<usize>> = Vec::new();
+    for f in 0..nf {
+        if !h.faces[f].alive {
+            continue;
+        }
+        let r = find(&mut parent, f);
+        if group_of[r] == usize::MAX {
+            group_of[r] = normals.len();
+            normals.push([0.0; 3]);
+            members.push(Vec::new());
+        }
+        let gi = group_of[r];
+        let [a, b, c] = h.faces[f].v;
+        let n = cross(sub(h.p[b], h.p[a]), sub(h.p[c], h.p[a]));
+        for k in 0..3 {
+            normals[gi][k] += n[k];
+        }
+        members[gi].push(f);
+    }
+    let mut rows = Vec::with_capacity(normals.len());
+    let mut inc = vec![BitSet::new(normals.len()); v.len()];
+    for (gi, n) in normals.iter().enumerate() {
+        let len = dot(*n, *n).sqrt();
+        let un = [n[0] / len, n[1] / len, n[2] / len];
+        let mut off = f64::NEG_INFINITY;
+        for &f in &members[gi] {
+            for &x in &h.faces[f].v {
+                off = off.max(dot(un, h.p[x]));
+                inc[x].insert(gi);
+            }
+        }
+        rows.push(Row {
+            normal: un.to_vec(),
+            offset: off,
+        });
+    }
+    let p = assemble::assemble(
+        v,
+        &rows,
+        &inc,
+        Prune {
+            points: true,
+            rows: false,
+        },
+        tol,
+    )
+    .map_err(PolytopeError::Numerical)?;
+    assemble::verify(&p, None, tol).map_err(PolytopeError::Numerical)?;
+    Ok(p)
+}

@@ -1,0 +1,203 @@
+//! Small dense linear algebra for the polytope engine: dot products, basis
+//! selection and solves over any [`Field`], affine hulls and null spaces in
+//! `f64` (SVD from nalgebra).
+
+use nalgebra::DMatrix;
+
+use super::field::Field;
+use super::predicates;
+use crate::tolerance::Tolerances;
+
+/// `a . b` in `f64`.
+#[inline]
+pub fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// `a . b` in any field.
+#[inline]
+pub fn dot_f<F: Field>(a: &[F], b: &[F]) -> F {
+    let mut s = F::zero();
+    for (x, y) in a.iter().zip(b) {
+        s = s.add(&x.mul(y));
+    }
+    s
+}
+
+/// Greedily pick rows (in the order of `order`) of the `ncols`-column matrix
+/// `rows` that are linearly independent, until `limit` are found. Returns
+/// their indices. Rank decisions go through [`predicates::is_pivot`].
+pub fn independent_rows<F: Field>(
+    rows: &[F],
+    ncols: usize,
+    order: impl IntoIterator<Item = usize>,
+    limit: usize,
+    tol: &Tolerances,
+) -> Vec<usize> {
+    // Reduced basis rows with their pivot columns.
+    let mut basis: Vec<(Vec<F>, usize)> = Vec::new();
+    let mut chosen = Vec::new();
+    for i in order {
+        if chosen.len() == limit {
+            break;
+        }
+        let mut r: Vec<F> = rows[i * ncols..(i + 1) * ncols].to_vec();
+        let scale = r.iter().map(Field::magnitude).fold(0.0f64, f64::max);
+        for (b, p) in &basis {
+            let f = r[*p].div(&b[*p]);
+            if f.signum_raw() != 0 {
+                for (x, y) in r.iter_mut().zip(b) {
+                    *x = x.sub(&f.mul(y));
+                }
+            }
+        }
+        let (p, m) = r.iter().enumerate().map(|(j, x)| (j, x.magnitude())).fold(
+            (0, 0.0f64),
+            |acc, (j, m)| if m > acc.1 { (j, m) } else { acc },
+        );
+        if scale > 0.0 && predicates::is_pivot(&r[p], scale, tol) && m > 0.0 {
+            basis.push((r, p));
+            chosen.push(i);
+        }
+    }
+    chosen
+}
+
+/// Solve the square system `a x = rhs` (`a` row-major `n x n`) by Gaussian
+/// elimination with partial pivoting; `None` when singular.
+pub fn solve<F: Field>(a: &[F], rhs: &[F], n: usize) -> Option<Vec<F>> {
+    let mut m: Vec<F> = a.to_vec();
+    let mut x: Vec<F> = rhs.to_vec();
+    for c in 0..n {
+        let p = (c..n).max_by(|&i, &j| {
+            m[i * n + c]
+                .magnitude()
+                .partial_cmp(&m[j * n + c].magnitude())
+                .unwrap_or(std::cmp::Ordering::Equal)
+        })?;
+        if m[p * n + c].signum_raw() == 0 {
+            return None;
+        }
+        if p != c {
+            for j in 0..n {
+                m.swap(p * n + j, c * n + j);
+            }
+            x.swap(p, c);
+        }
+        let piv = m[c * n + c].clone();
+        for i in c + 1..n {
+            let f = m[i * n + c].div(&piv);
+            if f.signum_raw() == 0 {
+                continue;
+            }
+            for j in c..n {
+                let v = m[i * n + j].sub(&f.mul(&m[c * n + j]));
+                m[i * n + j] = v;
+            }
+            let v = x[i].sub(&f.mul(&x[c]));
+            x[i] = v;
+        }
+    }
+    for c in (0..n).rev() {
+        let mut s = x[c].clone();
+        for j in c + 1..n {
+            s = s.sub(&m[c * n + j].mul(&x[j]));
+        }
+        x[c] = s.div(&m[c * n + c]);
+    }
+    Some(x)
+}
+
+/// The affine hull of points (flat, `dim` each): a base point, an
+/// orthonormal basis of its direction space (`dim x r`, columns), and an
+/// orthonormal basis of the complement (`dim x (dim - r)`). Rank decisions
+/// are relative to the largest singular value and to `scale`.
+pub struct AffineHull {
+    /// A point of the hull (the centroid).
+    pub origin: Vec<f64>,
+    /// Orthonormal directions spanning the hull, one per column.
+    pub basis: DMatrix<f64>,
+    /// Orthonormal normals of the hull, one per column.
+    pub normals: DMatrix<f64>,
+}
+
+impl AffineHull {
+    /// Dimension of the hull.
+    pub fn dim(&self) -> usize {
+        self.basis.ncols()
+    }
+}
+
+/// Affine hull of a non-empty point set.
+pub fn affine_hull(pts: &[f64], dim: usize, tol: &Tolerances) -> AffineHull {
+    let n = pts.len() / dim;
+    let mut origin = vec![0.0; dim];
+    for p in pts.chunks_exact(dim) {
+        for (o, x) in origin.iter_mut().zip(p) {
+            *o += x / n as f64;
+        }
+    }
+    let scale = pts.iter().fold(0.0f64, |m, x| m.max(x.abs())).max(1e-300);
+    // Rows: centred points. Columns of V with large singular values span the hull.
+    let m = DMatrix::from_fn(n.max(1), dim, |i, j| {
+        if i < n {
+            (pts[i * dim + j] - origin[j]) / scale
+        } else {
+            0.0
+        }
+    });
+    let (basis, normals) = split_by_singular_values(&m, dim, tol.rank.max(1e-12));
+    AffineHull {
+        origin,
+        basis,
+        normals,
+    }
+}
+
+/// Orthonormal basis of the null space of the rows of `e` (`p x dim`) and of
+/// their row space: `(row space, null space)`, columns.
+pub fn row_and_null_space(
+    e: &[f64],
+    p: usize,
+    dim: usize,
+    tol: &Tolerances,
+) -> (DMatrix<f64>, DMatrix<f64>) {
+    let m = DMatrix::from_fn(
+        p.max(1),
+        dim,
+        |i, j| if i < p { e[i * dim + j] } else { 0.0 },
+    );
+    split_by_singular_values(&m, dim, tol.rank.max(1e-12))
+}
+
+/// Columns of V (right singular vectors) split into those whose singular value
+/// is above `rel * max` and the rest.
+fn split_by_singular_values(
+    m: &DMatrix<f64>,
+    dim: usize,
+    rel: f64,
+) -> (DMatrix<f64>, DMatrix<f64>) {
+    // Pad to at least `dim` rows so that SVD returns a full V.
+    let m = if m.nrows() < dim {
+        let mut p = DMatrix::zeros(dim, dim);
+        p.view_mut((0, 0), (m.nrows(), dim)).copy_from(m);
+        p
+    } else {
+        m.clone()
+    };
+    let svd = m.svd(false, true);
+    let v_t = svd.v_t.expect("V requested");
+    let sv = &svd.singular_values;
+    let max = sv.iter().fold(0.0f64, |a, &b| a.max(b));
+    let mut big = Vec::new();
+    let mut small = Vec::new();
+    for (i, &s) in sv.iter().enumerate() {
+        if max > 0.0 && s > rel * max.max(1e-300) && s > 1e-14 {
+            big.push(i);
+        } else {
+            small.push(i);
+        }
+    }
+    let pick = |idx: &[usize]| DMatrix::from_fn(dim, idx.len(), |r, c| v_t[(idx[c], r)]);
+    (pick(&big), pick(&small))
+}

@@ -1,0 +1,353 @@
+//! A polytope engine for bounded convex polytopes in small dimensions
+//! (3 and 6 are the hot cases; anything up to a dozen or so works).
+//!
+//! It knows nothing about robots. Representations:
+//! - [`HRep`]: `{x : A x <= b, E x = e}`;
+//! - [`VRep`]: a finite point set whose convex hull is the polytope;
+//! - [`Polytope`]: both at once, irredundant, with the vertex-facet incidence,
+//!   the affine hull and the dimension; what every operation returns.
+//!
+//! Operations, one module each: H -> V by the double description method
+//! ([`enumerate`]), V -> H ([`hull`], with a dedicated exact 3-D hull in
+//! [`hull3`]), intersection, Minkowski sum, affine image and preimage,
+//! projection ([`ops`]), facet merging ([`clean`]), and cddlib's text formats
+//! ([`cdd`]). Every sign decision goes through [`predicates`], with the
+//! tolerances of [`crate::tolerance::Tolerances`] passed explicitly; results
+//! are checked, and a result that fails its checks is recomputed in exact
+//! rational arithmetic ([`field`]).
+//!
+//! Why hand-written: no permissively licensed Rust crate converts between H-
+//! and V-representations above 3-D (cddlib bindings are AGPL, qhull needs C,
+//! chull panics above 3-D, parry's hull is 3-D only and flattens thin hulls).
+
+pub mod assemble;
+pub mod bitset;
+pub mod cdd;
+pub mod clean;
+pub mod dd;
+pub mod enumerate;
+pub mod field;
+pub mod hull;
+pub mod hull3;
+pub mod linalg;
+pub mod ops;
+pub mod predicates;
+
+pub use bitset::BitSet;
+
+/// Why an operation could not produce a polytope.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PolytopeError {
+    /// The H-set is not bounded (it contains a ray). The engine handles
+    /// bounded polytopes only; add bounds.
+    #[error("the set is unbounded")]
+    Unbounded,
+    /// Inputs of different dimensions were combined.
+    #[error("dimension mismatch: {0} vs {1}")]
+    DimensionMismatch(usize, usize),
+    /// An input number is NaN or infinite.
+    #[error("non-finite number in the input")]
+    NonFinite,
+    /// A V-representation with no points.
+    #[error("no points")]
+    NoPoints,
+    /// Internal: the floating-point result failed its checks and exact
+    /// recomputation was disabled. A bug report with the input is welcome.
+    #[error("numerical trouble: {0} (exact fallback disabled)")]
+    Numerical(String),
+}
+
+/// H-representation `{x : a_i . x <= b_i, e_j . x = f_j}` in dimension `dim`.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct HRep {
+    dim: usize,
+    a: Vec<f64>,
+    b: Vec<f64>,
+    eq_a: Vec<f64>,
+    eq_b: Vec<f64>,
+}
+
+impl HRep {
+    /// An empty constraint list (the whole space) in dimension `dim`.
+    pub fn new(dim: usize) -> Self {
+        HRep {
+            dim,
+            ..Default::default()
+        }
+    }
+
+    /// From inequality rows `(a_i, b_i)`.
+    pub fn from_rows<'a>(dim: usize, rows: impl IntoIterator<Item = (&'a [f64], f64)>) -> Self {
+        let mut h = HRep::new(dim);
+        for (a, b) in rows {
+            h.push(a, b);
+        }
+        h
+    }
+
+    /// Ambient dimension.
+    pub fn dim(&self) -> usize {
+        self.dim
+    }
+
+    /// Add `a . x <= b`.
+    pub fn push(&mut self, a: &[f64], b: f64) {
+        assert_eq!(a.len(), self.dim, "row length");
+        self.a.extend_from_slice(a);
+        self.b.push(b);
+    }
+
+    /// Add `a . x = b`.
+    pub fn push_eq(&mut self, a: &[f64], b: f64) {
+        assert_eq!(a.len(), self.dim, "row length");
+        self.eq_a.extend_from_slice(a);
+        self.eq_b.push(b);
+    }
+
+    /// Number of inequalities.
+    pub fn len(&self) -> usize {
+        self.b.len()
+    }
+
+    /// Whether there are no inequalities.
+    pub fn is_empty(&self) -> bool {
+        self.b.is_empty()
+    }
+
+    /// Number of equalities.
+    pub fn n_eq(&self) -> usize {
+        self.eq_b.len()
+    }
+
+    /// Normal of inequality `i`.
+    pub fn normal(&self, i: usize) -> &[f64] {
+        &self.a[i * self.dim..(i + 1) * self.dim]
+    }
+
+    /// Offset of inequality `i`.
+    pub fn offset(&self, i: usize) -> f64 {
+        self.b[i]
+    }
+
+    /// Normal of equality `j`.
+    pub fn eq_normal(&self, j: usize) -> &[f64] {
+        &self.eq_a[j * self.dim..(j + 1) * self.dim]
+    }
+
+    /// Offset of equality `j`.
+    pub fn eq_offset(&self, j: usize) -> f64 {
+        self.eq_b[j]
+    }
+
+    /// Iterator over inequalities `(normal, offset)`.
+    pub fn rows(&self) -> impl Iterator<Item = (&[f64], f64)> + '_ {
+        (0..self.len()).map(move |i| (self.normal(i), self.offset(i)))
+    }
+
+    /// Iterator over equalities `(normal, offset)`.
+    pub fn eq_rows(&self) -> impl Iterator<Item = (&[f64], f64)> + '_ {
+        (0..self.n_eq()).map(move |j| (self.eq_normal(j), self.eq_offset(j)))
+    }
+
+    /// Whether any number is NaN or infinite.
+    pub fn has_non_finite(&self) -> bool {
+        self.a
+            .iter()
+            .chain(&self.b)
+            .chain(&self.eq_a)
+            .chain(&self.eq_b)
+            .any(|v| !v.is_finite())
+    }
+
+    /// Largest violation `max(a_i . x - b_i, |e_j . x - f_j|, 0)` at `x`.
+    pub fn violation(&self, x: &[f64]) -> f64 {
+        let mut worst = 0.0f64;
+        for (a, b) in self.rows() {
+            worst = worst.max(linalg::dot(a, x) - b);
+        }
+        for (e, f) in self.eq_rows() {
+            worst = worst.max((linalg::dot(e, x) - f).abs());
+        }
+        worst
+    }
+
+    /// The rows of `self` followed by those of `other` (the intersection).
+    pub fn intersect(&self, other: &HRep) -> Result<HRep, PolytopeError> {
+        if self.dim != other.dim {
+            return Err(PolytopeError::DimensionMismatch(self.dim, other.dim));
+        }
+        let mut h = self.clone();
+        h.a.extend_from_slice(&other.a);
+        h.b.extend_from_slice(&other.b);
+        h.eq_a.extend_from_slice(&other.eq_a);
+        h.eq_b.extend_from_slice(&other.eq_b);
+        Ok(h)
+    }
+}
+
+/// V-representation: points in dimension `dim` (the polytope is their hull).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct VRep {
+    dim: usize,
+    pts: Vec<f64>,
+}
+
+impl VRep {
+    /// No points, dimension `dim`.
+    pub fn new(dim: usize) -> Self {
+        VRep {
+            dim,
+            pts: Vec::new(),
+        }
+    }
+
+    /// From a list of points.
+    pub fn from_points<P: AsRef<[f64]>>(dim: usize, pts: impl IntoIterator<Item = P>) -> Self {
+        let mut v = VRep::new(dim);
+        for p in pts {
+            v.push(p.as_ref());
+        }
+        v
+    }
+
+    /// Ambient dimension.
+    pub fn dim(&self) -> usize {
+        self.dim
+    }
+
+    /// Add a point.
+    pub fn push(&mut self, p: &[f64]) {
+        assert_eq!(p.len(), self.dim, "point length");
+        self.pts.extend_from_slice(p);
+    }
+
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.pts.len().checked_div(self.dim).unwrap_or(0)
+    }
+
+    /// Whether there are no points.
+    pub fn is_empty(&self) -> bool {
+        self.pts.is_empty()
+    }
+
+    /// Point `i`.
+    pub fn point(&self, i: usize) -> &[f64] {
+        &self.pts[i * self.dim..(i + 1) * self.dim]
+    }
+
+    /// Iterator over the points.
+    pub fn points(&self) -> impl Iterator<Item = &[f64]> + '_ {
+        self.pts.chunks_exact(self.dim.max(1))
+    }
+
+    /// All coordinates, point after point.
+    pub fn flat(&self) -> &[f64] {
+        &self.pts
+    }
+
+    /// Support function `max_i u . v_i` (`-inf` without points).
+    pub fn support(&self, u: &[f64]) -> f64 {
+        self.points()
+            .map(|p| linalg::dot(u, p))
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    /// Whether any coordinate is NaN or infinite.
+    pub fn has_non_finite(&self) -> bool {
+        self.pts.iter().any(|v| !v.is_finite())
+    }
+}
+
+/// A bounded convex polytope in both representations.
+///
+/// Invariants (checked by the operations that build one): every vertex
+/// satisfies every facet and equality within tolerance; every facet holds at
+/// least `aff_dim` affinely independent vertices; `incidence[v]` is the set of
+/// facets vertex `v` lies on; facet normals are unit; equalities are an
+/// orthonormal description of the affine hull (`dim - aff_dim` of them).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Polytope {
+    /// Ambient dimension.
+    pub dim: usize,
+    /// Dimension of the polytope: `dim` when full, less when flat, -1 when empty.
+    pub aff_dim: i32,
+    /// Irredundant facets (unit normals) and the affine hull's equalities.
+    /// For a flat polytope the facets are relative to the affine hull.
+    pub h: HRep,
+    /// The vertices.
+    pub v: VRep,
+    /// Per vertex, the facets it lies on.
+    pub incidence: Vec<BitSet>,
+    /// Whether the result was computed (or recomputed) in exact arithmetic.
+    pub exact: bool,
+}
+
+/// What kind of set a polytope is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Status {
+    /// No points.
+    Empty,
+    /// Full-dimensional.
+    Full,
+    /// Lower-dimensional, of this dimension (0 is a point).
+    Flat(usize),
+}
+
+impl Polytope {
+    /// The empty set in dimension `dim`.
+    pub fn empty(dim: usize) -> Self {
+        Polytope {
+            dim,
+            aff_dim: -1,
+            h: HRep::new(dim),
+            v: VRep::new(dim),
+            incidence: Vec::new(),
+            exact: false,
+        }
+    }
+
+    /// Empty, full or flat.
+    pub fn status(&self) -> Status {
+        if self.aff_dim < 0 {
+            Status::Empty
+        } else if self.aff_dim as usize == self.dim {
+            Status::Full
+        } else {
+            Status::Flat(self.aff_dim as usize)
+        }
+    }
+
+    /// Whether the polytope has no points.
+    pub fn is_empty(&self) -> bool {
+        self.aff_dim < 0
+    }
+
+    /// Support function `max_{x in P} u . x` (`-inf` when empty).
+    pub fn support(&self, u: &[f64]) -> f64 {
+        self.v.support(u)
+    }
+
+    /// Number of facets.
+    pub fn n_facets(&self) -> usize {
+        self.h.len()
+    }
+
+    /// Number of vertices.
+    pub fn n_vertices(&self) -> usize {
+        self.v.len()
+    }
+
+    /// Indices of the vertices on facet `f`.
+    pub fn facet_vertices(&self, f: usize) -> Vec<usize> {
+        (0..self.n_vertices())
+            .filter(|&v| self.incidence[v].contains(f))
+            .collect()
+    }
+
+    /// A scale of the polytope: the largest absolute vertex coordinate, at
+    /// least 1 (so tolerances stay meaningful for tiny polytopes near 0).
+    pub fn scale(&self) -> f64 {
+        self.v.flat().iter().fold(1.0f64, |m, x| m.max(x.abs()))
+    }
+}

@@ -1,0 +1,281 @@
+//! The polytope engine on known polytopes and on the degenerate inputs of
+//! issue #3 (cube and cross-polytope in 6-D, duplicates, coplanar and
+//! cospherical points, flat and empty sets, nearly parallel planes, tiny rows).
+
+use ffp::polytope::enumerate::{h_to_v, h_to_v_exact, h_to_v_float};
+use ffp::polytope::hull::{v_to_h, v_to_h_dd};
+use ffp::polytope::{HRep, PolytopeError, Status, VRep, cdd, ops};
+use ffp::tolerance::Tolerances;
+
+use crate::util::Rng;
+
+pub fn cube_h(d: usize, r: f64) -> HRep {
+    let mut h = HRep::new(d);
+    for i in 0..d {
+        for s in [1.0, -1.0] {
+            let mut a = vec![0.0; d];
+            a[i] = s;
+            h.push(&a, r);
+        }
+    }
+    h
+}
+
+pub fn cross_polytope_h(d: usize) -> HRep {
+    let mut h = HRep::new(d);
+    for mask in 0..(1u32 << d) {
+        let a: Vec<f64> = (0..d)
+            .map(|i| if mask >> i & 1 == 1 { -1.0 } else { 1.0 })
+            .collect();
+        h.push(&a, 1.0);
+    }
+    h
+}
+
+fn tol() -> Tolerances {
+    Tolerances::default()
+}
+
+#[test]
+fn cube_in_every_dimension() {
+    for d in 1..=6 {
+        let p = h_to_v(&cube_h(d, 1.0), &tol()).unwrap();
+        assert_eq!(p.status(), Status::Full);
+        assert_eq!(p.n_vertices(), 1 << d, "d = {d}");
+        assert_eq!(p.n_facets(), 2 * d);
+        for inc in &p.incidence {
+            assert_eq!(inc.len(), d);
+        }
+        // Back: the hull of the vertices.
+        let q = v_to_h(&p.v, &tol()).unwrap();
+        assert_eq!(q.n_facets(), 2 * d);
+        assert_eq!(q.n_vertices(), 1 << d);
+    }
+}
+
+#[test]
+fn cross_polytope_6d() {
+    let p = h_to_v(&cross_polytope_h(6), &tol()).unwrap();
+    assert_eq!(p.n_vertices(), 12);
+    assert_eq!(p.n_facets(), 64);
+    let q = v_to_h(&p.v, &tol()).unwrap();
+    assert_eq!(q.n_facets(), 64);
+    assert_eq!(q.n_vertices(), 12);
+}
+
+#[test]
+fn hull_drops_duplicates_interior_and_face_points() {
+    // Cube corners twice, face centres, edge midpoints, the centre.
+    let mut v = VRep::new(3);
+    for _ in 0..2 {
+        for m in 0..8 {
+            v.push(&[(m & 1) as f64, (m >> 1 & 1) as f64, (m >> 2 & 1) as f64]);
+        }
+    }
+    for (a, b, c) in [
+        (0.5, 0.5, 0.0),
+        (0.5, 0.5, 1.0),
+        (0.0, 0.5, 0.5),
+        (0.5, 0.0, 0.5),
+        (0.5, 0.5, 0.5),
+        (0.5, 0.0, 0.0),
+        (1.0, 1.0, 0.5),
+    ] {
+        v.push(&[a, b, c]);
+    }
+    for p in [v_to_h(&v, &tol()).unwrap(), v_to_h_dd(&v, &tol()).unwrap()] {
+        assert_eq!(p.n_vertices(), 8);
+        assert_eq!(
+            p.n_facets(),
+            6,
+            "coplanar points must give one facet per plane"
+        );
+        for f in 0..6 {
+            assert_eq!(p.facet_vertices(f).len(), 4);
+        }
+    }
+}
+
+#[test]
+fn cospherical_points() {
+    let mut rng = Rng::new(11);
+    let mut v = VRep::new(3);
+    for _ in 0..300 {
+        let (z, phi): (f64, f64) = (rng.range(-1.0, 1.0), rng.range(0.0, std::f64::consts::TAU));
+        let r = (1.0 - z * z).sqrt();
+        v.push(&[r * phi.cos(), r * phi.sin(), z]);
+    }
+    let a = v_to_h(&v, &tol()).unwrap();
+    let b = v_to_h_dd(&v, &tol()).unwrap();
+    assert_eq!(a.n_vertices(), 300);
+    assert_eq!(a.n_vertices(), b.n_vertices());
+    assert_eq!(a.n_facets(), b.n_facets());
+}
+
+#[test]
+fn flat_sets() {
+    // A square in 3-D (z = 2): dimension 2, one equality.
+    let v = VRep::from_points(
+        3,
+        [
+            [0.0, 0.0, 2.0],
+            [1.0, 0.0, 2.0],
+            [0.0, 1.0, 2.0],
+            [1.0, 1.0, 2.0],
+            [0.5, 0.5, 2.0],
+        ],
+    );
+    let p = v_to_h(&v, &tol()).unwrap();
+    assert_eq!(p.status(), Status::Flat(2));
+    assert_eq!(p.n_vertices(), 4);
+    assert_eq!(p.n_facets(), 4);
+    assert_eq!(p.h.n_eq(), 1);
+    let e = p.h.eq_normal(0);
+    assert!((e[2].abs() - 1.0).abs() < 1e-12 && (p.h.eq_offset(0) - 2.0 * e[2]).abs() < 1e-12);
+    // A zero-volume H-set: the same square by inequalities z <= 2, -z <= -2.
+    let mut h = cube_h(3, 1.0);
+    h.push(&[0.0, 0.0, 1.0], 0.25);
+    h.push(&[0.0, 0.0, -1.0], -0.25);
+    let p = h_to_v(&h, &tol()).unwrap();
+    assert_eq!(p.status(), Status::Flat(2));
+    assert_eq!(p.n_vertices(), 4);
+    assert_eq!(p.n_facets(), 4);
+    // A segment and a point.
+    let p = v_to_h(
+        &VRep::from_points(3, [[0.0, 0.0, 0.0], [1.0, 1.0, 1.0], [0.5, 0.5, 0.5]]),
+        &tol(),
+    )
+    .unwrap();
+    assert_eq!(p.status(), Status::Flat(1));
+    assert_eq!(p.n_vertices(), 2);
+    let p = v_to_h(&VRep::from_points(6, [[1.0; 6], [1.0; 6]]), &tol()).unwrap();
+    assert_eq!(p.status(), Status::Flat(0));
+    assert_eq!(p.n_vertices(), 1);
+    assert_eq!(p.h.n_eq(), 6);
+}
+
+#[test]
+fn equalities_reduce_the_dimension() {
+    // 12-D box cut by 6 equalities x_i = x_{i+6}: a 6-D cube.
+    let mut h = cube_h(12, 1.0);
+    for i in 0..6 {
+        let mut a = vec![0.0; 12];
+        a[i] = 1.0;
+        a[i + 6] = -1.0;
+        h.push_eq(&a, 0.0);
+    }
+    let p = h_to_v(&h, &tol()).unwrap();
+    assert_eq!(p.status(), Status::Flat(6));
+    assert_eq!(p.n_vertices(), 64);
+    assert_eq!(p.n_facets(), 12);
+    // Inconsistent equalities: empty.
+    let mut h = cube_h(2, 1.0);
+    h.push_eq(&[1.0, 0.0], 0.0);
+    h.push_eq(&[1.0, 0.0], 0.5);
+    assert!(h_to_v(&h, &tol()).unwrap().is_empty());
+}
+
+#[test]
+fn empty_and_unbounded() {
+    let mut h = cube_h(3, 1.0);
+    h.push(&[1.0, 1.0, 1.0], -3.5);
+    let p = h_to_v(&h, &tol()).unwrap();
+    assert!(p.is_empty());
+    assert_eq!(p.status(), Status::Empty);
+    // Empty intersection of two cubes.
+    let mut far = HRep::new(3);
+    for (a, b) in cube_h(3, 1.0).rows() {
+        let shift = 5.0 * a[0];
+        far.push(a, b + shift);
+    }
+    assert!(
+        ops::intersect(&cube_h(3, 1.0), &far, &tol())
+            .unwrap()
+            .is_empty()
+    );
+    // Unbounded: a half-space; and a slab with a line.
+    let mut h = HRep::new(2);
+    h.push(&[1.0, 0.0], 1.0);
+    h.push(&[-1.0, 0.0], 1.0);
+    h.push(&[0.0, -1.0], 1.0);
+    assert_eq!(h_to_v(&h, &tol()), Err(PolytopeError::Unbounded));
+    let mut h = HRep::new(2);
+    h.push(&[1.0, 0.0], 1.0);
+    h.push(&[-1.0, 0.0], 1.0);
+    assert_eq!(h_to_v(&h, &tol()), Err(PolytopeError::Unbounded));
+    // A line-containing set that is empty is empty, not unbounded.
+    let mut h = HRep::new(2);
+    h.push(&[1.0, 0.0], -1.0);
+    h.push(&[-1.0, 0.0], -1.0);
+    assert!(h_to_v(&h, &tol()).unwrap().is_empty());
+}
+
+#[test]
+fn tiny_rows_are_real_constraints() {
+    // Rows of norm 1e-10 (cdd silently returns the empty set: pycddlib#86).
+    let mut h = HRep::new(3);
+    for (a, b) in cube_h(3, 1.0).rows() {
+        let a: Vec<f64> = a.iter().map(|x| x * 1e-10).collect();
+        h.push(&a, b * 1e-10);
+    }
+    let p = h_to_v(&h, &tol()).unwrap();
+    assert_eq!(p.n_vertices(), 8);
+    assert!((p.support(&[1.0, 0.0, 0.0]) - 1.0).abs() < 1e-12);
+}
+
+#[test]
+fn nearly_parallel_planes() {
+    // Two planes 1e-9 apart in offset and 1e-9 in angle cut a cube corner.
+    let mut h = cube_h(3, 1.0);
+    h.push(&[1.0, 1.0, 1.0], 2.0);
+    h.push(&[1.0, 1.0, 1.0 + 1e-9], 2.0 + 1e-9);
+    let p = h_to_v(&h, &tol()).unwrap();
+    let s = p.support(&[1.0, 1.0, 1.0]);
+    assert!((s - 2.0).abs() < 1e-8, "{s}");
+    assert!(p.n_vertices() >= 10);
+    for x in p.v.points() {
+        assert!(h.violation(x) < 1e-9);
+    }
+}
+
+#[test]
+fn exact_path_agrees_with_float_path() {
+    let mut rng = Rng::new(5);
+    for d in 2..=5 {
+        let mut h = cube_h(d, 1.0);
+        for _ in 0..(3 * d) {
+            let a: Vec<f64> = (0..d).map(|_| rng.range(-1.0, 1.0)).collect();
+            h.push(&a, rng.range(0.3, 1.0));
+        }
+        let f = h_to_v_float(&h, &tol()).unwrap();
+        let e = h_to_v_exact(&h, &tol()).unwrap();
+        assert!(e.exact && !f.exact);
+        assert_eq!(f.n_vertices(), e.n_vertices(), "d = {d}");
+        assert_eq!(f.n_facets(), e.n_facets());
+        for _ in 0..20 {
+            let u: Vec<f64> = (0..d).map(|_| rng.range(-1.0, 1.0)).collect();
+            assert!((f.support(&u) - e.support(&u)).abs() < 1e-9);
+        }
+    }
+}
+
+#[test]
+fn cdd_round_trip() {
+    let mut h = cube_h(3, 1.0);
+    h.push_eq(&[1.0, -1.0, 0.0], 0.0);
+    let text = cdd::write_ine(&h);
+    assert!(text.contains("linearity 1 7"));
+    let back = cdd::read_ine(&text).unwrap();
+    assert_eq!(back, h);
+    let p = h_to_v(&h, &tol()).unwrap();
+    let ext = cdd::write_ext(&p.v);
+    assert_eq!(cdd::read_ext(&ext).unwrap(), p.v);
+    // A cddlib-style file with rationals and comments.
+    let ine =
+        "* a triangle\nH-representation\nbegin\n 3 3 rational\n 0 1 0\n 0 0 1\n 1/2 -1 -1\nend\n";
+    let t = h_to_v(&cdd::read_ine(ine).unwrap(), &tol()).unwrap();
+    assert_eq!(t.n_vertices(), 3);
+    assert!((t.support(&[1.0, 0.0]) - 0.5).abs() < 1e-15);
+    assert!(cdd::read_ine("H-representation\nbegin\n 2 3 real\n 1 2\nend\n").is_err());
+    assert!(cdd::read_ext("V-representation\nbegin\n 1 3 real\n 0 1 0\nend\n").is_err());
+}
