@@ -6,7 +6,7 @@ use std::collections::HashMap;
 
 use super::linalg::{self, AffineHull};
 use super::predicates;
-use super::{BitSet, HRep, Polytope, VRep};
+use super::{HRep, Polytope, VRep};
 use crate::tolerance::Tolerances;
 
 /// A candidate constraint `normal . x <= offset` (unit normal).
@@ -27,22 +27,23 @@ pub struct Prune {
     pub rows: bool,
 }
 
-/// Affine rank (dimension of the affine hull) of the selected points.
-fn affine_rank(pts: &VRep, sel: &[usize], scale: f64, tol: &Tolerances) -> usize {
+/// Affine rank (dimension of the affine hull) of the selected points,
+/// counted up to `limit` (the search stops there).
+fn affine_rank(pts: &VRep, sel: &[usize], scale: f64, limit: usize, tol: &Tolerances) -> usize {
     if sel.len() <= 1 {
         return 0;
     }
     let d = pts.dim();
     let p0 = pts.point(sel[0]);
-    let diffs: Vec<f64> = sel[1..]
-        .iter()
-        .flat_map(|&i| pts.point(i).iter().zip(p0).map(|(a, b)| (a - b) / scale))
-        .collect();
+    let mut diffs: Vec<f64> = Vec::with_capacity((sel.len() - 1) * d);
+    for &i in &sel[1..] {
+        diffs.extend(pts.point(i).iter().zip(p0).map(|(a, b)| (a - b) / scale));
+    }
     let t = Tolerances {
         rank: tol.rank.max(1e-12) * 100.0,
         ..*tol
     };
-    linalg::independent_rows(&diffs, d, 0..sel.len() - 1, d, &t).len()
+    linalg::independent_rows(&diffs, d, 0..sel.len() - 1, limit.min(d), &t).len()
 }
 
 /// Rank of the selected rows' normals projected on the hull directions.
@@ -74,7 +75,7 @@ fn normal_rank(rows: &[Row], sel: &[usize], hull: &AffineHull, tol: &Tolerances)
 pub fn assemble(
     pts: &VRep,
     rows: &[Row],
-    inc: &[BitSet],
+    inc: &[Vec<usize>],
     prune: Prune,
     tol: &Tolerances,
 ) -> Result<Polytope, String> {
@@ -91,13 +92,12 @@ pub fn assemble(
     if r == 0 {
         keep_pts.push(0);
     } else if prune.points {
-        let mut seen: HashMap<BitSet, usize> = HashMap::new();
+        let mut seen: HashMap<&[usize], usize> = HashMap::new();
         for (p, z) in inc.iter().enumerate() {
-            let sel: Vec<usize> = z.iter().collect();
-            if sel.len() < r || normal_rank(rows, &sel, &hull, tol) < r {
+            if z.len() < r || normal_rank(rows, z, &hull, tol) < r {
                 continue;
             }
-            if seen.insert(z.clone(), p).is_none() {
+            if seen.insert(z.as_slice(), p).is_none() {
                 keep_pts.push(p);
             }
         }
@@ -110,7 +110,7 @@ pub fn assemble(
     // Per row, the kept vertices on it.
     let mut on_row: Vec<Vec<usize>> = vec![Vec::new(); rows.len()];
     for (k, &p) in keep_pts.iter().enumerate() {
-        for i in inc[p].iter() {
+        for &i in &inc[p] {
             if i < rows.len() {
                 on_row[i].push(k);
             }
@@ -124,7 +124,7 @@ pub fn assemble(
                 if verts.len() < r || verts.len() == nv {
                     continue; // redundant, or tight everywhere (an implicit equality)
                 }
-                if affine_rank(&v, verts, scale, tol) + 1 < r {
+                if affine_rank(&v, verts, scale, r - 1, tol) + 1 < r {
                     continue;
                 }
                 if seen.insert(verts.clone(), i).is_some() {
@@ -160,10 +160,10 @@ pub fn assemble(
         let n: Vec<f64> = hull.normals.column(c).iter().copied().collect();
         h.push_eq(&n, linalg::dot(&n, &hull.origin));
     }
-    let mut incidence = vec![BitSet::new(keep_rows.len()); nv];
+    let mut incidence: Vec<Vec<usize>> = vec![Vec::new(); nv];
     for (f, &i) in keep_rows.iter().enumerate() {
         for &k in &on_row[i] {
-            incidence[k].insert(f);
+            incidence[k].push(f);
         }
     }
     let poly = Polytope {
@@ -188,8 +188,32 @@ pub fn verify(p: &Polytope, input: Option<&HRep>, tol: &Tolerances) -> Result<()
     }
     let scale = p.scale();
     let r = p.aff_dim as usize;
+    // Vertices against the result's own facets: all pairs when that is
+    // cheap, else each vertex against the facets around its neighbours
+    // (local convexity; the 3-D hull is exact, this is a safety net).
+    let global = p.n_vertices().saturating_mul(p.n_facets()) <= 1 << 20;
+    // Incidence as lists (bit sets are wide when there are many facets).
+    let facets_of = &p.incidence;
+    let mut verts_of: Vec<Vec<usize>> = vec![Vec::new(); p.n_facets()];
+    for (k, fs) in facets_of.iter().enumerate() {
+        for &f in fs {
+            verts_of[f].push(k);
+        }
+    }
     for (k, x) in p.v.points().enumerate() {
-        let viol = p.h.violation(x);
+        let viol = if global {
+            p.h.violation(x)
+        } else {
+            let mut worst = 0.0f64;
+            for &g in &facets_of[k] {
+                for &w in &verts_of[g] {
+                    for &f in &facets_of[w] {
+                        worst = worst.max(linalg::dot(p.h.normal(f), x) - p.h.offset(f));
+                    }
+                }
+            }
+            worst
+        };
         if predicates::violates(viol, scale, tol) {
             return Err(format!(
                 "vertex {k} violates the result's own facets by {viol:e}"
@@ -213,14 +237,9 @@ pub fn verify(p: &Polytope, input: Option<&HRep>, tol: &Tolerances) -> Result<()
             ));
         }
     }
-    let mut verts: Vec<Vec<usize>> = vec![Vec::new(); p.n_facets()];
-    for (k, inc) in p.incidence.iter().enumerate() {
-        for f in inc.iter() {
-            verts[f].push(k);
-        }
-    }
+    let verts = verts_of;
     for (f, vs) in verts.iter().enumerate() {
-        if vs.len() < r || affine_rank(&p.v, vs, scale, tol) + 1 < r {
+        if vs.len() < r || affine_rank(&p.v, vs, scale, r - 1, tol) + 1 < r {
             return Err(format!(
                 "facet {f} holds too few independent vertices ({})",
                 vs.len()
@@ -233,7 +252,7 @@ pub fn verify(p: &Polytope, input: Option<&HRep>, tol: &Tolerances) -> Result<()
         for (f, vs) in verts.iter().enumerate() {
             let mut touched = Vec::new();
             for &k in vs {
-                for g in p.incidence[k].iter() {
+                for &g in &facets_of[k] {
                     if g != f {
                         if shared[g] == 0 {
                             touched.push(g);

@@ -8,7 +8,7 @@
 //! than the merge distance).
 
 use super::assemble::{self, Prune, Row};
-use super::{BitSet, Polytope, VRep};
+use super::{Polytope, VRep};
 use crate::tolerance::Tolerances;
 
 /// `p` with near-coplanar facets and near-coincident vertices merged.
@@ -60,11 +60,15 @@ pub fn merge_close(p: &Polytope, tol: &Tolerances) -> Polytope {
         }
     }
     let pts = VRep::from_points(d, vreps.iter().map(|&v| p.v.point(v)));
-    let mut inc = vec![BitSet::new(reps.len()); vreps.len()];
+    let mut inc: Vec<Vec<usize>> = vec![Vec::new(); vreps.len()];
     for v in 0..nv {
-        for f in p.incidence[v].iter() {
-            inc[cluster[v]].insert(group[f]);
+        for &f in &p.incidence[v] {
+            inc[cluster[v]].push(group[f]);
         }
+    }
+    for list in inc.iter_mut() {
+        list.sort_unstable();
+        list.dedup();
     }
     // Each merged facet: the representative's normal, the largest offset
     // over its vertices (so every vertex satisfies it).
@@ -74,7 +78,7 @@ pub fn merge_close(p: &Polytope, tol: &Tolerances) -> Polytope {
         .map(|(g, &r)| {
             let normal = p.h.normal(r).to_vec();
             let off = (0..vreps.len())
-                .filter(|&k| inc[k].contains(g))
+                .filter(|&k| inc[k].binary_search(&g).is_ok())
                 .map(|k| super::linalg::dot(&normal, pts.point(k)))
                 .fold(p.h.offset(r), f64::max);
             Row {

@@ -109,17 +109,23 @@ pub fn extreme_rays<F: Field>(
     for &i in &initial {
         is_initial[i] = true;
     }
-    let mut values: Vec<F> = Vec::new();
-    let mut signs: Vec<Sign> = Vec::new();
+    let mut scratch = Scratch {
+        values: Vec::new(),
+        signs: Vec::new(),
+        plus: Vec::new(),
+        minus: Vec::new(),
+        common: vec![0u64; words],
+        by_row: Vec::new(),
+        acc: Vec::new(),
+        minus_z: Vec::new(),
+        candidates: Vec::new(),
+    };
     let mut next = Rays {
         n,
         words,
         coords: Vec::new(),
         zero_sets: Vec::new(),
     };
-    let mut plus = Vec::new();
-    let mut minus = Vec::new();
-    let mut common = vec![0u64; words];
     for &i in order {
         if is_initial[i] {
             continue;
@@ -130,7 +136,7 @@ pub fn extreme_rays<F: Field>(
             &rows[i * n..(i + 1) * n],
             i,
             tol,
-            (&mut values, &mut signs, &mut plus, &mut minus, &mut common),
+            &mut scratch,
         );
         if rays.is_empty() {
             break;
@@ -139,13 +145,18 @@ pub fn extreme_rays<F: Field>(
     Ok(rays)
 }
 
-type Scratch<'a, F> = (
-    &'a mut Vec<F>,
-    &'a mut Vec<Sign>,
-    &'a mut Vec<usize>,
-    &'a mut Vec<usize>,
-    &'a mut Vec<u64>,
-);
+/// Buffers reused across rows.
+struct Scratch<F> {
+    values: Vec<F>,
+    signs: Vec<Sign>,
+    plus: Vec<usize>,
+    minus: Vec<usize>,
+    common: Vec<u64>,
+    by_row: Vec<u64>,
+    acc: Vec<u64>,
+    minus_z: Vec<u64>,
+    candidates: Vec<usize>,
+}
 
 /// Intersect the cone with `row . y <= 0` (row index `i`).
 fn add_row<F: Field>(
@@ -154,9 +165,19 @@ fn add_row<F: Field>(
     row: &[F],
     i: usize,
     tol: &Tolerances,
-    scratch: Scratch<'_, F>,
+    scratch: &mut Scratch<F>,
 ) {
-    let (values, signs, plus, minus, common) = scratch;
+    let Scratch {
+        values,
+        signs,
+        plus,
+        minus,
+        common,
+        by_row,
+        acc,
+        minus_z,
+        candidates,
+    } = scratch;
     let n = rays.n;
     let w = rays.words;
     let nr = rays.len();
@@ -197,17 +218,66 @@ fn add_row<F: Field>(
         }
     }
     let need = (n as u32).saturating_sub(2);
+    // Inverted index: for each row, the set of rays lying on it. The rays
+    // whose zero sets contain Z(p) & Z(q) are the AND of the rows of Z, which
+    // is much cheaper than scanning every ray's zero set.
+    let rw = nr.div_ceil(64);
+    let nrows_total = w * 64;
+    by_row.clear();
+    by_row.resize(nrows_total * rw, 0);
+    for r in 0..nr {
+        let z = &rays.zero_sets[r * w..(r + 1) * w];
+        for (wi, &word) in z.iter().enumerate() {
+            let mut bits = word;
+            while bits != 0 {
+                let j = wi * 64 + bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                by_row[j * rw + r / 64] |= 1 << (r % 64);
+            }
+        }
+    }
+    // The (positive, negative) pair loop is the innermost loop of the whole
+    // method: gather the negative rays' zero sets contiguously, and filter
+    // pairs by the cardinality bound first (one popcount per word).
+    minus_z.clear();
+    for &q in minus.iter() {
+        minus_z.extend_from_slice(&rays.zero_sets[q * w..(q + 1) * w]);
+    }
     for &p in plus.iter() {
         let zp = &rays.zero_sets[p * w..(p + 1) * w];
-        for &q in minus.iter() {
-            let zq = &rays.zero_sets[q * w..(q + 1) * w];
-            if words::and_count(zp, zq) < need {
-                continue;
+        candidates.clear();
+        if w == 1 {
+            let a = zp[0];
+            for (k, &b) in minus_z.iter().enumerate() {
+                if (a & b).count_ones() >= need {
+                    candidates.push(k);
+                }
             }
-            let adjacent = (0..nr).all(|r| {
-                r == p || r == q || !words::and_subset(zp, zq, &rays.zero_sets[r * w..(r + 1) * w])
-            });
-            if !adjacent {
+        } else {
+            for (k, zq) in minus_z.chunks_exact(w).enumerate() {
+                if words::and_count(zp, zq) >= need {
+                    candidates.push(k);
+                }
+            }
+        }
+        for &k in candidates.iter() {
+            let q = minus[k];
+            let zq = &rays.zero_sets[q * w..(q + 1) * w];
+            acc.clear();
+            acc.resize(rw, u64::MAX);
+            for (wi, (a, b)) in zp.iter().zip(zq).enumerate() {
+                let mut bits = a & b;
+                while bits != 0 {
+                    let j = wi * 64 + bits.trailing_zeros() as usize;
+                    bits &= bits - 1;
+                    for (x, y) in acc.iter_mut().zip(&by_row[j * rw..(j + 1) * rw]) {
+                        *x &= y;
+                    }
+                }
+            }
+            acc[p / 64] &= !(1 << (p % 64));
+            acc[q / 64] &= !(1 << (q % 64));
+            if acc.iter().any(|&x| x != 0) {
                 continue;
             }
             // new = v_p * ray_q - v_q * ray_p: both coefficients positive, and

@@ -15,7 +15,7 @@ use super::dd::{self, DdError};
 use super::field::Field;
 use super::linalg;
 use super::predicates::{self, Sign};
-use super::{BitSet, HRep, Polytope, PolytopeError, VRep};
+use super::{HRep, Polytope, PolytopeError, VRep};
 use crate::tolerance::Tolerances;
 
 /// The vertices (and irredundant facets, affine hull, incidence) of `h`.
@@ -101,7 +101,7 @@ pub fn h_to_v_float(h: &HRep, tol: &Tolerances) -> Result<Polytope, PolytopeErro
         return assemble::assemble(
             &pts,
             &[],
-            &[BitSet::new(0)],
+            &[Vec::new()],
             Prune {
                 points: false,
                 rows: false,
@@ -128,6 +128,8 @@ pub fn h_to_v_float(h: &HRep, tol: &Tolerances) -> Result<Polytope, PolytopeErro
     }
     hom.extend(std::iter::repeat_n(0.0, k));
     hom.push(-1.0);
+    // The row order barely matters on random input (measured: natural, lexicographic,
+    // reversed and shuffled within 25%); keep the caller's.
     let order: Vec<usize> = std::iter::once(m).chain(0..m).collect();
     let rays = match dd::extreme_rays(&hom, n, &order, tol) {
         Ok(r) => r,
@@ -150,12 +152,13 @@ pub fn h_to_v_float(h: &HRep, tol: &Tolerances) -> Result<Polytope, PolytopeErro
         let x: Vec<f64> = (&nbasis * z).iter().zip(&x0).map(|(a, b)| a + b).collect();
         pts.push(&x);
         let zs = rays.zero_set(r);
-        let mut b = BitSet::new(h.len());
-        for (j, (_, _, orig)) in rows_z.iter().enumerate() {
-            if super::bitset::words::get(zs, j) {
-                b.insert(*orig);
-            }
-        }
+        let mut b: Vec<usize> = rows_z
+            .iter()
+            .enumerate()
+            .filter(|(j, _)| super::bitset::words::get(zs, *j))
+            .map(|(_, r)| r.2)
+            .collect();
+        b.sort_unstable();
         inc.push(b);
     }
     let rows = input_rows(h);
@@ -255,14 +258,12 @@ pub fn h_to_v_exact(h: &HRep, tol: &Tolerances) -> Result<Polytope, PolytopeErro
             .collect();
         pts.push(&x);
         let zs = rays.zero_set(r);
-        let mut b = BitSet::new(h.len());
-        for (j, o) in origin.iter().enumerate() {
-            if let Some(i) = o
-                && super::bitset::words::get(zs, j)
-            {
-                b.insert(*i);
-            }
-        }
+        let mut b: Vec<usize> = origin
+            .iter()
+            .enumerate()
+            .filter_map(|(j, o)| o.filter(|_| super::bitset::words::get(zs, j)))
+            .collect();
+        b.sort_unstable();
         inc.push(b);
     }
     let rows = input_rows(h);

@@ -14,7 +14,7 @@ use super::dd;
 use super::field::Field;
 use super::hull3;
 use super::linalg;
-use super::{BitSet, Polytope, PolytopeError, VRep};
+use super::{Polytope, PolytopeError, VRep};
 use crate::tolerance::Tolerances;
 
 /// Facets, vertices, incidence and affine hull of `conv(v)`.
@@ -114,7 +114,7 @@ fn v_to_h_dd_float(v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeError
         return assemble::assemble(
             v,
             &[],
-            &vec![BitSet::new(0); np],
+            &vec![Vec::new(); np],
             Prune {
                 points: true,
                 rows: false,
@@ -134,14 +134,14 @@ fn v_to_h_dd_float(v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeError
     let rays = dd::extreme_rays(&hom, n, &order, tol)
         .map_err(|e| PolytopeError::Numerical(format!("{e:?}")))?;
     let mut rows = Vec::with_capacity(rays.len());
-    let mut inc = vec![BitSet::new(rays.len()); np];
+    let mut inc: Vec<Vec<usize>> = vec![Vec::new(); np];
     for f in 0..rays.len() {
         let y = rays.ray(f);
         rows.push(facet_to_ambient(&y[..r], y[r], &loc));
         let zs = rays.zero_set(f);
         for (p, b) in inc.iter_mut().enumerate() {
             if super::bitset::words::get(zs, p) {
-                b.insert(f);
+                b.push(f);
             }
         }
     }
@@ -207,7 +207,7 @@ fn v_to_h_dd_exact(v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeError
     let rays = dd::extreme_rays(&hom, n, &order, tol)
         .map_err(|e| PolytopeError::Numerical(format!("exact: {e:?}")))?;
     let mut rows = Vec::with_capacity(rays.len());
-    let mut inc = vec![BitSet::new(rays.len()); np];
+    let mut inc: Vec<Vec<usize>> = vec![Vec::new(); np];
     for f in 0..rays.len() {
         let y: Vec<f64> = rays.ray(f).iter().map(Field::to_f64).collect();
         if full {
@@ -222,7 +222,7 @@ fn v_to_h_dd_exact(v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeError
         let zs = rays.zero_set(f);
         for (p, b) in inc.iter_mut().enumerate() {
             if super::bitset::words::get(zs, p) {
-                b.insert(f);
+                b.push(f);
             }
         }
     }

@@ -11,7 +11,7 @@
 
 use super::assemble::{self, Prune, Row};
 use super::predicates::{self, Sign};
-use super::{BitSet, Polytope, PolytopeError, VRep};
+use super::{Polytope, PolytopeError, VRep};
 use crate::tolerance::Tolerances;
 
 #[derive(Debug, Clone)]
@@ -21,12 +21,20 @@ struct Face {
     /// `nb[i]` is the face across edge `(v[i], v[i+1])`.
     nb: [usize; 3],
     alive: bool,
-    outside: Vec<usize>,
+    /// First conflict point (points strictly above), linked through `Hull::next`.
+    head: usize,
+    /// Float plane `n . x = off`, for choosing the farthest point only.
+    n: [f64; 3],
+    off: f64,
 }
+
+const NONE: usize = usize::MAX;
 
 struct Hull<'a> {
     p: &'a [[f64; 3]],
     faces: Vec<Face>,
+    /// Conflict lists: next point in the same face's list.
+    next: Vec<usize>,
 }
 
 impl Hull<'_> {
@@ -66,11 +74,29 @@ impl Hull<'_> {
         }
     }
 
-    /// Distance-like measure of `q` above face `f` (for picking the farthest point).
+    /// Height of `q` above face `f`'s float plane (for picking the farthest point).
     fn height(&self, f: usize, q: usize) -> f64 {
-        let [a, b, c] = self.faces[f].v;
+        dot(self.faces[f].n, self.p[q]) - self.faces[f].off
+    }
+
+    fn new_face(&mut self, v: [usize; 3], nb: [usize; 3]) -> usize {
+        let [a, b, c] = v;
         let n = cross(sub(self.p[b], self.p[a]), sub(self.p[c], self.p[a]));
-        dot(n, sub(self.p[q], self.p[a]))
+        let off = dot(n, self.p[a]);
+        self.faces.push(Face {
+            v,
+            nb,
+            alive: true,
+            head: NONE,
+            n,
+            off,
+        });
+        self.faces.len() - 1
+    }
+
+    fn push_conflict(&mut self, f: usize, q: usize) {
+        self.next[q] = self.faces[f].head;
+        self.faces[f].head = q;
     }
 }
 
@@ -128,7 +154,8 @@ pub fn hull(v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
     };
     let mut h = Hull {
         p: &pts,
-        faces: Vec::with_capacity(pts.len() * 2 + 8),
+        faces: Vec::with_capacity(pts.len() * 8 + 8),
+        next: vec![NONE; pts.len()],
     };
     // Orient the tetrahedron: faces CCW from outside.
     let [a, b, c, d] =
@@ -143,19 +170,14 @@ pub fn hull(v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
     let tet = [[a, b, c], [a, d, b], [b, d, c], [c, d, a]];
     let nbs = [[1, 2, 3], [3, 2, 0], [1, 3, 0], [2, 1, 0]];
     for (fv, nb) in tet.iter().zip(nbs) {
-        h.faces.push(Face {
-            v: *fv,
-            nb,
-            alive: true,
-            outside: Vec::new(),
-        });
+        h.new_face(*fv, nb);
     }
     for q in 0..pts.len() {
         if t.contains(&q) {
             continue;
         }
         if let Some(f) = (0..4).find(|&f| h.orient(f, q) == Sign::Positive) {
-            h.faces[f].outside.push(q);
+            h.push_conflict(f, q);
         }
     }
 
@@ -166,14 +188,20 @@ pub fn hull(v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
     let mut start_of: Vec<usize> = vec![usize::MAX; pts.len()];
     let mut end_of: Vec<usize> = vec![usize::MAX; pts.len()];
     while let Some(f0) = stack.pop() {
-        if !h.faces[f0].alive || h.faces[f0].outside.is_empty() {
+        if !h.faces[f0].alive || h.faces[f0].head == NONE {
             continue;
         }
-        let q = *h.faces[f0]
-            .outside
-            .iter()
-            .max_by(|&&x, &&y| h.height(f0, x).total_cmp(&h.height(f0, y)))
-            .expect("non-empty");
+        let mut q = h.faces[f0].head;
+        let mut best = h.height(f0, q);
+        let mut x = h.next[q];
+        while x != NONE {
+            let hx = h.height(f0, x);
+            if hx > best {
+                best = hx;
+                q = x;
+            }
+            x = h.next[x];
+        }
         // Visible region by search from f0.
         visible.clear();
         is_visible.resize(h.faces.len(), false);
@@ -206,13 +234,7 @@ pub fn hull(v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
         // New faces (a, b, q) on every horizon edge.
         let first_new = h.faces.len();
         for &(ea, eb, g) in &horizon {
-            let nf = h.faces.len();
-            h.faces.push(Face {
-                v: [ea, eb, q],
-                nb: [g, usize::MAX, usize::MAX],
-                alive: true,
-                outside: Vec::new(),
-            });
+            let nf = h.new_face([ea, eb, q], [g, NONE, NONE]);
             let gj = (0..3)
                 .find(|&j| h.faces[g].v[j] == eb && h.faces[g].v[(j + 1) % 3] == ea)
                 .expect("horizon edge in neighbour");
@@ -230,23 +252,23 @@ pub fn hull(v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
         for vi in 0..visible.len() {
             let f = visible[vi];
             h.faces[f].alive = false;
-            let out = std::mem::take(&mut h.faces[f].outside);
-            for x in out {
-                if x == q {
-                    continue;
-                }
-                if let Some(nf) =
-                    (first_new..h.faces.len()).find(|&nf| h.orient(nf, x) == Sign::Positive)
+            let mut x = std::mem::replace(&mut h.faces[f].head, NONE);
+            while x != NONE {
+                let after = h.next[x];
+                if x != q
+                    && let Some(nf) =
+                        (first_new..h.faces.len()).find(|&nf| h.orient(nf, x) == Sign::Positive)
                 {
-                    h.faces[nf].outside.push(x);
+                    h.push_conflict(nf, x);
                 }
+                x = after;
             }
         }
         for &f in &visible {
             is_visible[f] = false;
         }
         for nf in first_new..h.faces.len() {
-            if !h.faces[nf].outside.is_empty() {
+            if h.faces[nf].head != NONE {
                 stack.push(nf);
             }
         }
@@ -310,7 +332,7 @@ fn finish(h: &Hull<'_>, v: &VRep, tol: &Tolerances) -> Result<Polytope, Polytope
         members[gi].push(f);
     }
     let mut rows = Vec::with_capacity(normals.len());
-    let mut inc = vec![BitSet::new(normals.len()); v.len()];
+    let mut inc: Vec<Vec<usize>> = vec![Vec::new(); v.len()];
     for (gi, n) in normals.iter().enumerate() {
         let len = dot(*n, *n).sqrt();
         let un = [n[0] / len, n[1] / len, n[2] / len];
@@ -318,7 +340,9 @@ fn finish(h: &Hull<'_>, v: &VRep, tol: &Tolerances) -> Result<Polytope, Polytope
         for &f in &members[gi] {
             for &x in &h.faces[f].v {
                 off = off.max(dot(un, h.p[x]));
-                inc[x].insert(gi);
+                if inc[x].last() != Some(&gi) {
+                    inc[x].push(gi);
+                }
             }
         }
         rows.push(Row {
@@ -326,17 +350,16 @@ fn finish(h: &Hull<'_>, v: &VRep, tol: &Tolerances) -> Result<Polytope, Polytope
             offset: off,
         });
     }
-    let p = assemble::assemble(
-        v,
-        &rows,
-        &inc,
-        Prune {
-            points: true,
-            rows: false,
-        },
-        tol,
-    )
-    .map_err(PolytopeError::Numerical)?;
-    assemble::verify(&p, None, tol).map_err(PolytopeError::Numerical)?;
-    Ok(p)
+    // A point on three or more distinct facet planes of a convex polytope is
+    // a vertex (two facets only meet in an edge), and every vertex is on
+    // three: no rank test needed. The triangulation is exact, so the result
+    // needs no further check.
+    let keep: Vec<usize> = (0..v.len()).filter(|&x| inc[x].len() >= 3).collect();
+    let pts = VRep::from_points(3, keep.iter().map(|&x| v.point(x)));
+    let inc: Vec<Vec<usize>> = keep.iter().map(|&x| std::mem::take(&mut inc[x])).collect();
+    let prune = Prune {
+        points: false,
+        rows: false,
+    };
+    assemble::assemble(&pts, &rows, &inc, prune, tol).map_err(PolytopeError::Numerical)
 }

@@ -277,8 +277,8 @@ pub struct Polytope {
     pub h: HRep,
     /// The vertices.
     pub v: VRep,
-    /// Per vertex, the facets it lies on.
-    pub incidence: Vec<BitSet>,
+    /// Per vertex, the facets it lies on (sorted indices).
+    pub incidence: Vec<Vec<usize>>,
     /// Whether the result was computed (or recomputed) in exact arithmetic.
     pub exact: bool,
 }
@@ -341,7 +341,7 @@ impl Polytope {
     /// Indices of the vertices on facet `f`.
     pub fn facet_vertices(&self, f: usize) -> Vec<usize> {
         (0..self.n_vertices())
-            .filter(|&v| self.incidence[v].contains(f))
+            .filter(|&v| self.incidence[v].binary_search(&f).is_ok())
             .collect()
     }
 
