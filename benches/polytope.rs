@@ -28,7 +28,7 @@ impl Rng {
     }
 }
 
-pub fn cube_points(n: usize, seed: u64) -> VRep {
+fn cube_points(n: usize, seed: u64) -> VRep {
     let mut r = Rng(seed);
     let mut v = VRep::new(3);
     for _ in 0..n {
@@ -41,7 +41,7 @@ pub fn cube_points(n: usize, seed: u64) -> VRep {
     v
 }
 
-pub fn sphere_points(n: usize, seed: u64) -> VRep {
+fn sphere_points(n: usize, seed: u64) -> VRep {
     let mut r = Rng(seed);
     let mut v = VRep::new(3);
     for _ in 0..n {
@@ -52,7 +52,7 @@ pub fn sphere_points(n: usize, seed: u64) -> VRep {
     v
 }
 
-pub fn random_halfspaces(d: usize, m: usize, seed: u64) -> HRep {
+fn random_halfspaces(d: usize, m: usize, seed: u64) -> HRep {
     let mut r = Rng(seed);
     let mut h = HRep::new(d);
     for _ in 0..m {

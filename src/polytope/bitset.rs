@@ -85,12 +85,6 @@ pub(crate) mod words {
         a.iter().zip(b).map(|(x, y)| (x & y).count_ones()).sum()
     }
 
-    /// Whether `a & b` is a subset of `c`.
-    #[inline]
-    pub fn and_subset(a: &[u64], b: &[u64], c: &[u64]) -> bool {
-        a.iter().zip(b).zip(c).all(|((x, y), z)| (x & y) & !z == 0)
-    }
-
     /// Set bit `i`.
     #[inline]
     pub fn set(a: &mut [u64], i: usize) {

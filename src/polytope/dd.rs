@@ -265,6 +265,10 @@ fn add_row<F: Field>(
             let zq = &rays.zero_sets[q * w..(q + 1) * w];
             acc.clear();
             acc.resize(rw, u64::MAX);
+            if nr % 64 != 0 {
+                // Only the nr real rays count.
+                acc[rw - 1] = (1u64 << (nr % 64)) - 1;
+            }
             for (wi, (a, b)) in zp.iter().zip(zq).enumerate() {
                 let mut bits = a & b;
                 while bits != 0 {
