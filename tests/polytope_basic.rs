@@ -279,3 +279,57 @@ fn cdd_round_trip() {
     assert!(cdd::read_ine("H-representation\nbegin\n 2 3 real\n 1 2\nend\n").is_err());
     assert!(cdd::read_ext("V-representation\nbegin\n 1 3 real\n 0 1 0\nend\n").is_err());
 }
+
+#[test]
+fn doubtful_float_result_is_recomputed_exactly() {
+    // A corner of the cube cut off by a plane 1e-4 from the corner. With a
+    // sign threshold of 1e-2 the floating-point DD cannot see the cut: the
+    // checks notice, and the exact path gives the right polytope.
+    let mut h = cube_h(3, 1.0);
+    h.push(&[1.0, 1.0, 1.0], 3.0 - 1e-4);
+    let sloppy = Tolerances {
+        zero: 1e-2,
+        ..Tolerances::default()
+    };
+    let p = h_to_v(&h, &sloppy).unwrap();
+    assert!(p.exact, "the float result should have failed its checks");
+    assert_eq!(p.n_vertices(), 10);
+    assert_eq!(p.n_facets(), 7);
+    for x in p.v.points() {
+        assert!(h.violation(x) < 1e-12);
+    }
+    // Without the fallback the doubt is an error, never a silent answer.
+    let no_fallback = Tolerances {
+        exact_fallback: false,
+        ..sloppy
+    };
+    assert!(matches!(
+        h_to_v(&h, &no_fallback),
+        Err(PolytopeError::Numerical(_))
+    ));
+    // With the default tolerances the float path is right by itself.
+    let q = h_to_v(&h, &tol()).unwrap();
+    assert!(!q.exact);
+    assert_eq!(q.n_vertices(), 10);
+}
+
+#[test]
+fn near_coplanar_fans_merge_for_reports() {
+    use ffp::polytope::clean::merge_close;
+    // Two planes 1e-12 apart in angle, crossing along a line through the
+    // middle of the corner cut: the exact polytope has both (8 facets, two
+    // extra vertices where the crossing line meets the cube faces).
+    let e = 1e-12;
+    let mut h = cube_h(3, 1.0);
+    h.push(&[1.0, 1.0, 1.0], 2.0);
+    h.push(&[1.0 + e, 1.0 + e, 1.0 - 2.0 * e], 2.0);
+    let p = h_to_v_exact(&h, &tol()).unwrap();
+    assert_eq!(p.n_facets(), 8);
+    assert_eq!(p.n_vertices(), 12);
+    let m = merge_close(&p, &tol());
+    assert_eq!(m.n_facets(), 7);
+    assert_eq!(m.n_vertices(), 10);
+    for u in [[1.0, 1.0, 1.0], [0.3, -0.2, 1.0], [-1.0, 0.5, 0.2]] {
+        assert!((m.support(&u) - p.support(&u)).abs() < 1e-9);
+    }
+}

@@ -4,5 +4,7 @@ mod alloc;
 mod cases;
 mod cli;
 mod kinematics;
+mod lp;
 mod polytope_basic;
+mod polytope_props;
 mod util;

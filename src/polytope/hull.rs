@@ -162,6 +162,7 @@ fn v_to_h_dd_float(v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeError
 /// the initial simplex is large and interior points cut nothing.
 fn extreme_first_order(coords: &[f64], r: usize) -> Vec<usize> {
     let np = coords.len() / r;
+
     let mut first = Vec::new();
     for j in 0..r {
         let by = |i: &usize| coords[i * r + j];

@@ -279,51 +279,60 @@ pub fn hull(v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
 /// Merge exactly coplanar neighbours into facets and build the polytope.
 fn finish(h: &Hull<'_>, v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
     let nf = h.faces.len();
-    let mut parent: Vec<usize> = (0..nf).collect();
-    fn find(parent: &mut [usize], mut x: usize) -> usize {
-        while parent[x] != x {
-            parent[x] = parent[parent[x]];
-            x = parent[x];
-        }
-        x
-    }
-    for f in 0..nf {
-        if !h.faces[f].alive {
+    // Region growing from the largest triangles: a neighbour joins a group
+    // when its far vertex is exactly on the neighbour's plane, or within
+    // `tol.zero` (relative to the coordinates' scale) of the seed's plane.
+    // The exact hull of rounded data has fans of triangles whose normals
+    // differ by ~1e-16; they are one plane.
+    let scale =
+        h.p.iter()
+            .flat_map(|q| q.iter())
+            .fold(f64::MIN_POSITIVE, |m, x| m.max(x.abs()));
+    let thresh = tol.zero * scale;
+    let mut seeds: Vec<usize> = (0..nf).filter(|&f| h.faces[f].alive).collect();
+    let area = |f: usize| dot(h.faces[f].n, h.faces[f].n);
+    seeds.sort_by(|&a, &b| area(b).total_cmp(&area(a)));
+    let mut group = vec![NONE; nf];
+    let mut ngroups = 0;
+    let mut stack = Vec::new();
+    for &seed in &seeds {
+        if group[seed] != NONE {
             continue;
         }
-        for e in 0..3 {
-            let g = h.faces[f].nb[e];
-            if g < f {
-                continue;
-            }
-            // The vertex of g not on the shared edge.
-            let other = h.faces[g]
-                .v
-                .iter()
-                .copied()
-                .find(|x| !h.faces[f].v.contains(x))
-                .expect("distinct faces");
-            if h.orient(f, other) == Sign::Zero {
-                let (rf, rg) = (find(&mut parent, f), find(&mut parent, g));
-                parent[rf] = rg;
+        let n = h.faces[seed].n;
+        let len = dot(n, n).sqrt();
+        let un = [n[0] / len, n[1] / len, n[2] / len];
+        let off = dot(un, h.p[h.faces[seed].v[0]]);
+        group[seed] = ngroups;
+        stack.push(seed);
+        while let Some(f) = stack.pop() {
+            for e in 0..3 {
+                let g = h.faces[f].nb[e];
+                if group[g] != NONE {
+                    continue;
+                }
+                let other = h.faces[g]
+                    .v
+                    .iter()
+                    .copied()
+                    .find(|x| !h.faces[f].v.contains(x))
+                    .expect("distinct faces");
+                if h.orient(f, other) == Sign::Zero || (dot(un, h.p[other]) - off).abs() <= thresh {
+                    group[g] = ngroups;
+                    stack.push(g);
+                }
             }
         }
+        ngroups += 1;
     }
     // Groups -> rows; normal by area-weighted sum (Newell), offset the max.
-    let mut group_of = vec![usize::MAX; nf];
-    let mut normals: Vec<[f64; 3]> = Vec::new();
-    let mut members: Vec<Vec<usize>> = Vec::new();
+    let mut normals: Vec<[f64; 3]> = vec![[0.0; 3]; ngroups];
+    let mut members: Vec<Vec<usize>> = vec![Vec::new(); ngroups];
     for f in 0..nf {
         if !h.faces[f].alive {
             continue;
         }
-        let r = find(&mut parent, f);
-        if group_of[r] == usize::MAX {
-            group_of[r] = normals.len();
-            normals.push([0.0; 3]);
-            members.push(Vec::new());
-        }
-        let gi = group_of[r];
+        let gi = group[f];
         let [a, b, c] = h.faces[f].v;
         let n = cross(sub(h.p[b], h.p[a]), sub(h.p[c], h.p[a]));
         for k in 0..3 {
