@@ -13,10 +13,12 @@
 
 pub mod config;
 pub mod error;
+pub mod friction;
 pub mod kinematics;
 pub mod model_report;
 pub mod polytope;
 pub mod robot;
+pub mod solver;
 pub mod statics;
 pub mod tolerance;
 

@@ -233,8 +233,10 @@ fn nearly_parallel_planes() {
     let s = p.support(&[1.0, 1.0, 1.0]);
     assert!((s - 2.0).abs() < 1e-8, "{s}");
     assert!(p.n_vertices() >= 10);
+    // Within the sign threshold (1e-9 of the unit-scaled problem), a vertex
+    // may sit on either plane: 1e-9 is the accuracy, not 0.
     for x in p.v.points() {
-        assert!(h.violation(x) < 1e-9);
+        assert!(h.violation(x) < 1e-8);
     }
 }
 

@@ -3,6 +3,7 @@
 mod alloc;
 mod cases;
 mod cli;
+mod ffp_cases;
 mod kinematics;
 mod lp;
 mod polytope_basic;

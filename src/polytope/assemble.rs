@@ -230,6 +230,16 @@ pub fn verify(p: &Polytope, input: Option<&HRep>, tol: &Tolerances) -> Result<()
         return Ok(());
     }
     for (k, inc) in p.incidence.iter().enumerate() {
+        // Incidence must be true: a vertex on a facet satisfies it with equality.
+        let x = p.v.point(k);
+        for &f in inc {
+            let gap = (linalg::dot(p.h.normal(f), x) - p.h.offset(f)).abs();
+            if predicates::violates(gap, scale, tol) {
+                return Err(format!(
+                    "vertex {k} is listed on facet {f} but {gap:e} away"
+                ));
+            }
+        }
         if inc.len() < r {
             return Err(format!(
                 "vertex {k} lies on {} facets, fewer than {r}",

@@ -128,9 +128,18 @@ pub fn h_to_v_float(h: &HRep, tol: &Tolerances) -> Result<Polytope, PolytopeErro
     }
     hom.extend(std::iter::repeat_n(0.0, k));
     hom.push(-1.0);
-    // The row order barely matters on random input (measured: natural, lexicographic,
-    // reversed and shuffled within 25%); keep the caller's.
-    let order: Vec<usize> = std::iter::once(m).chain(0..m).collect();
+    // Rows in lexicographic order of their normalised homogeneous
+    // coefficients (cddlib's default, "lexmin"): on the FFP lifts it keeps
+    // the intermediate cones 2-6x smaller than the input order.
+    let mut order: Vec<usize> = std::iter::once(m).chain(0..m).collect();
+    order[1..].sort_by(|&a, &b| {
+        hom[a * n..(a + 1) * n]
+            .iter()
+            .zip(&hom[b * n..(b + 1) * n])
+            .map(|(x, y)| x.total_cmp(y))
+            .find(|o| o.is_ne())
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
     let rays = match dd::extreme_rays(&hom, n, &order, tol) {
         Ok(r) => r,
         Err(DdError::NotPointed { .. }) => {

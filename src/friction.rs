@@ -1,0 +1,71 @@
+//! Contact frames and the inscribed friction pyramid, as halfspaces on the
+//! contact force `lambda` (the force the ground exerts on the foot, world).
+//!
+//! Conventions of `docs/ffp-model.md`: `(t1, t2, n)` is right-handed, `t1`
+//! the unit projection of world x onto the tangent plane (world y if x is
+//! parallel to n); face `k` of the m-face pyramid is
+//! `(cos(2 pi k/m) t1 + sin(2 pi k/m) t2) . lambda <= mu cos(pi/m) (n . lambda)`,
+//! and `n . lambda >= 0`.
+
+use nalgebra::Vector3;
+
+/// Right-handed contact frame `(t1, t2, n)` for unit normal `n`.
+pub fn contact_frame(n: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
+    let x = Vector3::x();
+    let mut t1 = x - n * n.dot(&x);
+    if t1.norm() < 1e-9 {
+        let y = Vector3::y();
+        t1 = y - n * n.dot(&y);
+    }
+    let t1 = t1.normalize();
+    let t2 = n.cross(&t1);
+    (t1, t2, *n)
+}
+
+/// The `m + 1` halfspaces `a . lambda <= 0` of the pyramid (m faces, then
+/// unilaterality `-n . lambda <= 0`). Normals are not unit.
+pub fn pyramid_rows(n: &Vector3<f64>, mu: f64, m: usize) -> impl Iterator<Item = Vector3<f64>> {
+    let (t1, t2, n) = contact_frame(n);
+    let c = mu * (std::f64::consts::PI / m as f64).cos();
+    (0..m)
+        .map(move |k| {
+            let th = 2.0 * std::f64::consts::PI * k as f64 / m as f64;
+            t1 * th.cos() + t2 * th.sin() - n * c
+        })
+        .chain(std::iter::once(-n))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn frame_is_right_handed_and_follows_world_x() {
+        for n in [
+            Vector3::z(),
+            Vector3::new(0.3, -0.2, 1.0).normalize(),
+            Vector3::x(),
+        ] {
+            let (t1, t2, nn) = contact_frame(&n);
+            assert!((t1.cross(&t2) - nn).norm() < 1e-12);
+            assert!(t1.dot(&n).abs() < 1e-12 && (t1.norm() - 1.0).abs() < 1e-12);
+        }
+        let (t1, _, _) = contact_frame(&Vector3::z());
+        assert_eq!(t1, Vector3::x());
+        let (t1, _, _) = contact_frame(&Vector3::x());
+        assert_eq!(t1, Vector3::y());
+    }
+
+    #[test]
+    fn four_face_pyramid_is_the_box_of_the_model_doc() {
+        // m = 4: |t1.l|, |t2.l| <= mu / sqrt(2) n.l.
+        let rows: Vec<_> = pyramid_rows(&Vector3::z(), 0.6, 4).collect();
+        assert_eq!(rows.len(), 5);
+        let edge = Vector3::new(0.6 / 2f64.sqrt(), 0.0, 1.0);
+        assert!(rows[0].dot(&edge).abs() < 1e-15);
+        assert!(
+            rows.iter()
+                .all(|a| a.dot(&Vector3::new(0.0, 0.0, 1.0)) <= 0.0)
+        );
+    }
+}

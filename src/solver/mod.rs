@@ -1,0 +1,122 @@
+//! The feasible force polytope of one configuration.
+//!
+//! [`solve`] evaluates the model, builds the static [`Problem`] and computes
+//! the FFP by the chosen [`Method`]; the outcome is a [`Solution`] with a
+//! status (`ok`, `empty`, `degenerate`), never a crash. Named `solver`
+//! rather than `ffp` so that paths read `ffp::solver::solve`.
+
+pub mod lifted;
+pub mod problem;
+pub mod report;
+
+use nalgebra::Vector3;
+
+pub use problem::Problem;
+
+use crate::config::Config;
+use crate::kinematics::Workspace;
+use crate::polytope::{Polytope, PolytopeError, Status};
+use crate::robot::Model;
+use crate::statics;
+use crate::tolerance::Tolerances;
+
+/// How to compute the FFP.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Method {
+    /// The lift in `(f, lambda)` projected onto `f` (vertex enumeration).
+    LiftedDd,
+}
+
+/// The three outcomes of a solve.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FfpStatus {
+    /// A full-dimensional polytope.
+    Ok,
+    /// No feasible force: the robot cannot stand on the stance set, or a
+    /// free leg cannot hold itself.
+    Empty,
+    /// Lower-dimensional (two stance legs, a pinched torque box): the
+    /// polytope lies in the affine hull given by its equalities.
+    Degenerate,
+}
+
+/// The FFP of one configuration, with what a report needs beside it.
+#[derive(Debug, Clone)]
+pub struct Solution {
+    /// Ok, empty or degenerate.
+    pub status: FfpStatus,
+    /// The polytope (forces `f` the foot applies to the environment, N),
+    /// near-coplanar facets merged as `docs/case-format.md` defines.
+    pub polytope: Polytope,
+    /// Why it is empty, when it is.
+    pub reason: Option<String>,
+    /// Total mass (kg).
+    pub mass: f64,
+    /// Centre of mass, world (m).
+    pub com: Vector3<f64>,
+    /// Tolerances used.
+    pub tol: Tolerances,
+}
+
+impl Solution {
+    /// Feasibility slack in newtons: `tol.feasibility` times the polytope's scale.
+    pub fn slack(&self) -> f64 {
+        self.tol.feasibility * self.polytope.scale()
+    }
+}
+
+/// Solve for the FFP of `config`. `ws` must fit `model`.
+pub fn solve(
+    model: &Model,
+    ws: &mut Workspace,
+    config: &Config,
+    method: Method,
+    tol: &Tolerances,
+) -> Result<Solution, PolytopeError> {
+    statics::evaluate(model, ws, config);
+    let problem = Problem::new(model, ws, config);
+    solve_problem(&problem, method, tol, model)
+}
+
+/// Solve an already built problem.
+pub fn solve_problem(
+    problem: &Problem,
+    method: Method,
+    tol: &Tolerances,
+    model: &Model,
+) -> Result<Solution, PolytopeError> {
+    let done = |polytope: Polytope, reason: Option<String>| {
+        let status = match polytope.status() {
+            Status::Empty => FfpStatus::Empty,
+            Status::Full => FfpStatus::Ok,
+            Status::Flat(_) => FfpStatus::Degenerate,
+        };
+        let reason = reason.or_else(|| {
+            (status == FfpStatus::Empty).then(|| {
+                "no stance forces balance the robot within the torque limits and friction cones"
+                    .to_string()
+            })
+        });
+        Solution {
+            status,
+            polytope,
+            reason,
+            mass: problem.mass,
+            com: problem.com,
+            tol: *tol,
+        }
+    };
+    if let Some(l) = problem.unsupported_free_leg {
+        return Ok(done(
+            Polytope::empty(3),
+            Some(format!(
+                "leg {} neither stands nor manipulates and cannot hold its own weight within its torque limits",
+                model.legs()[l].name
+            )),
+        ));
+    }
+    let p = match method {
+        Method::LiftedDd => lifted::solve_dd(problem, tol)?,
+    };
+    Ok(done(p, None))
+}

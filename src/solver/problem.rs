@@ -1,0 +1,188 @@
+//! The static problem of one configuration, in the terms of
+//! `docs/ffp-model.md`: every leg's contact point, Jacobian, gravity torque
+//! and torque box, the stance legs' friction, the robot's mass and CoM, as
+//! halfspaces on forces. Both solution methods start from here.
+
+use nalgebra::{Matrix3, Vector3};
+
+use crate::config::{Config, Halfspace, LegRole};
+use crate::friction;
+use crate::kinematics::Workspace;
+use crate::polytope::HRep;
+use crate::robot::Model;
+
+/// One leg's statics: `tau = g - J^T lambda` within `[lo, hi]`.
+#[derive(Debug, Clone)]
+pub struct LegStatics {
+    /// Model leg index.
+    pub leg: usize,
+    /// Contact point, world (m).
+    pub p: Vector3<f64>,
+    /// Contact Jacobian, world, 3x3 (m/rad).
+    pub jac: Matrix3<f64>,
+    /// Gravity torques of the leg's joints (Nm).
+    pub g: Vector3<f64>,
+    /// Lower torque limits (Nm).
+    pub lo: Vector3<f64>,
+    /// Upper torque limits (Nm).
+    pub hi: Vector3<f64>,
+    /// Contact normal, world, unit.
+    pub normal: Vector3<f64>,
+    /// Friction coefficient (stance legs).
+    pub mu: f64,
+}
+
+impl LegStatics {
+    /// Torque-box rows `a . lambda <= b` on the force the ground exerts on
+    /// this foot: `-J^T lambda <= hi - g` and `J^T lambda <= g - lo`.
+    pub fn torque_rows(&self) -> [(Vector3<f64>, f64); 6] {
+        let c = |j: usize| self.jac.column(j).into_owned();
+        [
+            (-c(0), self.hi[0] - self.g[0]),
+            (-c(1), self.hi[1] - self.g[1]),
+            (-c(2), self.hi[2] - self.g[2]),
+            (c(0), self.g[0] - self.lo[0]),
+            (c(1), self.g[1] - self.lo[1]),
+            (c(2), self.g[2] - self.lo[2]),
+        ]
+    }
+
+    /// Rows of the leg's feasible contact force polytope `FCP_i`: torque box
+    /// and, for a stance leg, its `m`-face friction pyramid and unilaterality.
+    pub fn fcp_rows(&self, pyramid_faces: usize) -> Vec<(Vector3<f64>, f64)> {
+        let mut rows: Vec<(Vector3<f64>, f64)> = self.torque_rows().to_vec();
+        rows.extend(friction::pyramid_rows(&self.normal, self.mu, pyramid_faces).map(|a| (a, 0.0)));
+        rows
+    }
+}
+
+/// Everything a solve needs, extracted from an evaluated model.
+#[derive(Debug, Clone)]
+pub struct Problem {
+    /// Total mass (kg).
+    pub mass: f64,
+    /// Centre of mass, world (m).
+    pub com: Vector3<f64>,
+    /// Gravity, world (m/s^2).
+    pub gravity: Vector3<f64>,
+    /// The manipulating leg.
+    pub manip: LegStatics,
+    /// The stance legs, in the configuration's order.
+    pub stance: Vec<LegStatics>,
+    /// Legs that neither stand nor manipulate and cannot hold themselves
+    /// (gravity torque outside the torque box): names the first, if any.
+    pub unsupported_free_leg: Option<usize>,
+    /// Extra bounds on the manipulating foot's force.
+    pub extra: Vec<Halfspace>,
+    /// Faces of the friction pyramid.
+    pub pyramid_faces: usize,
+}
+
+fn cross_matrix(p: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(0.0, -p.z, p.y, p.z, 0.0, -p.x, -p.y, p.x, 0.0)
+}
+
+impl Problem {
+    /// Build from a workspace on which [`crate::statics::evaluate`] ran for `config`.
+    pub fn new(model: &Model, ws: &Workspace, config: &Config) -> Problem {
+        let leg = |l: usize| {
+            let joints = model.legs()[l].joints;
+            let lim = |k: usize, s: usize| config.torque_limits[joints[k]][s];
+            LegStatics {
+                leg: l,
+                p: ws.contacts[l],
+                jac: ws.jacobians[l],
+                g: Vector3::new(
+                    ws.gravity_torques[joints[0]],
+                    ws.gravity_torques[joints[1]],
+                    ws.gravity_torques[joints[2]],
+                ),
+                lo: Vector3::new(lim(0, 0), lim(1, 0), lim(2, 0)),
+                hi: Vector3::new(lim(0, 1), lim(1, 1), lim(2, 1)),
+                normal: config.contact_normals[l],
+                mu: config.mu[l],
+            }
+        };
+        let unsupported_free_leg = (0..model.legs().len()).find(|&l| {
+            config.role(l) == LegRole::Free && {
+                let s = leg(l);
+                (0..3).any(|k| s.g[k] < s.lo[k] || s.g[k] > s.hi[k])
+            }
+        });
+        Problem {
+            mass: ws.mass(),
+            com: ws.com(),
+            gravity: config.gravity,
+            manip: leg(config.manip_leg),
+            stance: config.stance_legs.iter().map(|&l| leg(l)).collect(),
+            unsupported_free_leg,
+            extra: config.extra_force_halfspaces.clone(),
+            pyramid_faces: config.pyramid_faces,
+        }
+    }
+
+    /// Rows `a . f <= b` on the manipulating foot's force `f = -lambda_0`:
+    /// its torque box (`tau_0 = g_0 + J_0^T f`) and the extra halfspaces.
+    pub fn manip_rows(&self) -> Vec<(Vector3<f64>, f64)> {
+        let mut rows: Vec<(Vector3<f64>, f64)> = self
+            .manip
+            .torque_rows()
+            .iter()
+            .map(|(a, b)| (-a, *b))
+            .collect();
+        rows.extend(self.extra.iter().map(|h| (h.normal, h.offset)));
+        rows
+    }
+
+    /// The weight `m g` (N).
+    pub fn weight(&self) -> Vector3<f64> {
+        self.gravity * self.mass
+    }
+
+    /// The lifted polytope in `x = (f, lambda_s1, lambda_s2, ...)`: all rows,
+    /// and the six equilibrium equalities
+    /// `sum lambda_i - f = -m g`, `sum p_i x lambda_i - p_0 x f = -c x m g`.
+    pub fn lifted_hrep(&self) -> HRep {
+        let k = self.stance.len();
+        let d = 3 + 3 * k;
+        let mut h = HRep::new(d);
+        let mut row = vec![0.0; d];
+        for (a, b) in self.manip_rows() {
+            row.fill(0.0);
+            row[..3].copy_from_slice(a.as_slice());
+            h.push(&row, b);
+        }
+        for (i, s) in self.stance.iter().enumerate() {
+            for (a, b) in s.fcp_rows(self.pyramid_faces) {
+                row.fill(0.0);
+                row[3 + 3 * i..6 + 3 * i].copy_from_slice(a.as_slice());
+                h.push(&row, b);
+            }
+        }
+        let w = self.weight();
+        let moment = -self.com.cross(&w);
+        let p0x = cross_matrix(&self.manip.p);
+        for r in 0..3 {
+            row.fill(0.0);
+            row[r] = -1.0;
+            for i in 0..k {
+                row[3 + 3 * i + r] = 1.0;
+            }
+            h.push_eq(&row, -w[r]);
+        }
+        for r in 0..3 {
+            row.fill(0.0);
+            for c in 0..3 {
+                row[c] = -p0x[(r, c)];
+            }
+            for (i, s) in self.stance.iter().enumerate() {
+                let px = cross_matrix(&s.p);
+                for c in 0..3 {
+                    row[3 + 3 * i + c] = px[(r, c)];
+                }
+            }
+            h.push_eq(&row, moment[r]);
+        }
+        h
+    }
+}
