@@ -118,3 +118,8 @@ fn check_method(method: Method) {
 fn lifted_dd_reproduces_every_case() {
     check_method(Method::LiftedDd);
 }
+
+#[test]
+fn lifted_projection_reproduces_every_case() {
+    check_method(Method::Lifted);
+}

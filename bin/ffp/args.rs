@@ -33,6 +33,89 @@ pub enum Command {
     ///
     /// Example: ffp model data/cases/anymal_b_nominal_LF.json
     Model(ModelArgs),
+    /// Compute the feasible force polytope of each configuration.
+    ///
+    /// The FFP is the set of forces f (N, world frame) the manipulating foot
+    /// can apply to the environment while the stance feet stay inside their
+    /// friction pyramids and every joint within its torque limits. Prints its
+    /// status (ok, empty, degenerate), irredundant facets a . f <= b (unit
+    /// outward normals a; b is the largest feasible force along a), vertices,
+    /// the smallest infeasible force, and the largest force along +-x, +-y,
+    /// +-z and any --ray.
+    ///
+    /// Example: ffp solve data/cases/anymal_b_nominal_LF.json
+    Solve(SolveArgs),
+    /// Time solves: median and p99 per case and method, model evaluation
+    /// included, file parsing excluded.
+    Bench(BenchArgs),
+}
+
+/// Which FFP method to run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum MethodArg {
+    /// The lift in (f, lambda) with the six equilibrium equalities,
+    /// projected onto f by incremental projection (LP support queries on a
+    /// warm-started simplex). The default: fast and exact.
+    Lifted,
+    /// The same lift, projected by enumerating every vertex of the lift
+    /// (double description) and hulling their images. Slower; independent.
+    LiftedDd,
+}
+
+/// Arguments of `ffp solve`.
+#[derive(Debug, Args)]
+pub struct SolveArgs {
+    /// Case files, or folders of case files (every *.json inside).
+    #[arg(required = true, value_name = "CASE.json|DIR")]
+    pub cases: Vec<PathBuf>,
+    /// One JSON object per case and line, in the `expected.ffp` schema of
+    /// the case format. Extra --ray results appear in `ray_max` under "x,y,z".
+    #[arg(long)]
+    pub json: bool,
+    /// The method.
+    #[arg(long, value_enum, default_value = "lifted")]
+    pub method: MethodArg,
+    /// Also report the largest force along this direction (N), e.g. --ray 0,-1,0.5.
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3)]
+    pub ray: Vec<[f64; 3]>,
+}
+
+/// Arguments of `ffp bench`.
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    /// Case files, or folders of case files.
+    #[arg(required = true, value_name = "CASE.json|DIR")]
+    pub cases: Vec<PathBuf>,
+    /// One JSON line per case and method: {"case", "method", "median_us", "p99_us", "runs"}.
+    #[arg(long)]
+    pub json: bool,
+    /// Solves per case and method.
+    #[arg(long, default_value_t = 1000)]
+    pub runs: usize,
+    /// Methods to time (repeatable); default: all.
+    #[arg(long, value_enum)]
+    pub method: Vec<MethodArg>,
+}
+
+/// Parse "x,y,z" into three finite numbers.
+pub fn parse_vec3(s: &str) -> Result<[f64; 3], String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    if parts.len() != 3 {
+        return Err(format!("expected three numbers x,y,z, got {s:?}"));
+    }
+    let mut v = [0.0; 3];
+    for (o, p) in v.iter_mut().zip(&parts) {
+        *o = p
+            .parse::<f64>()
+            .map_err(|_| format!("not a number: {p:?}"))?;
+        if !o.is_finite() {
+            return Err(format!("not finite: {p:?}"));
+        }
+    }
+    if v.iter().all(|x| *x == 0.0) {
+        return Err("the zero vector has no direction".into());
+    }
+    Ok(v)
 }
 
 /// Arguments of `ffp model`.

@@ -4,7 +4,10 @@
 //! (0 success, 1 bad input or failed check, 2 usage error from clap).
 
 mod args;
+mod bench_cmd;
+mod cases;
 mod model_cmd;
+mod solve_cmd;
 
 use std::process::ExitCode;
 
@@ -14,6 +17,8 @@ fn main() -> ExitCode {
     let cli = args::Cli::parse();
     let result = match &cli.command {
         args::Command::Model(a) => model_cmd::run(a),
+        args::Command::Solve(a) => solve_cmd::run(a),
+        args::Command::Bench(a) => bench_cmd::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -15,6 +15,7 @@ use super::dd::{self, DdError};
 use super::field::Field;
 use super::linalg;
 use super::predicates::{self, Sign};
+use super::reduce;
 use super::{HRep, Polytope, PolytopeError, VRep};
 use crate::tolerance::Tolerances;
 
@@ -50,48 +51,13 @@ pub fn h_to_v(h: &HRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
 /// for callers that verify by other means).
 pub fn h_to_v_float(h: &HRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
     let d = h.dim();
-    // 1. Equalities: x = x0 + N z.
-    let (x0, nbasis) = if h.n_eq() > 0 {
-        let e: Vec<f64> = h.eq_rows().flat_map(|(a, _)| a.iter().copied()).collect();
-        let f: Vec<f64> = h.eq_rows().map(|(_, b)| b).collect();
-        let p = h.n_eq();
-        let em = nalgebra::DMatrix::from_row_slice(p, d, &e);
-        let fv = nalgebra::DVector::from_column_slice(&f);
-        let pinv = em
-            .clone()
-            .pseudo_inverse(1e-12)
-            .map_err(|e| PolytopeError::Numerical(e.to_string()))?;
-        let x0 = &pinv * &fv;
-        let resid = (&em * &x0 - &fv).amax();
-        let fscale = f.iter().fold(1.0f64, |m, x| m.max(x.abs()));
-        if predicates::violates(resid, fscale, tol) {
-            return Ok(Polytope::empty(d));
-        }
-        let (_, null) = linalg::row_and_null_space(&e, p, d, tol);
-        (x0.iter().copied().collect::<Vec<f64>>(), null)
-    } else {
-        (vec![0.0; d], nalgebra::DMatrix::identity(d, d))
+    // 1-2. Equalities eliminated (x = x0 + N z), rows in z normalised,
+    // constant rows decided.
+    let Some(red) = reduce::reduce(h, tol)? else {
+        return Ok(Polytope::empty(d));
     };
+    let (x0, nbasis, rows_z) = (red.x0, red.basis, red.rows);
     let k = nbasis.ncols();
-
-    // 2. Rows in z, normalised; constant rows decided now.
-    let mut rows_z: Vec<(Vec<f64>, f64, usize)> = Vec::new();
-    for (i, (a, b)) in h.rows().enumerate() {
-        let an = a.iter().map(|x| x * x).sum::<f64>().sqrt();
-        let av = nalgebra::DVector::from_column_slice(a);
-        let az: Vec<f64> = (nbasis.transpose() * &av).iter().copied().collect();
-        let bz = b - linalg::dot(a, &x0);
-        let nz = az.iter().map(|x| x * x).sum::<f64>().sqrt();
-        if an == 0.0 || nz <= 1e-12 * an {
-            // Constant on the subspace: 0 <= bz.
-            let slack = if an > 0.0 { bz / an } else { bz };
-            if slack < -tol.feasibility * (1.0 + linalg::dot(&x0, &x0).sqrt()) {
-                return Ok(Polytope::empty(d));
-            }
-            continue;
-        }
-        rows_z.push((az.iter().map(|x| x / nz).collect(), bz / nz, i));
-    }
     if k == 0 {
         // A single point x0.
         if h.violation(&x0) > tol.feasibility * x0.iter().fold(1.0f64, |m, x| m.max(x.abs())) {

@@ -1,44 +1,83 @@
 //! The exact 3-D convex hull: incremental (Quickhull order, conflict lists)
 //! on Shewchuk's adaptive orientation predicate, so the triangulated hull is
-//! exactly right for the `f64` input; then exactly coplanar triangles are
-//! merged into one facet per plane.
+//! exactly right for the `f64` input; then coplanar triangles are merged into
+//! one facet per plane.
 //!
 //! A point is added when it is strictly above some face. A face is visible
 //! from it when the point is strictly above the face's plane, or on the plane
 //! but outside the triangle; with that rule the visible region is a disk, the
 //! new triangles are never degenerate, and coplanar points extend the planar
 //! facet instead of piercing it.
+//!
+//! The incremental [`Mesh`] is shared with the FFP's incremental projection
+//! (`solver::project`), which inserts points as an LP finds them.
 
 use super::assemble::{self, Prune, Row};
 use super::predicates::{self, Sign};
 use super::{Polytope, PolytopeError, VRep};
 use crate::tolerance::Tolerances;
 
+/// "No face" / "no point".
+pub const NONE: usize = usize::MAX;
+
+/// A triangle of the mesh.
 #[derive(Debug, Clone)]
-struct Face {
+pub struct Face {
     /// Counter-clockwise seen from outside.
-    v: [usize; 3],
+    pub v: [usize; 3],
     /// `nb[i]` is the face across edge `(v[i], v[i+1])`.
-    nb: [usize; 3],
-    alive: bool,
-    /// First conflict point (points strictly above), linked through `Hull::next`.
-    head: usize,
-    /// Float plane `n . x = off`, for choosing the farthest point only.
-    n: [f64; 3],
-    off: f64,
+    pub nb: [usize; 3],
+    /// Whether the face is part of the current hull.
+    pub alive: bool,
+    /// First conflict point (batch hull only), linked through `Mesh::next`.
+    pub head: usize,
+    /// Float plane `n . x = off` (n not normalised; |n| = twice the area).
+    pub n: [f64; 3],
+    /// Offset of the float plane.
+    pub off: f64,
 }
 
-const NONE: usize = usize::MAX;
-
-struct Hull<'a> {
-    p: &'a [[f64; 3]],
-    faces: Vec<Face>,
-    /// Conflict lists: next point in the same face's list.
+/// A triangulated convex hull that grows one point at a time.
+#[derive(Debug, Clone, Default)]
+pub struct Mesh {
+    /// The points (hull vertices and others).
+    pub p: Vec<[f64; 3]>,
+    /// All faces ever made; dead ones have `alive == false`.
+    pub faces: Vec<Face>,
+    /// The faces the last [`Mesh::insert`] removed.
+    pub removed: Vec<usize>,
     next: Vec<usize>,
+    is_visible: Vec<bool>,
+    horizon: Vec<(usize, usize, usize)>,
+    start_of: Vec<usize>,
+    end_of: Vec<usize>,
 }
 
-impl Hull<'_> {
-    fn orient(&self, f: usize, q: usize) -> Sign {
+pub(crate) fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+pub(crate) fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+pub(crate) fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+impl Mesh {
+    /// A mesh over `points`, with no faces yet (see [`Mesh::tetrahedron`]).
+    pub fn with_points(points: Vec<[f64; 3]>) -> Self {
+        Mesh {
+            p: points,
+            ..Mesh::default()
+        }
+    }
+
+    /// Exact orientation of point `q` relative to face `f`.
+    pub fn orient(&self, f: usize, q: usize) -> Sign {
         let [a, b, c] = self.faces[f].v;
         predicates::orient3(&self.p[a], &self.p[b], &self.p[c], &self.p[q])
     }
@@ -66,7 +105,8 @@ impl Hull<'_> {
         })
     }
 
-    fn visible(&self, f: usize, q: usize) -> bool {
+    /// Whether face `f` is visible from point `q`.
+    pub fn visible(&self, f: usize, q: usize) -> bool {
         match self.orient(f, q) {
             Sign::Positive => true,
             Sign::Zero => self.outside_in_plane(f, q),
@@ -74,8 +114,8 @@ impl Hull<'_> {
         }
     }
 
-    /// Height of `q` above face `f`'s float plane (for picking the farthest point).
-    fn height(&self, f: usize, q: usize) -> f64 {
+    /// Height of `q` above face `f`'s float plane (times twice the area).
+    pub fn height(&self, f: usize, q: usize) -> f64 {
         dot(self.faces[f].n, self.p[q]) - self.faces[f].off
     }
 
@@ -94,28 +134,182 @@ impl Hull<'_> {
         self.faces.len() - 1
     }
 
-    fn push_conflict(&mut self, f: usize, q: usize) {
-        self.next[q] = self.faces[f].head;
-        self.faces[f].head = q;
+    /// Start from the tetrahedron of points `t` (not coplanar).
+    pub fn tetrahedron(&mut self, t: [usize; 4]) {
+        let p = &self.p;
+        let [a, b, c, d] =
+            if predicates::orient3(&p[t[0]], &p[t[1]], &p[t[2]], &p[t[3]]) == Sign::Positive {
+                [t[0], t[2], t[1], t[3]]
+            } else {
+                t
+            };
+        // With d below (a, b, c): faces abc, adb, bdc, cda.
+        let tet = [[a, b, c], [a, d, b], [b, d, c], [c, d, a]];
+        let nbs = [[1, 2, 3], [3, 2, 0], [1, 3, 0], [2, 1, 0]];
+        self.faces.clear();
+        for (fv, nb) in tet.iter().zip(nbs) {
+            self.new_face(*fv, nb);
+        }
+    }
+
+    /// Add point `q` (an index into `p`), seen from face `seed`: the faces
+    /// visible from `q` go (listed in `removed`), new faces join `q` to the
+    /// horizon. Returns the range of the new faces.
+    pub fn insert(&mut self, q: usize, seed: usize) -> std::ops::Range<usize> {
+        let np = self.p.len();
+        if self.start_of.len() < np {
+            self.start_of.resize(np, NONE);
+            self.end_of.resize(np, NONE);
+        }
+        self.is_visible.resize(self.faces.len(), false);
+        let mut visible = std::mem::take(&mut self.removed);
+        visible.clear();
+        visible.push(seed);
+        self.is_visible[seed] = true;
+        let mut k = 0;
+        while k < visible.len() {
+            let f = visible[k];
+            k += 1;
+            for e in 0..3 {
+                let g = self.faces[f].nb[e];
+                if !self.is_visible[g] && self.visible(g, q) {
+                    self.is_visible[g] = true;
+                    visible.push(g);
+                }
+            }
+        }
+        self.horizon.clear();
+        for &f in &visible {
+            for e in 0..3 {
+                let g = self.faces[f].nb[e];
+                if !self.is_visible[g] {
+                    self.horizon
+                        .push((self.faces[f].v[e], self.faces[f].v[(e + 1) % 3], g));
+                }
+            }
+        }
+        let first_new = self.faces.len();
+        for h in 0..self.horizon.len() {
+            let (ea, eb, g) = self.horizon[h];
+            let nf = self.new_face([ea, eb, q], [g, NONE, NONE]);
+            let gj = (0..3)
+                .find(|&j| self.faces[g].v[j] == eb && self.faces[g].v[(j + 1) % 3] == ea)
+                .expect("horizon edge in neighbour");
+            self.faces[g].nb[gj] = nf;
+            self.start_of[ea] = nf;
+            self.end_of[eb] = nf;
+        }
+        for nf in first_new..self.faces.len() {
+            let [ea, eb, _] = self.faces[nf].v;
+            self.faces[nf].nb[1] = self.start_of[eb];
+            self.faces[nf].nb[2] = self.end_of[ea];
+        }
+        for &f in &visible {
+            self.faces[f].alive = false;
+            self.is_visible[f] = false;
+        }
+        self.is_visible.resize(self.faces.len(), false);
+        self.removed = visible;
+        first_new..self.faces.len()
+    }
+
+    /// Group the live faces into planar facets: region growing from the
+    /// largest triangles; a neighbour joins when its far vertex is exactly on
+    /// the neighbour's plane or within `thresh` of the seed's unit plane.
+    /// Returns the group of every face (`NONE` for dead faces) and the count.
+    pub fn planar_groups(&self, thresh: f64) -> (Vec<usize>, usize) {
+        let nf = self.faces.len();
+        let mut seeds: Vec<usize> = (0..nf).filter(|&f| self.faces[f].alive).collect();
+        let area = |f: usize| dot(self.faces[f].n, self.faces[f].n);
+        seeds.sort_by(|&a, &b| area(b).total_cmp(&area(a)));
+        let mut group = vec![NONE; nf];
+        let mut ngroups = 0;
+        let mut stack = Vec::new();
+        for &seed in &seeds {
+            if group[seed] != NONE {
+                continue;
+            }
+            let n = self.faces[seed].n;
+            let len = dot(n, n).sqrt();
+            let un = [n[0] / len, n[1] / len, n[2] / len];
+            let off = dot(un, self.p[self.faces[seed].v[0]]);
+            group[seed] = ngroups;
+            stack.push(seed);
+            while let Some(f) = stack.pop() {
+                for e in 0..3 {
+                    let g = self.faces[f].nb[e];
+                    if group[g] != NONE {
+                        continue;
+                    }
+                    let other = self.faces[g]
+                        .v
+                        .iter()
+                        .copied()
+                        .find(|x| !self.faces[f].v.contains(x))
+                        .expect("distinct faces");
+                    if self.orient(f, other) == Sign::Zero
+                        || (dot(un, self.p[other]) - off).abs() <= thresh
+                    {
+                        group[g] = ngroups;
+                        stack.push(g);
+                    }
+                }
+            }
+            ngroups += 1;
+        }
+        (group, ngroups)
+    }
+
+    /// The polytope of the mesh: one facet per planar group (area-weighted
+    /// normal, offset the largest over its vertices), vertices the points on
+    /// three or more groups (on a convex polytope two facets meet only in an
+    /// edge, so three distinct planes through a point make it a vertex).
+    pub fn polytope(&self, thresh: f64, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
+        let (group, ngroups) = self.planar_groups(thresh);
+        let mut normals: Vec<[f64; 3]> = vec![[0.0; 3]; ngroups];
+        let mut members: Vec<Vec<usize>> = vec![Vec::new(); ngroups];
+        for (f, face) in self.faces.iter().enumerate() {
+            if !face.alive {
+                continue;
+            }
+            let gi = group[f];
+            for k in 0..3 {
+                normals[gi][k] += face.n[k];
+            }
+            members[gi].push(f);
+        }
+        let mut rows = Vec::with_capacity(ngroups);
+        let mut inc: Vec<Vec<usize>> = vec![Vec::new(); self.p.len()];
+        for (gi, n) in normals.iter().enumerate() {
+            let len = dot(*n, *n).sqrt();
+            let un = [n[0] / len, n[1] / len, n[2] / len];
+            let mut off = f64::NEG_INFINITY;
+            for &f in &members[gi] {
+                for &x in &self.faces[f].v {
+                    off = off.max(dot(un, self.p[x]));
+                    if inc[x].last() != Some(&gi) {
+                        inc[x].push(gi);
+                    }
+                }
+            }
+            rows.push(Row {
+                normal: un.to_vec(),
+                offset: off,
+            });
+        }
+        let keep: Vec<usize> = (0..self.p.len()).filter(|&x| inc[x].len() >= 3).collect();
+        let pts = VRep::from_points(3, keep.iter().map(|&x| &self.p[x][..]));
+        let inc: Vec<Vec<usize>> = keep.iter().map(|&x| std::mem::take(&mut inc[x])).collect();
+        let prune = Prune {
+            points: false,
+            rows: false,
+        };
+        assemble::assemble(&pts, &rows, &inc, prune, tol).map_err(PolytopeError::Numerical)
     }
 }
 
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
 /// Four points in general position, or `None` when the set is flat.
-fn initial_tetrahedron(p: &[[f64; 3]]) -> Option<[usize; 4]> {
+pub fn initial_tetrahedron(p: &[[f64; 3]]) -> Option<[usize; 4]> {
     let n = p.len();
     let i0 = (0..n).min_by(|&a, &b| p[a][0].total_cmp(&p[b][0]))?;
     let i1 = (0..n).max_by(|&a, &b| {
@@ -152,45 +346,29 @@ pub fn hull(v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
     let Some(t) = initial_tetrahedron(&pts) else {
         return super::hull::v_to_h_dd(v, tol);
     };
-    let mut h = Hull {
-        p: &pts,
-        faces: Vec::with_capacity(pts.len() * 8 + 8),
-        next: vec![NONE; pts.len()],
+    let n = pts.len();
+    let mut h = Mesh {
+        p: pts,
+        faces: Vec::with_capacity(n * 8 + 8),
+        next: vec![NONE; n],
+        ..Mesh::default()
     };
-    // Orient the tetrahedron: faces CCW from outside.
-    let [a, b, c, d] =
-        if predicates::orient3(&pts[t[0]], &pts[t[1]], &pts[t[2]], &pts[t[3]]) == Sign::Positive {
-            [t[0], t[2], t[1], t[3]]
-        } else {
-            t
-        };
-    // With d below (a, b, c): faces abc, adb, bdc, cda. Edges: abc e0=ab,
-    // e1=bc, e2=ca; adb e0=ad e1=db e2=ba; bdc e0=bd e1=dc e2=cb; cda e0=cd
-    // e1=da e2=ac.
-    let tet = [[a, b, c], [a, d, b], [b, d, c], [c, d, a]];
-    let nbs = [[1, 2, 3], [3, 2, 0], [1, 3, 0], [2, 1, 0]];
-    for (fv, nb) in tet.iter().zip(nbs) {
-        h.new_face(*fv, nb);
-    }
-    for q in 0..pts.len() {
+    h.tetrahedron(t);
+    for q in 0..n {
         if t.contains(&q) {
             continue;
         }
         if let Some(f) = (0..4).find(|&f| h.orient(f, q) == Sign::Positive) {
-            h.push_conflict(f, q);
+            h.next[q] = h.faces[f].head;
+            h.faces[f].head = q;
         }
     }
-
     let mut stack: Vec<usize> = (0..4).collect();
-    let mut visible: Vec<usize> = Vec::new();
-    let mut is_visible: Vec<bool> = vec![false; 4];
-    let mut horizon: Vec<(usize, usize, usize)> = Vec::new();
-    let mut start_of: Vec<usize> = vec![usize::MAX; pts.len()];
-    let mut end_of: Vec<usize> = vec![usize::MAX; pts.len()];
     while let Some(f0) = stack.pop() {
         if !h.faces[f0].alive || h.faces[f0].head == NONE {
             continue;
         }
+        // The farthest conflict point of f0.
         let mut q = h.faces[f0].head;
         let mut best = h.height(f0, q);
         let mut x = h.next[q];
@@ -202,173 +380,33 @@ pub fn hull(v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
             }
             x = h.next[x];
         }
-        // Visible region by search from f0.
-        visible.clear();
-        is_visible.resize(h.faces.len(), false);
-        visible.push(f0);
-        is_visible[f0] = true;
-        let mut k = 0;
-        horizon.clear();
-        while k < visible.len() {
-            let f = visible[k];
-            k += 1;
-            for e in 0..3 {
-                let g = h.faces[f].nb[e];
-                if is_visible[g] {
-                    continue;
-                }
-                if h.visible(g, q) {
-                    is_visible[g] = true;
-                    visible.push(g);
-                }
-            }
-        }
-        for &f in &visible {
-            for e in 0..3 {
-                let g = h.faces[f].nb[e];
-                if !is_visible[g] {
-                    horizon.push((h.faces[f].v[e], h.faces[f].v[(e + 1) % 3], g));
-                }
-            }
-        }
-        // New faces (a, b, q) on every horizon edge.
-        let first_new = h.faces.len();
-        for &(ea, eb, g) in &horizon {
-            let nf = h.new_face([ea, eb, q], [g, NONE, NONE]);
-            let gj = (0..3)
-                .find(|&j| h.faces[g].v[j] == eb && h.faces[g].v[(j + 1) % 3] == ea)
-                .expect("horizon edge in neighbour");
-            h.faces[g].nb[gj] = nf;
-            start_of[ea] = nf;
-            end_of[eb] = nf;
-        }
-        for nf in first_new..h.faces.len() {
-            let [ea, eb, _] = h.faces[nf].v;
-            h.faces[nf].nb[1] = start_of[eb];
-            h.faces[nf].nb[2] = end_of[ea];
-        }
-        is_visible.resize(h.faces.len(), false);
+        let new = h.insert(q, f0);
         // Reassign the conflict points of the removed faces.
-        for vi in 0..visible.len() {
-            let f = visible[vi];
-            h.faces[f].alive = false;
+        for vi in 0..h.removed.len() {
+            let f = h.removed[vi];
             let mut x = std::mem::replace(&mut h.faces[f].head, NONE);
             while x != NONE {
                 let after = h.next[x];
                 if x != q
-                    && let Some(nf) =
-                        (first_new..h.faces.len()).find(|&nf| h.orient(nf, x) == Sign::Positive)
+                    && let Some(nf) = new.clone().find(|&nf| h.orient(nf, x) == Sign::Positive)
                 {
-                    h.push_conflict(nf, x);
+                    h.next[x] = h.faces[nf].head;
+                    h.faces[nf].head = x;
                 }
                 x = after;
             }
         }
-        for &f in &visible {
-            is_visible[f] = false;
-        }
-        for nf in first_new..h.faces.len() {
+        for nf in new {
             if h.faces[nf].head != NONE {
                 stack.push(nf);
             }
         }
     }
-    finish(&h, v, tol)
-}
-
-/// Merge exactly coplanar neighbours into facets and build the polytope.
-fn finish(h: &Hull<'_>, v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
-    let nf = h.faces.len();
-    // Region growing from the largest triangles: a neighbour joins a group
-    // when its far vertex is exactly on the neighbour's plane, or within
-    // `tol.zero` (relative to the coordinates' scale) of the seed's plane.
-    // The exact hull of rounded data has fans of triangles whose normals
-    // differ by ~1e-16; they are one plane.
+    // Triangles of the exact hull of rounded data form fans whose normals
+    // differ by ~1e-16: group within tol.zero of the coordinates' scale.
     let scale =
         h.p.iter()
             .flat_map(|q| q.iter())
             .fold(f64::MIN_POSITIVE, |m, x| m.max(x.abs()));
-    let thresh = tol.zero * scale;
-    let mut seeds: Vec<usize> = (0..nf).filter(|&f| h.faces[f].alive).collect();
-    let area = |f: usize| dot(h.faces[f].n, h.faces[f].n);
-    seeds.sort_by(|&a, &b| area(b).total_cmp(&area(a)));
-    let mut group = vec![NONE; nf];
-    let mut ngroups = 0;
-    let mut stack = Vec::new();
-    for &seed in &seeds {
-        if group[seed] != NONE {
-            continue;
-        }
-        let n = h.faces[seed].n;
-        let len = dot(n, n).sqrt();
-        let un = [n[0] / len, n[1] / len, n[2] / len];
-        let off = dot(un, h.p[h.faces[seed].v[0]]);
-        group[seed] = ngroups;
-        stack.push(seed);
-        while let Some(f) = stack.pop() {
-            for e in 0..3 {
-                let g = h.faces[f].nb[e];
-                if group[g] != NONE {
-                    continue;
-                }
-                let other = h.faces[g]
-                    .v
-                    .iter()
-                    .copied()
-                    .find(|x| !h.faces[f].v.contains(x))
-                    .expect("distinct faces");
-                if h.orient(f, other) == Sign::Zero || (dot(un, h.p[other]) - off).abs() <= thresh {
-                    group[g] = ngroups;
-                    stack.push(g);
-                }
-            }
-        }
-        ngroups += 1;
-    }
-    // Groups -> rows; normal by area-weighted sum (Newell), offset the max.
-    let mut normals: Vec<[f64; 3]> = vec![[0.0; 3]; ngroups];
-    let mut members: Vec<Vec<usize>> = vec![Vec::new(); ngroups];
-    for f in 0..nf {
-        if !h.faces[f].alive {
-            continue;
-        }
-        let gi = group[f];
-        let [a, b, c] = h.faces[f].v;
-        let n = cross(sub(h.p[b], h.p[a]), sub(h.p[c], h.p[a]));
-        for k in 0..3 {
-            normals[gi][k] += n[k];
-        }
-        members[gi].push(f);
-    }
-    let mut rows = Vec::with_capacity(normals.len());
-    let mut inc: Vec<Vec<usize>> = vec![Vec::new(); v.len()];
-    for (gi, n) in normals.iter().enumerate() {
-        let len = dot(*n, *n).sqrt();
-        let un = [n[0] / len, n[1] / len, n[2] / len];
-        let mut off = f64::NEG_INFINITY;
-        for &f in &members[gi] {
-            for &x in &h.faces[f].v {
-                off = off.max(dot(un, h.p[x]));
-                if inc[x].last() != Some(&gi) {
-                    inc[x].push(gi);
-                }
-            }
-        }
-        rows.push(Row {
-            normal: un.to_vec(),
-            offset: off,
-        });
-    }
-    // A point on three or more distinct facet planes of a convex polytope is
-    // a vertex (two facets only meet in an edge), and every vertex is on
-    // three: no rank test needed. The triangulation is exact, so the result
-    // needs no further check.
-    let keep: Vec<usize> = (0..v.len()).filter(|&x| inc[x].len() >= 3).collect();
-    let pts = VRep::from_points(3, keep.iter().map(|&x| v.point(x)));
-    let inc: Vec<Vec<usize>> = keep.iter().map(|&x| std::mem::take(&mut inc[x])).collect();
-    let prune = Prune {
-        points: false,
-        rows: false,
-    };
-    assemble::assemble(&pts, &rows, &inc, prune, tol).map_err(PolytopeError::Numerical)
+    h.polytope(tol.zero * scale, tol)
 }

@@ -32,6 +32,7 @@ pub mod hull3;
 pub mod linalg;
 pub mod ops;
 pub mod predicates;
+pub mod reduce;
 
 pub use bitset::BitSet;
 

@@ -6,7 +6,9 @@
 //! rather than `ffp` so that paths read `ffp::solver::solve`.
 
 pub mod lifted;
+pub mod lp;
 pub mod problem;
+pub mod project;
 pub mod report;
 
 use nalgebra::Vector3;
@@ -23,7 +25,11 @@ use crate::tolerance::Tolerances;
 /// How to compute the FFP.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Method {
-    /// The lift in `(f, lambda)` projected onto `f` (vertex enumeration).
+    /// The lift in `(f, lambda)` projected onto `f` by incremental
+    /// projection (support queries on a warm-started simplex): the default.
+    Lifted,
+    /// The same lift projected by enumerating all its vertices (double
+    /// description), then hulling their images: slower, independent.
     LiftedDd,
 }
 
@@ -116,6 +122,7 @@ pub fn solve_problem(
         ));
     }
     let p = match method {
+        Method::Lifted => project::solve_projection(problem, tol)?,
         Method::LiftedDd => lifted::solve_dd(problem, tol)?,
     };
     Ok(done(p, None))

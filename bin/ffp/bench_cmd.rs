@@ -1,0 +1,73 @@
+//! `ffp bench`: repeated solves per case and method, in one process; model
+//! evaluation is included, file parsing is not.
+
+use std::io::Write;
+use std::time::Instant;
+
+use anyhow::Result;
+use clap::ValueEnum;
+use ffp::Workspace;
+use ffp::solver;
+use ffp::tolerance::Tolerances;
+
+use crate::args::{BenchArgs, MethodArg};
+use crate::cases;
+use crate::solve_cmd::{method, method_name};
+
+pub fn run(args: &BenchArgs) -> Result<()> {
+    if args.runs == 0 {
+        anyhow::bail!("--runs must be at least 1");
+    }
+    let cases = cases::load_all(&args.cases)?;
+    let methods: Vec<MethodArg> = if args.method.is_empty() {
+        MethodArg::value_variants().to_vec()
+    } else {
+        args.method.clone()
+    };
+    let tol = Tolerances::default();
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    if !args.json {
+        writeln!(
+            out,
+            "{:<28} {:<8} {:>11} {:>11} {:>7}",
+            "case", "method", "median us", "p99 us", "runs"
+        )?;
+    }
+    for case in &cases {
+        for &m in &methods {
+            let mut ws = Workspace::new(&case.model);
+            let mut times = Vec::with_capacity(args.runs);
+            // One warm-up solve, then the timed ones.
+            solver::solve(&case.model, &mut ws, &case.config, method(m), &tol)?;
+            for _ in 0..args.runs {
+                let t = Instant::now();
+                let s = solver::solve(&case.model, &mut ws, &case.config, method(m), &tol)?;
+                times.push(t.elapsed().as_secs_f64() * 1e6);
+                std::hint::black_box(s);
+            }
+            times.sort_by(f64::total_cmp);
+            let q = |f: f64| times[((times.len() - 1) as f64 * f).round() as usize];
+            let (median, p99) = (q(0.5), q(0.99));
+            if args.json {
+                let v = serde_json::json!({
+                    "case": case.name,
+                    "method": method_name(m),
+                    "median_us": median,
+                    "p99_us": p99,
+                    "runs": args.runs,
+                });
+                writeln!(out, "{v}")?;
+            } else {
+                writeln!(
+                    out,
+                    "{:<28} {:<8} {median:>11.1} {p99:>11.1} {:>7}",
+                    case.name,
+                    method_name(m),
+                    args.runs
+                )?;
+            }
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,180 @@
+//! `ffp solve`: the FFP of each case, as text or JSON lines.
+
+use std::io::Write;
+use std::time::Instant;
+
+use anyhow::Result;
+use ffp::solver::{self, FfpStatus, Method, Solution, report};
+use ffp::tolerance::Tolerances;
+use ffp::{Case, Workspace};
+
+use crate::args::{MethodArg, SolveArgs};
+use crate::cases;
+
+/// The library method behind a CLI method name.
+pub fn method(m: MethodArg) -> Method {
+    match m {
+        MethodArg::Lifted => Method::Lifted,
+        MethodArg::LiftedDd => Method::LiftedDd,
+    }
+}
+
+/// The CLI name of a method.
+pub fn method_name(m: MethodArg) -> &'static str {
+    match m {
+        MethodArg::Lifted => "lifted",
+        MethodArg::LiftedDd => "lifted-dd",
+    }
+}
+
+pub fn run(args: &SolveArgs) -> Result<()> {
+    let cases = cases::load_all(&args.cases)?;
+    let tol = Tolerances::default();
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    for (i, case) in cases.iter().enumerate() {
+        for w in &case.warnings {
+            eprintln!("warning: {}: {w}", case.path.display());
+        }
+        let mut ws = Workspace::new(&case.model);
+        let t = Instant::now();
+        let s = solver::solve(
+            &case.model,
+            &mut ws,
+            &case.config,
+            method(args.method),
+            &tol,
+        )
+        .map_err(|e| anyhow::anyhow!("{}: solve failed: {e}", case.path.display()))?;
+        let elapsed = t.elapsed();
+        if args.json {
+            let mut v = report::ffp_json(&s);
+            for u in &args.ray {
+                let key = format!("{},{},{}", u[0], u[1], u[2]);
+                let n = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt();
+                let un = [u[0] / n, u[1] / n, u[2] / n];
+                v["ray_max"][key] = serde_json::json!(report::ray_max(&s.polytope, &un, s.slack()));
+            }
+            writeln!(out, "{}", serde_json::to_string(&v)?)?;
+        } else {
+            if i > 0 {
+                writeln!(out)?;
+            }
+            write_text(&mut out, case, &s, args, elapsed.as_secs_f64() * 1e3)?;
+        }
+    }
+    Ok(())
+}
+
+fn write_text(
+    out: &mut impl Write,
+    case: &Case,
+    s: &Solution,
+    args: &SolveArgs,
+    ms: f64,
+) -> Result<()> {
+    let p = &s.polytope;
+    writeln!(out, "case      {} ({})", case.name, case.path.display())?;
+    let status = match s.status {
+        FfpStatus::Ok => "ok",
+        FfpStatus::Empty => "empty",
+        FfpStatus::Degenerate => "degenerate",
+    };
+    writeln!(
+        out,
+        "status    {status}: dimension {}, {} facets, {} vertices ({} method, {ms:.2} ms)",
+        p.aff_dim,
+        p.n_facets(),
+        p.n_vertices(),
+        method_name(args.method)
+    )?;
+    writeln!(
+        out,
+        "robot     mass {:.4} kg, CoM ({:.5}, {:.5}, {:.5}) m",
+        s.mass, s.com.x, s.com.y, s.com.z
+    )?;
+    if s.status == FfpStatus::Empty {
+        writeln!(out, "why       {}", s.reason.as_deref().unwrap_or("empty"))?;
+        return Ok(());
+    }
+    for (a, b) in p.h.eq_rows() {
+        writeln!(
+            out,
+            "plane     the polytope is flat: ({:.5}, {:.5}, {:.5}) . f = {:.4} N",
+            a[0] + 0.0,
+            a[1] + 0.0,
+            a[2] + 0.0,
+            b
+        )?;
+    }
+    let slack = s.slack();
+    if report::zero_inside(p, slack) {
+        writeln!(out, "zero      inside: f = 0 is feasible")?;
+    } else {
+        writeln!(out, "zero      outside: f = 0 is not feasible")?;
+    }
+    if let Some((v, d)) = report::min_offset(p) {
+        let what = if report::zero_inside(p, slack) {
+            "smallest infeasible force"
+        } else {
+            "smallest facet offset"
+        };
+        writeln!(
+            out,
+            "{what}: {v:.4} N along ({:.3}, {:.3}, {:.3})",
+            d.x + 0.0,
+            d.y + 0.0,
+            d.z + 0.0
+        )?;
+    }
+    let mut rays: Vec<(String, [f64; 3])> = [
+        ("+x", [1.0, 0.0, 0.0]),
+        ("-x", [-1.0, 0.0, 0.0]),
+        ("+y", [0.0, 1.0, 0.0]),
+        ("-y", [0.0, -1.0, 0.0]),
+        ("+z", [0.0, 0.0, 1.0]),
+        ("-z", [0.0, 0.0, -1.0]),
+    ]
+    .iter()
+    .map(|(k, u)| (k.to_string(), *u))
+    .collect();
+    for u in &args.ray {
+        let n = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt();
+        rays.push((
+            format!("({},{},{})", u[0], u[1], u[2]),
+            [u[0] / n, u[1] / n, u[2] / n],
+        ));
+    }
+    write!(out, "max force")?;
+    for (k, u) in &rays {
+        match report::ray_max(p, u, slack) {
+            Some(t) => write!(out, "  {k} {t:.3} N")?,
+            None => write!(out, "  {k} none")?,
+        }
+    }
+    writeln!(out)?;
+    writeln!(out, "facets    a . f <= b (unit outward normal a, b in N)")?;
+    for (k, (a, b)) in p.h.rows().enumerate() {
+        writeln!(
+            out,
+            "  {:>3}  ({:>9.6}, {:>9.6}, {:>9.6})  {:>10.4}",
+            k + 1,
+            a[0] + 0.0,
+            a[1] + 0.0,
+            a[2] + 0.0,
+            b
+        )?;
+    }
+    writeln!(out, "vertices  f (N)")?;
+    for (k, x) in p.v.points().enumerate() {
+        writeln!(
+            out,
+            "  {:>3}  ({:>10.4}, {:>10.4}, {:>10.4})",
+            k + 1,
+            x[0] + 0.0,
+            x[1] + 0.0,
+            x[2] + 0.0
+        )?;
+    }
+    Ok(())
+}

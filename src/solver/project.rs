@@ -1,0 +1,376 @@
+//! The fast lifted route: the exact projection of the lift onto `f`, built
+//! from support queries (Bretl and Lall's incremental projection).
+//!
+//! The lift `{(f, lambda) : rows, 6 equalities}` is written in the null space
+//! of its equalities (`z`, 6-D for three stance legs) and handed to a
+//! warm-started simplex ([`super::lp::Simplex`]). An inner approximation of
+//! the FFP, a triangulated hull ([`crate::polytope::hull3::Mesh`]), grows from
+//! support points: for each unconfirmed triangle the LP maximises its outward
+//! normal; if nothing lies beyond the triangle's plane the plane is a facet
+//! plane (confirmed), else the maximiser is added to the hull. When every
+//! triangle is confirmed, the hull is the FFP. About one LP per vertex and
+//! one per facet, each a few pivots from the previous optimum.
+//!
+//! Lower-dimensional FFPs (two stance legs, a pinched torque box) are found
+//! the same way: support queries along the normals of the span of the points
+//! found so far either widen it or prove an equality; a polygon then grows
+//! edge by edge, a segment from its two ends.
+
+use nalgebra::DMatrix;
+
+use super::lp::{LpError, Simplex};
+use super::problem::Problem;
+use crate::polytope::assemble::{self, Prune, Row};
+use crate::polytope::hull3::{self, Mesh};
+use crate::polytope::predicates::{self, Sign};
+use crate::polytope::{Polytope, PolytopeError, VRep, clean, linalg, reduce};
+use crate::tolerance::Tolerances;
+
+/// Support queries on the lift, answered in `f` space.
+struct Oracle {
+    lp: Simplex,
+    /// `f = fmap z + f0` (3 x k, row-major).
+    fmap: Vec<f64>,
+    f0: [f64; 3],
+    c: Vec<f64>,
+    /// LP solves made (for tests and tuning).
+    queries: usize,
+}
+
+impl Oracle {
+    fn support(&mut self, u: [f64; 3]) -> Result<(f64, [f64; 3]), PolytopeError> {
+        let k = self.lp.dim();
+        for j in 0..k {
+            self.c[j] = u[0] * self.fmap[j] + u[1] * self.fmap[k + j] + u[2] * self.fmap[2 * k + j];
+        }
+        self.queries += 1;
+        self.lp.maximize(&self.c).map_err(lp_error)?;
+        let z = self.lp.vertex();
+        let mut f = self.f0;
+        for (r, fr) in f.iter_mut().enumerate() {
+            *fr += self.fmap[r * k..(r + 1) * k]
+                .iter()
+                .zip(z)
+                .map(|(a, b)| a * b)
+                .sum::<f64>();
+        }
+        Ok((hull3::dot(u, f), f))
+    }
+}
+
+fn lp_error(e: LpError) -> PolytopeError {
+    match e {
+        LpError::Unbounded => PolytopeError::Unbounded,
+        e => PolytopeError::Numerical(format!("LP: {e:?}")),
+    }
+}
+
+/// The FFP by incremental projection, merged for reporting.
+pub fn solve_projection(problem: &Problem, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
+    let h = problem.lifted_hrep();
+    let Some(red) = reduce::reduce(&h, tol)? else {
+        return Ok(Polytope::empty(3));
+    };
+    let k = red.basis.ncols();
+    let fmap: Vec<f64> = (0..3)
+        .flat_map(|r| (0..k).map(move |j| (r, j)))
+        .map(|(r, j)| red.basis[(r, j)])
+        .collect();
+    let f0 = [red.x0[0], red.x0[1], red.x0[2]];
+    if k == 0 {
+        let p = VRep::from_points(3, [f0]);
+        return assemble::assemble(&p, &[], &[Vec::new()], no_prune(), tol)
+            .map_err(PolytopeError::Numerical);
+    }
+    let a: Vec<f64> = red.rows.iter().flat_map(|r| r.0.iter().copied()).collect();
+    let b: Vec<f64> = red.rows.iter().map(|r| r.1).collect();
+    let scale = b.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+    let mut lp = Simplex::default();
+    match lp.start(k, &a, &b, 1e4 * scale) {
+        Ok(()) => {}
+        Err(LpError::Infeasible) => return Ok(Polytope::empty(3)),
+        Err(e) => return Err(lp_error(e)),
+    }
+    let mut oracle = Oracle {
+        lp,
+        fmap,
+        f0,
+        c: vec![0.0; k],
+        queries: 0,
+    };
+    let p = project(&mut oracle, scale, tol)?;
+    Ok(clean::merge_close(&p, tol))
+}
+
+fn no_prune() -> Prune {
+    Prune {
+        points: false,
+        rows: false,
+    }
+}
+
+/// Points found so far and the affine hull they span, widened by support
+/// queries along its normals until it is the FFP's affine hull.
+fn project(o: &mut Oracle, scale: f64, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
+    let mut pts: Vec<[f64; 3]> = Vec::new();
+    for u in [
+        [1.0, 0.0, 0.0],
+        [-1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, -1.0, 0.0],
+        [0.0, 0.0, 1.0],
+        [0.0, 0.0, -1.0],
+    ] {
+        pts.push(o.support(u)?.1);
+    }
+    // A query beyond the current span by more than this widens it.
+    let fscale = pts
+        .iter()
+        .flatten()
+        .fold(1.0f64, |m, x| m.max(x.abs()))
+        .max(scale.min(1e6));
+    let conf = tol.zero * fscale * 10.0;
+    let hull = loop {
+        let flat: Vec<f64> = pts.iter().flatten().copied().collect();
+        let hull = linalg::affine_hull(&flat, 3, tol);
+        if hull.dim() == 3 {
+            break hull;
+        }
+        let mut widened = false;
+        for c in 0..hull.normals.ncols() {
+            let w = [
+                hull.normals[(0, c)],
+                hull.normals[(1, c)],
+                hull.normals[(2, c)],
+            ];
+            let base = hull3::dot(w, [hull.origin[0], hull.origin[1], hull.origin[2]]);
+            for s in [1.0, -1.0] {
+                let u = [s * w[0], s * w[1], s * w[2]];
+                let (v, x) = o.support(u)?;
+                if v > s * base + conf {
+                    pts.push(x);
+                    widened = true;
+                }
+            }
+        }
+        if !widened {
+            break hull;
+        }
+    };
+    match hull.dim() {
+        3 => project_3d(o, pts, conf, tol),
+        2 => project_2d(o, pts, &hull.basis, &hull.origin, conf, tol),
+        _ => {
+            // A segment or a point: its extreme points along the span.
+            let mut ends = Vec::new();
+            if hull.dim() == 1 {
+                let e = [hull.basis[(0, 0)], hull.basis[(1, 0)], hull.basis[(2, 0)]];
+                ends.push(o.support(e)?.1);
+                ends.push(o.support([-e[0], -e[1], -e[2]])?.1);
+            } else {
+                ends.push(pts[0]);
+            }
+            let v = VRep::from_points(3, ends.iter().map(|p| &p[..]));
+            crate::polytope::hull::v_to_h(&v, tol)
+        }
+    }
+}
+
+/// The full-dimensional case: grow a triangulated hull until every triangle
+/// lies on a confirmed facet plane.
+fn project_3d(
+    o: &mut Oracle,
+    pts: Vec<[f64; 3]>,
+    conf: f64,
+    tol: &Tolerances,
+) -> Result<Polytope, PolytopeError> {
+    let Some(t) = hull3::initial_tetrahedron(&pts) else {
+        return Err(PolytopeError::Numerical(
+            "no tetrahedron among support points".into(),
+        ));
+    };
+    let mut mesh = Mesh::with_points(pts);
+    mesh.tetrahedron(t);
+    // The other starting points, inserted where they are outside.
+    for q in 0..mesh.p.len() {
+        if t.contains(&q) {
+            continue;
+        }
+        if let Some(f) = (0..mesh.faces.len())
+            .find(|&f| mesh.faces[f].alive && mesh.orient(f, q) == Sign::Positive)
+        {
+            mesh.insert(q, f);
+        }
+    }
+    let mut confirmed: Vec<([f64; 3], f64)> = Vec::new();
+    let mut stack: Vec<usize> = (0..mesh.faces.len())
+        .filter(|&f| mesh.faces[f].alive)
+        .collect();
+    let mut done: Vec<bool> = vec![false; mesh.faces.len()];
+    let limit = 20_000;
+    while let Some(f) = stack.pop() {
+        if !mesh.faces[f].alive || done[f] {
+            continue;
+        }
+        let face = &mesh.faces[f];
+        let len = hull3::dot(face.n, face.n).sqrt();
+        let un = [face.n[0] / len, face.n[1] / len, face.n[2] / len];
+        let off = face.off / len;
+        // On a confirmed plane already?
+        let on = |n: &[f64; 3], b: f64| {
+            face.v
+                .iter()
+                .all(|&x| (hull3::dot(*n, mesh.p[x]) - b).abs() <= conf)
+        };
+        if confirmed.iter().any(|(n, b)| on(n, *b)) {
+            done[f] = true;
+            continue;
+        }
+        let (value, x) = o.support(un)?;
+        if value <= off + conf {
+            confirmed.push((un, value));
+            done[f] = true;
+            continue;
+        }
+        if o.queries > limit {
+            return Err(PolytopeError::Numerical(
+                "projection did not converge".into(),
+            ));
+        }
+        let q = mesh.p.len();
+        mesh.p.push(x);
+        if mesh.orient(f, q) == Sign::Negative {
+            // Rounding put the maximiser on the wrong side: the plane is a facet.
+            confirmed.push((un, value));
+            done[f] = true;
+            continue;
+        }
+        let new = mesh.insert(q, f);
+        done.resize(mesh.faces.len(), false);
+        stack.extend(new);
+    }
+    mesh.polytope(conf, tol)
+}
+
+/// The flat case with a 2-D affine hull: a polygon grown edge by edge in the
+/// plane's coordinates.
+fn project_2d(
+    o: &mut Oracle,
+    pts: Vec<[f64; 3]>,
+    basis: &DMatrix<f64>,
+    origin: &[f64],
+    conf: f64,
+    tol: &Tolerances,
+) -> Result<Polytope, PolytopeError> {
+    let e1 = [basis[(0, 0)], basis[(1, 0)], basis[(2, 0)]];
+    let e2 = [basis[(0, 1)], basis[(1, 1)], basis[(2, 1)]];
+    let org = [origin[0], origin[1], origin[2]];
+    let to2 = |p: &[f64; 3]| {
+        let d = hull3::sub(*p, org);
+        [hull3::dot(d, e1), hull3::dot(d, e2)]
+    };
+    let mut all: Vec<[f64; 3]> = pts;
+    let mut confirmed: Vec<(usize, usize)> = Vec::new();
+    loop {
+        let ring = hull2(&all.iter().map(to2).collect::<Vec<_>>());
+        let mut grew = false;
+        for w in 0..ring.len() {
+            let (i, j) = (ring[w], ring[(w + 1) % ring.len()]);
+            if confirmed.contains(&(i, j)) {
+                continue;
+            }
+            let (pi, pj) = (to2(&all[i]), to2(&all[j]));
+            let (dx, dy) = (pj[0] - pi[0], pj[1] - pi[1]);
+            let len = (dx * dx + dy * dy).sqrt();
+            let (w1, w2) = (dy / len, -dx / len);
+            let u = [
+                w1 * e1[0] + w2 * e2[0],
+                w1 * e1[1] + w2 * e2[1],
+                w1 * e1[2] + w2 * e2[2],
+            ];
+            let off = hull3::dot(u, all[i]);
+            let (value, x) = o.support(u)?;
+            if value <= off + conf {
+                confirmed.push((i, j));
+            } else {
+                all.push(x);
+                grew = true;
+                break;
+            }
+        }
+        if !grew {
+            // Facets: the ring's edges; vertices: the ring's points.
+            let mut rows = Vec::new();
+            let mut inc = vec![Vec::new(); ring.len()];
+            for w in 0..ring.len() {
+                let (i, j) = (ring[w], ring[(w + 1) % ring.len()]);
+                let (pi, pj) = (to2(&all[i]), to2(&all[j]));
+                let (dx, dy) = (pj[0] - pi[0], pj[1] - pi[1]);
+                let len = (dx * dx + dy * dy).sqrt();
+                let (w1, w2) = (dy / len, -dx / len);
+                let u = [
+                    w1 * e1[0] + w2 * e2[0],
+                    w1 * e1[1] + w2 * e2[1],
+                    w1 * e1[2] + w2 * e2[2],
+                ];
+                let off = hull3::dot(u, all[i]).max(hull3::dot(u, all[j]));
+                rows.push(Row {
+                    normal: u.to_vec(),
+                    offset: off,
+                });
+                inc[w].push(w);
+                inc[(w + 1) % ring.len()].push(w);
+            }
+            for list in inc.iter_mut() {
+                list.sort_unstable();
+            }
+            let v = VRep::from_points(3, ring.iter().map(|&i| &all[i][..]));
+            return assemble::assemble(&v, &rows, &inc, no_prune(), tol)
+                .map_err(PolytopeError::Numerical);
+        }
+        if all.len() > 10_000 {
+            return Err(PolytopeError::Numerical(
+                "polygon projection did not converge".into(),
+            ));
+        }
+    }
+}
+
+/// Convex hull of 2-D points (indices, counter-clockwise), exact orientation;
+/// collinear points dropped.
+fn hull2(p: &[[f64; 2]]) -> Vec<usize> {
+    let mut idx: Vec<usize> = (0..p.len()).collect();
+    idx.sort_by(|&a, &b| {
+        p[a][0]
+            .total_cmp(&p[b][0])
+            .then(p[a][1].total_cmp(&p[b][1]))
+    });
+    idx.dedup_by(|a, b| p[*a] == p[*b]);
+    if idx.len() < 3 {
+        return idx;
+    }
+    let mut lower: Vec<usize> = Vec::new();
+    for &i in &idx {
+        while lower.len() >= 2
+            && predicates::orient2(p[lower[lower.len() - 2]], p[lower[lower.len() - 1]], p[i])
+                != Sign::Positive
+        {
+            lower.pop();
+        }
+        lower.push(i);
+    }
+    let mut upper: Vec<usize> = Vec::new();
+    for &i in idx.iter().rev() {
+        while upper.len() >= 2
+            && predicates::orient2(p[upper[upper.len() - 2]], p[upper[upper.len() - 1]], p[i])
+                != Sign::Positive
+        {
+            upper.pop();
+        }
+        upper.push(i);
+    }
+    lower.pop();
+    upper.pop();
+    lower.extend(upper);
+    lower
+}
