@@ -59,6 +59,10 @@ pub fn merge_close(p: &Polytope, tol: &Tolerances) -> Polytope {
             }
         }
     }
+    if reps.len() == nf && vreps.len() == nv {
+        // Nothing to merge.
+        return p.clone();
+    }
     let pts = VRep::from_points(d, vreps.iter().map(|&v| p.v.point(v)));
     let mut inc: Vec<Vec<usize>> = vec![Vec::new(); vreps.len()];
     for v in 0..nv {

@@ -37,12 +37,17 @@ pub struct Simplex {
     k: usize,
     m: usize,
     a: Vec<f64>,
+    /// The same rows column-major (`at[j * m + i] = a_ij`): the ratio test
+    /// and slack updates run down columns, which vectorises.
+    at: Vec<f64>,
     b: Vec<f64>,
     z: Vec<f64>,
     basis: Vec<usize>,
     in_basis: Vec<bool>,
     binv: Vec<f64>,
     slack: Vec<f64>,
+    /// `a_i . d` of the last ratio test.
+    ad: Vec<f64>,
     y: Vec<f64>,
     d: Vec<f64>,
     r: Vec<f64>,
@@ -153,6 +158,8 @@ impl Simplex {
         self.binv.resize(k * k, 0.0);
         self.slack.clear();
         self.slack.resize(m, 0.0);
+        self.ad.clear();
+        self.ad.resize(m, 0.0);
         for v in [&mut self.y, &mut self.d, &mut self.r] {
             v.clear();
             v.resize(k, 0.0);
@@ -161,6 +168,14 @@ impl Simplex {
 
     /// Make `basis` the current basis: invert it and move to its vertex.
     fn set_basis(&mut self, basis: &[usize]) -> Result<(), LpError> {
+        let (k, m) = (self.k, self.m);
+        self.at.clear();
+        self.at.resize(k * m, 0.0);
+        for i in 0..m {
+            for j in 0..k {
+                self.at[j * m + i] = self.a[i * k + j];
+            }
+        }
         self.basis.clear();
         self.basis.extend_from_slice(basis);
         self.in_basis.iter_mut().for_each(|v| *v = false);
@@ -244,12 +259,11 @@ impl Simplex {
         let mut degenerate_streak = 0usize;
         for _ in 0..(50 * (self.m + k) + 100) {
             // Multipliers y = A_B^{-T} c.
-            for j in 0..k {
-                let mut s = 0.0;
-                for r in 0..k {
-                    s += self.binv[r * k + j] * c[r];
+            self.y.iter_mut().for_each(|v| *v = 0.0);
+            for (r, &cr) in c.iter().enumerate() {
+                for (y, b) in self.y.iter_mut().zip(&self.binv[r * k..(r + 1) * k]) {
+                    *y += b * cr;
                 }
-                self.y[j] = s;
             }
             let bland = degenerate_streak > 8;
             let eps_y = 1e-12 * cscale;
@@ -271,17 +285,20 @@ impl Simplex {
             }
             let dnorm = self.d.iter().fold(0.0f64, |x, v| x.max(v.abs()));
             let eps_p = 1e-11 * dnorm;
-            let mut enter: Option<(usize, f64, f64)> = None;
-            for i in 0..self.m {
-                if self.in_basis[i] {
-                    continue;
+            // a_i . d for every row at once, column by column.
+            let m = self.m;
+            self.ad.iter_mut().for_each(|v| *v = 0.0);
+            for (j, &dj) in self.d.iter().enumerate() {
+                if dj != 0.0 {
+                    for (v, a) in self.ad.iter_mut().zip(&self.at[j * m..(j + 1) * m]) {
+                        *v += dj * a;
+                    }
                 }
-                let ad: f64 = self.a[i * k..(i + 1) * k]
-                    .iter()
-                    .zip(&self.d)
-                    .map(|(x, y)| x * y)
-                    .sum();
-                if ad <= eps_p {
+            }
+            let mut enter: Option<(usize, f64, f64)> = None;
+            for i in 0..m {
+                let ad = self.ad[i];
+                if self.in_basis[i] || ad <= eps_p {
                     continue;
                 }
                 let t = self.slack[i].max(0.0) / ad;
@@ -325,10 +342,8 @@ impl Simplex {
         for r in 0..k {
             self.z[r] += t * self.d[r];
         }
-        for i in 0..self.m {
-            let ai = &self.a[i * k..(i + 1) * k];
-            let adi: f64 = ai.iter().zip(&self.d).map(|(x, y)| x * y).sum();
-            self.slack[i] -= t * adi;
+        for (s, ad) in self.slack.iter_mut().zip(&self.ad) {
+            *s -= t * ad;
         }
         self.slack[ie] = 0.0;
         // Sherman-Morrison for replacing row j by w = a_ie:
