@@ -105,6 +105,26 @@ fn enumeration(c: &mut Criterion) {
         b.iter(|| h_to_v(black_box(&h), &tol).unwrap())
     });
     g.finish();
+    // 12-D with 6 equalities and 39 inequalities: the lift of ANYmal B's
+    // nominal stance with a 4-face pyramid (case b05).
+    let case = ffp::Case::load(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/cases/b05_nominal_LF_m4.json"),
+    )
+    .unwrap();
+    let mut ws = ffp::Workspace::new(&case.model);
+    ffp::statics::evaluate(&case.model, &mut ws, &case.config);
+    let lift = ffp::solver::Problem::new(&case.model, &ws, &case.config).lifted_hrep();
+    let p = h_to_v(&lift, &tol).unwrap();
+    eprintln!(
+        "12-D lift: {} inequalities, {} equalities, {} vertices",
+        lift.len(),
+        lift.n_eq(),
+        p.n_vertices()
+    );
+    c.bench_function("h_to_v/12d_6eq_39ineq_b05", |b| {
+        b.iter(|| h_to_v(black_box(&lift), &tol).unwrap())
+    });
 }
 
 criterion_group!(benches, hulls, enumeration);
