@@ -123,3 +123,8 @@ fn lifted_dd_reproduces_every_case() {
 fn lifted_projection_reproduces_every_case() {
     check_method(Method::Lifted);
 }
+
+#[test]
+fn per_leg_reproduces_every_case() {
+    check_method(Method::PerLeg);
+}

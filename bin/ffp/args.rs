@@ -60,6 +60,12 @@ pub enum MethodArg {
     /// The same lift, projected by enumerating every vertex of the lift
     /// (double description) and hulling their images. Slower; independent.
     LiftedDd,
+    /// The paper's route: each stance leg's force polytope, their Minkowski
+    /// sum in wrench space, and its preimage. Independent of the lift.
+    PerLeg,
+    /// Run lifted and per-leg, check that they agree (status, facets,
+    /// support values), report the lifted result.
+    Both,
 }
 
 /// Arguments of `ffp solve`.

@@ -14,8 +14,9 @@ use crate::cases;
 /// The library method behind a CLI method name.
 pub fn method(m: MethodArg) -> Method {
     match m {
-        MethodArg::Lifted => Method::Lifted,
+        MethodArg::Lifted | MethodArg::Both => Method::Lifted,
         MethodArg::LiftedDd => Method::LiftedDd,
+        MethodArg::PerLeg => Method::PerLeg,
     }
 }
 
@@ -24,6 +25,8 @@ pub fn method_name(m: MethodArg) -> &'static str {
     match m {
         MethodArg::Lifted => "lifted",
         MethodArg::LiftedDd => "lifted-dd",
+        MethodArg::PerLeg => "per-leg",
+        MethodArg::Both => "both",
     }
 }
 
@@ -47,6 +50,21 @@ pub fn run(args: &SolveArgs) -> Result<()> {
         )
         .map_err(|e| anyhow::anyhow!("{}: solve failed: {e}", case.path.display()))?;
         let elapsed = t.elapsed();
+        if args.method == MethodArg::Both {
+            let other = solver::solve(&case.model, &mut ws, &case.config, Method::PerLeg, &tol)
+                .map_err(|e| {
+                    anyhow::anyhow!("{}: per-leg solve failed: {e}", case.path.display())
+                })?;
+            solver::agree(&s, &other).map_err(|why| {
+                anyhow::anyhow!(
+                    "{}: lifted and per-leg disagree: {why}",
+                    case.path.display()
+                )
+            })?;
+            if !args.json {
+                eprintln!("{}: lifted and per-leg agree", case.path.display());
+            }
+        }
         if args.json {
             let mut v = report::ffp_json(&s);
             for u in &args.ray {

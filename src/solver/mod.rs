@@ -7,6 +7,7 @@
 
 pub mod lifted;
 pub mod lp;
+pub mod per_leg;
 pub mod problem;
 pub mod project;
 pub mod report;
@@ -31,6 +32,9 @@ pub enum Method {
     /// The same lift projected by enumerating all its vertices (double
     /// description), then hulling their images: slower, independent.
     LiftedDd,
+    /// The paper's route: per-leg force polytopes, their Minkowski sum in
+    /// wrench space, its preimage (independent of the lift).
+    PerLeg,
 }
 
 /// The three outcomes of a solve.
@@ -124,6 +128,36 @@ pub fn solve_problem(
     let p = match method {
         Method::Lifted => project::solve_projection(problem, tol)?,
         Method::LiftedDd => lifted::solve_dd(problem, tol)?,
+        Method::PerLeg => per_leg::solve_per_leg(problem, tol)?,
     };
     Ok(done(p, None))
+}
+
+/// Whether two solutions describe the same polytope: same status, facet and
+/// vertex counts, and support values within 1e-6 relative (of max(1 N, value))
+/// on the report's 64 directions. `Err` says what differs.
+pub fn agree(a: &Solution, b: &Solution) -> Result<(), String> {
+    if a.status != b.status {
+        return Err(format!("status {:?} vs {:?}", a.status, b.status));
+    }
+    let (p, q) = (&a.polytope, &b.polytope);
+    if p.n_facets() != q.n_facets() || p.n_vertices() != q.n_vertices() {
+        return Err(format!(
+            "{} facets / {} vertices vs {} / {}",
+            p.n_facets(),
+            p.n_vertices(),
+            q.n_facets(),
+            q.n_vertices()
+        ));
+    }
+    if p.is_empty() {
+        return Ok(());
+    }
+    for u in report::fibonacci_directions() {
+        let (x, y) = (p.support(&u), q.support(&u));
+        if (x - y).abs() > 1e-6 * y.abs().max(1.0) {
+            return Err(format!("support along {u:?}: {x} vs {y}"));
+        }
+    }
+    Ok(())
 }

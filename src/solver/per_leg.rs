@@ -1,0 +1,75 @@
+//! The per-leg route of the paper (eqs. 17-19): each stance leg's feasible
+//! contact force polytope `FCP_i` (torque box through `J_i^T`, gravity
+//! torques included, intersected with the friction pyramid), their Minkowski
+//! sum in wrench space `W = ⊕ G_i FCP_i` with `G_i lambda = (lambda, p_i x lambda)`,
+//! and the FFP as the preimage `{f in FCP_0 : G_0 f - w_g in W}` with
+//! `w_g = (m g, c x m g)`. The 6-D sum of two legs is flat (rank 5): its
+//! affine hull becomes an equality on `f`.
+//!
+//! The sum's facets come from [`crate::polytope::minkowski_h`] (face tuples,
+//! no 6-D hull), so the route is independent of the lifted ones: it shares
+//! only the problem data and the 3-D H -> V at the end.
+
+use nalgebra::{DMatrix, Vector3};
+
+use super::problem::Problem;
+use crate::polytope::minkowski_h::minkowski_images_h;
+use crate::polytope::{HRep, Polytope, PolytopeError, clean, enumerate};
+use crate::tolerance::Tolerances;
+
+/// `G = [I; [p]x]` (6 x 3): the wrench of a force applied at `p`.
+fn wrench_map(p: &Vector3<f64>) -> DMatrix<f64> {
+    DMatrix::from_row_slice(
+        6,
+        3,
+        &[
+            1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, -p.z, p.y, p.z, 0.0, -p.x, -p.y, p.x,
+            0.0,
+        ],
+    )
+}
+
+/// The FFP by the per-leg route, merged for reporting.
+pub fn solve_per_leg(problem: &Problem, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
+    let mut fcps = Vec::with_capacity(problem.stance.len());
+    let mut maps = Vec::with_capacity(problem.stance.len());
+    for s in &problem.stance {
+        let mut h = HRep::new(3);
+        for (a, b) in s.fcp_rows(problem.pyramid_faces) {
+            h.push(a.as_slice(), b);
+        }
+        let p = enumerate::h_to_v(&h, tol)?;
+        if p.is_empty() {
+            return Ok(Polytope::empty(3));
+        }
+        fcps.push(p);
+        maps.push(wrench_map(&s.p));
+    }
+    let parts: Vec<(&Polytope, &DMatrix<f64>)> = fcps.iter().zip(&maps).collect();
+    let w = minkowski_images_h(&parts, tol)?;
+    let weight = problem.weight();
+    let wg = [weight, problem.com.cross(&weight)];
+    let p0 = problem.manip.p;
+    let mut h = HRep::new(3);
+    for (a, b) in problem.manip_rows() {
+        h.push(a.as_slice(), b);
+    }
+    // u . (G_0 f - w_g) <= b  <=>  (u_f + u_m x p_0) . f <= b + u . w_g.
+    let pull = |u: &[f64]| {
+        let (uf, um) = (
+            Vector3::new(u[0], u[1], u[2]),
+            Vector3::new(u[3], u[4], u[5]),
+        );
+        (uf + um.cross(&p0), uf.dot(&wg[0]) + um.dot(&wg[1]))
+    };
+    for (u, b) in w.rows() {
+        let (a, shift) = pull(u);
+        h.push(a.as_slice(), b + shift);
+    }
+    for (e, c) in w.eq_rows() {
+        let (a, shift) = pull(e);
+        h.push_eq(a.as_slice(), c + shift);
+    }
+    let p = enumerate::h_to_v(&h, tol)?;
+    Ok(clean::merge_close(&p, tol))
+}
