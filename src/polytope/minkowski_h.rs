@@ -222,19 +222,74 @@ fn enumerate_tuples(
     }
     let big_d = dirs.ncols();
     let mut tuple = vec![0usize; k];
+    // The faces' directions in span coordinates, computed once.
+    let local: Vec<Vec<Vec<Vec<f64>>>> = (0..k)
+        .map(|i| {
+            face_sets[i][comp[i]]
+                .iter()
+                .map(|f| {
+                    f.dirs
+                        .iter()
+                        .map(|d| (dirs.transpose() * d).iter().copied().collect())
+                        .collect()
+                })
+                .collect()
+        })
+        .collect();
+    let mut basis: Vec<Vec<f64>> = Vec::with_capacity(big_d);
+    let rank_tol = tol.rank.max(1e-12) * 100.0;
     loop {
-        // Directions of the tuple, in span coordinates.
-        let mut rows: Vec<f64> = Vec::new();
-        for i in 0..k {
-            for d in &face_sets[i][comp[i]][tuple[i]].dirs {
-                rows.extend((dirs.transpose() * d).iter());
+        // Modified Gram-Schmidt on the tuple's directions: they must be
+        // independent (D - 1 of them); the normal is what they leave.
+        basis.clear();
+        let mut independent = true;
+        'dirs: for i in 0..k {
+            for d in &local[i][tuple[i]] {
+                let mut v = d.clone();
+                let n0 = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+                for b in &basis {
+                    let c: f64 = v.iter().zip(b).map(|(x, y)| x * y).sum();
+                    for (x, y) in v.iter_mut().zip(b) {
+                        *x -= c * y;
+                    }
+                }
+                let n1 = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+                if n1 <= rank_tol * n0.max(1e-300) {
+                    independent = false;
+                    break 'dirs;
+                }
+                v.iter_mut().for_each(|x| *x /= n1);
+                basis.push(v);
             }
         }
-        let nr = rows.len() / big_d;
-        if nr == big_d - 1 {
-            let (row, null) = linalg::row_and_null_space(&rows, nr, big_d, tol);
-            if row.ncols() == big_d - 1 && null.ncols() == 1 {
-                let u = dirs * null.column(0);
+        if independent && basis.len() == big_d - 1 {
+            // Orthogonalise the coordinate vector least covered by the basis.
+            let mut best: Option<Vec<f64>> = None;
+            let mut best_norm = 0.0;
+            for j in 0..big_d {
+                let mut v = vec![0.0; big_d];
+                v[j] = 1.0;
+                for b in &basis {
+                    let c = b[j];
+                    for (x, y) in v.iter_mut().zip(b) {
+                        *x -= c * y;
+                    }
+                }
+                let nv = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+                if nv > best_norm {
+                    best_norm = nv;
+                    best = Some(v);
+                }
+            }
+            if let Some(mut v) = best {
+                // A second pass keeps it orthogonal to rounding.
+                for b in &basis {
+                    let c: f64 = v.iter().zip(b).map(|(x, y)| x * y).sum();
+                    for (x, y) in v.iter_mut().zip(b) {
+                        *x -= c * y;
+                    }
+                }
+                let u = dirs * DVector::from_vec(v);
                 let norm = u.norm();
                 if norm > 0.0 {
                     visit(u / norm, &tuple);

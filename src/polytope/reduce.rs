@@ -64,5 +64,54 @@ pub fn reduce(h: &HRep, tol: &Tolerances) -> Result<Option<Reduced>, PolytopeErr
         }
         rows.push((az.iter().map(|x| x / nz).collect(), bz / nz, i));
     }
+    dedupe(&mut rows);
     Ok(Some(Reduced { x0, basis, rows }))
+}
+
+/// Drop rows that repeat another up to rounding (unit normals within 1e-12,
+/// offsets within 1e-12 of the offsets' scale), keeping the tighter. Such
+/// pairs come from sums and preimages that produce one facet twice; left in,
+/// they make every ray on them degenerate.
+fn dedupe(rows: &mut Vec<(Vec<f64>, f64, usize)>) {
+    if rows.len() < 2 {
+        return;
+    }
+    let scale = rows.iter().fold(1.0f64, |m, r| m.max(r.1.abs()));
+    let eps = 1e-12;
+    let mut order: Vec<usize> = (0..rows.len()).collect();
+    order.sort_by(|&a, &b| rows[a].0[0].total_cmp(&rows[b].0[0]));
+    let mut drop = vec![false; rows.len()];
+    for w in 0..order.len() {
+        let a = order[w];
+        if drop[a] {
+            continue;
+        }
+        for &b in &order[w + 1..] {
+            if rows[b].0[0] - rows[a].0[0] > eps {
+                break;
+            }
+            if drop[b] {
+                continue;
+            }
+            let same = rows[a]
+                .0
+                .iter()
+                .zip(&rows[b].0)
+                .all(|(x, y)| (x - y).abs() <= eps)
+                && (rows[a].1 - rows[b].1).abs() <= eps * scale;
+            if same {
+                // Keep the tighter of the two.
+                if rows[b].1 < rows[a].1 {
+                    drop[a] = true;
+                    break;
+                }
+                drop[b] = true;
+            }
+        }
+    }
+    let mut k = 0;
+    rows.retain(|_| {
+        k += 1;
+        !drop[k - 1]
+    });
 }
