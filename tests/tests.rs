@@ -4,6 +4,7 @@ mod alloc;
 mod cases;
 mod cli;
 mod ffp_cases;
+mod ffp_random;
 mod kinematics;
 mod lp;
 mod polytope_basic;

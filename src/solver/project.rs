@@ -178,12 +178,22 @@ fn project(o: &mut Oracle, scale: f64, tol: &Tolerances) -> Result<Polytope, Pol
 
 /// The full-dimensional case: grow a triangulated hull until every triangle
 /// lies on a confirmed facet plane.
+fn close(a: &[f64; 3], b: &[f64; 3], eps: f64) -> bool {
+    (0..3).all(|i| (a[i] - b[i]).abs() <= eps)
+}
+
 fn project_3d(
     o: &mut Oracle,
-    pts: Vec<[f64; 3]>,
+    found: Vec<[f64; 3]>,
     conf: f64,
     tol: &Tolerances,
 ) -> Result<Polytope, PolytopeError> {
+    let mut pts: Vec<[f64; 3]> = Vec::with_capacity(found.len());
+    for x in found {
+        if !pts.iter().any(|p| close(p, &x, conf)) {
+            pts.push(x);
+        }
+    }
     let Some(t) = hull3::initial_tetrahedron(&pts) else {
         return Err(PolytopeError::Numerical(
             "no tetrahedron among support points".into(),
@@ -237,15 +247,29 @@ fn project_3d(
                 "projection did not converge".into(),
             ));
         }
-        let q = mesh.p.len();
-        mesh.p.push(x);
-        if mesh.orient(f, q) == Sign::Negative {
-            // Rounding put the maximiser on the wrong side: the plane is a facet.
-            confirmed.push((un, value));
+        // The same vertex of the lift reached through another basis comes
+        // back a rounding error away: it is the old point, and `f` (whose
+        // float plane it seemed to cross) is a sliver.
+        if mesh.p.iter().any(|p| close(p, &x, conf)) {
             done[f] = true;
             continue;
         }
-        let new = mesh.insert(q, f);
+        let q = mesh.p.len();
+        mesh.p.push(x);
+        // The exact hull decides where the point goes; a float normal of a
+        // thin face can be off, so the seed is any face the point is above.
+        let seed = if mesh.orient(f, q) == Sign::Positive {
+            Some(f)
+        } else {
+            (0..mesh.faces.len())
+                .find(|&g| mesh.faces[g].alive && mesh.orient(g, q) == Sign::Positive)
+        };
+        let Some(seed) = seed else {
+            mesh.p.pop();
+            done[f] = true;
+            continue;
+        };
+        let new = mesh.insert(q, seed);
         done.resize(mesh.faces.len(), false);
         stack.extend(new);
     }
