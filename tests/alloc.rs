@@ -12,24 +12,34 @@ struct Counting;
 
 thread_local! {
     static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
+    static LIVE_BYTES: Cell<i64> = const { Cell::new(0) };
+}
+
+fn count(bytes: i64) {
+    // During thread teardown the counters may be gone; then nothing is counted.
+    ALLOCATIONS.try_with(|c| c.set(c.get() + 1)).unwrap_or(());
+    LIVE_BYTES
+        .try_with(|c| c.set(c.get() + bytes))
+        .unwrap_or(());
 }
 
 // SAFETY: forwards to the system allocator; only counts.
 #[allow(unsafe_code)]
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        // During thread teardown the counter may be gone; then nothing is counted.
-        ALLOCATIONS.try_with(|c| c.set(c.get() + 1)).unwrap_or(());
+        count(layout.size() as i64);
         // SAFETY: same contract as the caller's.
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        LIVE_BYTES
+            .try_with(|c| c.set(c.get() - layout.size() as i64))
+            .unwrap_or(());
         // SAFETY: same contract as the caller's.
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        // During thread teardown the counter may be gone; then nothing is counted.
-        ALLOCATIONS.try_with(|c| c.set(c.get() + 1)).unwrap_or(());
+        count(new_size as i64 - layout.size() as i64);
         // SAFETY: same contract as the caller's.
         unsafe { System.realloc(ptr, layout, new_size) }
     }
@@ -41,6 +51,11 @@ static GLOBAL: Counting = Counting;
 /// Allocations made by this thread so far.
 pub fn allocations() -> u64 {
     ALLOCATIONS.with(|c| c.get())
+}
+
+/// Bytes this thread has allocated and not freed.
+pub fn live_bytes() -> i64 {
+    LIVE_BYTES.with(|c| c.get())
 }
 
 #[test]
@@ -57,4 +72,24 @@ fn model_evaluation_does_not_allocate() {
     let v: Vec<u8> = Vec::with_capacity(8);
     assert_eq!(allocations() - before, 1);
     drop(v);
+}
+
+#[test]
+fn no_allocation_growth_across_repeated_solves() {
+    // 10^5 solves with one workspace: whatever a solve allocates it frees.
+    use ffp::solver::{self, Method};
+    use ffp::tolerance::Tolerances;
+    let case = util::case("b05_nominal_LF_m4");
+    let tol = Tolerances::default();
+    let mut ws = Workspace::new(&case.model);
+    let s = solver::solve(&case.model, &mut ws, &case.config, Method::Lifted, &tol).unwrap();
+    drop(s);
+    let before = live_bytes();
+    let mut facets = 0;
+    for _ in 0..100_000 {
+        let s = solver::solve(&case.model, &mut ws, &case.config, Method::Lifted, &tol).unwrap();
+        facets += s.polytope.n_facets();
+    }
+    assert_eq!(facets, 8 * 100_000);
+    assert_eq!(live_bytes() - before, 0, "live bytes grew across solves");
 }

@@ -128,3 +128,49 @@ fn lifted_projection_reproduces_every_case() {
 fn per_leg_reproduces_every_case() {
     check_method(Method::PerLeg);
 }
+
+#[test]
+fn every_case_passes_the_independent_lp_check() {
+    for p in util::case_paths() {
+        let case = Case::load(&p).unwrap();
+        let mut ws = Workspace::new(&case.model);
+        let s = solver::solve(
+            &case.model,
+            &mut ws,
+            &case.config,
+            Method::Lifted,
+            &Tolerances::default(),
+        )
+        .unwrap();
+        let problem = solver::Problem::new(&case.model, &ws, &case.config);
+        let v = solver::verify::verify(&problem, &s, 16);
+        assert!(v.failures.is_empty(), "{}: {:?}", case.name, v.failures);
+        assert!(v.supports >= 16 || s.status == ffp::solver::FfpStatus::Empty);
+    }
+}
+
+#[test]
+fn the_lp_check_catches_a_wrong_polytope() {
+    // Shift one facet outwards by 1 N: the support along it no longer matches.
+    let case = util::case("b01_nominal_LF");
+    let mut ws = Workspace::new(&case.model);
+    let mut s = solver::solve(
+        &case.model,
+        &mut ws,
+        &case.config,
+        Method::Lifted,
+        &Tolerances::default(),
+    )
+    .unwrap();
+    let scale = 1.05;
+    let pts: Vec<Vec<f64>> = s
+        .polytope
+        .v
+        .points()
+        .map(|x| x.iter().map(|v| v * scale).collect())
+        .collect();
+    s.polytope.v = ffp::polytope::VRep::from_points(3, pts);
+    let problem = solver::Problem::new(&case.model, &ws, &case.config);
+    let v = solver::verify::verify(&problem, &s, 8);
+    assert!(!v.failures.is_empty());
+}

@@ -4,6 +4,7 @@ mod alloc;
 mod cases;
 mod cli;
 mod ffp_cases;
+mod ffp_degenerate;
 mod ffp_random;
 mod kinematics;
 mod lp;

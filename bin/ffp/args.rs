@@ -84,6 +84,12 @@ pub struct SolveArgs {
     /// Also report the largest force along this direction (N), e.g. --ray 0,-1,0.5.
     #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3)]
     pub ray: Vec<[f64; 3]>,
+    /// Check each result against an independent LP (Clarabel): support
+    /// values along every facet normal and 32 random directions, and
+    /// membership of points just inside and outside every facet. A failed
+    /// check makes the command exit non-zero.
+    #[arg(long)]
+    pub verify: bool,
 }
 
 /// Arguments of `ffp bench`.

@@ -65,6 +65,24 @@ pub fn run(args: &SolveArgs) -> Result<()> {
                 eprintln!("{}: lifted and per-leg agree", case.path.display());
             }
         }
+        if args.verify {
+            let problem = solver::Problem::new(&case.model, &ws, &case.config);
+            let v = solver::verify::verify(&problem, &s, 32);
+            if !v.failures.is_empty() {
+                anyhow::bail!(
+                    "{}: verification failed:\n  {}",
+                    case.path.display(),
+                    v.failures.join("\n  ")
+                );
+            }
+            eprintln!(
+                "{}: verified: {} support values (worst relative error {:.1e}), {} membership tests",
+                case.path.display(),
+                v.supports,
+                v.worst_support,
+                v.memberships
+            );
+        }
         if args.json {
             let mut v = report::ffp_json(&s);
             for u in &args.ray {

@@ -11,6 +11,7 @@ pub mod per_leg;
 pub mod problem;
 pub mod project;
 pub mod report;
+pub mod verify;
 
 use nalgebra::Vector3;
 

@@ -1,0 +1,112 @@
+//! Degenerate and adversarial configurations (issue #4): every method gives
+//! the same answer, with the status the physics implies.
+
+use ffp::solver::{self, FfpStatus, Method, Solution, report};
+use ffp::tolerance::Tolerances;
+use ffp::{Case, Workspace};
+use nalgebra::Vector3;
+
+use crate::util;
+
+/// Solve with every method, check that they agree, return the default's answer.
+fn solve_all(case: &Case) -> Solution {
+    let tol = Tolerances::default();
+    let mut ws = Workspace::new(&case.model);
+    let a = solver::solve(&case.model, &mut ws, &case.config, Method::Lifted, &tol).unwrap();
+    for m in [Method::PerLeg, Method::LiftedDd] {
+        let b = solver::solve(&case.model, &mut ws, &case.config, m, &tol).unwrap();
+        solver::agree(&a, &b).unwrap_or_else(|why| panic!("{m:?} disagrees: {why}"));
+    }
+    a
+}
+
+#[test]
+fn com_outside_the_support_triangle() {
+    // Tilting gravity moves the CoM's projection along gravity out of the
+    // stance triangle: standing still needs a force from the manipulating
+    // foot, so f = 0 is not feasible, but pushing down on the ground is.
+    let mut case = util::case("b01_nominal_LF");
+    case.config.gravity = Vector3::new(3.0, 3.0, -9.81);
+    let s = solve_all(&case);
+    assert_eq!(s.status, FfpStatus::Ok);
+    assert!(!report::zero_inside(&s.polytope, s.slack()));
+    assert!(report::min_offset(&s.polytope).unwrap().0 < 0.0);
+}
+
+#[test]
+fn two_stance_legs_give_a_polygon() {
+    for (manip, stance) in [(0, vec![1, 3]), (1, vec![0, 2]), (0, vec![1, 2])] {
+        let mut case = util::case("b01_nominal_LF");
+        case.config.manip_leg = manip;
+        case.config.stance_legs = stance;
+        let s = solve_all(&case);
+        assert_ne!(
+            s.status,
+            FfpStatus::Ok,
+            "two stance feet cannot give a 3-D polytope"
+        );
+        if s.status == FfpStatus::Degenerate {
+            assert_eq!(s.polytope.aff_dim, 2);
+            assert_eq!(s.polytope.h.n_eq(), 1);
+        }
+    }
+}
+
+#[test]
+fn zero_torque_limit_joint() {
+    // A stance knee that can give no torque at all, and a manipulating knee
+    // pinched to its gravity torque: both methods handle the flat leg
+    // polytopes.
+    let mut case = util::case("b01_nominal_LF");
+    let knee = case.model.joint_index("RH_KFE").unwrap();
+    case.config.torque_limits[knee] = [0.0, 0.0];
+    let s = solve_all(&case);
+    // The leg still carries forces whose line passes through the knee axis
+    // (its force polytope is a polygon), so the FFP keeps its volume, but
+    // it can only shrink.
+    assert_eq!(s.status, FfpStatus::Ok);
+    let nominal = solve_all(&util::case("b01_nominal_LF"));
+    for u in report::fibonacci_directions() {
+        assert!(s.polytope.support(&u) <= nominal.polytope.support(&u) + 1e-6);
+    }
+    let mut case = util::case("b01_nominal_LF");
+    let knee = case.model.joint_index("LF_KFE").unwrap();
+    let mut ws = Workspace::new(&case.model);
+    ffp::statics::evaluate(&case.model, &mut ws, &case.config);
+    let g = ws.gravity_torques[knee];
+    case.config.torque_limits[knee] = [g, g];
+    let s = solve_all(&case);
+    assert_eq!(s.status, FfpStatus::Degenerate);
+    assert_eq!(s.polytope.aff_dim, 2);
+}
+
+#[test]
+fn tiny_and_huge_friction() {
+    let mut case = util::case("b01_nominal_LF");
+    case.config.mu.iter_mut().for_each(|m| *m = 0.01);
+    let tiny = solve_all(&case);
+    case.config.mu.iter_mut().for_each(|m| *m = 10.0);
+    let huge = solve_all(&case);
+    case.config.mu.iter_mut().for_each(|m| *m = 0.6);
+    let nominal = solve_all(&case);
+    // More friction never shrinks the polytope.
+    for u in report::fibonacci_directions() {
+        if !tiny.polytope.is_empty() {
+            assert!(tiny.polytope.support(&u) <= nominal.polytope.support(&u) + 1e-6);
+        }
+        assert!(nominal.polytope.support(&u) <= huge.polytope.support(&u) + 1e-6);
+    }
+    assert_eq!(huge.status, FfpStatus::Ok);
+}
+
+#[test]
+fn free_leg_that_cannot_hold_itself_is_empty() {
+    let mut case = util::case("b01_nominal_LF");
+    // RH neither stands nor manipulates, and its hip cannot hold its weight.
+    case.config.stance_legs = vec![1, 2];
+    let hfe = case.model.joint_index("RH_HFE").unwrap();
+    case.config.torque_limits[hfe] = [-1e-3, 1e-3];
+    let s = solve_all(&case);
+    assert_eq!(s.status, FfpStatus::Empty);
+    assert!(s.reason.unwrap().contains("RH"));
+}
