@@ -16,6 +16,7 @@ pub mod error;
 pub mod friction;
 pub mod kinematics;
 pub mod model_report;
+pub mod plot;
 pub mod polytope;
 pub mod robot;
 pub mod solver;

@@ -268,3 +268,74 @@ fn help_is_documentation() {
         "{text}"
     );
 }
+
+#[test]
+fn solve_plot_writes_svg_and_png_and_rejects_other_types() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = util::root().join("tests/cases/b01_nominal_LF.json");
+    let svg = dir.path().join("p.svg");
+    let png = dir.path().join("p.png");
+    for out in [&svg, &png] {
+        let o = util::ffp(
+            dir.path(),
+            &[
+                "solve",
+                case.to_str().unwrap(),
+                "--plot",
+                out.to_str().unwrap(),
+            ],
+        );
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(
+        text.starts_with("<svg") && text.contains("side view (x-z)") && text.contains("24 facets")
+    );
+    let bytes = std::fs::read(&png).unwrap();
+    assert_eq!(&bytes[1..4], b"PNG");
+    // A bad extension is an error and leaves nothing behind.
+    let bad = dir.path().join("p.bmp");
+    let o = util::ffp(
+        dir.path(),
+        &[
+            "solve",
+            case.to_str().unwrap(),
+            "--plot",
+            bad.to_str().unwrap(),
+        ],
+    );
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("p.bmp"));
+    assert!(!bad.exists());
+}
+
+#[test]
+fn solve_json_lines_and_rays() {
+    let case = util::root().join("tests/cases/b01_nominal_LF.json");
+    let o = util::ffp(
+        &util::root(),
+        &[
+            "solve",
+            "--json",
+            "--ray",
+            "0,0,-2",
+            case.to_str().unwrap(),
+            "tests/cases/b05_nominal_LF_m4.json",
+        ],
+    );
+    assert!(o.status.success());
+    let text = String::from_utf8(o.stdout).unwrap();
+    let lines: Vec<serde_json::Value> = text
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 2);
+    // --ray 0,0,-2 is the -z ray: 148.74 N (expected.ffp of b01).
+    let r = lines[0]["ray_max"]["0,0,-2"].as_f64().unwrap();
+    assert!((r - 148.7437390933881).abs() < 1e-6, "{r}");
+    let o = util::ffp(
+        &util::root(),
+        &["solve", "--ray", "0,0,0", case.to_str().unwrap()],
+    );
+    assert!(!o.status.success());
+}

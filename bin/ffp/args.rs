@@ -90,6 +90,12 @@ pub struct SolveArgs {
     /// check makes the command exit non-zero.
     #[arg(long)]
     pub verify: bool,
+    /// Draw the polytope as the paper's Fig. 8 does (side and top views,
+    /// origin at the foot, N) with the stance feet and support polygon
+    /// beside it; .svg or .png. With several cases, the case name is added
+    /// before the extension.
+    #[arg(long, value_name = "OUT.svg|OUT.png")]
+    pub plot: Option<PathBuf>,
 }
 
 /// Arguments of `ffp bench`.

@@ -83,6 +83,18 @@ pub fn run(args: &SolveArgs) -> Result<()> {
                 v.memberships
             );
         }
+        if let Some(plot) = &args.plot {
+            let problem = solver::Problem::new(&case.model, &ws, &case.config);
+            let path = if cases.len() > 1 {
+                let stem = plot.file_stem().and_then(|x| x.to_str()).unwrap_or("ffp");
+                let ext = plot.extension().and_then(|x| x.to_str()).unwrap_or("svg");
+                plot.with_file_name(format!("{stem}_{}.{ext}", case.name))
+            } else {
+                plot.clone()
+            };
+            ffp::plot::write(&path, &ffp::plot::svg(&case.name, &s, &problem))
+                .map_err(|e| anyhow::anyhow!("--plot: {e}"))?;
+        }
         if args.json {
             let mut v = report::ffp_json(&s);
             for u in &args.ray {
