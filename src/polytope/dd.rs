@@ -265,7 +265,7 @@ fn add_row<F: Field>(
             let zq = &rays.zero_sets[q * w..(q + 1) * w];
             acc.clear();
             acc.resize(rw, u64::MAX);
-            if nr % 64 != 0 {
+            if !nr.is_multiple_of(64) {
                 // Only the nr real rays count.
                 acc[rw - 1] = (1u64 << (nr % 64)) - 1;
             }
