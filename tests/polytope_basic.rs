@@ -335,3 +335,58 @@ fn near_coplanar_fans_merge_for_reports() {
         assert!((m.support(&u) - p.support(&u)).abs() < 1e-9);
     }
 }
+
+#[test]
+fn flat_six_d_sum_of_two_leg_polytopes() {
+    // Two ANYmal stance legs' force polytopes mapped to wrench space: their
+    // Minkowski sum is 5-dimensional in R^6 (pycapacity fails on it with
+    // Qhull's QH6023). Vertex sum + hull and the face-tuple H-representation
+    // must agree, and both report the one equality.
+    use ffp::polytope::minkowski_h::minkowski_images_h;
+    use ffp::{Workspace, solver, statics};
+    let case = crate::util::case("b28_two_stance_flat");
+    let mut ws = Workspace::new(&case.model);
+    statics::evaluate(&case.model, &mut ws, &case.config);
+    let problem = solver::Problem::new(&case.model, &ws, &case.config);
+    let mut legs = Vec::new();
+    let mut maps = Vec::new();
+    let mut images = Vec::new();
+    for s in &problem.stance {
+        let mut h = HRep::new(3);
+        for (a, b) in s.fcp_rows(problem.pyramid_faces) {
+            h.push(a.as_slice(), b);
+        }
+        let p = h_to_v(&h, &tol()).unwrap();
+        let p_ = s.p;
+        let g = nalgebra::DMatrix::from_row_slice(
+            6,
+            3,
+            &[
+                1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, -p_.z, p_.y, p_.z, 0.0, -p_.x,
+                -p_.y, p_.x, 0.0,
+            ],
+        );
+        let img = ops::affine_image(&p.v, &g, &[0.0; 6], &tol()).unwrap();
+        assert_eq!(img.aff_dim, 3);
+        images.push(img.v.clone());
+        legs.push(p);
+        maps.push(g);
+    }
+    let sum = ops::minkowski_sum(&[&images[0], &images[1]], &tol()).unwrap();
+    assert_eq!(sum.status(), Status::Flat(5));
+    assert_eq!(sum.h.n_eq(), 1);
+    let parts: Vec<(&ffp::polytope::Polytope, &nalgebra::DMatrix<f64>)> =
+        legs.iter().zip(&maps).collect();
+    let h = minkowski_images_h(&parts, &tol()).unwrap();
+    assert_eq!(h.n_eq(), 1);
+    assert_eq!(h.len(), sum.n_facets());
+    let back = h_to_v(&h, &tol()).unwrap();
+    let mut rng = Rng::new(28);
+    for _ in 0..50 {
+        let u: Vec<f64> = (0..6).map(|_| rng.range(-1.0, 1.0)).collect();
+        let (a, b) = (sum.support(&u), back.support(&u));
+        assert!((a - b).abs() <= 1e-7 * a.abs().max(1.0), "{a} vs {b}");
+        let want = images[0].support(&u) + images[1].support(&u);
+        assert!((a - want).abs() <= 1e-7 * want.abs().max(1.0));
+    }
+}
