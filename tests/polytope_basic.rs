@@ -390,3 +390,42 @@ fn flat_six_d_sum_of_two_leg_polytopes() {
         assert!((a - want).abs() <= 1e-7 * want.abs().max(1.0));
     }
 }
+
+#[test]
+fn hull3_agrees_with_parry_on_points_in_general_position() {
+    // parry (the user's named geometry crate) as an independent 3-D check.
+    // Only on full, well-spread point sets: parry flattens thin hulls, which
+    // is why it is not the engine.
+    use parry3d_f64::math::Vector3 as PVec;
+    let mut rng = Rng::new(31);
+    for n in [10, 50, 400] {
+        let mut v = VRep::new(3);
+        let mut pv = Vec::new();
+        for _ in 0..n {
+            let p = [
+                rng.range(-1.0, 1.0),
+                rng.range(-2.0, 2.0),
+                rng.range(-0.5, 0.5),
+            ];
+            v.push(&p);
+            pv.push(PVec::new(p[0], p[1], p[2]));
+        }
+        let ours = v_to_h(&v, &tol()).unwrap();
+        let (verts, tris) = parry3d_f64::transformation::convex_hull(&pv);
+        assert_eq!(ours.n_vertices(), verts.len(), "n = {n}");
+        // Points in general position: every facet is a triangle.
+        assert_eq!(ours.n_facets(), tris.len());
+        for _ in 0..20 {
+            let u = [
+                rng.range(-1.0, 1.0),
+                rng.range(-1.0, 1.0),
+                rng.range(-1.0, 1.0),
+            ];
+            let theirs = verts
+                .iter()
+                .map(|p| u[0] * p.x + u[1] * p.y + u[2] * p.z)
+                .fold(f64::NEG_INFINITY, f64::max);
+            assert!((ours.support(&u) - theirs).abs() < 1e-12);
+        }
+    }
+}
