@@ -25,6 +25,9 @@ pub struct Prune {
     pub points: bool,
     /// Drop rows that are not facets (redundant, implicit equalities, duplicates).
     pub rows: bool,
+    /// The caller knows the points span the whole space (skips the SVD
+    /// that finds the affine hull).
+    pub full: bool,
 }
 
 /// Affine rank (dimension of the affine hull) of the selected points,
@@ -84,7 +87,15 @@ pub fn assemble(
         return Ok(Polytope::empty(d));
     }
     let scale = pts.flat().iter().fold(1.0f64, |m, x| m.max(x.abs()));
-    let hull = linalg::affine_hull(pts.flat(), d, tol);
+    let hull = if prune.full {
+        linalg::AffineHull {
+            origin: pts.point(0).to_vec(),
+            basis: nalgebra::DMatrix::identity(d, d),
+            normals: nalgebra::DMatrix::zeros(d, 0),
+        }
+    } else {
+        linalg::affine_hull(pts.flat(), d, tol)
+    };
     let r = hull.dim();
 
     // Vertices.
@@ -256,6 +267,13 @@ pub fn verify(p: &Polytope, input: Option<&HRep>, tol: &Tolerances) -> Result<()
             ));
         }
     }
+    if r >= 4 && p.n_vertices() <= 4000 {
+        // Every vertex of an r-polytope has at least r neighbours along
+        // edges. A vertex lost by a wrong sign decision leaves its
+        // neighbours with an edge that goes nowhere, which this sees (in
+        // 3-D the edge closure below is the sharper test).
+        vertex_degrees(p, facets_of, r)?;
+    }
     if r == 3 {
         // Count, per facet, the facets it shares at least two vertices with.
         let mut shared = vec![0u32; p.n_facets()];
@@ -284,4 +302,69 @@ pub fn verify(p: &Polytope, input: Option<&HRep>, tol: &Tolerances) -> Result<()
         }
     }
     Ok(())
+}
+
+/// Check that every vertex has at least `r` edge neighbours: two vertices
+/// are joined by an edge when the facets they share have `r - 1`
+/// independent... counted combinatorially: they share at least `r - 1`
+/// facets and no third vertex lies on all of those.
+fn vertex_degrees(p: &Polytope, facets_of: &[Vec<usize>], r: usize) -> Result<(), String> {
+    let nv = p.n_vertices();
+    let nf = p.n_facets();
+    let words = nf.div_ceil(64).max(1);
+    let mut bits = vec![0u64; nv * words];
+    for (v, fs) in facets_of.iter().enumerate() {
+        for &f in fs {
+            bits[v * words + f / 64] |= 1 << (f % 64);
+        }
+    }
+    let vw = nv.div_ceil(64).max(1);
+    // Per facet, the vertices on it (for the "no third vertex" test).
+    let mut on = vec![0u64; nf * vw];
+    for (v, fs) in facets_of.iter().enumerate() {
+        for &f in fs {
+            on[f * vw + v / 64] |= 1 << (v % 64);
+        }
+    }
+    let mut degree = vec![0usize; nv];
+    let mut acc = vec![0u64; vw];
+    for a in 0..nv {
+        for b in a + 1..nv {
+            let (za, zb) = (
+                &bits[a * words..(a + 1) * words],
+                &bits[b * words..(b + 1) * words],
+            );
+            let common: u32 = za.iter().zip(zb).map(|(x, y)| (x & y).count_ones()).sum();
+            if (common as usize) < r - 1 {
+                continue;
+            }
+            acc.iter_mut().for_each(|w| *w = u64::MAX);
+            for (wi, (x, y)) in za.iter().zip(zb).enumerate() {
+                let mut m = x & y;
+                while m != 0 {
+                    let f = wi * 64 + m.trailing_zeros() as usize;
+                    m &= m - 1;
+                    for (w, o) in acc.iter_mut().zip(&on[f * vw..(f + 1) * vw]) {
+                        *w &= o;
+                    }
+                }
+            }
+            acc[a / 64] &= !(1 << (a % 64));
+            acc[b / 64] &= !(1 << (b % 64));
+            if nv % 64 != 0 {
+                acc[vw - 1] &= (1u64 << (nv % 64)) - 1;
+            }
+            if acc.iter().all(|&w| w == 0) {
+                degree[a] += 1;
+                degree[b] += 1;
+            }
+        }
+    }
+    match degree.iter().position(|&g| g < r) {
+        Some(v) => Err(format!(
+            "vertex {v} has {} edges, fewer than {r}",
+            degree[v]
+        )),
+        None => Ok(()),
+    }
 }

@@ -98,6 +98,7 @@ pub fn merge_close(p: &Polytope, tol: &Tolerances) -> Polytope {
         Prune {
             points: true,
             rows: true,
+            full: false,
         },
         tol,
     ) {

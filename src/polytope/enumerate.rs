@@ -71,6 +71,7 @@ pub fn h_to_v_float(h: &HRep, tol: &Tolerances) -> Result<Polytope, PolytopeErro
             Prune {
                 points: false,
                 rows: false,
+                full: false,
             },
             tol,
         )
@@ -144,6 +145,7 @@ pub fn h_to_v_float(h: &HRep, tol: &Tolerances) -> Result<Polytope, PolytopeErro
         Prune {
             points: false,
             rows: true,
+            full: false,
         },
         tol,
     )
@@ -249,6 +251,7 @@ pub fn h_to_v_exact(h: &HRep, tol: &Tolerances) -> Result<Polytope, PolytopeErro
         Prune {
             points: false,
             rows: true,
+            full: false,
         },
         tol,
     )

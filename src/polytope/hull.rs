@@ -118,6 +118,7 @@ fn v_to_h_dd_float(v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeError
             Prune {
                 points: true,
                 rows: false,
+                full: false,
             },
             tol,
         )
@@ -152,6 +153,7 @@ fn v_to_h_dd_float(v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeError
         Prune {
             points: true,
             rows: false,
+            full: false,
         },
         tol,
     )
@@ -234,6 +236,7 @@ fn v_to_h_dd_exact(v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeError
         Prune {
             points: true,
             rows: false,
+            full: false,
         },
         tol,
     )

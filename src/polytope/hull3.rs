@@ -214,8 +214,8 @@ impl Mesh {
     }
 
     /// Group the live faces into planar facets: region growing from the
-    /// largest triangles; a neighbour joins when its far vertex is exactly on
-    /// the neighbour's plane or within `thresh` of the seed's unit plane.
+    /// largest triangles; a neighbour joins when its far vertex is within
+    /// `thresh` of the seed's unit plane.
     /// Returns the group of every face (`NONE` for dead faces) and the count.
     pub fn planar_groups(&self, thresh: f64) -> (Vec<usize>, usize) {
         let nf = self.faces.len();
@@ -247,9 +247,11 @@ impl Mesh {
                         .copied()
                         .find(|x| !self.faces[f].v.contains(x))
                         .expect("distinct faces");
-                    if self.orient(f, other) == Sign::Zero
-                        || (dot(un, self.p[other]) - off).abs() <= thresh
-                    {
+                    // Distance to the seed's plane only: exact coplanarity
+                    // with the neighbour would chain through slivers (a
+                    // sliver on the crease of two planes is exactly coplanar
+                    // with faces of the other plane).
+                    if (dot(un, self.p[other]) - off).abs() <= thresh {
                         group[g] = ngroups;
                         stack.push(g);
                     }
@@ -260,21 +262,26 @@ impl Mesh {
         (group, ngroups)
     }
 
-    /// The polytope of the mesh: one facet per planar group (area-weighted
-    /// normal, offset the largest over its vertices), vertices the points on
+    /// The polytope of the mesh: one facet per planar group (the largest
+    /// triangle's normal, offset the largest over its vertices), vertices the points on
     /// three or more groups (on a convex polytope two facets meet only in an
     /// edge, so three distinct planes through a point make it a vertex).
     pub fn polytope(&self, thresh: f64, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
         let (group, ngroups) = self.planar_groups(thresh);
+        // Each group's normal is its largest triangle's (the most accurate
+        // one; an area-weighted sum would let slivers tilt it).
         let mut normals: Vec<[f64; 3]> = vec![[0.0; 3]; ngroups];
+        let mut best_area = vec![-1.0f64; ngroups];
         let mut members: Vec<Vec<usize>> = vec![Vec::new(); ngroups];
         for (f, face) in self.faces.iter().enumerate() {
             if !face.alive {
                 continue;
             }
             let gi = group[f];
-            for k in 0..3 {
-                normals[gi][k] += face.n[k];
+            let area = dot(face.n, face.n);
+            if area > best_area[gi] {
+                best_area[gi] = area;
+                normals[gi] = face.n;
             }
             members[gi].push(f);
         }
@@ -300,11 +307,21 @@ impl Mesh {
         let keep: Vec<usize> = (0..self.p.len()).filter(|&x| inc[x].len() >= 3).collect();
         let pts = VRep::from_points(3, keep.iter().map(|&x| &self.p[x][..]));
         let inc: Vec<Vec<usize>> = keep.iter().map(|&x| std::mem::take(&mut inc[x])).collect();
+        // Vertices on three distinct planes of a convex polytope span 3-D.
         let prune = Prune {
             points: false,
             rows: false,
+            full: true,
         };
-        assemble::assemble(&pts, &rows, &inc, prune, tol).map_err(PolytopeError::Numerical)
+        let poly =
+            assemble::assemble(&pts, &rows, &inc, prune, tol).map_err(PolytopeError::Numerical)?;
+        // The triangulation is exact but the grouping into planes uses a
+        // tolerance: check the result where that is cheap (all pairs up to
+        // 10^6 vertex-facet tests).
+        if poly.n_vertices() * poly.n_facets() <= 1 << 20 {
+            assemble::verify(&poly, None, tol).map_err(PolytopeError::Numerical)?;
+        }
+        Ok(poly)
     }
 }
 
@@ -408,5 +425,11 @@ pub fn hull(v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
         h.p.iter()
             .flat_map(|q| q.iter())
             .fold(f64::MIN_POSITIVE, |m, x| m.max(x.abs()));
-    h.polytope(tol.zero * scale, tol)
+    match h.polytope(tol.zero * scale, tol) {
+        Ok(p) => Ok(p),
+        // Grouping trouble: the double-description hull (with its exact
+        // fallback) decides.
+        Err(PolytopeError::Numerical(_)) => super::hull::v_to_h_dd(v, tol),
+        Err(e) => Err(e),
+    }
 }

@@ -29,21 +29,10 @@ pub fn reduce(h: &HRep, tol: &Tolerances) -> Result<Option<Reduced>, PolytopeErr
     let (x0, basis) = if h.n_eq() > 0 {
         let e: Vec<f64> = h.eq_rows().flat_map(|(a, _)| a.iter().copied()).collect();
         let f: Vec<f64> = h.eq_rows().map(|(_, b)| b).collect();
-        let p = h.n_eq();
-        let em = DMatrix::from_row_slice(p, d, &e);
-        let fv = nalgebra::DVector::from_column_slice(&f);
-        let pinv = em
-            .clone()
-            .pseudo_inverse(1e-12)
-            .map_err(|e| PolytopeError::Numerical(e.to_string()))?;
-        let x0 = &pinv * &fv;
-        let resid = (&em * &x0 - &fv).amax();
-        let fscale = f.iter().fold(1.0f64, |m, x| m.max(x.abs()));
-        if predicates::violates(resid, fscale, tol) {
-            return Ok(None);
+        match equality_space(&e, &f, d, tol) {
+            Some(x) => x,
+            None => return Ok(None),
         }
-        let (_, null) = linalg::row_and_null_space(&e, p, d, tol);
-        (x0.iter().copied().collect::<Vec<f64>>(), null)
     } else {
         (vec![0.0; d], DMatrix::identity(d, d))
     };
@@ -114,4 +103,113 @@ fn dedupe(rows: &mut Vec<(Vec<f64>, f64, usize)>) {
         k += 1;
         !drop[k - 1]
     });
+}
+
+/// `E x = e` as `x = x0 + N z`: `x0` the least-norm solution, `N` an
+/// orthonormal basis of `null(E)`, by modified Gram-Schmidt (twice, for
+/// orthogonality to rounding) on the rows of `E` — a few microseconds where
+/// an SVD costs tens. `None` when the equalities are inconsistent.
+pub fn equality_space(
+    e: &[f64],
+    f: &[f64],
+    d: usize,
+    tol: &Tolerances,
+) -> Option<(Vec<f64>, DMatrix<f64>)> {
+    let p = f.len();
+    let scale = e.iter().fold(0.0f64, |m, x| m.max(x.abs())).max(1e-300);
+    // Orthonormal rows q_j spanning the row space, and for each input row
+    // its coefficients on them (so that e_i = sum_j l_ij q_j).
+    let mut q: Vec<Vec<f64>> = Vec::new();
+    let mut l: Vec<Vec<f64>> = vec![Vec::new(); p];
+    for i in 0..p {
+        let mut v = e[i * d..(i + 1) * d].to_vec();
+        let mut coef = vec![0.0; q.len()];
+        for _ in 0..2 {
+            for (j, qj) in q.iter().enumerate() {
+                let c: f64 = v.iter().zip(qj).map(|(a, b)| a * b).sum();
+                coef[j] += c;
+                for (a, b) in v.iter_mut().zip(qj) {
+                    *a -= c * b;
+                }
+            }
+        }
+        let n = v.iter().map(|a| a * a).sum::<f64>().sqrt();
+        if n > tol.rank.max(1e-12) * scale {
+            v.iter_mut().for_each(|a| *a /= n);
+            coef.push(n);
+            q.push(v);
+        }
+        l[i] = coef;
+    }
+    let r = q.len();
+    // Least squares for y in L y = f (L is p x r, lower trapezoidal in the
+    // rows that added a direction): normal equations are tiny; solve them.
+    let mut ata = vec![0.0; r * r];
+    let mut atb = vec![0.0; r];
+    for i in 0..p {
+        for a in 0..l[i].len() {
+            atb[a] += l[i][a] * f[i];
+            for b in 0..l[i].len() {
+                ata[a * r + b] += l[i][a] * l[i][b];
+            }
+        }
+    }
+    let y = if r > 0 {
+        linalg::solve(&ata, &atb, r)?
+    } else {
+        Vec::new()
+    };
+    let mut x0 = vec![0.0; d];
+    for (j, qj) in q.iter().enumerate() {
+        for (x, b) in x0.iter_mut().zip(qj) {
+            *x += y[j] * b;
+        }
+    }
+    // Consistency: E x0 = f within tolerance.
+    let fscale = f.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+    for i in 0..p {
+        let v: f64 = e[i * d..(i + 1) * d]
+            .iter()
+            .zip(&x0)
+            .map(|(a, b)| a * b)
+            .sum();
+        if predicates::violates((v - f[i]).abs(), fscale, tol) {
+            return None;
+        }
+    }
+    // Null space: coordinate vectors orthogonalised against the row space
+    // and each other, the d - r largest residuals kept.
+    let mut null: Vec<Vec<f64>> = Vec::new();
+    let mut cands: Vec<(f64, usize)> = (0..d)
+        .map(|j| {
+            let res: f64 = 1.0 - q.iter().map(|qi| qi[j] * qi[j]).sum::<f64>();
+            (res, j)
+        })
+        .collect();
+    cands.sort_by(|a, b| b.0.total_cmp(&a.0));
+    for &(_, j) in &cands {
+        if null.len() == d - r {
+            break;
+        }
+        let mut v = vec![0.0; d];
+        v[j] = 1.0;
+        for _ in 0..2 {
+            for b in q.iter().chain(null.iter()) {
+                let c: f64 = v.iter().zip(b).map(|(a, c)| a * c).sum();
+                for (a, c2) in v.iter_mut().zip(b) {
+                    *a -= c * c2;
+                }
+            }
+        }
+        let n = v.iter().map(|a| a * a).sum::<f64>().sqrt();
+        if n > 1e-6 {
+            v.iter_mut().for_each(|a| *a /= n);
+            null.push(v);
+        }
+    }
+    if null.len() != d - r {
+        return None;
+    }
+    let basis = DMatrix::from_fn(d, d - r, |i, c| null[c][i]);
+    Some((x0, basis))
 }

@@ -127,7 +127,13 @@ pub fn solve_problem(
         ));
     }
     let p = match method {
-        Method::Lifted => project::solve_projection(problem, tol)?,
+        Method::Lifted => match project::solve_projection(problem, tol) {
+            Ok(p) => p,
+            // A projection whose result fails its checks is redone by
+            // vertex enumeration (with its own checks and exact fallback).
+            Err(PolytopeError::Numerical(_)) => lifted::solve_dd(problem, tol)?,
+            Err(e) => return Err(e),
+        },
         Method::LiftedDd => lifted::solve_dd(problem, tol)?,
         Method::PerLeg => per_leg::solve_per_leg(problem, tol)?,
     };

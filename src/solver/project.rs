@@ -106,6 +106,7 @@ fn no_prune() -> Prune {
     Prune {
         points: false,
         rows: false,
+        full: false,
     }
 }
 
