@@ -351,7 +351,7 @@ fn vertex_degrees(p: &Polytope, facets_of: &[Vec<usize>], r: usize) -> Result<()
             }
             acc[a / 64] &= !(1 << (a % 64));
             acc[b / 64] &= !(1 << (b % 64));
-            if nv % 64 != 0 {
+            if !nv.is_multiple_of(64) {
                 acc[vw - 1] &= (1u64 << (nv % 64)) - 1;
             }
             if acc.iter().all(|&w| w == 0) {
