@@ -107,9 +107,14 @@ pub struct BenchArgs {
     /// One JSON line per case and method: {"case", "method", "median_us", "p99_us", "runs"}.
     #[arg(long)]
     pub json: bool,
-    /// Solves per case and method.
+    /// Solves per case and method (at most).
     #[arg(long, default_value_t = 1000)]
     pub runs: usize,
+    /// Stop a case and method after this many seconds once 10 solves are
+    /// done (the per-leg route takes milliseconds per solve); the JSON
+    /// `runs` field says how many were made.
+    #[arg(long, default_value_t = 2.0)]
+    pub max_seconds: f64,
     /// Methods to time (repeatable); default: all.
     #[arg(long, value_enum)]
     pub method: Vec<MethodArg>,

@@ -20,7 +20,12 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     }
     let cases = cases::load_all(&args.cases)?;
     let methods: Vec<MethodArg> = if args.method.is_empty() {
-        MethodArg::value_variants().to_vec()
+        // "both" is a check, not a method of its own.
+        MethodArg::value_variants()
+            .iter()
+            .copied()
+            .filter(|&m| m != MethodArg::Both)
+            .collect()
     } else {
         args.method.clone()
     };
@@ -40,7 +45,11 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             let mut times = Vec::with_capacity(args.runs);
             // One warm-up solve, then the timed ones.
             solver::solve(&case.model, &mut ws, &case.config, method(m), &tol)?;
+            let start = Instant::now();
             for _ in 0..args.runs {
+                if times.len() >= 10 && start.elapsed().as_secs_f64() > args.max_seconds {
+                    break;
+                }
                 let t = Instant::now();
                 let s = solver::solve(&case.model, &mut ws, &case.config, method(m), &tol)?;
                 times.push(t.elapsed().as_secs_f64() * 1e6);
@@ -55,7 +64,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
                     "method": method_name(m),
                     "median_us": median,
                     "p99_us": p99,
-                    "runs": args.runs,
+                    "runs": times.len(),
                 });
                 writeln!(out, "{v}")?;
             } else {

@@ -304,10 +304,9 @@ pub fn verify(p: &Polytope, input: Option<&HRep>, tol: &Tolerances) -> Result<()
     Ok(())
 }
 
-/// Check that every vertex has at least `r` edge neighbours: two vertices
-/// are joined by an edge when the facets they share have `r - 1`
-/// independent... counted combinatorially: they share at least `r - 1`
-/// facets and no third vertex lies on all of those.
+/// Check that every vertex has at least `r` edge neighbours. Two vertices
+/// are joined by an edge (decided combinatorially) when they share at least
+/// `r - 1` facets and no third vertex lies on all of those.
 fn vertex_degrees(p: &Polytope, facets_of: &[Vec<usize>], r: usize) -> Result<(), String> {
     let nv = p.n_vertices();
     let nf = p.n_facets();
