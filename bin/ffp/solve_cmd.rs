@@ -175,17 +175,10 @@ fn write_text(
             d.z + 0.0
         )?;
     }
-    let mut rays: Vec<(String, [f64; 3])> = [
-        ("+x", [1.0, 0.0, 0.0]),
-        ("-x", [-1.0, 0.0, 0.0]),
-        ("+y", [0.0, 1.0, 0.0]),
-        ("-y", [0.0, -1.0, 0.0]),
-        ("+z", [0.0, 0.0, 1.0]),
-        ("-z", [0.0, 0.0, -1.0]),
-    ]
-    .iter()
-    .map(|(k, u)| (k.to_string(), *u))
-    .collect();
+    let mut rays: Vec<(String, [f64; 3])> = report::AXIS_RAYS
+        .iter()
+        .map(|(k, u)| (k.to_string(), *u))
+        .collect();
     for u in &args.ray {
         let n = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt();
         rays.push((

@@ -294,6 +294,18 @@ fn project_2d(
         let d = hull3::sub(*p, org);
         [hull3::dot(d, e1), hull3::dot(d, e2)]
     };
+    // Outward in-plane unit normal of the ring edge from point i to point j.
+    let edge_normal = |i: usize, j: usize, all: &[[f64; 3]]| {
+        let (pi, pj) = (to2(&all[i]), to2(&all[j]));
+        let (dx, dy) = (pj[0] - pi[0], pj[1] - pi[1]);
+        let len = (dx * dx + dy * dy).sqrt();
+        let (w1, w2) = (dy / len, -dx / len);
+        [
+            w1 * e1[0] + w2 * e2[0],
+            w1 * e1[1] + w2 * e2[1],
+            w1 * e1[2] + w2 * e2[2],
+        ]
+    };
     let mut all: Vec<[f64; 3]> = pts;
     let mut confirmed: Vec<(usize, usize)> = Vec::new();
     loop {
@@ -304,15 +316,7 @@ fn project_2d(
             if confirmed.contains(&(i, j)) {
                 continue;
             }
-            let (pi, pj) = (to2(&all[i]), to2(&all[j]));
-            let (dx, dy) = (pj[0] - pi[0], pj[1] - pi[1]);
-            let len = (dx * dx + dy * dy).sqrt();
-            let (w1, w2) = (dy / len, -dx / len);
-            let u = [
-                w1 * e1[0] + w2 * e2[0],
-                w1 * e1[1] + w2 * e2[1],
-                w1 * e1[2] + w2 * e2[2],
-            ];
+            let u = edge_normal(i, j, &all);
             let off = hull3::dot(u, all[i]);
             let (value, x) = o.support(u)?;
             if value <= off + conf {
@@ -329,15 +333,7 @@ fn project_2d(
             let mut inc = vec![Vec::new(); ring.len()];
             for w in 0..ring.len() {
                 let (i, j) = (ring[w], ring[(w + 1) % ring.len()]);
-                let (pi, pj) = (to2(&all[i]), to2(&all[j]));
-                let (dx, dy) = (pj[0] - pi[0], pj[1] - pi[1]);
-                let len = (dx * dx + dy * dy).sqrt();
-                let (w1, w2) = (dy / len, -dx / len);
-                let u = [
-                    w1 * e1[0] + w2 * e2[0],
-                    w1 * e1[1] + w2 * e2[1],
-                    w1 * e1[2] + w2 * e2[2],
-                ];
+                let u = edge_normal(i, j, &all);
                 let off = hull3::dot(u, all[i]).max(hull3::dot(u, all[j]));
                 rows.push(Row {
                     normal: u.to_vec(),

@@ -60,6 +60,16 @@ pub fn ray_max(p: &Polytope, u: &[f64; 3], slack: f64) -> Option<f64> {
     (hi.is_finite() && hi + slack >= lo).then_some(hi.max(0.0))
 }
 
+/// The six rays every report gives, by name.
+pub const AXIS_RAYS: [(&str, [f64; 3]); 6] = [
+    ("+x", [1.0, 0.0, 0.0]),
+    ("-x", [-1.0, 0.0, 0.0]),
+    ("+y", [0.0, 1.0, 0.0]),
+    ("-y", [0.0, -1.0, 0.0]),
+    ("+z", [0.0, 0.0, 1.0]),
+    ("-z", [0.0, 0.0, -1.0]),
+];
+
 /// Smallest facet offset and its normal.
 pub fn min_offset(p: &Polytope) -> Option<(f64, Vector3<f64>)> {
     p.h.rows()
@@ -95,16 +105,8 @@ pub fn ffp_json(s: &Solution) -> Value {
             .collect();
     let vertices: Vec<Value> = p.v.points().map(vec3).collect();
     let min_off = min_offset(p).map(|(v, d)| json!({"value": v, "direction": vec3(d.as_slice())}));
-    let rays = [
-        ("+x", [1.0, 0.0, 0.0]),
-        ("-x", [-1.0, 0.0, 0.0]),
-        ("+y", [0.0, 1.0, 0.0]),
-        ("-y", [0.0, -1.0, 0.0]),
-        ("+z", [0.0, 0.0, 1.0]),
-        ("-z", [0.0, 0.0, -1.0]),
-    ];
     let mut ray = serde_json::Map::new();
-    for (k, u) in rays {
+    for (k, u) in AXIS_RAYS {
         ray.insert(k.into(), json!(ray_max(p, &u, slack)));
     }
     let dirs = fibonacci_directions();
