@@ -114,14 +114,10 @@ fn no_prune() -> Prune {
 /// queries along its normals until it is the FFP's affine hull.
 fn project(o: &mut Oracle, scale: f64, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
     let mut pts: Vec<[f64; 3]> = Vec::new();
-    for u in [
-        [1.0, 0.0, 0.0],
-        [-1.0, 0.0, 0.0],
-        [0.0, 1.0, 0.0],
-        [0.0, -1.0, 0.0],
-        [0.0, 0.0, 1.0],
-        [0.0, 0.0, -1.0],
-    ] {
+    // Four directions of a regular tetrahedron: four support points are
+    // enough to start a 3-D hull (six axis queries cost ~30% more pivots).
+    let s3 = 1.0 / 3f64.sqrt();
+    for u in [[s3, s3, s3], [s3, -s3, -s3], [-s3, s3, -s3], [-s3, -s3, s3]] {
         pts.push(o.support(u)?.1);
     }
     // A query beyond the current span by more than this widens it.
