@@ -10,4 +10,5 @@ mod kinematics;
 mod lp;
 mod polytope_basic;
 mod polytope_props;
+mod table_roundtrip;
 mod util;

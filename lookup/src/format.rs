@@ -12,6 +12,24 @@
 //! A reader checks the magic first (is this a table at all?), then the
 //! endianness tag (was it written by a writer that honours the byte order?),
 //! then the version (can this reader understand the rest?).
+//!
+//! After the preamble (version 1):
+//!
+//! | field | encoding |
+//! |---|---|
+//! | robot name | `u32` length, UTF-8 |
+//! | URDF sha256 | 32 bytes |
+//! | conventions | `u32` length, UTF-8 ([`CONVENTIONS`]) |
+//! | sweep spec | `u32` length, UTF-8 (the spec file's text) |
+//! | axes | `u32` count (1..=[`MAX_AXES`]); each: `u32` length + UTF-8 name, `f64` lo, `f64` hi, `u32` count (>= 1) |
+//! | cells | `u64` count (the product of the axis counts, first axis slowest) |
+//! | rows | `u64` count |
+//! | cell table | per cell [`CELL_LEN`] bytes: `u8` status ([`CellStatus`]), `u8` equalities, `u16` rows, `u32` first row |
+//! | rows | per row [`ROW_LEN`] bytes: unit normal as three `i16` (times [`NORMAL_SCALE`]), `f32` offset (N) |
+//! | checksum | `u32` CRC-32 (IEEE) of every byte before it |
+//!
+//! A cell's rows are its equalities first (`normal . f = offset`), then its
+//! facets (`normal . f <= offset`), in the FFP conventions of `ffp-model.md`.
 
 /// First eight bytes of every table.
 pub const MAGIC: [u8; 8] = *b"FFPTABLE";
@@ -31,6 +49,48 @@ pub const PREAMBLE_LEN: usize = 16;
 /// other conventions.
 pub const CONVENTIONS: &str = "ffp-model/1";
 
+/// Largest number of grid axes.
+pub const MAX_AXES: usize = 8;
+
+/// Bytes per cell entry.
+pub const CELL_LEN: usize = 8;
+
+/// Bytes per row (facet or equality).
+pub const ROW_LEN: usize = 10;
+
+/// A unit normal component `c` is stored as `round(c * NORMAL_SCALE)`.
+pub const NORMAL_SCALE: f64 = 32767.0;
+
+/// Stored normals must have length within this of 1 (after scaling back).
+pub const NORMAL_TOLERANCE: f64 = 1e-3;
+
+/// What a cell holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CellStatus {
+    /// A full-dimensional FFP.
+    Ok = 0,
+    /// No feasible force.
+    Empty = 1,
+    /// A flat FFP (its equalities come first).
+    Degenerate = 2,
+    /// The configuration cannot be reached (inverse kinematics failed or
+    /// joint limits exceeded).
+    Unreachable = 3,
+}
+
+impl CellStatus {
+    /// The status of a stored code.
+    pub fn from_code(c: u8) -> Option<CellStatus> {
+        match c {
+            0 => Some(CellStatus::Ok),
+            1 => Some(CellStatus::Empty),
+            2 => Some(CellStatus::Degenerate),
+            3 => Some(CellStatus::Unreachable),
+            _ => None,
+        }
+    }
+}
+
 /// Why a table was rejected at load time.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum LoadError {
@@ -47,6 +107,28 @@ pub enum LoadError {
     BadEndianTag(u32),
     /// A format version this reader does not understand.
     UnsupportedVersion(u32),
+    /// A text field is not UTF-8.
+    BadText(&'static str),
+    /// A field has an impossible value; names the field.
+    BadField(&'static str),
+    /// The file is longer or shorter than its header says.
+    BadLength {
+        /// Bytes the header implies.
+        expected: u64,
+        /// Bytes present.
+        present: usize,
+    },
+    /// The checksum does not match: the file was changed or damaged.
+    BadChecksum {
+        /// Stored.
+        stored: u32,
+        /// Computed.
+        computed: u32,
+    },
+    /// A cell entry is bad (status code, row range).
+    BadCell(u64),
+    /// A row is bad (normal not unit, offset not finite).
+    BadRow(u64),
 }
 
 impl core::fmt::Display for LoadError {
@@ -66,6 +148,20 @@ impl core::fmt::Display for LoadError {
                 f,
                 "table format version {v} is not supported (this reader: {FORMAT_VERSION})"
             ),
+            LoadError::BadText(what) => write!(f, "the {what} is not UTF-8"),
+            LoadError::BadField(what) => write!(f, "bad {what}"),
+            LoadError::BadLength { expected, present } => write!(
+                f,
+                "the header implies {expected} bytes but the table has {present}"
+            ),
+            LoadError::BadChecksum { stored, computed } => write!(
+                f,
+                "checksum mismatch (stored {stored:#010x}, computed {computed:#010x}): the table is damaged"
+            ),
+            LoadError::BadCell(i) => write!(f, "cell {i} is bad (status or row range)"),
+            LoadError::BadRow(i) => {
+                write!(f, "row {i} is bad (normal not unit or offset not finite)")
+            }
         }
     }
 }

@@ -6,8 +6,11 @@
 //! format is defined once here, in [`mod@format`], and the writer in the `ffp`
 //! crate uses the same constants.
 //!
-//! At this stage the crate holds the format's preamble (magic, version,
-//! endianness tag) and its checked reader; the sections follow with the sweep.
+//! [`Table::from_bytes`] checks a table once (every length, the checksum,
+//! every cell and row); then [`Table::nearest`], [`Table::margin`] and the
+//! [`Cell`] queries (`margin`, `contains`, `max_force_along`,
+//! `nearest_face`) run without allocation or panic, in time linear in the
+//! cell's facet count.
 #![cfg_attr(not(any(test, feature = "std")), no_std)]
 #![forbid(unsafe_code)]
 #![deny(
@@ -18,5 +21,7 @@
 )]
 
 pub mod format;
+pub mod table;
 
-pub use format::{LoadError, Preamble};
+pub use format::{CellStatus, LoadError, Preamble};
+pub use table::{Answer, Axis, Cell, QueryError, Row, Table};

@@ -1,0 +1,498 @@
+//! A table over borrowed bytes: [`Table::from_bytes`] checks everything once
+//! (preamble, every length, the checksum, every cell and row), so queries
+//! can trust the layout; queries then never allocate and never panic.
+
+use crate::format::{
+    CELL_LEN, CONVENTIONS, CellStatus, LoadError, MAX_AXES, NORMAL_SCALE, NORMAL_TOLERANCE,
+    PREAMBLE_LEN, Preamble, ROW_LEN, le_u32,
+};
+
+/// One grid axis: `count` points from `lo` to `hi` (inclusive).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Axis<'a> {
+    /// What it measures (e.g. `foot_x`), as the sweep spec names it.
+    pub name: &'a str,
+    /// First grid point.
+    pub lo: f64,
+    /// Last grid point.
+    pub hi: f64,
+    /// Number of grid points (>= 1).
+    pub count: u32,
+}
+
+impl Axis<'_> {
+    /// Grid point `i`.
+    pub fn point(&self, i: u32) -> f64 {
+        if self.count <= 1 {
+            self.lo
+        } else {
+            self.lo + (self.hi - self.lo) * f64::from(i) / f64::from(self.count - 1)
+        }
+    }
+}
+
+/// A checked table.
+#[derive(Debug, Clone, Copy)]
+pub struct Table<'a> {
+    bytes: &'a [u8],
+    robot: &'a str,
+    urdf_sha256: &'a [u8],
+    conventions: &'a str,
+    spec: &'a str,
+    axes: [Axis<'a>; MAX_AXES],
+    n_axes: usize,
+    n_cells: u64,
+    n_rows: u64,
+    cells_at: usize,
+    rows_at: usize,
+}
+
+/// A cursor that reads little-endian fields and fails instead of panicking.
+struct Reader<'a> {
+    b: &'a [u8],
+    at: usize,
+}
+
+impl<'a> Reader<'a> {
+    fn take(&mut self, n: usize) -> Result<&'a [u8], LoadError> {
+        let end = self
+            .at
+            .checked_add(n)
+            .ok_or(LoadError::BadField("length"))?;
+        let s = self.b.get(self.at..end).ok_or(LoadError::Truncated {
+            needed: end,
+            present: self.b.len(),
+        })?;
+        self.at = end;
+        Ok(s)
+    }
+    fn u32(&mut self) -> Result<u32, LoadError> {
+        let s: [u8; 4] = self
+            .take(4)?
+            .try_into()
+            .map_err(|_| LoadError::BadField("u32"))?;
+        Ok(u32::from_le_bytes(s))
+    }
+    fn u64(&mut self) -> Result<u64, LoadError> {
+        let s: [u8; 8] = self
+            .take(8)?
+            .try_into()
+            .map_err(|_| LoadError::BadField("u64"))?;
+        Ok(u64::from_le_bytes(s))
+    }
+    fn f64(&mut self) -> Result<f64, LoadError> {
+        Ok(f64::from_bits(self.u64()?))
+    }
+    fn text(&mut self, what: &'static str) -> Result<&'a str, LoadError> {
+        let n = self.u32()? as usize;
+        let s = self.take(n)?;
+        core::str::from_utf8(s).map_err(|_| LoadError::BadText(what))
+    }
+}
+
+/// A stored row: unit normal and offset.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Row {
+    /// Unit normal (world frame).
+    pub normal: [f64; 3],
+    /// Offset (N).
+    pub offset: f64,
+}
+
+fn read_row(s: &[u8]) -> Row {
+    let i = |k: usize| {
+        let lo = s.get(k).copied().unwrap_or(0);
+        let hi = s.get(k + 1).copied().unwrap_or(0);
+        f64::from(i16::from_le_bytes([lo, hi])) / NORMAL_SCALE
+    };
+    let mut o = [0u8; 4];
+    if let Some(x) = s.get(6..10) {
+        o.copy_from_slice(x);
+    }
+    Row {
+        normal: [i(0), i(2), i(4)],
+        offset: f64::from(f32::from_le_bytes(o)),
+    }
+}
+
+impl<'a> Table<'a> {
+    /// Check and open a table.
+    pub fn from_bytes(bytes: &'a [u8]) -> Result<Table<'a>, LoadError> {
+        Preamble::parse(bytes)?;
+        // Checksum first: a damaged file is reported as damaged, whatever
+        // field the damage fell in.
+        let body_len = bytes.len().checked_sub(4).ok_or(LoadError::Truncated {
+            needed: PREAMBLE_LEN + 4,
+            present: bytes.len(),
+        })?;
+        let (body, tail) = bytes.split_at(body_len);
+        let stored = le_u32(tail, 0).ok_or(LoadError::BadField("checksum"))?;
+        let computed = crc32fast::hash(body);
+        if stored != computed {
+            return Err(LoadError::BadChecksum { stored, computed });
+        }
+        let mut r = Reader {
+            b: body,
+            at: PREAMBLE_LEN,
+        };
+        let robot = r.text("robot name")?;
+        let urdf_sha256 = r.take(32)?;
+        let conventions = r.text("conventions")?;
+        if conventions != CONVENTIONS {
+            return Err(LoadError::BadField("conventions (not ffp-model/1)"));
+        }
+        let spec = r.text("sweep spec")?;
+        let n_axes = r.u32()? as usize;
+        if n_axes == 0 || n_axes > MAX_AXES {
+            return Err(LoadError::BadField("axis count"));
+        }
+        let mut axes = [Axis {
+            name: "",
+            lo: 0.0,
+            hi: 0.0,
+            count: 1,
+        }; MAX_AXES];
+        let mut product: u64 = 1;
+        for axis in axes.iter_mut().take(n_axes) {
+            let name = r.text("axis name")?;
+            let lo = r.f64()?;
+            let hi = r.f64()?;
+            let count = r.u32()?;
+            if !lo.is_finite()
+                || !hi.is_finite()
+                || hi < lo
+                || count == 0
+                || (count > 1 && hi <= lo)
+            {
+                return Err(LoadError::BadField("axis range"));
+            }
+            product = product
+                .checked_mul(u64::from(count))
+                .ok_or(LoadError::BadField("cell count"))?;
+            *axis = Axis {
+                name,
+                lo,
+                hi,
+                count,
+            };
+        }
+        let n_cells = r.u64()?;
+        let n_rows = r.u64()?;
+        if n_cells != product {
+            return Err(LoadError::BadField(
+                "cell count (not the product of the axis counts)",
+            ));
+        }
+        let cells_at = r.at;
+        let expected = (cells_at as u64)
+            .checked_add(
+                n_cells
+                    .checked_mul(CELL_LEN as u64)
+                    .ok_or(LoadError::BadField("cell count"))?,
+            )
+            .and_then(|x| x.checked_add(n_rows.checked_mul(ROW_LEN as u64)?))
+            .and_then(|x| x.checked_add(4))
+            .ok_or(LoadError::BadField("row count"))?;
+        if expected != bytes.len() as u64 {
+            return Err(LoadError::BadLength {
+                expected,
+                present: bytes.len(),
+            });
+        }
+        // Fits: the total length was checked against the file's.
+        let rows_at = cells_at.saturating_add((n_cells as usize).saturating_mul(CELL_LEN));
+        let t = Table {
+            bytes,
+            robot,
+            urdf_sha256,
+            conventions,
+            spec,
+            axes,
+            n_axes,
+            n_cells,
+            n_rows,
+            cells_at,
+            rows_at,
+        };
+        for i in 0..n_cells {
+            let (status, n_eq, n, first) = t.cell_entry(i).ok_or(LoadError::BadCell(i))?;
+            let status = CellStatus::from_code(status).ok_or(LoadError::BadCell(i))?;
+            let end = u64::from(first) + u64::from(n);
+            let bad = end > n_rows
+                || n_eq as u16 > n
+                || match status {
+                    CellStatus::Ok => n == 0 || n_eq != 0,
+                    CellStatus::Degenerate => n_eq == 0,
+                    CellStatus::Empty | CellStatus::Unreachable => n != 0,
+                };
+            if bad {
+                return Err(LoadError::BadCell(i));
+            }
+        }
+        for j in 0..n_rows {
+            let row = t.row(j).ok_or(LoadError::BadRow(j))?;
+            let len =
+                (row.normal[0].powi(2) + row.normal[1].powi(2) + row.normal[2].powi(2)).sqrt();
+            if (len - 1.0).abs() > NORMAL_TOLERANCE || !row.offset.is_finite() {
+                return Err(LoadError::BadRow(j));
+            }
+        }
+        Ok(t)
+    }
+
+    fn cell_entry(&self, i: u64) -> Option<(u8, u8, u16, u32)> {
+        let at = self
+            .cells_at
+            .checked_add(usize::try_from(i).ok()?.checked_mul(CELL_LEN)?)?;
+        let s: [u8; CELL_LEN] = self
+            .bytes
+            .get(at..at.checked_add(CELL_LEN)?)?
+            .try_into()
+            .ok()?;
+        let [status, n_eq, r0, r1, f0, f1, f2, f3] = s;
+        Some((
+            status,
+            n_eq,
+            u16::from_le_bytes([r0, r1]),
+            u32::from_le_bytes([f0, f1, f2, f3]),
+        ))
+    }
+
+    fn row(&self, j: u64) -> Option<Row> {
+        let at = self
+            .rows_at
+            .checked_add(usize::try_from(j).ok()?.checked_mul(ROW_LEN)?)?;
+        Some(read_row(self.bytes.get(at..at.checked_add(ROW_LEN)?)?))
+    }
+
+    /// The robot's name.
+    pub fn robot(&self) -> &'a str {
+        self.robot
+    }
+
+    /// SHA-256 of the URDF the table was computed from.
+    pub fn urdf_sha256(&self) -> &'a [u8] {
+        self.urdf_sha256
+    }
+
+    /// The conventions string.
+    pub fn conventions(&self) -> &'a str {
+        self.conventions
+    }
+
+    /// The sweep spec's text.
+    pub fn spec(&self) -> &'a str {
+        self.spec
+    }
+
+    /// The grid axes.
+    pub fn axes(&self) -> &[Axis<'a>] {
+        self.axes.get(..self.n_axes).unwrap_or(&[])
+    }
+
+    /// Number of cells.
+    pub fn n_cells(&self) -> u64 {
+        self.n_cells
+    }
+
+    /// Number of stored rows.
+    pub fn n_rows(&self) -> u64 {
+        self.n_rows
+    }
+
+    /// Size in bytes.
+    pub fn len(&self) -> usize {
+        self.bytes.len()
+    }
+
+    /// Whether the table has no bytes (never true for a checked table).
+    pub fn is_empty(&self) -> bool {
+        self.bytes.is_empty()
+    }
+
+    /// Cell `i` (`None` past the end).
+    pub fn cell(&self, i: u64) -> Option<Cell<'a>> {
+        let (status, n_eq, n, first) = self.cell_entry(i)?;
+        let status = CellStatus::from_code(status)?;
+        let at = self
+            .rows_at
+            .checked_add((first as usize).checked_mul(ROW_LEN)?)?;
+        let rows = self.bytes.get(at..at.checked_add(n as usize * ROW_LEN)?)?;
+        Some(Cell {
+            status,
+            n_eq: n_eq as usize,
+            rows,
+        })
+    }
+
+    /// The cell nearest to `key` (one value per axis, in axis order).
+    /// A key outside the grid is clamped to it, and `clamped` says so.
+    pub fn nearest(&self, key: &[f64]) -> Result<(u64, bool), QueryError> {
+        if key.len() != self.n_axes {
+            return Err(QueryError::KeyLength);
+        }
+        let mut index: u64 = 0;
+        let mut clamped = false;
+        for (axis, &k) in self.axes().iter().zip(key) {
+            if k.is_nan() {
+                return Err(QueryError::NanKey);
+            }
+            let i = if axis.count <= 1 {
+                clamped |= k != axis.lo;
+                0
+            } else {
+                let step = (axis.hi - axis.lo) / f64::from(axis.count - 1);
+                let x = (k - axis.lo) / step;
+                let last = f64::from(axis.count - 1);
+                if !(0.0..=last).contains(&x) {
+                    clamped = true;
+                }
+                // Saturating float-to-int conversion: no panic on any input.
+                x.round().clamp(0.0, last) as u32
+            };
+            index = index * u64::from(axis.count) + u64::from(i);
+        }
+        Ok((index, clamped))
+    }
+
+    /// Signed margin of force `f` (N) at the cell nearest `key`.
+    pub fn margin(&self, key: &[f64], f: &[f64; 3]) -> Result<Answer, QueryError> {
+        let (i, clamped) = self.nearest(key)?;
+        let cell = self.cell(i).ok_or(QueryError::Corrupt)?;
+        Ok(Answer {
+            value: cell.margin(f)?,
+            cell: i,
+            clamped,
+        })
+    }
+}
+
+/// The answer of a keyed query.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Answer {
+    /// The value (N).
+    pub value: f64,
+    /// The cell that answered.
+    pub cell: u64,
+    /// Whether the key was outside the grid (and clamped to it).
+    pub clamped: bool,
+}
+
+/// Why a query has no answer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum QueryError {
+    /// The key has a NaN.
+    NanKey,
+    /// The key has the wrong number of values.
+    KeyLength,
+    /// The cell holds no polytope (empty or unreachable).
+    NoPolytope(CellStatus),
+    /// Internal: a checked table cannot give this.
+    Corrupt,
+}
+
+/// One cell's polytope, read in place.
+#[derive(Debug, Clone, Copy)]
+pub struct Cell<'a> {
+    /// What the cell holds.
+    pub status: CellStatus,
+    n_eq: usize,
+    rows: &'a [u8],
+}
+
+fn dot(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+impl Cell<'_> {
+    /// The facets (`normal . f <= offset`).
+    pub fn facets(&self) -> impl Iterator<Item = Row> + '_ {
+        self.rows
+            .chunks_exact(ROW_LEN)
+            .skip(self.n_eq)
+            .map(read_row)
+    }
+
+    /// The equalities of a flat cell (`normal . f = offset`).
+    pub fn equalities(&self) -> impl Iterator<Item = Row> + '_ {
+        self.rows
+            .chunks_exact(ROW_LEN)
+            .take(self.n_eq)
+            .map(read_row)
+    }
+
+    fn need_polytope(&self) -> Result<(), QueryError> {
+        match self.status {
+            CellStatus::Ok | CellStatus::Degenerate => Ok(()),
+            s => Err(QueryError::NoPolytope(s)),
+        }
+    }
+
+    /// Signed margin (N): `min_k (b_k - a_k . f)`, positive inside; for a
+    /// flat cell also `-|e . f - c|` for each equality.
+    pub fn margin(&self, f: &[f64; 3]) -> Result<f64, QueryError> {
+        self.need_polytope()?;
+        let mut m = f64::INFINITY;
+        for r in self.facets() {
+            m = m.min(r.offset - dot(&r.normal, f));
+        }
+        for e in self.equalities() {
+            m = m.min(-(dot(&e.normal, f) - e.offset).abs());
+        }
+        Ok(m)
+    }
+
+    /// Whether `f` is inside the polytope shrunk by `shrink` about the
+    /// origin (`a . f <= shrink * b`; the paper uses 0.8).
+    pub fn contains(&self, f: &[f64; 3], shrink: f64) -> Result<bool, QueryError> {
+        self.need_polytope()?;
+        let inside = self
+            .facets()
+            .all(|r| dot(&r.normal, f) <= shrink * r.offset);
+        let on = self.equalities().all(|e| {
+            (dot(&e.normal, f) - shrink * e.offset).abs() <= 1e-6 * (1.0 + e.offset.abs())
+        });
+        Ok(inside && on)
+    }
+
+    /// Largest `t >= 0` with `t u` inside (`u` any non-zero direction, not
+    /// necessarily unit); `None` when the ray misses the polytope.
+    pub fn max_force_along(&self, u: &[f64; 3]) -> Result<Option<f64>, QueryError> {
+        self.need_polytope()?;
+        let n = dot(u, u).sqrt();
+        if n.is_nan() || n == 0.0 {
+            return Ok(None);
+        }
+        let un = [u[0] / n, u[1] / n, u[2] / n];
+        let mut hi = f64::INFINITY;
+        let mut lo = 0.0f64;
+        for r in self.facets() {
+            let au = dot(&r.normal, &un);
+            if au > 1e-12 {
+                hi = hi.min(r.offset / au);
+            } else if au < -1e-12 {
+                lo = lo.max(r.offset / au);
+            } else if r.offset < 0.0 {
+                return Ok(None);
+            }
+        }
+        if self.n_eq > 0 {
+            // A flat cell: the ray meets its plane in at most one point.
+            return Ok(None);
+        }
+        Ok((hi.is_finite() && hi >= lo).then_some(hi))
+    }
+
+    /// The facet nearest to `f` (smallest margin): its index, normal and margin.
+    pub fn nearest_face(&self, f: &[f64; 3]) -> Result<Option<(usize, [f64; 3], f64)>, QueryError> {
+        self.need_polytope()?;
+        let mut best: Option<(usize, [f64; 3], f64)> = None;
+        for (k, r) in self.facets().enumerate() {
+            let m = r.offset - dot(&r.normal, f);
+            if best.is_none_or(|b| m < b.2) {
+                best = Some((k, r.normal, m));
+            }
+        }
+        Ok(best)
+    }
+}

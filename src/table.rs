@@ -1,0 +1,207 @@
+//! The table writer: sweep results into the bytes of `ffp_lookup::format`
+//! (the single definition of the layout), written to a temporary file and
+//! renamed, so a crash never leaves a half table where a good one was.
+//!
+//! Normals are stored as `i16` (unit components times 32767) and offsets as
+//! `f32`. Each stored facet keeps the quantised normal `a'` and takes the
+//! offset `max_v a' . v` over the facet's vertices, rounded up to `f32`: the
+//! stored plane still passes through the facet (to within 3e-5 of the force
+//! scale, about 0.005 N for ANYmal), so the shrink factor of the runtime
+//! (0.8 in the paper) dwarfs the storage error.
+
+use std::io::Write;
+use std::path::Path;
+
+use ffp_lookup::format::{CONVENTIONS, CellStatus, MAX_AXES, NORMAL_SCALE, Preamble};
+
+use crate::polytope::{Polytope, linalg};
+use crate::solver::{FfpStatus, Solution};
+
+/// One grid axis of a table.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AxisSpec {
+    /// Name (e.g. `foot_x`).
+    pub name: String,
+    /// First grid point.
+    pub lo: f64,
+    /// Last grid point.
+    pub hi: f64,
+    /// Number of grid points.
+    pub count: u32,
+}
+
+/// What the header of a table says.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Header {
+    /// Robot name.
+    pub robot: String,
+    /// SHA-256 of the URDF.
+    pub urdf_sha256: [u8; 32],
+    /// The sweep spec's text.
+    pub spec: String,
+    /// The grid axes (first axis slowest).
+    pub axes: Vec<AxisSpec>,
+}
+
+/// One cell's content.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CellData {
+    /// Status.
+    pub status: CellStatus,
+    /// Equalities (flat cells), `(unit normal, offset)`.
+    pub equalities: Vec<([f64; 3], f64)>,
+    /// Facets, `(unit normal, offset)`.
+    pub facets: Vec<([f64; 3], f64)>,
+}
+
+impl CellData {
+    /// A cell without polytope (empty or unreachable).
+    pub fn without_polytope(status: CellStatus) -> CellData {
+        CellData {
+            status,
+            equalities: Vec::new(),
+            facets: Vec::new(),
+        }
+    }
+
+    /// The cell of a solution.
+    pub fn from_solution(s: &Solution) -> CellData {
+        let status = match s.status {
+            FfpStatus::Ok => CellStatus::Ok,
+            FfpStatus::Empty => return CellData::without_polytope(CellStatus::Empty),
+            FfpStatus::Degenerate => CellStatus::Degenerate,
+        };
+        let p = &s.polytope;
+        let facets = (0..p.n_facets())
+            .map(|f| quantised_row(p, p.h.normal(f), &p.facet_vertices(f), p.h.offset(f)))
+            .collect();
+        let all: Vec<usize> = (0..p.n_vertices()).collect();
+        let equalities =
+            p.h.eq_rows()
+                .map(|(a, b)| quantised_row(p, a, &all, b))
+                .collect();
+        CellData {
+            status,
+            equalities,
+            facets,
+        }
+    }
+}
+
+fn quantise(c: f64) -> i16 {
+    (c * NORMAL_SCALE)
+        .round()
+        .clamp(-NORMAL_SCALE, NORMAL_SCALE) as i16
+}
+
+/// A row with its normal quantised and its offset re-fitted through the
+/// given vertices (see the module doc).
+fn quantised_row(p: &Polytope, a: &[f64], verts: &[usize], b: f64) -> ([f64; 3], f64) {
+    let q = [quantise(a[0]), quantise(a[1]), quantise(a[2])];
+    let aq = [
+        f64::from(q[0]) / NORMAL_SCALE,
+        f64::from(q[1]) / NORMAL_SCALE,
+        f64::from(q[2]) / NORMAL_SCALE,
+    ];
+    let off = if verts.is_empty() {
+        b
+    } else {
+        verts
+            .iter()
+            .map(|&v| linalg::dot(&aq, p.v.point(v)))
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    (aq, off)
+}
+
+fn put_text(out: &mut Vec<u8>, s: &str) {
+    out.extend_from_slice(&(s.len() as u32).to_le_bytes());
+    out.extend_from_slice(s.as_bytes());
+}
+
+/// f32 at or above `x` (so a stored offset never cuts into the facet).
+fn f32_up(x: f64) -> f32 {
+    let y = x as f32;
+    if f64::from(y) < x { y.next_up() } else { y }
+}
+
+/// The table's bytes. `cells` in index order (first axis slowest).
+pub fn encode(header: &Header, cells: &[CellData]) -> Result<Vec<u8>, String> {
+    if header.axes.is_empty() || header.axes.len() > MAX_AXES {
+        return Err(format!(
+            "a table needs 1 to {MAX_AXES} axes, got {}",
+            header.axes.len()
+        ));
+    }
+    let n_cells: u64 = header.axes.iter().map(|a| u64::from(a.count)).product();
+    if n_cells != cells.len() as u64 {
+        return Err(format!(
+            "{} cells given, the axes make {n_cells}",
+            cells.len()
+        ));
+    }
+    let mut out = Vec::new();
+    out.extend_from_slice(&Preamble::bytes());
+    put_text(&mut out, &header.robot);
+    out.extend_from_slice(&header.urdf_sha256);
+    put_text(&mut out, CONVENTIONS);
+    put_text(&mut out, &header.spec);
+    out.extend_from_slice(&(header.axes.len() as u32).to_le_bytes());
+    for a in &header.axes {
+        put_text(&mut out, &a.name);
+        out.extend_from_slice(&a.lo.to_le_bytes());
+        out.extend_from_slice(&a.hi.to_le_bytes());
+        out.extend_from_slice(&a.count.to_le_bytes());
+    }
+    let n_rows: u64 = cells
+        .iter()
+        .map(|c| (c.equalities.len() + c.facets.len()) as u64)
+        .sum();
+    out.extend_from_slice(&n_cells.to_le_bytes());
+    out.extend_from_slice(&n_rows.to_le_bytes());
+    let mut first: u64 = 0;
+    for (i, c) in cells.iter().enumerate() {
+        let n = c.equalities.len() + c.facets.len();
+        if n > u16::MAX as usize || c.equalities.len() > u8::MAX as usize {
+            return Err(format!("cell {i} has {n} rows, more than a table holds"));
+        }
+        let first32 =
+            u32::try_from(first).map_err(|_| "more rows than a table holds".to_string())?;
+        out.push(c.status as u8);
+        out.push(c.equalities.len() as u8);
+        out.extend_from_slice(&(n as u16).to_le_bytes());
+        out.extend_from_slice(&first32.to_le_bytes());
+        first += n as u64;
+    }
+    for c in cells {
+        for (a, b) in c.equalities.iter().chain(&c.facets) {
+            for x in a {
+                out.extend_from_slice(&quantise(*x).to_le_bytes());
+            }
+            out.extend_from_slice(&f32_up(*b).to_le_bytes());
+        }
+    }
+    let crc = crc32fast::hash(&out);
+    out.extend_from_slice(&crc.to_le_bytes());
+    Ok(out)
+}
+
+/// Write `bytes` to `path` through a temporary file in the same folder,
+/// then rename: readers see the old file or the new one, never half of one.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
+    {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+    }
+    std::fs::rename(&tmp, path)
+}

@@ -1,0 +1,203 @@
+//! The table format end to end (issue #5, first part): written by `ffp`,
+//! read by `ffp-lookup`; every cell equal to a direct solve within the
+//! storage error; every truncation and byte flip rejected; bad keys are
+//! statuses; queries allocate nothing.
+
+use ffp::Workspace;
+use ffp::polytope::linalg;
+use ffp::solver::{self, Method, Solution, report};
+use ffp::table::{AxisSpec, CellData, Header, encode, write_atomic};
+use ffp::tolerance::Tolerances;
+use ffp_lookup::{CellStatus, LoadError, QueryError, Table};
+use proptest::prelude::*;
+
+use crate::util;
+
+/// The 8 reference cases as an 8-cell table on one axis, with their solutions.
+fn reference_table() -> (Vec<u8>, Vec<Solution>) {
+    let mut sols = Vec::new();
+    let mut cells = Vec::new();
+    for p in util::case_paths() {
+        let case = ffp::Case::load(&p).unwrap();
+        let mut ws = Workspace::new(&case.model);
+        let s = solver::solve(
+            &case.model,
+            &mut ws,
+            &case.config,
+            Method::Lifted,
+            &Tolerances::default(),
+        )
+        .unwrap();
+        cells.push(CellData::from_solution(&s));
+        sols.push(s);
+    }
+    let header = Header {
+        robot: "anymal".into(),
+        urdf_sha256: [7; 32],
+        spec: "# reference cases\n".into(),
+        axes: vec![AxisSpec {
+            name: "case".into(),
+            lo: 0.0,
+            hi: 7.0,
+            count: 8,
+        }],
+    };
+    (encode(&header, &cells).unwrap(), sols)
+}
+
+#[test]
+fn written_table_reopens_and_every_cell_matches_a_direct_solve() {
+    let (bytes, sols) = reference_table();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("t.ffpt");
+    write_atomic(&path, &bytes).unwrap();
+    let back = std::fs::read(&path).unwrap();
+    assert_eq!(back, bytes);
+    let t = Table::from_bytes(&back).unwrap();
+    assert_eq!(t.robot(), "anymal");
+    assert_eq!(t.n_cells(), 8);
+    assert_eq!(t.axes()[0].name, "case");
+    for (i, s) in sols.iter().enumerate() {
+        let cell = t.cell(i as u64).unwrap();
+        let p = &s.polytope;
+        match cell.status {
+            CellStatus::Empty => {
+                assert!(p.is_empty());
+                continue;
+            }
+            CellStatus::Ok => assert_eq!(p.aff_dim, 3),
+            CellStatus::Degenerate => assert_eq!(p.aff_dim, 2),
+            CellStatus::Unreachable => unreachable!(),
+        }
+        assert_eq!(cell.facets().count(), p.n_facets());
+        let scale = p.scale();
+        for (r, (a, b)) in cell.facets().zip(p.h.rows()) {
+            for k in 0..3 {
+                assert!(
+                    (r.normal[k] - a[k]).abs() <= 2e-5,
+                    "normal {:?} vs {a:?}",
+                    r.normal
+                );
+            }
+            assert!(
+                (r.offset - b).abs() <= 1e-4 * scale,
+                "offset {} vs {b}",
+                r.offset
+            );
+        }
+        // Queries against direct computations on the solved polytope.
+        for u in report::fibonacci_directions().iter().step_by(7) {
+            let f = [u[0] * 20.0, u[1] * 20.0, u[2] * 20.0 - 60.0];
+            let direct =
+                p.h.rows()
+                    .map(|(a, b)| b - linalg::dot(a, &f))
+                    .fold(f64::INFINITY, f64::min);
+            let m = cell.margin(&f).unwrap();
+            if cell.status == CellStatus::Ok {
+                assert!((m - direct).abs() <= 1e-4 * scale, "margin {m} vs {direct}");
+                let ray = cell.max_force_along(u).unwrap();
+                let want = report::ray_max(p, u, s.slack());
+                match (ray, want) {
+                    (Some(x), Some(y)) => assert!((x - y).abs() <= 1e-3 * y.max(1.0), "{x} vs {y}"),
+                    (x, y) => assert_eq!(x.is_some(), y.is_some()),
+                }
+                // Away from the boundary (by more than the storage error),
+                // membership is that of the solved polytope.
+                let inside = cell.contains(&f, 1.0).unwrap();
+                if direct > 1e-3 * scale {
+                    assert!(inside);
+                } else if direct < -1e-3 * scale {
+                    assert!(!inside);
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn keys_nan_outside_and_empty_cells_are_statuses() {
+    let (bytes, _) = reference_table();
+    let t = Table::from_bytes(&bytes).unwrap();
+    assert_eq!(t.nearest(&[f64::NAN]), Err(QueryError::NanKey));
+    assert_eq!(t.nearest(&[1.0, 2.0]), Err(QueryError::KeyLength));
+    assert_eq!(t.nearest(&[3.4]), Ok((3, false)));
+    assert_eq!(t.nearest(&[-5.0]), Ok((0, true)));
+    assert_eq!(t.nearest(&[f64::INFINITY]), Ok((7, true)));
+    assert_eq!(t.nearest(&[f64::NEG_INFINITY]), Ok((0, true)));
+    // Cell 4 is b26, the empty case.
+    assert_eq!(
+        t.margin(&[4.0], &[0.0; 3]),
+        Err(QueryError::NoPolytope(CellStatus::Empty))
+    );
+    let a = t.margin(&[0.2], &[0.0; 3]).unwrap();
+    assert!(
+        a.value > 0.8 && a.value < 0.83,
+        "b01: the margin of f = 0 is +z's 0.824 N, got {}",
+        a.value
+    );
+}
+
+#[test]
+fn every_truncation_is_rejected() {
+    let (bytes, _) = reference_table();
+    for n in 0..bytes.len() {
+        assert!(
+            Table::from_bytes(&bytes[..n]).is_err(),
+            "truncation to {n} bytes accepted"
+        );
+    }
+    let mut longer = bytes.clone();
+    longer.push(0);
+    assert!(Table::from_bytes(&longer).is_err());
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 2000, ..ProptestConfig::default() })]
+
+    #[test]
+    fn every_byte_flip_is_rejected(pos in any::<prop::sample::Index>(), bit in 0u8..8) {
+        let (bytes, _) = REFERENCE.with(|r| r.clone());
+        let mut b = bytes.clone();
+        let i = pos.index(b.len());
+        b[i] ^= 1 << bit;
+        let e = Table::from_bytes(&b);
+        prop_assert!(e.is_err(), "flip of byte {} bit {} accepted", i, bit);
+        // Past the preamble, damage is reported as a bad checksum.
+        if i >= 16 {
+            prop_assert!(matches!(e, Err(LoadError::BadChecksum { .. })), "{:?}", e);
+        }
+    }
+}
+
+thread_local! {
+    static REFERENCE: (Vec<u8>, Vec<u8>) = {
+        let (b, _) = reference_table();
+        (b, Vec::new())
+    };
+}
+
+#[test]
+fn queries_do_not_allocate() {
+    let (bytes, _) = reference_table();
+    let t = Table::from_bytes(&bytes).unwrap();
+    let before = crate::alloc::allocations();
+    let mut acc = 0.0;
+    for k in 0..1000 {
+        let key = [(k % 9) as f64 - 0.5];
+        let f = [k as f64 * 0.01, -3.0, -50.0];
+        if let Ok(a) = t.margin(&key, &f) {
+            acc += a.value;
+        }
+        let (i, _) = t.nearest(&key).unwrap();
+        let cell = t.cell(i).unwrap();
+        if let Ok(Some(x)) = cell.max_force_along(&[0.0, 0.0, -1.0]) {
+            acc += x;
+        }
+        if let Ok(Some((_, _, m))) = cell.nearest_face(&f) {
+            acc += m;
+        }
+        acc += f64::from(u8::from(cell.contains(&f, 0.8).unwrap_or(false)));
+    }
+    assert_eq!(crate::alloc::allocations() - before, 0);
+    assert!(acc.is_finite());
+}
