@@ -231,9 +231,9 @@ impl<'a> Table<'a> {
         }
         for j in 0..n_rows {
             let row = t.row(j).ok_or(LoadError::BadRow(j))?;
-            let len =
-                (row.normal[0].powi(2) + row.normal[1].powi(2) + row.normal[2].powi(2)).sqrt();
-            if (len - 1.0).abs() > NORMAL_TOLERANCE || !row.offset.is_finite() {
+            // Squared length (no_std has no sqrt): |len^2 - 1| ~ 2 |len - 1|.
+            let len2 = dot(&row.normal, &row.normal);
+            if (len2 - 1.0).abs() > 2.0 * NORMAL_TOLERANCE || !row.offset.is_finite() {
                 return Err(LoadError::BadRow(j));
             }
         }
@@ -348,7 +348,7 @@ impl<'a> Table<'a> {
                     clamped = true;
                 }
                 // Saturating float-to-int conversion: no panic on any input.
-                x.round().clamp(0.0, last) as u32
+                (x.clamp(0.0, last) + 0.5) as u32
             };
             index = index * u64::from(axis.count) + u64::from(i);
         }
@@ -455,15 +455,16 @@ impl Cell<'_> {
         Ok(inside && on)
     }
 
-    /// Largest `t >= 0` with `t u` inside (`u` any non-zero direction, not
-    /// necessarily unit); `None` when the ray misses the polytope.
+    /// Largest `t >= 0` with `t u` inside: for a unit `u`, the largest
+    /// force (N) along `u`. `None` when the ray misses the polytope (or `u`
+    /// is zero or not finite).
     pub fn max_force_along(&self, u: &[f64; 3]) -> Result<Option<f64>, QueryError> {
         self.need_polytope()?;
-        let n = dot(u, u).sqrt();
-        if n.is_nan() || n == 0.0 {
+        let n2 = dot(u, u);
+        if !n2.is_finite() || n2 == 0.0 {
             return Ok(None);
         }
-        let un = [u[0] / n, u[1] / n, u[2] / n];
+        let un = *u;
         let mut hi = f64::INFINITY;
         let mut lo = 0.0f64;
         for r in self.facets() {
