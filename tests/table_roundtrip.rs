@@ -201,3 +201,32 @@ fn queries_do_not_allocate() {
     assert_eq!(crate::alloc::allocations() - before, 0);
     assert!(acc.is_finite());
 }
+
+#[test]
+fn dump_summarises_and_rejects_a_damaged_table() {
+    let (bytes, _) = reference_table();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("t.ffpt");
+    write_atomic(&path, &bytes).unwrap();
+    let o = util::ffp(dir.path(), &["dump", "--json", "t.ffpt"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["cells"], 8);
+    assert_eq!(v["bytes"], bytes.len());
+    assert_eq!(v["ok"], 6);
+    assert_eq!(v["empty"], 1);
+    assert_eq!(v["degenerate"], 1);
+    let text = util::ffp(dir.path(), &["dump", "t.ffpt"]);
+    assert!(String::from_utf8_lossy(&text.stdout).contains("6 ok, 1 empty, 1 degenerate"));
+    let mut bad = bytes.clone();
+    let mid = bad.len() / 2;
+    bad[mid] ^= 0x10;
+    std::fs::write(dir.path().join("bad.ffpt"), &bad).unwrap();
+    let o = util::ffp(dir.path(), &["dump", "bad.ffpt"]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("bad.ffpt") && err.contains("checksum"),
+        "{err}"
+    );
+}

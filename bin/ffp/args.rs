@@ -48,6 +48,22 @@ pub enum Command {
     /// Time solves: median and p99 per case and method, model evaluation
     /// included, file parsing excluded.
     Bench(BenchArgs),
+    /// Check a look-up table and print its summary: robot, URDF sha256,
+    /// conventions, axes, cells per status, facet counts, bytes per cell.
+    /// A table that fails validation makes the command exit non-zero with
+    /// the reason.
+    Dump(DumpArgs),
+}
+
+/// Arguments of `ffp dump`.
+#[derive(Debug, Args)]
+pub struct DumpArgs {
+    /// The table file.
+    #[arg(value_name = "TABLE")]
+    pub table: PathBuf,
+    /// One JSON object: cells, bytes, per-status counts, facet statistics, axes.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Which FFP method to run.

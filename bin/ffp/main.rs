@@ -6,6 +6,7 @@
 mod args;
 mod bench_cmd;
 mod cases;
+mod dump_cmd;
 mod model_cmd;
 mod solve_cmd;
 
@@ -19,6 +20,7 @@ fn main() -> ExitCode {
         args::Command::Model(a) => model_cmd::run(a),
         args::Command::Solve(a) => solve_cmd::run(a),
         args::Command::Bench(a) => bench_cmd::run(a),
+        args::Command::Dump(a) => dump_cmd::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
