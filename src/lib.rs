@@ -21,6 +21,7 @@ pub mod polytope;
 pub mod robot;
 pub mod solver;
 pub mod statics;
+pub mod sweep;
 pub mod table;
 pub mod tolerance;
 

@@ -10,5 +10,6 @@ mod kinematics;
 mod lp;
 mod polytope_basic;
 mod polytope_props;
+mod sweep;
 mod table_roundtrip;
 mod util;

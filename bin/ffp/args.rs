@@ -48,11 +48,35 @@ pub enum Command {
     /// Time solves: median and p99 per case and method, model evaluation
     /// included, file parsing excluded.
     Bench(BenchArgs),
+    /// Sweep a grid of configurations into a look-up table.
+    ///
+    /// The spec (TOML) names the robot, the leg roles, friction, a nominal
+    /// pose and the grid axes (foot_x, foot_y, foot_z of the manipulating
+    /// foot in the base frame, base_height, roll, pitch). Every cell is
+    /// placed by inverse kinematics and solved in parallel; the table's
+    /// bytes do not depend on the thread count (RAYON_NUM_THREADS).
+    ///
+    /// Example: ffp sweep data/sweeps/anymal_b_lf.toml --out anymal_b_lf.ffpt
+    Sweep(SweepArgs),
     /// Check a look-up table and print its summary: robot, URDF sha256,
     /// conventions, axes, cells per status, facet counts, bytes per cell.
     /// A table that fails validation makes the command exit non-zero with
     /// the reason.
     Dump(DumpArgs),
+}
+
+/// Arguments of `ffp sweep`.
+#[derive(Debug, Args)]
+pub struct SweepArgs {
+    /// The sweep spec (TOML, see data/sweeps/).
+    #[arg(value_name = "SPEC.toml")]
+    pub spec: PathBuf,
+    /// The table to write (through a temporary file and a rename).
+    #[arg(long, value_name = "TABLE")]
+    pub out: PathBuf,
+    /// No summary on stderr.
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 /// Arguments of `ffp dump`.

@@ -9,6 +9,7 @@ mod cases;
 mod dump_cmd;
 mod model_cmd;
 mod solve_cmd;
+mod sweep_cmd;
 
 use std::process::ExitCode;
 
@@ -21,6 +22,7 @@ fn main() -> ExitCode {
         args::Command::Solve(a) => solve_cmd::run(a),
         args::Command::Bench(a) => bench_cmd::run(a),
         args::Command::Dump(a) => dump_cmd::run(a),
+        args::Command::Sweep(a) => sweep_cmd::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,412 @@
+//! The configuration sweep: a spec (TOML, `data/sweeps/*.toml`) names a
+//! robot, the leg roles, friction, a nominal pose and grid axes; every grid
+//! cell is placed by inverse kinematics and solved, in parallel, and the
+//! cells come back in index order whatever the thread count, so a table's
+//! bytes depend only on its inputs.
+//!
+//! Axes are what a controller measures: `foot_x`, `foot_y`, `foot_z` (the
+//! manipulating foot's contact point in the base frame, m), `base_height`
+//! (m), `roll` and `pitch` (rad). Stance feet stay at their ground points of
+//! the nominal pose.
+//!
+//! Inverse kinematics: Newton on each leg's 3x3 contact Jacobian, started
+//! from the nominal joint angles, so it stays on the nominal knee branch; a
+//! leg that does not converge (50 iterations, 1e-9 m), leaves its joint
+//! limits, or whose knee angle changes sign from the nominal one makes the
+//! cell `unreachable`.
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use rayon::prelude::*;
+use serde::Deserialize;
+
+use crate::config::Config;
+use crate::error::{Error, Result};
+use crate::kinematics::{self, Workspace};
+use crate::robot::{LegSpec, Model};
+use crate::solver::{self, Method};
+use crate::table::{AxisSpec, CellData, Header};
+use crate::tolerance::Tolerances;
+use ffp_lookup::CellStatus;
+
+/// The axes a spec may use.
+pub const AXIS_NAMES: [&str; 6] = ["foot_x", "foot_y", "foot_z", "base_height", "roll", "pitch"];
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSpec {
+    robot: String,
+    manip_leg: String,
+    stance_legs: Vec<String>,
+    mu: f64,
+    pyramid_faces: i64,
+    nominal: RawNominal,
+    axis: Vec<RawAxis>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawNominal {
+    base_height: f64,
+    joint_angles: std::collections::BTreeMap<String, f64>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawAxis {
+    name: String,
+    lo: f64,
+    hi: f64,
+    count: u32,
+}
+
+/// A checked sweep spec.
+#[derive(Debug, Clone)]
+pub struct Spec {
+    /// The spec file.
+    pub path: PathBuf,
+    /// Its text (stored in the table).
+    pub text: String,
+    /// The URDF.
+    pub urdf_path: PathBuf,
+    /// SHA-256 of the URDF bytes.
+    pub urdf_sha256: [u8; 32],
+    /// The robot.
+    pub model: Model,
+    /// The nominal configuration (base at `base_height`, level).
+    pub nominal: Config,
+    /// The grid axes.
+    pub axes: Vec<AxisSpec>,
+}
+
+fn bad(path: &Path, field: &str, value: impl ToString, problem: &str) -> Error {
+    Error::case(path, field, value.to_string(), problem)
+}
+
+impl Spec {
+    /// Read and check a spec.
+    pub fn load(path: &Path) -> Result<Spec> {
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+            file: path.to_path_buf(),
+            source,
+        })?;
+        let raw: RawSpec = toml::from_str(&text).map_err(|e| {
+            Error::case(path, "(spec)", "", e.to_string().trim().replace('\n', " "))
+        })?;
+        let folder = path.parent().unwrap_or_else(|| Path::new("."));
+        let urdf_path = folder.join(&raw.robot);
+        let urdf = std::fs::read(&urdf_path).map_err(|e| {
+            bad(
+                path,
+                "robot",
+                format!("{:?}", raw.robot),
+                &format!("cannot read {}: {e}", urdf_path.display()),
+            )
+        })?;
+        use sha2::Digest;
+        let urdf_sha256: [u8; 32] = sha2::Sha256::digest(&urdf).into();
+        let urdf_text = String::from_utf8_lossy(&urdf);
+        let model = Model::from_urdf_str(&urdf_text, &urdf_path, &LegSpec::Anymal)?;
+        let leg = |field: &str, name: &str| {
+            model
+                .leg_index(name)
+                .ok_or_else(|| bad(path, field, format!("{name:?}"), "unknown leg"))
+        };
+        let manip = leg("manip_leg", &raw.manip_leg)?;
+        let mut stance = Vec::new();
+        for (i, s) in raw.stance_legs.iter().enumerate() {
+            let l = leg(&format!("stance_legs[{i}]"), s)?;
+            if l == manip || stance.contains(&l) {
+                return Err(bad(
+                    path,
+                    &format!("stance_legs[{i}]"),
+                    format!("{s:?}"),
+                    "leg listed twice or also manipulating",
+                ));
+            }
+            stance.push(l);
+        }
+        if stance.is_empty() {
+            return Err(bad(
+                path,
+                "stance_legs",
+                "[]",
+                "at least one leg must stand",
+            ));
+        }
+        if !(raw.mu.is_finite() && raw.mu > 0.0) {
+            return Err(bad(path, "mu", raw.mu, "mu must be > 0"));
+        }
+        if raw.pyramid_faces < 3 {
+            return Err(bad(
+                path,
+                "pyramid_faces",
+                raw.pyramid_faces,
+                "at least 3 faces",
+            ));
+        }
+        if !(raw.nominal.base_height.is_finite()) {
+            return Err(bad(
+                path,
+                "nominal.base_height",
+                raw.nominal.base_height,
+                "not finite",
+            ));
+        }
+        let mut q = vec![f64::NAN; model.nq()];
+        for (name, v) in &raw.nominal.joint_angles {
+            let k = model.joint_index(name).ok_or_else(|| {
+                bad(
+                    path,
+                    &format!("nominal.joint_angles.{name}"),
+                    v,
+                    "unknown joint",
+                )
+            })?;
+            q[k] = *v;
+        }
+        if let Some(k) = q.iter().position(|v| !v.is_finite()) {
+            return Err(bad(
+                path,
+                &format!("nominal.joint_angles.{}", model.joints()[k].name),
+                "",
+                "missing or not finite",
+            ));
+        }
+        let nl = model.legs().len();
+        let mut mu = vec![0.0; nl];
+        for &l in &stance {
+            mu[l] = raw.mu;
+        }
+        let nominal = Config {
+            world_from_base: Isometry3::from_parts(
+                Translation3::new(0.0, 0.0, raw.nominal.base_height),
+                UnitQuaternion::identity(),
+            ),
+            q,
+            manip_leg: manip,
+            stance_legs: stance,
+            mu,
+            pyramid_faces: raw.pyramid_faces as usize,
+            contact_normals: vec![Vector3::z(); nl],
+            foot_radius: 0.0,
+            torque_limits: model
+                .joints()
+                .iter()
+                .map(|j| [-j.effort, j.effort])
+                .collect(),
+            gravity: Vector3::new(0.0, 0.0, -9.81),
+            extra_force_halfspaces: Vec::new(),
+        };
+        if raw.axis.is_empty() || raw.axis.len() > ffp_lookup::format::MAX_AXES {
+            return Err(bad(path, "axis", raw.axis.len(), "between 1 and 8 axes"));
+        }
+        let mut axes = Vec::new();
+        for (i, a) in raw.axis.iter().enumerate() {
+            let field = format!("axis[{i}]");
+            if !AXIS_NAMES.contains(&a.name.as_str()) {
+                return Err(bad(
+                    path,
+                    &format!("{field}.name"),
+                    format!("{:?}", a.name),
+                    &format!("unknown axis (one of {AXIS_NAMES:?})"),
+                ));
+            }
+            if axes.iter().any(|x: &AxisSpec| x.name == a.name) {
+                return Err(bad(
+                    path,
+                    &format!("{field}.name"),
+                    format!("{:?}", a.name),
+                    "axis given twice",
+                ));
+            }
+            if !(a.lo.is_finite() && a.hi.is_finite())
+                || a.hi < a.lo
+                || a.count == 0
+                || (a.count > 1 && a.hi <= a.lo)
+            {
+                return Err(bad(
+                    path,
+                    &field,
+                    format!("lo {} hi {} count {}", a.lo, a.hi, a.count),
+                    "need lo < hi and count >= 1 (lo = hi with count 1)",
+                ));
+            }
+            axes.push(AxisSpec {
+                name: a.name.clone(),
+                lo: a.lo,
+                hi: a.hi,
+                count: a.count,
+            });
+        }
+        Ok(Spec {
+            path: path.to_path_buf(),
+            text,
+            urdf_path,
+            urdf_sha256,
+            model,
+            nominal,
+            axes,
+        })
+    }
+
+    /// Number of cells.
+    pub fn n_cells(&self) -> usize {
+        self.axes.iter().map(|a| a.count as usize).product()
+    }
+
+    /// The key (axis values) of cell `i`, first axis slowest.
+    pub fn key(&self, mut i: usize) -> Vec<f64> {
+        let mut key = vec![0.0; self.axes.len()];
+        for (k, a) in self.axes.iter().enumerate().rev() {
+            let j = i % a.count as usize;
+            i /= a.count as usize;
+            key[k] = if a.count <= 1 {
+                a.lo
+            } else {
+                a.lo + (a.hi - a.lo) * j as f64 / f64::from(a.count - 1)
+            };
+        }
+        key
+    }
+}
+
+/// Place leg `leg`'s contact point at `target` (world) by Newton from the
+/// current angles; false when it fails (see the module doc).
+fn place_leg(
+    model: &Model,
+    ws: &mut Workspace,
+    cfg: &mut Config,
+    leg: usize,
+    target: &Vector3<f64>,
+    knee_sign: f64,
+) -> bool {
+    let joints = model.legs()[leg].joints;
+    for _ in 0..50 {
+        kinematics::forward_kinematics(model, ws, &cfg.world_from_base, &cfg.q);
+        let p =
+            kinematics::contact_point(model, ws, leg, &cfg.contact_normals[leg], cfg.foot_radius);
+        let err = target - p;
+        if err.norm() < 1e-9 {
+            let inside = joints.iter().all(|&j| {
+                let [a, b] = model.joints()[j].position_limits;
+                cfg.q[j] >= a && cfg.q[j] <= b
+            });
+            return inside && cfg.q[joints[2]] * knee_sign > 0.0;
+        }
+        let jac = kinematics::point_jacobian(model, ws, leg, &p);
+        let Some(dq) = jac.lu().solve(&err) else {
+            return false;
+        };
+        // Damped step: at most 0.3 rad per joint per iteration.
+        let s = (0.3 / dq.amax()).min(1.0);
+        for c in 0..3 {
+            cfg.q[joints[c]] += s * dq[c];
+        }
+    }
+    false
+}
+
+/// One cell's configuration: base from the key, stance feet at their
+/// nominal ground points, the manipulating foot at its key point.
+pub fn cell_config(
+    spec: &Spec,
+    ws: &mut Workspace,
+    key: &[f64],
+    ground: &[Vector3<f64>],
+    foot0: &Vector3<f64>,
+) -> Option<Config> {
+    let model = &spec.model;
+    let mut cfg = spec.nominal.clone();
+    let mut h = spec.nominal.world_from_base.translation.vector.z;
+    let (mut roll, mut pitch) = (0.0, 0.0);
+    let mut foot = *foot0;
+    for (a, &v) in spec.axes.iter().zip(key) {
+        match a.name.as_str() {
+            "foot_x" => foot.x = v,
+            "foot_y" => foot.y = v,
+            "foot_z" => foot.z = v,
+            "base_height" => h = v,
+            "roll" => roll = v,
+            "pitch" => pitch = v,
+            _ => {}
+        }
+    }
+    cfg.world_from_base = Isometry3::from_parts(
+        Translation3::new(0.0, 0.0, h),
+        UnitQuaternion::from_euler_angles(roll, pitch, 0.0),
+    );
+    for l in 0..model.legs().len() {
+        let knee = model.legs()[l].joints[2];
+        let sign = spec.nominal.q[knee].signum();
+        let target = if l == cfg.manip_leg {
+            cfg.world_from_base * nalgebra::Point3::from(foot)
+        } else {
+            nalgebra::Point3::from(ground[l])
+        };
+        if !place_leg(model, ws, &mut cfg, l, &target.coords, sign) {
+            return None;
+        }
+    }
+    Some(cfg)
+}
+
+/// The outcome of a sweep.
+#[derive(Debug, Clone)]
+pub struct SweepResult {
+    /// The table header.
+    pub header: Header,
+    /// Every cell, in index order.
+    pub cells: Vec<CellData>,
+}
+
+/// Sweep every cell (in parallel on rayon's pool; the order of the result
+/// does not depend on it). `progress` is called with the number of cells
+/// done, from worker threads.
+pub fn run(spec: &Spec, tol: &Tolerances, progress: &(dyn Fn(usize) + Sync)) -> SweepResult {
+    let model = &spec.model;
+    // Nominal ground points of every foot and the manipulating foot in the base frame.
+    let mut ws = Workspace::new(model);
+    kinematics::forward_kinematics(
+        model,
+        &mut ws,
+        &spec.nominal.world_from_base,
+        &spec.nominal.q,
+    );
+    let ground: Vec<Vector3<f64>> = (0..model.legs().len())
+        .map(|l| kinematics::contact_point(model, &ws, l, &Vector3::z(), 0.0))
+        .collect();
+    let foot0 = spec.nominal.world_from_base.inverse()
+        * nalgebra::Point3::from(ground[spec.nominal.manip_leg]);
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let cells: Vec<CellData> = (0..spec.n_cells())
+        .into_par_iter()
+        .map_init(
+            || Workspace::new(model),
+            |ws, i| {
+                let key = spec.key(i);
+                let cell = match cell_config(spec, ws, &key, &ground, &foot0.coords) {
+                    None => CellData::without_polytope(CellStatus::Unreachable),
+                    Some(cfg) => match solver::solve(model, ws, &cfg, Method::Lifted, tol) {
+                        Ok(s) => CellData::from_solution(&s),
+                        // A solve that cannot finish is not a polytope.
+                        Err(_) => CellData::without_polytope(CellStatus::Unreachable),
+                    },
+                };
+                let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+                progress(n);
+                cell
+            },
+        )
+        .collect();
+    SweepResult {
+        header: Header {
+            robot: model.name().to_string(),
+            urdf_sha256: spec.urdf_sha256,
+            spec: spec.text.clone(),
+            axes: spec.axes.clone(),
+        },
+        cells,
+    }
+}

@@ -1,0 +1,107 @@
+//! The sweep (issue #5): spec errors name the field; cells come out equal to
+//! a direct solve of the same configuration; the bytes do not depend on the
+//! thread count.
+
+use ffp::Workspace;
+use ffp::solver::{self, Method};
+use ffp::sweep::{self, Spec};
+use ffp::table::{CellData, encode};
+use ffp::tolerance::Tolerances;
+use ffp_lookup::Table;
+
+use crate::util;
+
+fn small_spec(dir: &std::path::Path) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(util::root().join("data/sweeps/anymal_b_lf.toml")).unwrap();
+    let urdf = util::root().join("data/robots/anymal_b/anymal_b.urdf");
+    let text = text
+        .replace(
+            "\"../robots/anymal_b/anymal_b.urdf\"",
+            &format!("{:?}", urdf.display().to_string()),
+        )
+        .replace("count = 6", "count = 3")
+        .replace("count = 5", "count = 2");
+    let p = dir.join("spec.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn sweep_cells_equal_direct_solves_and_do_not_depend_on_threads() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = Spec::load(&small_spec(dir.path())).unwrap();
+    assert_eq!(spec.n_cells(), 3 * 2 * 2 * 3 * 3);
+    let tol = Tolerances::default();
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| sweep::run(&spec, &tol, &|_| {}))
+    };
+    let one = run(1);
+    let two = run(2);
+    let b1 = encode(&one.header, &one.cells).unwrap();
+    let b2 = encode(&two.header, &two.cells).unwrap();
+    assert_eq!(b1, b2, "thread count changed the table");
+    let t = Table::from_bytes(&b1).unwrap();
+    assert_eq!(t.n_cells() as usize, spec.n_cells());
+    // Every cell equals a direct solve of its configuration.
+    let model = &spec.model;
+    let mut ws = Workspace::new(model);
+    let mut w0 = Workspace::new(model);
+    ffp::kinematics::forward_kinematics(
+        model,
+        &mut w0,
+        &spec.nominal.world_from_base,
+        &spec.nominal.q,
+    );
+    let ground: Vec<_> = (0..4)
+        .map(|l| ffp::kinematics::contact_point(model, &w0, l, &nalgebra::Vector3::z(), 0.0))
+        .collect();
+    let foot0 = spec.nominal.world_from_base.inverse() * nalgebra::Point3::from(ground[0]);
+    for i in 0..spec.n_cells() {
+        let key = spec.key(i);
+        let Some(cfg) = sweep::cell_config(&spec, &mut ws, &key, &ground, &foot0.coords) else {
+            assert_eq!(one.cells[i].status, ffp_lookup::CellStatus::Unreachable);
+            continue;
+        };
+        // The manipulating foot is where the key puts it (base frame).
+        ffp::statics::evaluate(model, &mut ws, &cfg);
+        let foot = cfg.world_from_base.inverse() * nalgebra::Point3::from(ws.contacts[0]);
+        assert!(
+            (foot.x - key[0]).abs() < 1e-8
+                && (foot.y - key[1]).abs() < 1e-8
+                && (foot.z - key[2]).abs() < 1e-8
+        );
+        let s = solver::solve(model, &mut ws, &cfg, Method::Lifted, &tol).unwrap();
+        assert_eq!(CellData::from_solution(&s), one.cells[i], "cell {i}");
+        // The table's nearest-cell lookup finds this cell from its own key.
+        assert_eq!(t.nearest(&key).unwrap(), (i as u64, false));
+    }
+}
+
+#[test]
+fn spec_errors_name_the_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = small_spec(dir.path());
+    let text = std::fs::read_to_string(&p).unwrap();
+    for (from, to, field) in [
+        ("manip_leg = \"LF\"", "manip_leg = \"XX\"", "manip_leg"),
+        ("mu = 0.6", "mu = -1.0", "mu"),
+        ("name = \"roll\"", "name = \"yaw\"", "axis[3].name"),
+        ("pyramid_faces = 8", "pyramid_faces = 2", "pyramid_faces"),
+        ("LF_KFE = -0.8, ", "", "nominal.joint_angles.LF_KFE"),
+        ("mu = 0.6", "mu = 0.6\nfriction = 1", "friction"),
+    ] {
+        std::fs::write(&p, text.replacen(from, to, 1)).unwrap();
+        let e = Spec::load(&p).unwrap_err().to_string();
+        assert!(e.contains(field) && e.contains("spec.toml"), "{field}: {e}");
+        let o = util::ffp(dir.path(), &["sweep", "spec.toml", "--out", "t.ffpt"]);
+        assert!(!o.status.success());
+        assert!(
+            !dir.path().join("t.ffpt").exists(),
+            "a failed sweep must not write a table"
+        );
+    }
+}
