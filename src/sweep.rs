@@ -410,3 +410,129 @@ pub fn run(spec: &Spec, tol: &Tolerances, progress: &(dyn Fn(usize) + Sync)) -> 
         cells,
     }
 }
+
+/// Error rates of a table against exact solves at random off-grid keys.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct CheckReport {
+    /// Keys sampled (reachable ones).
+    pub keys: usize,
+    /// Forces tested (per mode and shrink).
+    pub forces: usize,
+    /// Per mode ("nearest", "interpolated") and shrink (1.0, 0.8):
+    /// false-feasible count (table inside, exact outside), false-infeasible
+    /// count (table outside, exact inside shrink * FFP).
+    pub rates: Vec<(String, f64, usize, usize)>,
+    /// Worst |table margin - exact margin| (N), nearest mode.
+    pub worst_margin_error: f64,
+}
+
+/// Compare `table` (made from `spec`) with exact solves: `samples` random
+/// keys inside the grid, at each 8 forces along random directions between
+/// 0.5 and 1.5 times the exact largest force there.
+pub fn check(
+    spec: &Spec,
+    table: &ffp_lookup::Table<'_>,
+    samples: usize,
+    tol: &Tolerances,
+) -> CheckReport {
+    let model = &spec.model;
+    let mut ws = Workspace::new(model);
+    kinematics::forward_kinematics(
+        model,
+        &mut ws,
+        &spec.nominal.world_from_base,
+        &spec.nominal.q,
+    );
+    let ground: Vec<Vector3<f64>> = (0..model.legs().len())
+        .map(|l| kinematics::contact_point(model, &ws, l, &Vector3::z(), 0.0))
+        .collect();
+    let foot0 = spec.nominal.world_from_base.inverse()
+        * nalgebra::Point3::from(ground[spec.nominal.manip_leg]);
+    let mut seed = 0x0ff5_eed5_u64;
+    let mut unit = || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let shrinks = [1.0, 0.8];
+    let mut counts = [[0usize; 2]; 4]; // (mode, shrink) x (false feasible, false infeasible)
+    let mut report = CheckReport::default();
+    let mut attempts = 0;
+    while report.keys < samples && attempts < samples * 20 {
+        attempts += 1;
+        let key: Vec<f64> = spec
+            .axes
+            .iter()
+            .map(|a| a.lo + (a.hi - a.lo) * unit())
+            .collect();
+        let Some(cfg) = cell_config(spec, &mut ws, &key, &ground, &foot0.coords) else {
+            continue;
+        };
+        let Ok(s) = solver::solve(model, &mut ws, &cfg, Method::Lifted, tol) else {
+            continue;
+        };
+        if s.status != solver::FfpStatus::Ok {
+            continue;
+        }
+        report.keys += 1;
+        for _ in 0..8 {
+            let mut u = [unit() * 2.0 - 1.0, unit() * 2.0 - 1.0, unit() * 2.0 - 1.0];
+            let n = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt().max(1e-12);
+            u.iter_mut().for_each(|x| *x /= n);
+            let Some(tmax) = solver::report::ray_max(&s.polytope, &u, s.slack()) else {
+                continue;
+            };
+            let alpha = 0.5 + unit();
+            let f = [
+                alpha * tmax * u[0],
+                alpha * tmax * u[1],
+                alpha * tmax * u[2],
+            ];
+            let exact_margin = s
+                .polytope
+                .h
+                .rows()
+                .map(|(a, b)| b - crate::polytope::linalg::dot(a, &f))
+                .fold(f64::INFINITY, f64::min);
+            report.forces += 1;
+            if let Ok(m) = table.margin(&key, &f) {
+                report.worst_margin_error = report
+                    .worst_margin_error
+                    .max((m.value - exact_margin).abs());
+            }
+            let (cell_index, _) = table.nearest(&key).unwrap_or((0, true));
+            for (mi, nearest) in [true, false].into_iter().enumerate() {
+                for (si, &sh) in shrinks.iter().enumerate() {
+                    // The table's "inside shrink * FFP" against the exact set.
+                    let table_in = if nearest {
+                        table
+                            .cell(cell_index)
+                            .and_then(|c| c.contains(&f, sh).ok())
+                            .unwrap_or(false)
+                    } else {
+                        // Inside every corner's shrunk polytope.
+                        let scaled = [f[0] / sh, f[1] / sh, f[2] / sh];
+                        table
+                            .margin_interpolated(&key, &scaled)
+                            .map(|a| a.value >= 0.0)
+                            .unwrap_or(false)
+                    };
+                    if table_in && alpha > 1.0 {
+                        counts[mi * 2 + si][0] += 1;
+                    }
+                    if !table_in && alpha <= sh {
+                        counts[mi * 2 + si][1] += 1;
+                    }
+                }
+            }
+        }
+    }
+    for (mi, mode) in ["nearest", "interpolated"].iter().enumerate() {
+        for (si, &sh) in shrinks.iter().enumerate() {
+            let [ff, fi] = counts[mi * 2 + si];
+            report.rates.push((mode.to_string(), sh, ff, fi));
+        }
+    }
+    report
+}

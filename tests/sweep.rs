@@ -105,3 +105,33 @@ fn spec_errors_name_the_field() {
         );
     }
 }
+
+#[test]
+fn interpolated_margin_is_the_worst_corner_and_check_reports_rates() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = Spec::load(&small_spec(dir.path())).unwrap();
+    let r = sweep::run(&spec, &Tolerances::default(), &|_| {});
+    let bytes = encode(&r.header, &r.cells).unwrap();
+    let t = Table::from_bytes(&bytes).unwrap();
+    let f = [5.0, -3.0, -40.0];
+    for i in 0..spec.n_cells() as u64 {
+        let key = spec.key(i as usize);
+        // On a grid point: that cell alone.
+        match (t.margin(&key, &f), t.margin_interpolated(&key, &f)) {
+            (Ok(a), Ok(b)) => assert!((a.value - b.value).abs() < 1e-12),
+            (a, b) => assert_eq!(a.is_ok(), b.is_ok()),
+        }
+    }
+    // Between two grid points on the first axis: at most either neighbour.
+    let mut key = spec.key(0);
+    let mut other = key.clone();
+    other[0] = spec.key(2 * 2 * 3 * 3)[0];
+    key[0] = 0.5 * (key[0] + other[0]);
+    let mid = t.margin_interpolated(&key, &f).unwrap().value;
+    let a = t.margin(&spec.key(0), &f).unwrap().value;
+    let b = t.margin(&other, &f).unwrap().value;
+    assert!(mid <= a.min(b) + 1e-12);
+    let rep = sweep::check(&spec, &t, 40, &Tolerances::default());
+    assert!(rep.keys > 0 && rep.forces > 0);
+    assert_eq!(rep.rates.len(), 4);
+}

@@ -58,6 +58,11 @@ pub enum Command {
     ///
     /// Example: ffp sweep data/sweeps/anymal_b_lf.toml --out anymal_b_lf.ffpt
     Sweep(SweepArgs),
+    /// Measure a table against exact solves: random off-grid keys (placed
+    /// by inverse kinematics and solved exactly) and forces near the
+    /// boundary; false-feasible and false-infeasible counts for nearest and
+    /// interpolated lookup at shrink 1.0 and 0.8, and the worst margin error.
+    Check(CheckArgs),
     /// Check a look-up table and print its summary: robot, URDF sha256,
     /// conventions, axes, cells per status, facet counts, bytes per cell.
     /// A table that fails validation makes the command exit non-zero with
@@ -77,6 +82,23 @@ pub struct SweepArgs {
     /// No summary on stderr.
     #[arg(long)]
     pub quiet: bool,
+}
+
+/// Arguments of `ffp check`.
+#[derive(Debug, Args)]
+pub struct CheckArgs {
+    /// The table.
+    #[arg(value_name = "TABLE")]
+    pub table: PathBuf,
+    /// The spec the table was made from (its text must match the table's).
+    #[arg(long, value_name = "SPEC.toml")]
+    pub spec: PathBuf,
+    /// Random keys.
+    #[arg(long, default_value_t = 1000)]
+    pub samples: usize,
+    /// One JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Arguments of `ffp dump`.

@@ -6,6 +6,7 @@
 mod args;
 mod bench_cmd;
 mod cases;
+mod check_cmd;
 mod dump_cmd;
 mod model_cmd;
 mod solve_cmd;
@@ -22,6 +23,7 @@ fn main() -> ExitCode {
         args::Command::Solve(a) => solve_cmd::run(a),
         args::Command::Bench(a) => bench_cmd::run(a),
         args::Command::Dump(a) => dump_cmd::run(a),
+        args::Command::Check(a) => check_cmd::run(a),
         args::Command::Sweep(a) => sweep_cmd::run(a),
     };
     match result {

@@ -355,6 +355,76 @@ impl<'a> Table<'a> {
         Ok((index, clamped))
     }
 
+    /// Conservative margin between grid points: the smallest margin of `f`
+    /// over the (up to `2^axes`) grid cells at the corners of the grid box
+    /// around `key`, that is the margin in the intersection of their
+    /// polytopes. A corner without a polytope makes the answer that corner's
+    /// status (no force is called feasible next to an infeasible cell).
+    pub fn margin_interpolated(&self, key: &[f64], f: &[f64; 3]) -> Result<Answer, QueryError> {
+        if key.len() != self.n_axes {
+            return Err(QueryError::KeyLength);
+        }
+        let mut lower = [0u32; MAX_AXES];
+        let mut two = [false; MAX_AXES];
+        let mut clamped = false;
+        for (k, (axis, &x)) in self.axes().iter().zip(key).enumerate() {
+            if x.is_nan() {
+                return Err(QueryError::NanKey);
+            }
+            if axis.count <= 1 {
+                clamped |= x != axis.lo;
+                continue;
+            }
+            let step = (axis.hi - axis.lo) / f64::from(axis.count - 1);
+            let last = f64::from(axis.count - 1);
+            let u = (x - axis.lo) / step;
+            if !(0.0..=last).contains(&u) {
+                clamped = true;
+            }
+            let mut u = u.clamp(0.0, last);
+            // A key on a grid point up to rounding is on it.
+            let near = f64::from((u + 0.5) as u32);
+            if (u - near).abs() < 1e-9 {
+                u = near;
+            }
+            // An integral u is one grid point; otherwise its two neighbours.
+            let lo = (u as u32).min(axis.count - 1);
+            if let (Some(l), Some(t)) = (lower.get_mut(k), two.get_mut(k)) {
+                *l = lo;
+                *t = u > f64::from(lo);
+            }
+        }
+        let mut best = f64::INFINITY;
+        let mut first_cell = 0u64;
+        for corner in 0u32..(1u32 << self.n_axes) {
+            let mut index: u64 = 0;
+            let mut skip = false;
+            for (k, axis) in self.axes().iter().enumerate() {
+                let bit = corner >> k & 1 == 1;
+                let t = two.get(k).copied().unwrap_or(false);
+                if bit && !t {
+                    skip = true;
+                    break;
+                }
+                let i = lower.get(k).copied().unwrap_or(0) + u32::from(bit);
+                index = index * u64::from(axis.count) + u64::from(i);
+            }
+            if skip {
+                continue;
+            }
+            if corner == 0 {
+                first_cell = index;
+            }
+            let cell = self.cell(index).ok_or(QueryError::Corrupt)?;
+            best = best.min(cell.margin(f)?);
+        }
+        Ok(Answer {
+            value: best,
+            cell: first_cell,
+            clamped,
+        })
+    }
+
     /// Signed margin of force `f` (N) at the cell nearest `key`.
     pub fn margin(&self, key: &[f64], f: &[f64; 3]) -> Result<Answer, QueryError> {
         let (i, clamped) = self.nearest(key)?;
