@@ -1,0 +1,67 @@
+//! Table query latency (issue #5): `margin` with nearest and with
+//! interpolated lookup on the bundled ANYmal B table. Goal: p99 <= 1 us.
+//! Criterion gives the typical time; a second pass times 10^5 single
+//! queries to print the median and p99 (Instant's overhead, ~20 ns, included).
+
+use std::hint::black_box;
+use std::path::Path;
+use std::time::Instant;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use ffp::sweep::{self, Spec};
+use ffp::table::encode;
+use ffp::tolerance::Tolerances;
+use ffp_lookup::Table;
+
+fn keys(n: usize) -> Vec<[f64; 5]> {
+    let mut s = 1u64;
+    let mut u = move || {
+        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    };
+    (0..n)
+        .map(|_| [0.35 + 0.25 * u(), 0.15 + 0.2 * u(), -0.5 + 0.2 * u(), -0.15 + 0.3 * u(), -0.15 + 0.3 * u()])
+        .collect()
+}
+
+fn percentiles(mut t: Vec<f64>) -> (f64, f64) {
+    t.sort_by(f64::total_cmp);
+    (t[t.len() / 2], t[t.len() * 99 / 100])
+}
+
+fn lookup(c: &mut Criterion) {
+    let spec = Spec::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("data/sweeps/anymal_b_lf.toml")).unwrap();
+    let r = sweep::run(&spec, &Tolerances::default(), &|_| {});
+    let bytes = encode(&r.header, &r.cells).unwrap();
+    let t = Table::from_bytes(&bytes).unwrap();
+    let ks = keys(1024);
+    let f = [10.0, -5.0, -60.0];
+    let mut i = 0;
+    c.bench_function("lookup/margin_nearest", |b| {
+        b.iter(|| {
+            i = (i + 1) & 1023;
+            black_box(t.margin(black_box(&ks[i]), &f))
+        })
+    });
+    c.bench_function("lookup/margin_interpolated", |b| {
+        b.iter(|| {
+            i = (i + 1) & 1023;
+            black_box(t.margin_interpolated(black_box(&ks[i]), &f))
+        })
+    });
+    for (name, interp) in [("nearest", false), ("interpolated", true)] {
+        let mut times = Vec::with_capacity(100_000);
+        for n in 0..100_000 {
+            let k = &ks[n & 1023];
+            let s = Instant::now();
+            let a = if interp { t.margin_interpolated(k, &f) } else { t.margin(k, &f) };
+            times.push(s.elapsed().as_secs_f64() * 1e9);
+            black_box(a).ok();
+        }
+        let (p50, p99) = percentiles(times);
+        eprintln!("lookup/margin_{name}: median {p50:.0} ns, p99 {p99:.0} ns (10^5 single queries)");
+    }
+}
+
+criterion_group!(benches, lookup);
+criterion_main!(benches);
