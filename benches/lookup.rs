@@ -16,11 +16,21 @@ use ffp_lookup::Table;
 fn keys(n: usize) -> Vec<[f64; 5]> {
     let mut s = 1u64;
     let mut u = move || {
-        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         (s >> 11) as f64 / (1u64 << 53) as f64
     };
     (0..n)
-        .map(|_| [0.35 + 0.25 * u(), 0.15 + 0.2 * u(), -0.5 + 0.2 * u(), -0.15 + 0.3 * u(), -0.15 + 0.3 * u()])
+        .map(|_| {
+            [
+                0.35 + 0.25 * u(),
+                0.15 + 0.2 * u(),
+                -0.5 + 0.2 * u(),
+                -0.15 + 0.3 * u(),
+                -0.15 + 0.3 * u(),
+            ]
+        })
         .collect()
 }
 
@@ -30,7 +40,9 @@ fn percentiles(mut t: Vec<f64>) -> (f64, f64) {
 }
 
 fn lookup(c: &mut Criterion) {
-    let spec = Spec::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("data/sweeps/anymal_b_lf.toml")).unwrap();
+    let spec =
+        Spec::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("data/sweeps/anymal_b_lf.toml"))
+            .unwrap();
     let r = sweep::run(&spec, &Tolerances::default(), &|_| {});
     let bytes = encode(&r.header, &r.cells).unwrap();
     let t = Table::from_bytes(&bytes).unwrap();
@@ -54,12 +66,18 @@ fn lookup(c: &mut Criterion) {
         for n in 0..100_000 {
             let k = &ks[n & 1023];
             let s = Instant::now();
-            let a = if interp { t.margin_interpolated(k, &f) } else { t.margin(k, &f) };
+            let a = if interp {
+                t.margin_interpolated(k, &f)
+            } else {
+                t.margin(k, &f)
+            };
             times.push(s.elapsed().as_secs_f64() * 1e9);
             black_box(a).ok();
         }
         let (p50, p99) = percentiles(times);
-        eprintln!("lookup/margin_{name}: median {p50:.0} ns, p99 {p99:.0} ns (10^5 single queries)");
+        eprintln!(
+            "lookup/margin_{name}: median {p50:.0} ns, p99 {p99:.0} ns (10^5 single queries)"
+        );
     }
 }
 

@@ -13,7 +13,21 @@ use crate::args::SweepArgs;
 pub fn run(args: &SweepArgs) -> Result<()> {
     let spec = Spec::load(&args.spec)?;
     let t = Instant::now();
-    let result = sweep::run(&spec, &Tolerances::default(), &|_| {});
+    // A progress bar with rate and ETA on stderr, only for a person watching.
+    let bar = if args.quiet || !std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        indicatif::ProgressBar::hidden()
+    } else {
+        let b = indicatif::ProgressBar::new(spec.n_cells() as u64);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} cells, {per_sec}, ETA {eta}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        b
+    };
+    let result = sweep::run(&spec, &Tolerances::default(), &|_| bar.inc(1));
+    bar.finish_and_clear();
     let secs = t.elapsed().as_secs_f64();
     let bytes = table::encode(&result.header, &result.cells)
         .map_err(|e| anyhow::anyhow!("{}: {e}", args.spec.display()))?;

@@ -24,4 +24,6 @@ pub mod format;
 pub mod table;
 
 pub use format::{CellStatus, LoadError, Preamble};
+#[cfg(feature = "std")]
+pub use table::read_file;
 pub use table::{Answer, Axis, Cell, QueryError, Row, Table};

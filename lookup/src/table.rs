@@ -567,3 +567,14 @@ impl Cell<'_> {
         Ok(best)
     }
 }
+
+/// Read a table file into memory (then [`Table::from_bytes`]).
+///
+/// Why not memory-mapped: mapping needs `unsafe` (this crate forbids it), a
+/// file truncated while mapped kills the process with SIGBUS, and a
+/// controller reads its table once at start-up, where a copy of a few
+/// megabytes costs milliseconds.
+#[cfg(feature = "std")]
+pub fn read_file(path: &std::path::Path) -> std::io::Result<std::vec::Vec<u8>> {
+    std::fs::read(path)
+}
