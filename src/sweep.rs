@@ -251,6 +251,26 @@ impl Spec {
         })
     }
 
+    /// The nominal pose's ground point of every foot (world) and the
+    /// manipulating foot's point in the base frame: where stance feet stay
+    /// and what the foot axes replace.
+    pub fn nominal_points(&self) -> (Vec<Vector3<f64>>, Vector3<f64>) {
+        let model = &self.model;
+        let mut ws = Workspace::new(model);
+        kinematics::forward_kinematics(
+            model,
+            &mut ws,
+            &self.nominal.world_from_base,
+            &self.nominal.q,
+        );
+        let ground: Vec<Vector3<f64>> = (0..model.legs().len())
+            .map(|l| kinematics::contact_point(model, &ws, l, &Vector3::z(), 0.0))
+            .collect();
+        let foot0 = self.nominal.world_from_base.inverse()
+            * nalgebra::Point3::from(ground[self.nominal.manip_leg]);
+        (ground, foot0.coords)
+    }
+
     /// Number of cells.
     pub fn n_cells(&self) -> usize {
         self.axes.iter().map(|a| a.count as usize).product()
@@ -366,19 +386,7 @@ pub struct SweepResult {
 /// done, from worker threads.
 pub fn run(spec: &Spec, tol: &Tolerances, progress: &(dyn Fn(usize) + Sync)) -> SweepResult {
     let model = &spec.model;
-    // Nominal ground points of every foot and the manipulating foot in the base frame.
-    let mut ws = Workspace::new(model);
-    kinematics::forward_kinematics(
-        model,
-        &mut ws,
-        &spec.nominal.world_from_base,
-        &spec.nominal.q,
-    );
-    let ground: Vec<Vector3<f64>> = (0..model.legs().len())
-        .map(|l| kinematics::contact_point(model, &ws, l, &Vector3::z(), 0.0))
-        .collect();
-    let foot0 = spec.nominal.world_from_base.inverse()
-        * nalgebra::Point3::from(ground[spec.nominal.manip_leg]);
+    let (ground, foot0) = spec.nominal_points();
     let done = std::sync::atomic::AtomicUsize::new(0);
     let cells: Vec<CellData> = (0..spec.n_cells())
         .into_par_iter()
@@ -386,7 +394,7 @@ pub fn run(spec: &Spec, tol: &Tolerances, progress: &(dyn Fn(usize) + Sync)) -> 
             || Workspace::new(model),
             |ws, i| {
                 let key = spec.key(i);
-                let cell = match cell_config(spec, ws, &key, &ground, &foot0.coords) {
+                let cell = match cell_config(spec, ws, &key, &ground, &foot0) {
                     None => CellData::without_polytope(CellStatus::Unreachable),
                     Some(cfg) => match solver::solve(model, ws, &cfg, Method::Lifted, tol) {
                         Ok(s) => CellData::from_solution(&s),
@@ -437,17 +445,7 @@ pub fn check(
 ) -> CheckReport {
     let model = &spec.model;
     let mut ws = Workspace::new(model);
-    kinematics::forward_kinematics(
-        model,
-        &mut ws,
-        &spec.nominal.world_from_base,
-        &spec.nominal.q,
-    );
-    let ground: Vec<Vector3<f64>> = (0..model.legs().len())
-        .map(|l| kinematics::contact_point(model, &ws, l, &Vector3::z(), 0.0))
-        .collect();
-    let foot0 = spec.nominal.world_from_base.inverse()
-        * nalgebra::Point3::from(ground[spec.nominal.manip_leg]);
+    let (ground, foot0) = spec.nominal_points();
     let mut seed = 0x0ff5_eed5_u64;
     let mut unit = || {
         seed = seed
@@ -466,7 +464,7 @@ pub fn check(
             .iter()
             .map(|a| a.lo + (a.hi - a.lo) * unit())
             .collect();
-        let Some(cfg) = cell_config(spec, &mut ws, &key, &ground, &foot0.coords) else {
+        let Some(cfg) = cell_config(spec, &mut ws, &key, &ground, &foot0) else {
             continue;
         };
         let Ok(s) = solver::solve(model, &mut ws, &cfg, Method::Lifted, tol) else {

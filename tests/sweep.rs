@@ -49,20 +49,10 @@ fn sweep_cells_equal_direct_solves_and_do_not_depend_on_threads() {
     // Every cell equals a direct solve of its configuration.
     let model = &spec.model;
     let mut ws = Workspace::new(model);
-    let mut w0 = Workspace::new(model);
-    ffp::kinematics::forward_kinematics(
-        model,
-        &mut w0,
-        &spec.nominal.world_from_base,
-        &spec.nominal.q,
-    );
-    let ground: Vec<_> = (0..4)
-        .map(|l| ffp::kinematics::contact_point(model, &w0, l, &nalgebra::Vector3::z(), 0.0))
-        .collect();
-    let foot0 = spec.nominal.world_from_base.inverse() * nalgebra::Point3::from(ground[0]);
+    let (ground, foot0) = spec.nominal_points();
     for i in 0..spec.n_cells() {
         let key = spec.key(i);
-        let Some(cfg) = sweep::cell_config(&spec, &mut ws, &key, &ground, &foot0.coords) else {
+        let Some(cfg) = sweep::cell_config(&spec, &mut ws, &key, &ground, &foot0) else {
             assert_eq!(one.cells[i].status, ffp_lookup::CellStatus::Unreachable);
             continue;
         };
