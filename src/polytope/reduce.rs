@@ -39,8 +39,10 @@ pub fn reduce(h: &HRep, tol: &Tolerances) -> Result<Option<Reduced>, PolytopeErr
     let mut rows = Vec::with_capacity(h.len());
     for (i, (a, b)) in h.rows().enumerate() {
         let an = a.iter().map(|x| x * x).sum::<f64>().sqrt();
-        let av = nalgebra::DVector::from_column_slice(a);
-        let az: Vec<f64> = (basis.transpose() * &av).iter().copied().collect();
+        // N^T a, column by column (no temporary matrices per row).
+        let az: Vec<f64> = (0..basis.ncols())
+            .map(|c| basis.column(c).iter().zip(a).map(|(x, y)| x * y).sum())
+            .collect();
         let bz = b - linalg::dot(a, &x0);
         let nz = az.iter().map(|x| x * x).sum::<f64>().sqrt();
         if an == 0.0 || nz <= 1e-12 * an {
