@@ -137,19 +137,23 @@ pub fn h_to_v_float(h: &HRep, tol: &Tolerances) -> Result<Polytope, PolytopeErro
         b.sort_unstable();
         inc.push(b);
     }
-    let rows = input_rows(h);
-    assemble::assemble(
-        &pts,
-        &rows,
-        &inc,
-        Prune {
-            points: false,
-            rows: true,
-            full: false,
-        },
-        tol,
-    )
-    .map_err(PolytopeError::Numerical)
+    finish(h, &pts, &inc, tol)
+}
+
+/// The polytope of enumerated vertices and their incidences on the input's
+/// rows: the facets are the input rows that hold enough vertices.
+fn finish(
+    h: &HRep,
+    pts: &VRep,
+    inc: &[Vec<usize>],
+    tol: &Tolerances,
+) -> Result<Polytope, PolytopeError> {
+    let prune = Prune {
+        points: false,
+        rows: true,
+        full: false,
+    };
+    assemble::assemble(pts, &input_rows(h), inc, prune, tol).map_err(PolytopeError::Numerical)
 }
 
 /// The input's inequalities with unit normals (zero rows kept as they are;
@@ -243,19 +247,7 @@ pub fn h_to_v_exact(h: &HRep, tol: &Tolerances) -> Result<Polytope, PolytopeErro
         b.sort_unstable();
         inc.push(b);
     }
-    let rows = input_rows(h);
-    let mut p = assemble::assemble(
-        &pts,
-        &rows,
-        &inc,
-        Prune {
-            points: false,
-            rows: true,
-            full: false,
-        },
-        tol,
-    )
-    .map_err(PolytopeError::Numerical)?;
+    let mut p = finish(h, &pts, &inc, tol)?;
     p.exact = true;
     Ok(p)
 }
