@@ -134,11 +134,24 @@ fn v_to_h_dd_float(v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeError
     let order = extreme_first_order(&loc.coords, r);
     let rays = dd::extreme_rays(&hom, n, &order, tol)
         .map_err(|e| PolytopeError::Numerical(format!("{e:?}")))?;
+    finish(v, &rays, tol, |y| facet_to_ambient(&y[..r], y[r], &loc))
+}
+
+/// The polytope of the facet rays of the cone of valid inequalities: each
+/// ray (converted by `row_of` from its `f64` coordinates) is a facet, and
+/// its zero set lists the input points on it; the vertices are chosen among
+/// the points.
+fn finish<F: Field>(
+    v: &VRep,
+    rays: &dd::Rays<F>,
+    tol: &Tolerances,
+    row_of: impl Fn(&[f64]) -> Row,
+) -> Result<Polytope, PolytopeError> {
     let mut rows = Vec::with_capacity(rays.len());
-    let mut inc: Vec<Vec<usize>> = vec![Vec::new(); np];
+    let mut inc: Vec<Vec<usize>> = vec![Vec::new(); v.len()];
     for f in 0..rays.len() {
-        let y = rays.ray(f);
-        rows.push(facet_to_ambient(&y[..r], y[r], &loc));
+        let y: Vec<f64> = rays.ray(f).iter().map(Field::to_f64).collect();
+        rows.push(row_of(&y));
         let zs = rays.zero_set(f);
         for (p, b) in inc.iter_mut().enumerate() {
             if super::bitset::words::get(zs, p) {
@@ -146,18 +159,12 @@ fn v_to_h_dd_float(v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeError
             }
         }
     }
-    assemble::assemble(
-        v,
-        &rows,
-        &inc,
-        Prune {
-            points: true,
-            rows: false,
-            full: false,
-        },
-        tol,
-    )
-    .map_err(PolytopeError::Numerical)
+    let prune = Prune {
+        points: true,
+        rows: false,
+        full: false,
+    };
+    assemble::assemble(v, &rows, &inc, prune, tol).map_err(PolytopeError::Numerical)
 }
 
 /// Process extreme points first (by coordinate extremes), then the rest:
@@ -209,38 +216,17 @@ fn v_to_h_dd_exact(v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeError
     let order = extreme_first_order(&src, r);
     let rays = dd::extreme_rays(&hom, n, &order, tol)
         .map_err(|e| PolytopeError::Numerical(format!("exact: {e:?}")))?;
-    let mut rows = Vec::with_capacity(rays.len());
-    let mut inc: Vec<Vec<usize>> = vec![Vec::new(); np];
-    for f in 0..rays.len() {
-        let y: Vec<f64> = rays.ray(f).iter().map(Field::to_f64).collect();
+    let mut p = finish(v, &rays, tol, |y| {
         if full {
             let norm = y[..r].iter().map(|x| x * x).sum::<f64>().sqrt();
-            rows.push(Row {
+            Row {
                 normal: y[..r].iter().map(|x| x / norm).collect(),
                 offset: y[r] / norm,
-            });
-        } else {
-            rows.push(facet_to_ambient(&y[..r], y[r], &loc));
-        }
-        let zs = rays.zero_set(f);
-        for (p, b) in inc.iter_mut().enumerate() {
-            if super::bitset::words::get(zs, p) {
-                b.push(f);
             }
+        } else {
+            facet_to_ambient(&y[..r], y[r], &loc)
         }
-    }
-    let mut p = assemble::assemble(
-        v,
-        &rows,
-        &inc,
-        Prune {
-            points: true,
-            rows: false,
-            full: false,
-        },
-        tol,
-    )
-    .map_err(PolytopeError::Numerical)?;
+    })?;
     p.exact = true;
     Ok(p)
 }
