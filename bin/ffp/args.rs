@@ -206,7 +206,7 @@ pub fn parse_vec3(s: &str) -> Result<[f64; 3], String> {
 /// Arguments of `ffp model`.
 #[derive(Debug, Args)]
 pub struct ModelArgs {
-    /// Case files (JSON, see docs/case-format.md).
+    /// Case files (JSON, see docs/case-format.md), or folders of them.
     #[arg(required = true, value_name = "CASE.json")]
     pub cases: Vec<PathBuf>,
     /// Print one JSON object per case and line, in the `expected.model`

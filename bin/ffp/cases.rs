@@ -31,3 +31,10 @@ pub fn load_all(paths: &[PathBuf]) -> Result<Vec<Case>> {
 fn load(f: &Path) -> Result<Case> {
     Ok(Case::load(f)?)
 }
+
+/// Print a case's warnings (mass-less links, joints beyond their limits) on stderr.
+pub fn warn(case: &Case) {
+    for w in &case.warnings {
+        eprintln!("warning: {}: {w}", case.path.display());
+    }
+}

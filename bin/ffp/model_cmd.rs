@@ -7,20 +7,15 @@ use ffp::config::LegRole;
 use ffp::{Case, Workspace, model_report, statics};
 
 use crate::args::ModelArgs;
+use crate::cases;
 
 pub fn run(args: &ModelArgs) -> Result<()> {
     // Load every case first so that a bad file stops the run before any output.
-    let cases = args
-        .cases
-        .iter()
-        .map(|p| Case::load(p))
-        .collect::<Result<Vec<_>, _>>()?;
+    let cases = cases::load_all(&args.cases)?;
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
     for (i, case) in cases.iter().enumerate() {
-        for w in &case.warnings {
-            eprintln!("warning: {}: {w}", case.path.display());
-        }
+        cases::warn(case);
         let mut ws = Workspace::new(&case.model);
         statics::evaluate(&case.model, &mut ws, &case.config);
         if args.json {

@@ -36,9 +36,7 @@ pub fn run(args: &SolveArgs) -> Result<()> {
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
     for (i, case) in cases.iter().enumerate() {
-        for w in &case.warnings {
-            eprintln!("warning: {}: {w}", case.path.display());
-        }
+        cases::warn(case);
         let mut ws = Workspace::new(&case.model);
         let t = Instant::now();
         let s = solver::solve(
