@@ -133,15 +133,7 @@ fn per_leg_reproduces_every_case() {
 fn every_case_passes_the_independent_lp_check() {
     for p in util::case_paths() {
         let case = Case::load(&p).unwrap();
-        let mut ws = Workspace::new(&case.model);
-        let s = solver::solve(
-            &case.model,
-            &mut ws,
-            &case.config,
-            Method::Lifted,
-            &Tolerances::default(),
-        )
-        .unwrap();
+        let (s, ws) = util::solve(&case, Method::Lifted);
         let problem = solver::Problem::new(&case.model, &ws, &case.config);
         let v = solver::verify::verify(&problem, &s, 16);
         assert!(v.failures.is_empty(), "{}: {:?}", case.name, v.failures);
@@ -151,17 +143,9 @@ fn every_case_passes_the_independent_lp_check() {
 
 #[test]
 fn the_lp_check_catches_a_wrong_polytope() {
-    // Shift one facet outwards by 1 N: the support along it no longer matches.
+    // Scale the polytope by 1.05: its support values no longer match the LP's.
     let case = util::case("b01_nominal_LF");
-    let mut ws = Workspace::new(&case.model);
-    let mut s = solver::solve(
-        &case.model,
-        &mut ws,
-        &case.config,
-        Method::Lifted,
-        &Tolerances::default(),
-    )
-    .unwrap();
+    let (mut s, ws) = util::solve(&case, Method::Lifted);
     let scale = 1.05;
     let pts: Vec<Vec<f64>> = s
         .polytope

@@ -3,11 +3,9 @@
 //! storage error; every truncation and byte flip rejected; bad keys are
 //! statuses; queries allocate nothing.
 
-use ffp::Workspace;
 use ffp::polytope::linalg;
-use ffp::solver::{self, Method, Solution, report};
+use ffp::solver::{Method, Solution, report};
 use ffp::table::{AxisSpec, CellData, Header, encode, write_atomic};
-use ffp::tolerance::Tolerances;
 use ffp_lookup::{CellStatus, LoadError, QueryError, Table};
 use proptest::prelude::*;
 
@@ -19,15 +17,7 @@ fn reference_table() -> (Vec<u8>, Vec<Solution>) {
     let mut cells = Vec::new();
     for p in util::case_paths() {
         let case = ffp::Case::load(&p).unwrap();
-        let mut ws = Workspace::new(&case.model);
-        let s = solver::solve(
-            &case.model,
-            &mut ws,
-            &case.config,
-            Method::Lifted,
-            &Tolerances::default(),
-        )
-        .unwrap();
+        let (s, _) = util::solve(&case, Method::Lifted);
         cells.push(CellData::from_solution(&s));
         sols.push(s);
     }

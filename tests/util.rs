@@ -58,3 +58,11 @@ pub fn ffp(dir: &Path, args: &[&str]) -> Output {
         .output()
         .expect("run ffp")
 }
+
+/// Solve a case with default tolerances; also returns the evaluated workspace.
+pub fn solve(case: &Case, method: ffp::solver::Method) -> (ffp::solver::Solution, ffp::Workspace) {
+    let mut ws = ffp::Workspace::new(&case.model);
+    let tol = ffp::tolerance::Tolerances::default();
+    let s = ffp::solver::solve(&case.model, &mut ws, &case.config, method, &tol).expect("solve");
+    (s, ws)
+}
