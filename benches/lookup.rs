@@ -61,15 +61,21 @@ fn lookup(c: &mut Criterion) {
             black_box(t.margin_interpolated(black_box(&ks[i]), &f))
         })
     });
-    for (name, interp) in [("nearest", false), ("interpolated", true)] {
+    c.bench_function("lookup/margin_simplex", |b| {
+        b.iter(|| {
+            i = (i + 1) & 1023;
+            black_box(t.margin_simplex(black_box(&ks[i]), &f))
+        })
+    });
+    for (name, mode) in [("nearest", 0), ("simplex", 1), ("interpolated", 2)] {
         let mut times = Vec::with_capacity(100_000);
         for n in 0..100_000 {
             let k = &ks[n & 1023];
             let s = Instant::now();
-            let a = if interp {
-                t.margin_interpolated(k, &f)
-            } else {
-                t.margin(k, &f)
+            let a = match mode {
+                0 => t.margin(k, &f),
+                1 => t.margin_simplex(k, &f),
+                _ => t.margin_interpolated(k, &f),
             };
             times.push(s.elapsed().as_secs_f64() * 1e9);
             black_box(a).ok();

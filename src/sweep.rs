@@ -426,12 +426,14 @@ pub struct CheckReport {
     pub keys: usize,
     /// Forces tested (per mode and shrink).
     pub forces: usize,
-    /// Per mode ("nearest", "interpolated") and shrink (1.0, 0.8):
+    /// Per mode ("nearest", "simplex", "interpolated") and shrink (1.0, 0.8):
     /// false-feasible count (table inside, exact outside), false-infeasible
     /// count (table outside, exact inside shrink * FFP).
     pub rates: Vec<(String, f64, usize, usize)>,
-    /// Worst |table margin - exact margin| (N), nearest mode.
-    pub worst_margin_error: f64,
+    /// Per mode: worst |table margin - exact margin| (N) and worst
+    /// optimism, the largest `table margin - exact margin` (N; <= 0 means
+    /// the mode never overstated the margin).
+    pub margin_errors: Vec<(String, f64, f64)>,
 }
 
 /// Compare `table` (made from `spec`) with exact solves: `samples` random
@@ -454,7 +456,9 @@ pub fn check(
         (seed >> 11) as f64 / (1u64 << 53) as f64
     };
     let shrinks = [1.0, 0.8];
-    let mut counts = [[0usize; 2]; 4]; // (mode, shrink) x (false feasible, false infeasible)
+    let modes = ["nearest", "simplex", "interpolated"];
+    let mut counts = [[0usize; 2]; 6]; // (mode, shrink) x (false feasible, false infeasible)
+    let mut errors = [[0.0f64, f64::NEG_INFINITY]; 3];
     let mut report = CheckReport::default();
     let mut attempts = 0;
     while report.keys < samples && attempts < samples * 20 {
@@ -494,27 +498,36 @@ pub fn check(
                 .map(|(a, b)| b - crate::polytope::linalg::dot(a, &f))
                 .fold(f64::INFINITY, f64::min);
             report.forces += 1;
-            if let Ok(m) = table.margin(&key, &f) {
-                report.worst_margin_error = report
-                    .worst_margin_error
-                    .max((m.value - exact_margin).abs());
+            let answers = [
+                table.margin(&key, &f),
+                table.margin_simplex(&key, &f),
+                table.margin_interpolated(&key, &f),
+            ];
+            for (e, a) in errors.iter_mut().zip(answers) {
+                if let Ok(m) = a {
+                    let d = m.value - exact_margin;
+                    e[0] = e[0].max(d.abs());
+                    e[1] = e[1].max(d);
+                }
             }
             let (cell_index, _) = table.nearest(&key).unwrap_or((0, true));
-            for (mi, nearest) in [true, false].into_iter().enumerate() {
+            for mi in 0..modes.len() {
                 for (si, &sh) in shrinks.iter().enumerate() {
                     // The table's "inside shrink * FFP" against the exact set.
-                    let table_in = if nearest {
+                    let table_in = if mi == 0 {
                         table
                             .cell(cell_index)
                             .and_then(|c| c.contains(&f, sh).ok())
                             .unwrap_or(false)
                     } else {
-                        // Inside every corner's shrunk polytope.
+                        // Inside every visited corner's shrunk polytope.
                         let scaled = [f[0] / sh, f[1] / sh, f[2] / sh];
-                        table
-                            .margin_interpolated(&key, &scaled)
-                            .map(|a| a.value >= 0.0)
-                            .unwrap_or(false)
+                        let a = if mi == 1 {
+                            table.margin_simplex(&key, &scaled)
+                        } else {
+                            table.margin_interpolated(&key, &scaled)
+                        };
+                        a.map(|a| a.value >= 0.0).unwrap_or(false)
                     };
                     if table_in && alpha > 1.0 {
                         counts[mi * 2 + si][0] += 1;
@@ -526,7 +539,10 @@ pub fn check(
             }
         }
     }
-    for (mi, mode) in ["nearest", "interpolated"].iter().enumerate() {
+    for (mode, e) in modes.iter().zip(errors) {
+        report.margin_errors.push((mode.to_string(), e[0], e[1]));
+    }
+    for (mi, mode) in modes.iter().enumerate() {
         for (si, &sh) in shrinks.iter().enumerate() {
             let [ff, fi] = counts[mi * 2 + si];
             report.rates.push((mode.to_string(), sh, ff, fi));

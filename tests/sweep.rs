@@ -107,11 +107,80 @@ fn interpolated_margin_is_the_worst_corner_and_check_reports_rates() {
     for i in 0..spec.n_cells() as u64 {
         let key = spec.key(i as usize);
         // On a grid point: that cell alone.
-        match (t.margin(&key, &f), t.margin_interpolated(&key, &f)) {
-            (Ok(a), Ok(b)) => assert!((a.value - b.value).abs() < 1e-12),
-            (a, b) => assert_eq!(a.is_ok(), b.is_ok()),
+        for other in [t.margin_interpolated(&key, &f), t.margin_simplex(&key, &f)] {
+            match (t.margin(&key, &f), other) {
+                (Ok(a), Ok(b)) => assert!((a.value - b.value).abs() < 1e-12),
+                (a, b) => assert_eq!(a.is_ok(), b.is_ok()),
+            }
         }
     }
+    // Off the grid: the simplex visits a subset of the box's corners and
+    // both include the lower corner.
+    let mut s = 7u64;
+    let mut unit = move || {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for _ in 0..200 {
+        let key: Vec<f64> = spec
+            .axes
+            .iter()
+            .map(|a| a.lo + (a.hi - a.lo) * unit())
+            .collect();
+        let (Ok(bx), Ok(sx)) = (t.margin_interpolated(&key, &f), t.margin_simplex(&key, &f)) else {
+            continue;
+        };
+        assert!(
+            bx.value <= sx.value + 1e-12,
+            "box {} > simplex {}",
+            bx.value,
+            sx.value
+        );
+        let low = t.cell(bx.cell).unwrap().margin(&f).unwrap();
+        assert!(sx.value <= low + 1e-12);
+    }
+    // The simplex's corners are the ones Kuhn's rule names: from the lower
+    // corner, up one axis at a time by decreasing fraction.
+    let fracs = [0.3, 0.7, 0.1, 0.9, 0.5];
+    let at = |idx: &[u32]| -> Vec<f64> {
+        spec.axes
+            .iter()
+            .zip(idx)
+            .zip(fracs)
+            .map(|((a, &i), t)| {
+                let step = (a.hi - a.lo) / f64::from(a.count - 1);
+                a.lo + step * (f64::from(i) + t)
+            })
+            .collect()
+    };
+    let point = |idx: &[u32]| -> Vec<f64> {
+        spec.axes
+            .iter()
+            .zip(idx)
+            .map(|(a, &i)| a.lo + (a.hi - a.lo) * f64::from(i) / f64::from(a.count - 1))
+            .collect()
+    };
+    let mut idx = vec![0u32; 5];
+    let mut expect = t.margin(&point(&idx), &f).unwrap().value;
+    for k in [3, 1, 4, 0, 2] {
+        idx[k] += 1;
+        expect = expect.min(t.margin(&point(&idx), &f).unwrap().value);
+    }
+    let got = t.margin_simplex(&at(&[0; 5]), &f).unwrap().value;
+    assert!(
+        (got - expect).abs() < 1e-12,
+        "simplex {got} vs corners {expect}"
+    );
+    assert_eq!(
+        t.margin_simplex(&spec.key(0), &[f64::NAN, 0.0, 0.0]),
+        Err(ffp_lookup::QueryError::BadForce)
+    );
+    assert_eq!(
+        t.margin(&spec.key(0), &[0.0, f64::INFINITY, 0.0]),
+        Err(ffp_lookup::QueryError::BadForce)
+    );
     // Between two grid points on the first axis: at most either neighbour.
     let mut key = spec.key(0);
     let mut other = key.clone();
@@ -123,5 +192,6 @@ fn interpolated_margin_is_the_worst_corner_and_check_reports_rates() {
     assert!(mid <= a.min(b) + 1e-12);
     let rep = sweep::check(&spec, &t, 40, &Tolerances::default());
     assert!(rep.keys > 0 && rep.forces > 0);
-    assert_eq!(rep.rates.len(), 4);
+    assert_eq!(rep.rates.len(), 6);
+    assert_eq!(rep.margin_errors.len(), 3);
 }

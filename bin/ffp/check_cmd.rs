@@ -31,9 +31,14 @@ pub fn run(args: &CheckArgs) -> Result<()> {
                     "false_infeasible_rate": *fi as f64 / r.forces.max(1) as f64})
             })
             .collect();
+        let errors: Vec<_> = r
+            .margin_errors
+            .iter()
+            .map(|(m, abs, opt)| serde_json::json!({"mode": m, "worst_abs_n": abs, "worst_optimism_n": opt}))
+            .collect();
         println!(
             "{}",
-            serde_json::json!({"keys": r.keys, "forces": r.forces, "rates": rates, "worst_margin_error_n": r.worst_margin_error})
+            serde_json::json!({"keys": r.keys, "forces": r.forces, "rates": rates, "margin_errors": errors})
         );
         return Ok(());
     }
@@ -49,9 +54,8 @@ pub fn run(args: &CheckArgs) -> Result<()> {
             100.0 * *fi as f64 / n
         );
     }
-    println!(
-        "  worst margin error (nearest): {:.3} N",
-        r.worst_margin_error
-    );
+    for (m, abs, opt) in &r.margin_errors {
+        println!("  {m:<12} worst margin error {abs:.3} N, worst overstatement {opt:+.3} N");
+    }
     Ok(())
 }

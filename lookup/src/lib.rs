@@ -7,7 +7,9 @@
 //! crate uses the same constants.
 //!
 //! [`Table::from_bytes`] checks a table once (every length, the checksum,
-//! every cell and row); then [`Table::nearest`], [`Table::margin`] and the
+//! every cell and row); then [`Table::nearest`], [`Table::margin`], the
+//! conservative in-between queries [`Table::margin_simplex`] (`axes + 1`
+//! cells) and [`Table::margin_interpolated`] (`2^axes` cells), and the
 //! [`Cell`] queries (`margin`, `contains`, `max_force_along`,
 //! `nearest_face`) run without allocation or panic, in time linear in the
 //! cell's facet count.

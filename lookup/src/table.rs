@@ -325,61 +325,31 @@ impl<'a> Table<'a> {
         })
     }
 
-    /// The cell nearest to `key` (one value per axis, in axis order).
-    /// A key outside the grid is clamped to it, and `clamped` says so.
-    pub fn nearest(&self, key: &[f64]) -> Result<(u64, bool), QueryError> {
+    /// Where `key` falls in the grid: per axis the grid point below it and
+    /// the fraction towards the next one (0 on a grid point), and whether
+    /// the key had to be clamped into the grid.
+    fn locate(&self, key: &[f64]) -> Result<GridPosition, QueryError> {
         if key.len() != self.n_axes {
             return Err(QueryError::KeyLength);
         }
-        let mut index: u64 = 0;
-        let mut clamped = false;
-        for (axis, &k) in self.axes().iter().zip(key) {
-            if k.is_nan() {
-                return Err(QueryError::NanKey);
-            }
-            let i = if axis.count <= 1 {
-                clamped |= k != axis.lo;
-                0
-            } else {
-                let step = (axis.hi - axis.lo) / f64::from(axis.count - 1);
-                let x = (k - axis.lo) / step;
-                let last = f64::from(axis.count - 1);
-                if !(0.0..=last).contains(&x) {
-                    clamped = true;
-                }
-                // Saturating float-to-int conversion: no panic on any input.
-                (x.clamp(0.0, last) + 0.5) as u32
-            };
-            index = index * u64::from(axis.count) + u64::from(i);
-        }
-        Ok((index, clamped))
-    }
-
-    /// Conservative margin between grid points: the smallest margin of `f`
-    /// over the (up to `2^axes`) grid cells at the corners of the grid box
-    /// around `key`, that is the margin in the intersection of their
-    /// polytopes. A corner without a polytope makes the answer that corner's
-    /// status (no force is called feasible next to an infeasible cell).
-    pub fn margin_interpolated(&self, key: &[f64], f: &[f64; 3]) -> Result<Answer, QueryError> {
-        if key.len() != self.n_axes {
-            return Err(QueryError::KeyLength);
-        }
-        let mut lower = [0u32; MAX_AXES];
-        let mut two = [false; MAX_AXES];
-        let mut clamped = false;
+        let mut p = GridPosition {
+            lower: [0; MAX_AXES],
+            frac: [0.0; MAX_AXES],
+            clamped: false,
+        };
         for (k, (axis, &x)) in self.axes().iter().zip(key).enumerate() {
             if x.is_nan() {
                 return Err(QueryError::NanKey);
             }
             if axis.count <= 1 {
-                clamped |= x != axis.lo;
+                p.clamped |= x != axis.lo;
                 continue;
             }
             let step = (axis.hi - axis.lo) / f64::from(axis.count - 1);
             let last = f64::from(axis.count - 1);
             let u = (x - axis.lo) / step;
             if !(0.0..=last).contains(&u) {
-                clamped = true;
+                p.clamped = true;
             }
             let mut u = u.clamp(0.0, last);
             // A key on a grid point up to rounding is on it.
@@ -387,41 +357,115 @@ impl<'a> Table<'a> {
             if (u - near).abs() < 1e-9 {
                 u = near;
             }
-            // An integral u is one grid point; otherwise its two neighbours.
+            // Saturating float-to-int conversion: no panic on any input.
             let lo = (u as u32).min(axis.count - 1);
-            if let (Some(l), Some(t)) = (lower.get_mut(k), two.get_mut(k)) {
+            if let (Some(l), Some(t)) = (p.lower.get_mut(k), p.frac.get_mut(k)) {
                 *l = lo;
-                *t = u > f64::from(lo);
+                *t = u - f64::from(lo);
             }
         }
+        Ok(p)
+    }
+
+    /// Row-major cell index of grid point `idx`.
+    fn index_of(&self, idx: &[u32; MAX_AXES]) -> u64 {
+        self.axes().iter().zip(idx).fold(0u64, |acc, (axis, &i)| {
+            acc * u64::from(axis.count) + u64::from(i)
+        })
+    }
+
+    fn corner_margin(&self, idx: &[u32; MAX_AXES], f: &[f64; 3]) -> Result<f64, QueryError> {
+        self.cell(self.index_of(idx))
+            .ok_or(QueryError::Corrupt)?
+            .margin(f)
+    }
+
+    /// The cell nearest to `key` (one value per axis, in axis order).
+    /// A key outside the grid is clamped to it, and `clamped` says so.
+    pub fn nearest(&self, key: &[f64]) -> Result<(u64, bool), QueryError> {
+        let p = self.locate(key)?;
+        let mut idx = p.lower;
+        for (i, t) in idx.iter_mut().zip(&p.frac) {
+            *i += u32::from(*t >= 0.5);
+        }
+        Ok((self.index_of(&idx), p.clamped))
+    }
+
+    /// Conservative margin between grid points: the smallest margin of `f`
+    /// over the (up to `2^axes`) grid cells at the corners of the grid box
+    /// around `key`, that is the margin in the intersection of their
+    /// polytopes. A corner without a polytope makes the answer that corner's
+    /// status (no force is called feasible next to an infeasible cell).
+    /// Cost grows as `2^axes`; [`Table::margin_simplex`] visits `axes + 1`.
+    pub fn margin_interpolated(&self, key: &[f64], f: &[f64; 3]) -> Result<Answer, QueryError> {
+        check_force(f)?;
+        let p = self.locate(key)?;
         let mut best = f64::INFINITY;
-        let mut first_cell = 0u64;
         for corner in 0u32..(1u32 << self.n_axes) {
-            let mut index: u64 = 0;
+            let mut idx = p.lower;
             let mut skip = false;
-            for (k, axis) in self.axes().iter().enumerate() {
-                let bit = corner >> k & 1 == 1;
-                let t = two.get(k).copied().unwrap_or(false);
-                if bit && !t {
-                    skip = true;
-                    break;
+            for (k, (i, t)) in idx.iter_mut().zip(&p.frac).enumerate() {
+                if corner >> k & 1 == 1 {
+                    if *t == 0.0 {
+                        skip = true;
+                        break;
+                    }
+                    *i += 1;
                 }
-                let i = lower.get(k).copied().unwrap_or(0) + u32::from(bit);
-                index = index * u64::from(axis.count) + u64::from(i);
             }
-            if skip {
-                continue;
+            if !skip {
+                best = best.min(self.corner_margin(&idx, f)?);
             }
-            if corner == 0 {
-                first_cell = index;
-            }
-            let cell = self.cell(index).ok_or(QueryError::Corrupt)?;
-            best = best.min(cell.margin(f)?);
         }
         Ok(Answer {
             value: best,
-            cell: first_cell,
-            clamped,
+            cell: self.index_of(&p.lower),
+            clamped: p.clamped,
+        })
+    }
+
+    /// Margin between grid points over the `axes + 1` corners of the grid
+    /// simplex around `key` (Kuhn's triangulation of the grid box: from the
+    /// lower corner, step up one axis at a time in order of decreasing
+    /// fraction). The smallest margin over those cells; cheaper than
+    /// [`Table::margin_interpolated`] and less conservative, since it
+    /// visits a subset of the box's corners. A corner without a polytope
+    /// makes the answer that corner's status.
+    pub fn margin_simplex(&self, key: &[f64], f: &[f64; 3]) -> Result<Answer, QueryError> {
+        check_force(f)?;
+        let p = self.locate(key)?;
+        // Axes by decreasing fraction (insertion sort: at most MAX_AXES).
+        let mut order = [0usize; MAX_AXES];
+        for (k, o) in order.iter_mut().enumerate() {
+            *o = k;
+        }
+        let n = self.n_axes.min(MAX_AXES);
+        let frac = |k: usize| p.frac.get(k).copied().unwrap_or(0.0);
+        for i in 1..n {
+            let mut j = i;
+            while let (Some(&a), Some(&b)) = (order.get(j.wrapping_sub(1)), order.get(j)) {
+                if frac(a) >= frac(b) {
+                    break;
+                }
+                order.swap(j - 1, j);
+                j -= 1;
+            }
+        }
+        let mut idx = p.lower;
+        let mut best = self.corner_margin(&idx, f)?;
+        for &k in order.iter().take(n) {
+            if frac(k) == 0.0 {
+                break;
+            }
+            if let Some(i) = idx.get_mut(k) {
+                *i += 1;
+            }
+            best = best.min(self.corner_margin(&idx, f)?);
+        }
+        Ok(Answer {
+            value: best,
+            cell: self.index_of(&p.lower),
+            clamped: p.clamped,
         })
     }
 
@@ -435,6 +479,13 @@ impl<'a> Table<'a> {
             clamped,
         })
     }
+}
+
+/// Where a key falls in the grid (see `Table::locate`).
+struct GridPosition {
+    lower: [u32; MAX_AXES],
+    frac: [f64; MAX_AXES],
+    clamped: bool,
 }
 
 /// The answer of a keyed query.
@@ -453,6 +504,8 @@ pub struct Answer {
 pub enum QueryError {
     /// The key has a NaN.
     NanKey,
+    /// The force (or direction) has a NaN or infinite component.
+    BadForce,
     /// The key has the wrong number of values.
     KeyLength,
     /// The cell holds no polytope (empty or unreachable).
@@ -468,6 +521,58 @@ pub struct Cell<'a> {
     pub status: CellStatus,
     n_eq: usize,
     rows: &'a [u8],
+}
+
+/// `min_k (b_k - a_k . f)` over packed rows, straight from the bytes.
+///
+/// Why by hand: this is the interpolated query's inner loop (up to 2^axes
+/// cells of ~25 rows each); decoding into [`Row`]s first costs ~3x more.
+/// The force is scaled once instead of each normal.
+fn facet_margin(rows: &[u8], f: &[f64; 3]) -> f64 {
+    let s = [
+        f[0] / NORMAL_SCALE,
+        f[1] / NORMAL_SCALE,
+        f[2] / NORMAL_SCALE,
+    ];
+    let slack = |r: &[u8]| -> f64 {
+        let Ok(r) = <&[u8; ROW_LEN]>::try_from(r) else {
+            return f64::INFINITY;
+        };
+        let n0 = f64::from(i16::from_le_bytes([r[0], r[1]]));
+        let n1 = f64::from(i16::from_le_bytes([r[2], r[3]]));
+        let n2 = f64::from(i16::from_le_bytes([r[4], r[5]]));
+        let b = f64::from(f32::from_le_bytes([r[6], r[7], r[8], r[9]]));
+        b - (n0 * s[0] + n1 * s[1] + n2 * s[2])
+    };
+    // Four running minima break the loop-carried dependency; the force is
+    // checked finite by the callers, so a plain `<` is a correct minimum.
+    let mut m = [f64::INFINITY; 4];
+    let mut quads = rows.chunks_exact(4 * ROW_LEN);
+    for q in &mut quads {
+        for (k, mk) in m.iter_mut().enumerate() {
+            let v = slack(q.get(k * ROW_LEN..(k + 1) * ROW_LEN).unwrap_or(&[]));
+            if v < *mk {
+                *mk = v;
+            }
+        }
+    }
+    for r in quads.remainder().chunks_exact(ROW_LEN) {
+        let v = slack(r);
+        if v < m[0] {
+            m[0] = v;
+        }
+    }
+    let a = if m[1] < m[0] { m[1] } else { m[0] };
+    let b = if m[3] < m[2] { m[3] } else { m[2] };
+    if b < a { b } else { a }
+}
+
+fn check_force(f: &[f64; 3]) -> Result<(), QueryError> {
+    if f.iter().all(|x| x.is_finite()) {
+        Ok(())
+    } else {
+        Err(QueryError::BadForce)
+    }
 }
 
 fn dot(a: &[f64; 3], b: &[f64; 3]) -> f64 {
@@ -502,10 +607,8 @@ impl Cell<'_> {
     /// flat cell also `-|e . f - c|` for each equality.
     pub fn margin(&self, f: &[f64; 3]) -> Result<f64, QueryError> {
         self.need_polytope()?;
-        let mut m = f64::INFINITY;
-        for r in self.facets() {
-            m = m.min(r.offset - dot(&r.normal, f));
-        }
+        check_force(f)?;
+        let mut m = facet_margin(self.rows.get(self.n_eq * ROW_LEN..).unwrap_or(&[]), f);
         for e in self.equalities() {
             m = m.min(-(dot(&e.normal, f) - e.offset).abs());
         }
@@ -516,6 +619,10 @@ impl Cell<'_> {
     /// origin (`a . f <= shrink * b`; the paper uses 0.8).
     pub fn contains(&self, f: &[f64; 3], shrink: f64) -> Result<bool, QueryError> {
         self.need_polytope()?;
+        check_force(f)?;
+        if !shrink.is_finite() {
+            return Err(QueryError::BadForce);
+        }
         let inside = self
             .facets()
             .all(|r| dot(&r.normal, f) <= shrink * r.offset);
@@ -557,6 +664,7 @@ impl Cell<'_> {
     /// The facet nearest to `f` (smallest margin): its index, normal and margin.
     pub fn nearest_face(&self, f: &[f64; 3]) -> Result<Option<(usize, [f64; 3], f64)>, QueryError> {
         self.need_polytope()?;
+        check_force(f)?;
         let mut best: Option<(usize, [f64; 3], f64)> = None;
         for (k, r) in self.facets().enumerate() {
             let m = r.offset - dot(&r.normal, f);
