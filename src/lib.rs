@@ -10,6 +10,7 @@
 //! - [`polytope`]: the polytope engine (H/V conversion, sums, projections).
 //! - [`tolerance`]: the tolerances of the engine and the reports.
 //! - [`error`]: the library's error type.
+//! - [`sweep`], [`table`], [`shard`]: the configuration sweep, the table writer and sweep parts.
 
 pub mod config;
 pub mod error;
@@ -19,6 +20,7 @@ pub mod model_report;
 pub mod plot;
 pub mod polytope;
 pub mod robot;
+pub mod shard;
 pub mod solver;
 pub mod statics;
 pub mod sweep;

@@ -271,6 +271,16 @@ impl Spec {
         (ground, foot0.coords)
     }
 
+    /// The header of this spec's table.
+    pub fn header(&self) -> Header {
+        Header {
+            robot: self.model.name().to_string(),
+            urdf_sha256: self.urdf_sha256,
+            spec: self.text.clone(),
+            axes: self.axes.clone(),
+        }
+    }
+
     /// Number of cells.
     pub fn n_cells(&self) -> usize {
         self.axes.iter().map(|a| a.count as usize).product()
@@ -385,15 +395,28 @@ pub struct SweepResult {
 /// does not depend on it). `progress` is called with the number of cells
 /// done, from worker threads.
 pub fn run(spec: &Spec, tol: &Tolerances, progress: &(dyn Fn(usize) + Sync)) -> SweepResult {
+    SweepResult {
+        header: spec.header(),
+        cells: run_cells(spec, tol, 0..spec.n_cells() as u64, progress),
+    }
+}
+
+/// Sweep the cells `range` (index order, first axis slowest), in parallel.
+pub fn run_cells(
+    spec: &Spec,
+    tol: &Tolerances,
+    range: std::ops::Range<u64>,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Vec<CellData> {
     let model = &spec.model;
     let (ground, foot0) = spec.nominal_points();
     let done = std::sync::atomic::AtomicUsize::new(0);
-    let cells: Vec<CellData> = (0..spec.n_cells())
+    range
         .into_par_iter()
         .map_init(
             || Workspace::new(model),
             |ws, i| {
-                let key = spec.key(i);
+                let key = spec.key(i as usize);
                 let cell = match cell_config(spec, ws, &key, &ground, &foot0) {
                     None => CellData::without_polytope(CellStatus::Unreachable),
                     Some(cfg) => match solver::solve(model, ws, &cfg, Method::Lifted, tol) {
@@ -407,16 +430,7 @@ pub fn run(spec: &Spec, tol: &Tolerances, progress: &(dyn Fn(usize) + Sync)) -> 
                 cell
             },
         )
-        .collect();
-    SweepResult {
-        header: Header {
-            robot: model.name().to_string(),
-            urdf_sha256: spec.urdf_sha256,
-            spec: spec.text.clone(),
-            axes: spec.axes.clone(),
-        },
-        cells,
-    }
+        .collect()
 }
 
 /// Error rates of a table against exact solves at random off-grid keys.

@@ -11,25 +11,10 @@ use ffp_lookup::Table;
 
 use crate::util;
 
-fn small_spec(dir: &std::path::Path) -> std::path::PathBuf {
-    let text = std::fs::read_to_string(util::root().join("data/sweeps/anymal_b_lf.toml")).unwrap();
-    let urdf = util::root().join("data/robots/anymal_b/anymal_b.urdf");
-    let text = text
-        .replace(
-            "\"../robots/anymal_b/anymal_b.urdf\"",
-            &format!("{:?}", urdf.display().to_string()),
-        )
-        .replace("count = 6", "count = 3")
-        .replace("count = 5", "count = 2");
-    let p = dir.join("spec.toml");
-    std::fs::write(&p, text).unwrap();
-    p
-}
-
 #[test]
 fn sweep_cells_equal_direct_solves_and_do_not_depend_on_threads() {
     let dir = tempfile::tempdir().unwrap();
-    let spec = Spec::load(&small_spec(dir.path())).unwrap();
+    let spec = Spec::load(&util::small_spec(dir.path())).unwrap();
     assert_eq!(spec.n_cells(), 3 * 2 * 2 * 3 * 3);
     let tol = Tolerances::default();
     let run = |threads: usize| {
@@ -74,7 +59,7 @@ fn sweep_cells_equal_direct_solves_and_do_not_depend_on_threads() {
 #[test]
 fn spec_errors_name_the_field() {
     let dir = tempfile::tempdir().unwrap();
-    let p = small_spec(dir.path());
+    let p = util::small_spec(dir.path());
     let text = std::fs::read_to_string(&p).unwrap();
     for (from, to, field) in [
         ("manip_leg = \"LF\"", "manip_leg = \"XX\"", "manip_leg"),
@@ -99,7 +84,7 @@ fn spec_errors_name_the_field() {
 #[test]
 fn interpolated_margin_is_the_worst_corner_and_check_reports_rates() {
     let dir = tempfile::tempdir().unwrap();
-    let spec = Spec::load(&small_spec(dir.path())).unwrap();
+    let spec = Spec::load(&util::small_spec(dir.path())).unwrap();
     let r = sweep::run(&spec, &Tolerances::default(), &|_| {});
     let bytes = encode(&r.header, &r.cells).unwrap();
     let t = Table::from_bytes(&bytes).unwrap();

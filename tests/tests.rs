@@ -10,6 +10,7 @@ mod kinematics;
 mod lp;
 mod polytope_basic;
 mod polytope_props;
+mod shard;
 mod sweep;
 mod table_roundtrip;
 mod util;

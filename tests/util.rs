@@ -66,3 +66,20 @@ pub fn solve(case: &Case, method: ffp::solver::Method) -> (ffp::solver::Solution
     let s = ffp::solver::solve(&case.model, &mut ws, &case.config, method, &tol).expect("solve");
     (s, ws)
 }
+
+/// The bundled ANYmal B spec on a coarse grid (3 x 2 x 2 x 3 x 3 = 108
+/// cells), written into `dir` with the URDF path made absolute.
+pub fn small_spec(dir: &std::path::Path) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(root().join("data/sweeps/anymal_b_lf.toml")).unwrap();
+    let urdf = root().join("data/robots/anymal_b/anymal_b.urdf");
+    let text = text
+        .replace(
+            "\"../robots/anymal_b/anymal_b.urdf\"",
+            &format!("{:?}", urdf.display().to_string()),
+        )
+        .replace("count = 6", "count = 3")
+        .replace("count = 5", "count = 2");
+    let p = dir.join("spec.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}

@@ -63,11 +63,23 @@ pub enum Command {
     /// boundary; false-feasible and false-infeasible counts for nearest and
     /// interpolated lookup at shrink 1.0 and 0.8, and the worst margin error.
     Check(CheckArgs),
-    /// Check a look-up table and print its summary: robot, URDF sha256,
-    /// conventions, axes, cells per status, facet counts, bytes per cell.
-    /// A table that fails validation makes the command exit non-zero with
-    /// the reason.
+    /// Check a look-up table and print its summary, one cell, or a map.
+    ///
+    /// The summary: robot, URDF sha256, spec, conventions, axes, cells per
+    /// status, facet counts, bytes per cell, smallest-infeasible-force
+    /// statistics. --cell or --at prints one cell's polytope (text, --json,
+    /// --format ine), --plot draws it, --case exports its configuration;
+    /// --map draws a heat map over two axes. A table that fails validation
+    /// makes the command exit non-zero with the reason.
+    ///
+    /// Example: ffp dump anymal_b_lf.ffpt --at foot_x=0.45,foot_z=-0.4
     Dump(DumpArgs),
+    /// Merge the part files of a sharded sweep (`ffp sweep --shard K/N`)
+    /// into the table: checks that they belong to one spec and cover it
+    /// exactly once; the table is byte-identical to an unsharded sweep.
+    ///
+    /// Example: ffp merge parts/ --out anymal_b_lf.ffpt
+    Merge(MergeArgs),
 }
 
 /// Arguments of `ffp sweep`.
@@ -76,6 +88,43 @@ pub struct SweepArgs {
     /// The sweep spec (TOML, see data/sweeps/).
     #[arg(value_name = "SPEC.toml")]
     pub spec: PathBuf,
+    /// The table to write (through a temporary file and a rename); with
+    /// --shard, the part file (.ffpp) to write.
+    #[arg(long, value_name = "TABLE")]
+    pub out: PathBuf,
+    /// Compute only shard K of N (0 <= K < N): a disjoint, contiguous part
+    /// of the grid, written as a part file for `ffp merge`.
+    #[arg(long, value_name = "K/N", conflicts_with_all = ["shard_from_env", "checkpoint"])]
+    pub shard: Option<String>,
+    /// As --shard, with K and N read from environment variables (each side
+    /// a variable name or a number), e.g.
+    /// SLURM_ARRAY_TASK_ID/SLURM_ARRAY_TASK_COUNT or JOB_COMPLETION_INDEX/8.
+    #[arg(long, value_name = "KVAR/NVAR", conflicts_with = "checkpoint")]
+    pub shard_from_env: Option<String>,
+    /// Resumable sweep: compute the grid in --parts parts, each saved in
+    /// DIR as soon as it is done; parts already in DIR (of this spec) are
+    /// read, not recomputed. A killed sweep rerun with the same command
+    /// continues where it stopped; the table is the same either way.
+    #[arg(long, value_name = "DIR")]
+    pub checkpoint: Option<PathBuf>,
+    /// Number of parts of a --checkpoint sweep.
+    #[arg(long, default_value_t = 64, requires = "checkpoint")]
+    pub parts: u32,
+    /// Testing aid: stop (exit 3) after computing this many parts of a
+    /// --checkpoint sweep, as a killed run would.
+    #[arg(long, hide = true, requires = "checkpoint")]
+    pub stop_after_parts: Option<u32>,
+    /// No progress bar and no summary on stderr.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Arguments of `ffp merge`.
+#[derive(Debug, Args)]
+pub struct MergeArgs {
+    /// Part files (.ffpp) from `ffp sweep --shard`, or folders of them.
+    #[arg(value_name = "PART", required = true)]
+    pub parts: Vec<PathBuf>,
     /// The table to write (through a temporary file and a rename).
     #[arg(long, value_name = "TABLE")]
     pub out: PathBuf,
@@ -107,9 +156,69 @@ pub struct DumpArgs {
     /// The table file.
     #[arg(value_name = "TABLE")]
     pub table: PathBuf,
-    /// One JSON object: cells, bytes, per-status counts, facet statistics, axes.
+    /// JSON instead of text: the summary as one object; a cell (--cell,
+    /// --at) in the `expected.ffp` schema of the case format.
     #[arg(long)]
     pub json: bool,
+    /// One cell by its grid indices, one per axis (0-based), e.g. --cell 2,1,3,1,1.
+    #[arg(long, value_name = "I,J,...", conflicts_with = "map")]
+    pub cell: Option<String>,
+    /// Axis values, e.g. --at foot_x=0.45,foot_z=-0.4: with no --map, the
+    /// cell at the grid point nearest these values (axes not named: their
+    /// middle grid point); with --map, where the other axes are held.
+    #[arg(long, value_name = "AXIS=VALUE,...")]
+    pub at: Option<String>,
+    /// How to print a cell: text, or ine (cddlib's H-representation).
+    #[arg(long, value_enum, default_value_t = CellFormat::Text)]
+    pub format: CellFormat,
+    /// Draw the cell's polytope as `ffp solve --plot` does (.svg or .png);
+    /// needs --spec for the stance feet.
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+    /// Write the cell's configuration as a case file (`ffp-case/1`), to be
+    /// re-solved by `ffp solve` or any other tool; needs --spec.
+    #[arg(long, value_name = "FILE.json")]
+    pub case: Option<PathBuf>,
+    /// The spec the table was made from (its text and URDF must match the
+    /// table's): the robot model for --plot and --case.
+    #[arg(long, value_name = "SPEC.toml")]
+    pub spec: Option<PathBuf>,
+    /// A heat map over two axes (the others held at --at or their middle
+    /// grid point), written to --out.
+    #[arg(long, value_name = "AXIS1,AXIS2", requires = "out")]
+    pub map: Option<String>,
+    /// What the map shows: min_force (smallest infeasible force, N),
+    /// max_force (largest force along --dir, N), facets (count) or status.
+    #[arg(long, value_enum, default_value_t = MapValue::MinForce)]
+    pub value: MapValue,
+    /// Direction of max_force, e.g. --dir 0,0,-1 (pushing down).
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true, default_value = "0,0,-1")]
+    pub dir: [f64; 3],
+    /// The map's picture (.svg or .png).
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+}
+
+/// How `ffp dump` prints a cell.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum CellFormat {
+    /// Facets, equalities, vertices and derived figures, for a person.
+    Text,
+    /// cddlib's `.ine` H-representation (`b - A x >= 0`).
+    Ine,
+}
+
+/// What an `ffp dump --map` shows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum MapValue {
+    /// The smallest infeasible force (N): the smallest facet offset.
+    MinForce,
+    /// The largest force along --dir (N).
+    MaxForce,
+    /// Number of facets.
+    Facets,
+    /// The cell status (ok, empty, degenerate, unreachable).
+    Status,
 }
 
 /// Which FFP method to run.

@@ -1,7 +1,8 @@
 //! `ffp`: the command-line front end of the feasible-force-polytope toolchain.
 //!
 //! Glue only: parse the arguments, run the subcommand, map errors to exit codes
-//! (0 success, 1 bad input or failed check, 2 usage error from clap).
+//! (0 success, 1 bad input or failed check, 2 usage error from clap, 3 a
+//! sweep stopped on purpose by its testing aid --stop-after-parts).
 
 mod args;
 mod bench_cmd;
@@ -25,9 +26,14 @@ fn main() -> ExitCode {
         args::Command::Dump(a) => dump_cmd::run(a),
         args::Command::Check(a) => check_cmd::run(a),
         args::Command::Sweep(a) => sweep_cmd::run(a),
+        args::Command::Merge(a) => sweep_cmd::merge(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        Err(e) if e.is::<sweep_cmd::Stopped>() => {
+            eprintln!("ffp: {e}");
+            ExitCode::from(sweep_cmd::STOPPED)
+        }
         Err(e) => {
             eprintln!("error: {e:#}");
             ExitCode::FAILURE
