@@ -547,3 +547,76 @@ fn check_input(
         extra_force_halfspaces,
     })
 }
+
+/// A configuration as a case file (`ffp-case/1`, `docs/case-format.md`):
+/// every field written out (base pose, every joint angle, legs and their
+/// feet, roles, friction, pyramid, normals, foot radius, torque limits,
+/// gravity, extra bounds), so any implementation can re-solve it without
+/// ffp's defaults. `urdf` is written as given (relative to the case file's
+/// folder, or absolute).
+pub fn case_json(
+    model: &Model,
+    cfg: &Config,
+    urdf: &str,
+    name: &str,
+    description: &str,
+) -> serde_json::Value {
+    use serde_json::{Map, Value, json};
+    let t = cfg.world_from_base.translation.vector;
+    let r = cfg.world_from_base.rotation.quaternion();
+    let joint_angles: Map<String, Value> = model
+        .joints()
+        .iter()
+        .zip(&cfg.q)
+        .map(|(j, q)| (j.name.clone(), json!(q)))
+        .collect();
+    let legs: Map<String, Value> = model
+        .legs()
+        .iter()
+        .map(|l| (l.name.clone(), json!(model.frame(l.foot_frame).name)))
+        .collect();
+    let leg_name = |l: usize| model.legs()[l].name.clone();
+    let mu: Map<String, Value> = cfg
+        .stance_legs
+        .iter()
+        .map(|&l| (leg_name(l), json!(cfg.mu[l])))
+        .collect();
+    let normals: Map<String, Value> = cfg
+        .contact_normals
+        .iter()
+        .enumerate()
+        .map(|(l, n)| (leg_name(l), json!([n.x, n.y, n.z])))
+        .collect();
+    let limits: Map<String, Value> = model
+        .legs()
+        .iter()
+        .flat_map(|l| l.joints)
+        .map(|j| (model.joints()[j].name.clone(), json!(cfg.torque_limits[j])))
+        .collect();
+    let extra: Vec<Value> = cfg
+        .extra_force_halfspaces
+        .iter()
+        .map(|h| json!({"normal": [h.normal.x, h.normal.y, h.normal.z], "offset": h.offset}))
+        .collect();
+    json!({
+        "format": "ffp-case/1",
+        "name": name,
+        "description": description,
+        "input": {
+            "urdf": urdf,
+            "base_position": [t.x, t.y, t.z],
+            "base_quat_xyzw": [r.i, r.j, r.k, r.w],
+            "joint_angles": joint_angles,
+            "legs": legs,
+            "manip_leg": leg_name(cfg.manip_leg),
+            "stance_legs": cfg.stance_legs.iter().map(|&l| leg_name(l)).collect::<Vec<_>>(),
+            "mu": mu,
+            "pyramid_faces": cfg.pyramid_faces,
+            "contact_normals": normals,
+            "foot_radius": cfg.foot_radius,
+            "torque_limits": limits,
+            "gravity": [cfg.gravity.x, cfg.gravity.y, cfg.gravity.z],
+            "extra_force_halfspaces": extra,
+        }
+    })
+}

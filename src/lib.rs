@@ -11,10 +11,12 @@
 //! - [`tolerance`]: the tolerances of the engine and the reports.
 //! - [`error`]: the library's error type.
 //! - [`sweep`], [`table`], [`shard`]: the configuration sweep, the table writer and sweep parts.
+//! - [`plot`], [`heatmap`]: pictures of one polytope and maps of a table.
 
 pub mod config;
 pub mod error;
 pub mod friction;
+pub mod heatmap;
 pub mod kinematics;
 pub mod model_report;
 pub mod plot;

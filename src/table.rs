@@ -205,3 +205,49 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     }
     std::fs::rename(&tmp, path)
 }
+
+/// A stored cell as a [`Solution`]: its facets and equalities as an
+/// H-representation, vertices enumerated by the polytope engine, close
+/// items merged as a solve merges them. `mass` and `com` are not stored in
+/// a table and come back NaN. `None` for cells without polytope.
+pub fn cell_solution(
+    cell: &ffp_lookup::Cell<'_>,
+    tol: &crate::tolerance::Tolerances,
+) -> Result<Option<Solution>, crate::polytope::PolytopeError> {
+    use crate::polytope::{HRep, Status, clean, enumerate};
+    let status = match cell.status {
+        CellStatus::Ok => FfpStatus::Ok,
+        CellStatus::Degenerate => FfpStatus::Degenerate,
+        _ => return Ok(None),
+    };
+    let mut h = HRep::new(3);
+    for r in cell.equalities() {
+        h.push_eq(&r.normal, r.offset);
+    }
+    for r in cell.facets() {
+        h.push(&r.normal, r.offset);
+    }
+    let p = clean::merge_close(&enumerate::h_to_v(&h, tol)?, tol);
+    // Quantisation may flatten or thicken a cell by a rounding error; the
+    // status follows the polytope now at hand.
+    let status = match p.status() {
+        Status::Full => FfpStatus::Ok,
+        Status::Flat(_) => FfpStatus::Degenerate,
+        Status::Empty => {
+            if status == FfpStatus::Ok {
+                return Err(crate::polytope::PolytopeError::Numerical(
+                    "a stored full-dimensional cell enumerates to nothing".into(),
+                ));
+            }
+            FfpStatus::Empty
+        }
+    };
+    Ok(Some(Solution {
+        status,
+        polytope: p,
+        reason: None,
+        mass: f64::NAN,
+        com: nalgebra::Vector3::from_element(f64::NAN),
+        tol: *tol,
+    }))
+}

@@ -3,6 +3,7 @@
 mod alloc;
 mod cases;
 mod cli;
+mod dump;
 mod ffp_cases;
 mod ffp_degenerate;
 mod ffp_random;

@@ -34,6 +34,13 @@ fn main() -> ExitCode {
             eprintln!("ffp: {e}");
             ExitCode::from(sweep_cmd::STOPPED)
         }
+        // A reader that stopped early (`ffp dump ... | head`) is not an error.
+        Err(e)
+            if e.downcast_ref::<std::io::Error>()
+                .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe) =>
+        {
+            ExitCode::SUCCESS
+        }
         Err(e) => {
             eprintln!("error: {e:#}");
             ExitCode::FAILURE

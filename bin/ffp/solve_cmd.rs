@@ -119,8 +119,21 @@ fn write_text(
     args: &SolveArgs,
     ms: f64,
 ) -> Result<()> {
-    let p = &s.polytope;
     writeln!(out, "case      {} ({})", case.name, case.path.display())?;
+    let note = format!("{} method, {ms:.2} ms", method_name(args.method));
+    write_solution(out, s, &args.ray, &note)
+}
+
+/// A solution as text: status (with `note`), robot (when known), the flat
+/// plane, zero, smallest infeasible force, largest forces along the axes and
+/// `rays`, facets and vertices. Shared by `ffp solve` and `ffp dump --cell`.
+pub fn write_solution(
+    out: &mut impl Write,
+    s: &Solution,
+    rays_in: &[[f64; 3]],
+    note: &str,
+) -> Result<()> {
+    let p = &s.polytope;
     let status = match s.status {
         FfpStatus::Ok => "ok",
         FfpStatus::Empty => "empty",
@@ -128,17 +141,18 @@ fn write_text(
     };
     writeln!(
         out,
-        "status    {status}: dimension {}, {} facets, {} vertices ({} method, {ms:.2} ms)",
+        "status    {status}: dimension {}, {} facets, {} vertices ({note})",
         p.aff_dim,
         p.n_facets(),
         p.n_vertices(),
-        method_name(args.method)
     )?;
-    writeln!(
-        out,
-        "robot     mass {:.4} kg, CoM ({:.5}, {:.5}, {:.5}) m",
-        s.mass, s.com.x, s.com.y, s.com.z
-    )?;
+    if s.mass.is_finite() {
+        writeln!(
+            out,
+            "robot     mass {:.4} kg, CoM ({:.5}, {:.5}, {:.5}) m",
+            s.mass, s.com.x, s.com.y, s.com.z
+        )?;
+    }
     if s.status == FfpStatus::Empty {
         writeln!(out, "why       {}", s.reason.as_deref().unwrap_or("empty"))?;
         return Ok(());
@@ -177,7 +191,7 @@ fn write_text(
         .iter()
         .map(|(k, u)| (k.to_string(), *u))
         .collect();
-    for u in &args.ray {
+    for u in rays_in {
         let n = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt();
         rays.push((
             format!("({},{},{})", u[0], u[1], u[2]),
