@@ -210,3 +210,68 @@ fn cli_shards_from_slurm_variables_merge_to_the_table_and_resume_works() {
     );
     assert_eq!(std::fs::read(d.join("resumed.ffpt")).unwrap(), full);
 }
+
+#[test]
+fn cluster_scripts_run_by_hand() {
+    let dir = tempfile::tempdir().unwrap();
+    util::small_spec(dir.path());
+    let d = dir.path();
+    let o = util::ffp(d, &["sweep", "spec.toml", "--out", "full.ffpt", "--quiet"]);
+    assert!(o.status.success());
+    let full = std::fs::read(d.join("full.ffpt")).unwrap();
+    let scripts = util::root().join("docs/cluster");
+    let run = |script: &str, env: &[(&str, String)]| {
+        let o = std::process::Command::new("bash")
+            .arg(scripts.join(script))
+            .current_dir(d)
+            .env("FFP", env!("CARGO_BIN_EXE_ffp"))
+            .env("SPEC", "spec.toml")
+            .env("PARTS", "parts")
+            .env("TABLE", "slurm.ffpt")
+            .envs(env.iter().map(|(k, v)| (*k, v.clone())))
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "{script}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        o
+    };
+    // What SLURM sets in each task of --array=0-3.
+    for k in 0..4 {
+        run(
+            "sweep_array.sbatch",
+            &[
+                ("SLURM_ARRAY_TASK_ID", k.to_string()),
+                ("SLURM_ARRAY_TASK_COUNT", "4".into()),
+                ("SLURM_CPUS_PER_TASK", "1".into()),
+            ],
+        );
+    }
+    let o = run("merge.sbatch", &[]);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("cells        108"));
+    assert_eq!(std::fs::read(d.join("slurm.ffpt")).unwrap(), full);
+    // The Indexed Job's command, N written in it, the index from Kubernetes.
+    std::fs::create_dir(d.join("k8s")).unwrap();
+    for k in 0..3 {
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_ffp"))
+            .current_dir(d)
+            .env("JOB_COMPLETION_INDEX", k.to_string())
+            .args([
+                "sweep",
+                "spec.toml",
+                "--quiet",
+                "--shard-from-env",
+                "JOB_COMPLETION_INDEX/3",
+                "--out",
+                &format!("k8s/part-{k}.ffpp"),
+            ])
+            .output()
+            .unwrap();
+        assert!(o.status.success());
+    }
+    let o = util::ffp(d, &["merge", "k8s", "--out", "k8s.ffpt", "--quiet"]);
+    assert!(o.status.success());
+    assert_eq!(std::fs::read(d.join("k8s.ffpt")).unwrap(), full);
+}
