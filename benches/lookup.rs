@@ -85,6 +85,47 @@ fn lookup(c: &mut Criterion) {
             "lookup/margin_{name}: median {p50:.0} ns, p99 {p99:.0} ns (10^5 single queries)"
         );
     }
+    // The haptic bound's cycle (issue #7, goal p99 <= 2 us including the
+    // table query): walls, CoM bound over three feet, feedback on.
+    use ffp_lookup::bound::{Bound, Input, MAX_FEET, Output, Source};
+    let mut feet = [[0.0; 2]; MAX_FEET];
+    feet[0] = [0.33, -0.24];
+    feet[1] = [-0.33, 0.24];
+    feet[2] = [-0.33, -0.24];
+    let mut bound = Bound::default();
+    let mut out = Output::default();
+    for (name, interpolate) in [("nearest", false), ("simplex", true)] {
+        let inp = |n: usize| Input {
+            position: [0.001 * (n % 37) as f64, -0.0005 * (n % 23) as f64, 0.0],
+            velocity: [0.01, 0.0, 0.0],
+            gripper: true,
+            source: Source::Table {
+                table: &t,
+                key: &ks[n & 1023],
+                interpolate,
+            },
+            foot_error: [0.01, 0.02, -0.03],
+            com: [0.0, 0.0],
+            feet,
+            n_feet: 3,
+        };
+        c.bench_function(&format!("bound/update_{name}"), |b| {
+            b.iter(|| {
+                i = (i + 1) & 1023;
+                black_box(bound.update(black_box(&inp(i)), &mut out))
+            })
+        });
+        let mut times = Vec::with_capacity(100_000);
+        for n in 0..100_000 {
+            let x = inp(n);
+            let s = Instant::now();
+            let st = bound.update(&x, &mut out);
+            times.push(s.elapsed().as_secs_f64() * 1e9);
+            black_box(st);
+        }
+        let (p50, p99) = percentiles(times);
+        eprintln!("bound/update_{name}: median {p50:.0} ns, p99 {p99:.0} ns (10^5 single updates)");
+    }
 }
 
 criterion_group!(benches, lookup);

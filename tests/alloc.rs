@@ -93,3 +93,65 @@ fn no_allocation_growth_across_repeated_solves() {
     assert_eq!(facets, 8 * 100_000);
     assert_eq!(live_bytes() - before, 0, "live bytes grew across solves");
 }
+
+#[test]
+fn bound_update_does_not_allocate() {
+    // A real table (the 8 reference cases on one axis), simplex
+    // interpolation, CoM bound and feedback on: 10^4 updates, no allocation.
+    use ffp::solver::Method;
+    use ffp::table::{AxisSpec, CellData, Header, encode};
+    use ffp_lookup::bound::{Bound, Input, MAX_FEET, Output, Source, Status};
+    let mut cells = Vec::new();
+    for stem in [
+        "b01_nominal_LF",
+        "b09_shift_LF_raise_fwd",
+        "b17_roll_p02_LF",
+    ] {
+        let (s, _) = util::solve(&util::case(stem), Method::Lifted);
+        cells.push(CellData::from_solution(&s));
+    }
+    let header = Header {
+        robot: "anymal".into(),
+        urdf_sha256: [0; 32],
+        spec: String::new(),
+        axes: vec![AxisSpec {
+            name: "foot_x".into(),
+            lo: 0.0,
+            hi: 1.0,
+            count: 3,
+        }],
+    };
+    let bytes = encode(&header, &cells).unwrap();
+    let t = ffp_lookup::Table::from_bytes(&bytes).unwrap();
+    let mut b = Bound::default();
+    let mut out = Output::default();
+    let mut feet = [[0.0; 2]; MAX_FEET];
+    feet[0] = [0.3, -0.25];
+    feet[1] = [-0.3, 0.25];
+    feet[2] = [-0.3, -0.25];
+    let keys: Vec<[f64; 1]> = (0..64).map(|i| [i as f64 / 63.0]).collect();
+    let before = allocations();
+    let mut ok = 0;
+    for i in 0..10_000 {
+        let x = 0.0005 * (i % 100) as f64;
+        let inp = Input {
+            position: [x, -x, 0.5 * x],
+            velocity: [0.01, 0.0, 0.0],
+            gripper: i % 2 == 0,
+            source: Source::Table {
+                table: &t,
+                key: &keys[i % 64],
+                interpolate: true,
+            },
+            foot_error: [0.01, 0.02, -0.03],
+            com: [0.0, 0.0],
+            feet,
+            n_feet: 3,
+        };
+        if b.update(&inp, &mut out) == Status::Ok {
+            ok += 1;
+        }
+    }
+    assert_eq!(allocations() - before, 0);
+    assert_eq!(ok, 10_000);
+}

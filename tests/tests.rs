@@ -1,6 +1,7 @@
 //! Integration tests of ffp: one binary, one module per concern.
 
 mod alloc;
+mod bound;
 mod cases;
 mod cli;
 mod dump;

@@ -13,6 +13,12 @@
 //! [`Cell`] queries (`margin`, `contains`, `max_force_along`,
 //! `nearest_face`) run without allocation or panic, in time linear in the
 //! cell's facet count.
+//!
+//! [`bound::Bound`] is the haptic side: each cycle, [`Bound::update`] maps the
+//! FFP (from a table query or a polytope the caller solved) to the joystick,
+//! renders a varying-impedance wall near its facets and the CoM bound's edges,
+//! feeds back the contact force while the gripper is pressed, and commands a
+//! foot offset kept inside the shrunk FFP.
 #![cfg_attr(not(any(test, feature = "std")), no_std)]
 #![forbid(unsafe_code)]
 #![deny(
@@ -22,10 +28,12 @@
     clippy::indexing_slicing
 )]
 
+pub mod bound;
 pub mod format;
 pub mod table;
 
+pub use bound::{Bound, ForcePolytope, Input, Output, Settings, Source, Status};
 pub use format::{CellStatus, LoadError, Preamble};
 #[cfg(feature = "std")]
 pub use table::read_file;
-pub use table::{Answer, Axis, Cell, QueryError, Row, Table};
+pub use table::{Answer, Axis, Cell, QueryError, Row, SimplexCells, Table};

@@ -433,6 +433,22 @@ impl<'a> Table<'a> {
     /// makes the answer that corner's status.
     pub fn margin_simplex(&self, key: &[f64], f: &[f64; 3]) -> Result<Answer, QueryError> {
         check_force(f)?;
+        let sc = self.simplex_cells(key)?;
+        let mut best = f64::INFINITY;
+        for &i in sc.cells() {
+            best = best.min(self.cell(i).ok_or(QueryError::Corrupt)?.margin(f)?);
+        }
+        Ok(Answer {
+            value: best,
+            cell: sc.lower,
+            clamped: sc.clamped,
+        })
+    }
+
+    /// The cells at the corners of the grid simplex around `key` (see
+    /// [`Table::margin_simplex`]), lower corner first; one cell on a grid
+    /// point.
+    pub fn simplex_cells(&self, key: &[f64]) -> Result<SimplexCells, QueryError> {
         let p = self.locate(key)?;
         // Axes by decreasing fraction (insertion sort: at most MAX_AXES).
         let mut order = [0usize; MAX_AXES];
@@ -452,7 +468,13 @@ impl<'a> Table<'a> {
             }
         }
         let mut idx = p.lower;
-        let mut best = self.corner_margin(&idx, f)?;
+        let lower = self.index_of(&idx);
+        let mut out = SimplexCells {
+            index: [lower; MAX_AXES + 1],
+            len: 1,
+            lower,
+            clamped: p.clamped,
+        };
         for &k in order.iter().take(n) {
             if frac(k) == 0.0 {
                 break;
@@ -460,13 +482,12 @@ impl<'a> Table<'a> {
             if let Some(i) = idx.get_mut(k) {
                 *i += 1;
             }
-            best = best.min(self.corner_margin(&idx, f)?);
+            if let Some(slot) = out.index.get_mut(out.len) {
+                *slot = self.index_of(&idx);
+                out.len += 1;
+            }
         }
-        Ok(Answer {
-            value: best,
-            cell: self.index_of(&p.lower),
-            clamped: p.clamped,
-        })
+        Ok(out)
     }
 
     /// Signed margin of force `f` (N) at the cell nearest `key`.
@@ -478,6 +499,24 @@ impl<'a> Table<'a> {
             cell: i,
             clamped,
         })
+    }
+}
+
+/// The cells of a grid simplex ([`Table::simplex_cells`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SimplexCells {
+    index: [u64; MAX_AXES + 1],
+    len: usize,
+    /// The lower corner's cell.
+    pub lower: u64,
+    /// Whether the key was outside the grid (and clamped to it).
+    pub clamped: bool,
+}
+
+impl SimplexCells {
+    /// The corner cells, lower corner first.
+    pub fn cells(&self) -> &[u64] {
+        self.index.get(..self.len).unwrap_or(&[])
     }
 }
 
@@ -519,8 +558,8 @@ pub enum QueryError {
 pub struct Cell<'a> {
     /// What the cell holds.
     pub status: CellStatus,
-    n_eq: usize,
-    rows: &'a [u8],
+    pub(crate) n_eq: usize,
+    pub(crate) rows: &'a [u8],
 }
 
 /// `min_k (b_k - a_k . f)` over packed rows, straight from the bytes.

@@ -1,0 +1,748 @@
+//! The haptic bound (the paper's Sec. III-C and IV): the feasible force
+//! polytope mapped to the joystick, a varying-impedance wall at its
+//! boundary, contact-force feedback, and a bound on the CoM.
+//!
+//! Frames and signs. The foot impedance controller makes the force
+//! `f = K e` (N, world frame, the force the foot applies to the
+//! environment, as in `ffp-model.md`) from the foot offset `e` (m). The
+//! joystick position `p` (m, device frame, from its centre) commands
+//! `e = alpha R p`, with `R` the device-to-world rotation and `alpha` the
+//! workspace scaling. An FFP facet `a . f <= b` becomes the joystick facet
+//! `(alpha R^T K a) . p <= s b` with safety shrink `s`; it is stored unit
+//! normalised, so distances to it are metres of joystick travel.
+//!
+//! Everything here is allocation-free and panic-free, in fixed-capacity
+//! arrays, in time linear in the number of rows ([`MAX_ROWS`] at most).
+
+use crate::format::{CellStatus, MAX_AXES, NORMAL_SCALE, ROW_LEN};
+use crate::table::{Cell, QueryError, Table};
+
+/// Most force rows a bound holds (facets, both sides of equalities, and
+/// the rows of every corner cell in simplex interpolation).
+pub const MAX_ROWS: usize = 256;
+/// Most stance feet for the CoM bound.
+pub const MAX_FEET: usize = 8;
+
+/// Gains, limits and maps of the bound, with their units. The defaults are
+/// the paper's where it gives them (shrink 0.8, dead band 5 N, the 500 N/m
+/// force-to-displacement scaling of its Fig. 2) and a Sigma.7's (20 N).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Settings {
+    /// Foot impedance stiffness `K`, diagonal (N/m, world axes). Default 500.
+    pub stiffness: [f64; 3],
+    /// Workspace scaling `alpha`: metres of foot offset per metre of
+    /// joystick travel. Default 1.
+    pub scaling: f64,
+    /// `R`: device frame to world frame (rows). Default identity.
+    pub device_to_world: [[f64; 3]; 3],
+    /// Safety shrink `s` of the FFP (paper: 0.8).
+    pub shrink: f64,
+    /// Joystick travel (m) before a facet at which its wall starts. Default 0.005.
+    pub wall_margin: f64,
+    /// Wall stiffness reached at the facet (N/m); it ramps from 0 at the
+    /// margin's start. Default 3000.
+    pub wall_stiffness: f64,
+    /// Wall damping on the velocity into the wall (N s/m). Default 20.
+    pub wall_damping: f64,
+    /// Largest device force (N); the total is saturated to it. Default 20.
+    pub force_limit: f64,
+    /// Contact-force components below this are not rendered (N). Default 5.
+    pub dead_band: f64,
+    /// Device newtons per newton of contact force. Default 0.2.
+    pub feedback_gain: f64,
+    /// Spring pulling the device to its centre while the gripper is open
+    /// (N/m). Default 200.
+    pub centering_stiffness: f64,
+    /// Damping of that spring (N s/m). Default 5.
+    pub centering_damping: f64,
+    /// How far inside the support polygon's edges the CoM must stay (m). Default 0.03.
+    pub com_margin: f64,
+    /// Default CoM model: the CoM's ground point moves by this times the
+    /// horizontal foot offset (m per m). Default 0.1.
+    pub com_gain: f64,
+    /// A caller's 2x3 map from foot offset (world, m) to CoM ground-point
+    /// displacement (m), replacing the default model.
+    pub com_map: Option<[[f64; 3]; 2]>,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            stiffness: [500.0; 3],
+            scaling: 1.0,
+            device_to_world: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+            shrink: 0.8,
+            wall_margin: 0.005,
+            wall_stiffness: 3000.0,
+            wall_damping: 20.0,
+            force_limit: 20.0,
+            dead_band: 5.0,
+            feedback_gain: 0.2,
+            centering_stiffness: 200.0,
+            centering_damping: 5.0,
+            com_margin: 0.03,
+            com_gain: 0.1,
+            com_map: None,
+        }
+    }
+}
+
+/// Most row groups (one per corner cell of a simplex query).
+pub const MAX_GROUPS: usize = MAX_AXES + 1;
+
+/// A force polytope `{f : n_k . f <= b_k}` (N, world) in fixed capacity,
+/// its rows in groups: one group per source polytope (a table query in
+/// simplex interpolation intersects up to `axes + 1` cells). The wall
+/// renders the most restrictive group rather than the sum over groups, so
+/// a facet shared by neighbouring cells is not felt several times over.
+#[derive(Debug, Clone)]
+pub struct ForcePolytope {
+    n: usize,
+    normal: [[f64; 3]; MAX_ROWS],
+    offset: [f64; MAX_ROWS],
+    /// Row index where each group after the first starts.
+    group_start: [usize; MAX_GROUPS],
+    n_groups: usize,
+}
+
+impl Default for ForcePolytope {
+    fn default() -> Self {
+        ForcePolytope {
+            n: 0,
+            normal: [[0.0; 3]; MAX_ROWS],
+            offset: [0.0; MAX_ROWS],
+            group_start: [0; MAX_GROUPS],
+            n_groups: 1,
+        }
+    }
+}
+
+impl ForcePolytope {
+    /// No rows (the whole space).
+    pub fn clear(&mut self) {
+        self.n = 0;
+        self.n_groups = 1;
+    }
+
+    /// Start a new group of rows (see the type's doc); a no-op when the
+    /// current group is empty or there are [`MAX_GROUPS`] groups.
+    pub fn new_group(&mut self) {
+        let last = self
+            .group_start
+            .get(self.n_groups - 1)
+            .copied()
+            .unwrap_or(0);
+        if self.n > last
+            && let Some(g) = self.group_start.get_mut(self.n_groups)
+        {
+            *g = self.n;
+            self.n_groups += 1;
+        }
+    }
+
+    /// Rows of group `g`, as a range of row indices.
+    fn group(&self, g: usize) -> core::ops::Range<usize> {
+        let start = if g == 0 {
+            0
+        } else {
+            self.group_start.get(g).copied().unwrap_or(self.n)
+        };
+        let end = if g + 1 < self.n_groups {
+            self.group_start.get(g + 1).copied().unwrap_or(self.n)
+        } else {
+            self.n
+        };
+        start..end.max(start)
+    }
+
+    /// Number of rows.
+    pub fn len(&self) -> usize {
+        self.n
+    }
+
+    /// Whether there are no rows.
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    /// Row `k`: `(normal, offset)`.
+    pub fn row(&self, k: usize) -> Option<([f64; 3], f64)> {
+        if k >= self.n {
+            return None;
+        }
+        Some((*self.normal.get(k)?, *self.offset.get(k)?))
+    }
+
+    /// Add `normal . f <= offset`; `Status::TooManyRows` when full,
+    /// `Status::BadInput` when not finite.
+    pub fn push(&mut self, normal: [f64; 3], offset: f64) -> Result<(), Status> {
+        if !(finite3(&normal) && offset.is_finite()) {
+            return Err(Status::BadInput);
+        }
+        let (Some(n), Some(b)) = (self.normal.get_mut(self.n), self.offset.get_mut(self.n)) else {
+            return Err(Status::TooManyRows);
+        };
+        *n = normal;
+        *b = offset;
+        self.n += 1;
+        Ok(())
+    }
+
+    /// Add a table cell's rows (an equality as two opposite rows).
+    pub fn push_cell(&mut self, cell: &Cell<'_>) -> Result<(), Status> {
+        match cell.status {
+            CellStatus::Ok | CellStatus::Degenerate => {}
+            s => return Err(Status::NoPolytope(s)),
+        }
+        // Decoded straight from the packed rows (the checked table holds
+        // finite values): this runs for every corner cell of every update.
+        let scale = 1.0 / NORMAL_SCALE;
+        for (j, c) in cell.rows.chunks_exact(ROW_LEN).enumerate() {
+            let Ok(r) = <&[u8; ROW_LEN]>::try_from(c) else {
+                continue;
+            };
+            let n = [
+                f64::from(i16::from_le_bytes([r[0], r[1]])) * scale,
+                f64::from(i16::from_le_bytes([r[2], r[3]])) * scale,
+                f64::from(i16::from_le_bytes([r[4], r[5]])) * scale,
+            ];
+            let b = f64::from(f32::from_le_bytes([r[6], r[7], r[8], r[9]]));
+            self.push(n, b)?;
+            if j < cell.n_eq {
+                // An equality bounds from both sides.
+                self.push(neg(n), -b)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Replace the rows by the table's answer at `key`: the nearest cell,
+    /// or (`interpolate`) the rows of every corner of the grid simplex
+    /// around the key (their intersection, as `Table::margin_simplex`).
+    /// Returns whether the key was outside the grid (clamped).
+    pub fn set_from_table(
+        &mut self,
+        table: &Table<'_>,
+        key: &[f64],
+        interpolate: bool,
+    ) -> Result<bool, Status> {
+        self.clear();
+        let mut cells = [0u64; MAX_AXES + 1];
+        let (n, clamped) = if interpolate {
+            let sc = table.simplex_cells(key).map_err(Status::from)?;
+            for (o, i) in cells.iter_mut().zip(sc.cells()) {
+                *o = *i;
+            }
+            (sc.cells().len(), sc.clamped)
+        } else {
+            let (i, clamped) = table.nearest(key).map_err(Status::from)?;
+            cells[0] = i;
+            (1, clamped)
+        };
+        for &i in cells.iter().take(n) {
+            let cell = table.cell(i).ok_or(Status::BadInput)?;
+            self.new_group();
+            self.push_cell(&cell)?;
+        }
+        Ok(clamped)
+    }
+}
+
+/// What an update says about its inputs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Status {
+    /// The output is valid.
+    Ok,
+    /// A NaN or infinite input (position, velocity, key, foot error, CoM,
+    /// feet, settings); the output is zero force and zero offset.
+    BadInput,
+    /// The table's cell has no polytope (empty or unreachable).
+    NoPolytope(CellStatus),
+    /// More rows than [`MAX_ROWS`].
+    TooManyRows,
+    /// The key has the wrong number of values.
+    KeyLength,
+}
+
+impl From<QueryError> for Status {
+    fn from(e: QueryError) -> Status {
+        match e {
+            QueryError::NoPolytope(s) => Status::NoPolytope(s),
+            QueryError::KeyLength => Status::KeyLength,
+            _ => Status::BadInput,
+        }
+    }
+}
+
+/// Where the force bound comes from in an update.
+#[derive(Debug, Clone, Copy)]
+pub enum Source<'a> {
+    /// A table query at a measured key (nearest cell, or simplex
+    /// interpolation when `interpolate`).
+    Table {
+        /// The table.
+        table: &'a Table<'a>,
+        /// The measured key, in the table's axis order.
+        key: &'a [f64],
+        /// Conservative simplex interpolation instead of the nearest cell.
+        interpolate: bool,
+    },
+    /// A polytope the caller computed (an online solve).
+    Polytope(&'a ForcePolytope),
+}
+
+/// One cycle's inputs.
+#[derive(Debug, Clone, Copy)]
+pub struct Input<'a> {
+    /// Joystick position from its centre (m, device frame).
+    pub position: [f64; 3],
+    /// Joystick velocity (m/s, device frame).
+    pub velocity: [f64; 3],
+    /// Whether the operator presses the gripper (contact-force feedback on).
+    pub gripper: bool,
+    /// The force bound.
+    pub source: Source<'a>,
+    /// Measured foot position error `e_s` (m, world): the contact force is `K e_s`.
+    pub foot_error: [f64; 3],
+    /// The CoM's ground point at zero foot offset (m, world x, y).
+    pub com: [f64; 2],
+    /// Stance feet ground points (m, world x, y); the first `n_feet` count.
+    pub feet: [[f64; 2]; MAX_FEET],
+    /// Number of stance feet; fewer than 3 switches the CoM bound off.
+    pub n_feet: usize,
+}
+
+/// One cycle's outputs (owned by the caller, rewritten by each update).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Output {
+    /// Force to render on the device (N, device frame).
+    pub device_force: [f64; 3],
+    /// Foot offset to command (m, world): `alpha R p`, pulled back to the
+    /// bound along the ray to the centre when `p` is outside it.
+    pub foot_offset: [f64; 3],
+    /// Force rows whose wall acts (bit `k` for row `k`, rows 0..63; more
+    /// in `active_count`).
+    pub active_facets: u64,
+    /// Number of rows whose wall acts.
+    pub active_count: usize,
+    /// Support-polygon edges whose CoM wall acts (bit per edge).
+    pub active_com_edges: u64,
+    /// Within a wall margin of some bound.
+    pub near: bool,
+    /// The joystick is outside the force bound (or the CoM bound).
+    pub outside: bool,
+    /// The key was outside the table's grid (clamped to it).
+    pub extrapolated: bool,
+    /// The centre of the joystick itself is outside the bound (f = 0 is
+    /// not feasible): the foot offset is held at zero.
+    pub origin_outside: bool,
+    /// Force margin (N): `min_k (s b_k - a_k . f)` for the force `f` the
+    /// joystick position commands; negative outside the shrunk FFP.
+    pub force_margin: f64,
+}
+
+impl Default for Output {
+    fn default() -> Self {
+        Output {
+            device_force: [0.0; 3],
+            foot_offset: [0.0; 3],
+            active_facets: 0,
+            active_count: 0,
+            active_com_edges: 0,
+            near: false,
+            outside: false,
+            extrapolated: false,
+            origin_outside: false,
+            force_margin: f64::INFINITY,
+        }
+    }
+}
+
+/// The bound's state: settings and the force rows of the last update (a
+/// table query's, or a copy of the caller's polytope).
+#[derive(Debug, Clone)]
+pub struct Bound {
+    /// The settings (may be changed between updates).
+    pub settings: Settings,
+    rows: ForcePolytope,
+}
+
+fn finite3(v: &[f64; 3]) -> bool {
+    v.iter().all(|x| x.is_finite())
+}
+
+fn neg(v: [f64; 3]) -> [f64; 3] {
+    [-v[0], -v[1], -v[2]]
+}
+
+fn dot(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+fn norm(a: &[f64; 3]) -> f64 {
+    libm::sqrt(dot(a, a))
+}
+
+/// `R^T v`.
+fn rt(r: &[[f64; 3]; 3], v: &[f64; 3]) -> [f64; 3] {
+    [
+        r[0][0] * v[0] + r[1][0] * v[1] + r[2][0] * v[2],
+        r[0][1] * v[0] + r[1][1] * v[1] + r[2][1] * v[2],
+        r[0][2] * v[0] + r[1][2] * v[1] + r[2][2] * v[2],
+    ]
+}
+
+/// `R v`.
+fn rv(r: &[[f64; 3]; 3], v: &[f64; 3]) -> [f64; 3] {
+    [dot(&r[0], v), dot(&r[1], v), dot(&r[2], v)]
+}
+
+/// The wall's force magnitude at depth `x` (m) past the start of its
+/// margin: the stiffness ramps from 0 to `k` over the margin and stays at
+/// `k` beyond, so the force `k x min(x / margin, 1)` is zero at the start,
+/// continuous, and grows monotonically.
+pub fn wall_force(x: f64, margin: f64, k: f64) -> f64 {
+    if x <= 0.0 {
+        return 0.0;
+    }
+    let ramp = if margin > 0.0 {
+        (x / margin).min(1.0)
+    } else {
+        1.0
+    };
+    k * x * ramp
+}
+
+/// `alpha R^T K a`: the joystick-space normal of force row `a`.
+fn joystick_normal(s: &Settings, a: &[f64; 3]) -> [f64; 3] {
+    let ka = [
+        s.stiffness[0] * a[0],
+        s.stiffness[1] * a[1],
+        s.stiffness[2] * a[2],
+    ];
+    let g = rt(&s.device_to_world, &ka);
+    [s.scaling * g[0], s.scaling * g[1], s.scaling * g[2]]
+}
+
+impl Default for Bound {
+    fn default() -> Self {
+        Bound::new(Settings::default())
+    }
+}
+
+impl Bound {
+    /// A bound with these settings.
+    pub fn new(settings: Settings) -> Bound {
+        Bound {
+            settings,
+            rows: ForcePolytope::default(),
+        }
+    }
+
+    /// Number of force rows of the last update.
+    pub fn n_rows(&self) -> usize {
+        self.rows.len()
+    }
+
+    /// Joystick facet `k` of the last update: `n . p <= d` with unit `n`
+    /// (device frame) and `d` in metres, the image of force row `k`.
+    /// `None` past the last row, or for a row the joystick cannot move
+    /// along (zero stiffness or scaling).
+    pub fn joystick_facet(&self, k: usize) -> Option<([f64; 3], f64)> {
+        let (a, b) = self.rows.row(k)?;
+        let g = joystick_normal(&self.settings, &a);
+        let len = norm(&g);
+        (len > 0.0 && len.is_finite()).then(|| {
+            (
+                [g[0] / len, g[1] / len, g[2] / len],
+                self.settings.shrink * b / len,
+            )
+        })
+    }
+
+    fn settings_ok(&self) -> bool {
+        let s = &self.settings;
+        let scalars = [
+            s.scaling,
+            s.shrink,
+            s.wall_margin,
+            s.wall_stiffness,
+            s.wall_damping,
+            s.force_limit,
+            s.dead_band,
+            s.feedback_gain,
+            s.centering_stiffness,
+            s.centering_damping,
+            s.com_margin,
+            s.com_gain,
+        ];
+        scalars.iter().all(|x| x.is_finite())
+            && finite3(&s.stiffness)
+            && s.device_to_world.iter().all(finite3)
+            && s.com_map.is_none_or(|m| m.iter().all(finite3))
+    }
+
+    /// One cycle: read `input`, write `out`. Bounded time, no allocation,
+    /// no panic. On a status other than `Ok`, `out` holds zero force and
+    /// zero offset (the safe output) with the flags cleared.
+    pub fn update(&mut self, input: &Input<'_>, out: &mut Output) -> Status {
+        *out = Output::default();
+        let feet_ok = input
+            .feet
+            .iter()
+            .take(input.n_feet.min(MAX_FEET))
+            .all(|f| f[0].is_finite() && f[1].is_finite());
+        if !(finite3(&input.position)
+            && finite3(&input.velocity)
+            && finite3(&input.foot_error)
+            && input.com.iter().all(|x| x.is_finite())
+            && feet_ok
+            && self.settings_ok())
+        {
+            return Status::BadInput;
+        }
+        // The force rows.
+        match input.source {
+            Source::Table {
+                table,
+                key,
+                interpolate,
+            } => match self.rows.set_from_table(table, key, interpolate) {
+                Ok(clamped) => out.extrapolated = clamped,
+                Err(e) => {
+                    self.rows.clear();
+                    return e;
+                }
+            },
+            Source::Polytope(p) => {
+                self.rows.n = p.n;
+                self.rows.n_groups = p.n_groups;
+                self.rows.group_start = p.group_start;
+                for (d, s) in self.rows.normal.iter_mut().zip(&p.normal).take(p.n) {
+                    *d = *s;
+                }
+                for (d, s) in self.rows.offset.iter_mut().zip(&p.offset).take(p.n) {
+                    *d = *s;
+                }
+            }
+        }
+        let s = self.settings;
+        let (p, v) = (input.position, input.velocity);
+        let mut force = [0.0f64; 3];
+        // The force the joystick position commands, f = K alpha R p: a
+        // row's joystick distance is (a . f - s b) / |alpha R^T K a|, and
+        // |alpha R^T K a| <= alpha max(K), so rows with a . f - s b below
+        // -margin alpha max(K) are farther than the margin without a sqrt.
+        let e = rv(&s.device_to_world, &p);
+        let e = [s.scaling * e[0], s.scaling * e[1], s.scaling * e[2]];
+        let f = [
+            s.stiffness[0] * e[0],
+            s.stiffness[1] * e[1],
+            s.stiffness[2] * e[2],
+        ];
+        let kmax = s.stiffness.iter().fold(0.0f64, |m, k| m.max(k.abs()));
+        let far = -s.wall_margin * s.scaling.abs() * kmax;
+        let mut t_max = 1.0f64;
+        let mut best_wall = [0.0f64; 3];
+        let mut best_norm = 0.0f64;
+        for g in 0..self.rows.n_groups {
+            let mut wall = [0.0f64; 3];
+            for k in self.rows.group(g) {
+                let (Some(a), Some(b)) = (self.rows.normal.get(k), self.rows.offset.get(k)) else {
+                    break;
+                };
+                let sb = s.shrink * b;
+                let af = dot(a, &f);
+                let raw = af - sb;
+                out.force_margin = out.force_margin.min(-raw);
+                if sb < 0.0 {
+                    out.origin_outside = true;
+                }
+                if raw > 0.0 {
+                    out.outside = true;
+                    // Radial pull-back: the largest t in [0, 1] with t p inside.
+                    if sb >= 0.0 && af > 0.0 {
+                        t_max = t_max.min(sb / af);
+                    }
+                }
+                if raw <= far {
+                    continue;
+                }
+                let gv = joystick_normal(&s, a);
+                let len = norm(&gv);
+                if len <= 0.0 || !len.is_finite() {
+                    continue;
+                }
+                let x = raw / len + s.wall_margin;
+                if x > 0.0 {
+                    out.near = true;
+                    if k < 64 {
+                        out.active_facets |= 1u64 << k;
+                    }
+                    out.active_count += 1;
+                    let n = [gv[0] / len, gv[1] / len, gv[2] / len];
+                    let vin = dot(&n, &v).max(0.0);
+                    let mag = wall_force(x, s.wall_margin, s.wall_stiffness) + s.wall_damping * vin;
+                    for (wi, nj) in wall.iter_mut().zip(n) {
+                        *wi -= mag * nj;
+                    }
+                }
+            }
+            let wn = norm(&wall);
+            if wn > best_norm {
+                best_norm = wn;
+                best_wall = wall;
+            }
+        }
+        for (fi, w) in force.iter_mut().zip(best_wall) {
+            *fi += w;
+        }
+        // The commanded offset: alpha R (t p), held at zero when even the
+        // centre is outside.
+        let t = if out.origin_outside {
+            0.0
+        } else {
+            t_max.clamp(0.0, 1.0)
+        };
+        out.foot_offset = [t * e[0], t * e[1], t * e[2]];
+        self.com_walls(input, &mut force, out);
+        // Contact-force feedback, or the centring spring.
+        if input.gripper {
+            let es = input.foot_error;
+            let mut fc = [
+                s.stiffness[0] * es[0],
+                s.stiffness[1] * es[1],
+                s.stiffness[2] * es[2],
+            ];
+            for c in fc.iter_mut() {
+                if c.abs() < s.dead_band {
+                    *c = 0.0;
+                }
+            }
+            // The operator feels the environment's reaction, -f, in the
+            // device frame.
+            let fd = rt(&s.device_to_world, &fc);
+            for (fi, x) in force.iter_mut().zip(fd) {
+                *fi -= s.feedback_gain * x;
+            }
+        } else {
+            for ((fi, x), vx) in force.iter_mut().zip(p).zip(v) {
+                *fi -= s.centering_stiffness * x + s.centering_damping * vx;
+            }
+        }
+        let fl = norm(&force);
+        let limit = s.force_limit.max(0.0);
+        if fl > limit && fl > 0.0 {
+            let k = limit / fl;
+            for fi in force.iter_mut() {
+                *fi *= k;
+            }
+        }
+        out.device_force = force;
+        Status::Ok
+    }
+
+    /// The CoM walls: the support polygon shrunk by the margin bounds the
+    /// CoM ground point `c = c0 + M e`, `e = alpha R p`.
+    fn com_walls(&self, input: &Input<'_>, force: &mut [f64; 3], out: &mut Output) {
+        let s = &self.settings;
+        if input.n_feet < 3 {
+            return;
+        }
+        let (p, v) = (input.position, input.velocity);
+        let mut hull = [[0.0f64; 2]; MAX_FEET];
+        let nh = convex_hull(
+            input.feet.get(..input.n_feet.min(MAX_FEET)).unwrap_or(&[]),
+            &mut hull,
+        );
+        let m = s
+            .com_map
+            .unwrap_or([[s.com_gain, 0.0, 0.0], [0.0, s.com_gain, 0.0]]);
+        for j in 0..nh {
+            let (Some(a), Some(b)) = (hull.get(j), hull.get((j + 1) % nh)) else {
+                break;
+            };
+            // Counter-clockwise hull: the outward normal is (dy, -dx).
+            let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+            let len = libm::sqrt(dx * dx + dy * dy);
+            if len <= 0.0 {
+                continue;
+            }
+            let w = [dy / len, -dx / len];
+            let h = w[0] * a[0] + w[1] * a[1] - s.com_margin;
+            // w . (c0 + M alpha R p) <= h  ->  g . p <= h - w . c0.
+            let mw = [
+                m[0][0] * w[0] + m[1][0] * w[1],
+                m[0][1] * w[0] + m[1][1] * w[1],
+                m[0][2] * w[0] + m[1][2] * w[1],
+            ];
+            let g = rt(&s.device_to_world, &mw);
+            let g = [s.scaling * g[0], s.scaling * g[1], s.scaling * g[2]];
+            let gl = norm(&g);
+            let rhs = h - (w[0] * input.com[0] + w[1] * input.com[1]);
+            if gl <= 1e-12 {
+                // The joystick does not move the CoM: nothing to render.
+                if rhs < 0.0 {
+                    out.outside = true;
+                }
+                continue;
+            }
+            let n = [g[0] / gl, g[1] / gl, g[2] / gl];
+            let dist = dot(&n, &p) - rhs / gl;
+            if dist > 0.0 {
+                out.outside = true;
+            }
+            let x = dist + s.wall_margin;
+            if x > 0.0 {
+                out.near = true;
+                if j < 64 {
+                    out.active_com_edges |= 1u64 << j;
+                }
+                let vin = dot(&n, &v).max(0.0);
+                let mag = wall_force(x, s.wall_margin, s.wall_stiffness) + s.wall_damping * vin;
+                for (fi, nj) in force.iter_mut().zip(n) {
+                    *fi -= mag * nj;
+                }
+            }
+        }
+    }
+}
+
+/// Counter-clockwise convex hull of up to [`MAX_FEET`] points (gift
+/// wrapping: tiny inputs, no allocation); returns its size.
+fn convex_hull(pts: &[[f64; 2]], out: &mut [[f64; 2]; MAX_FEET]) -> usize {
+    let n = pts.len().min(MAX_FEET);
+    if n == 0 {
+        return 0;
+    }
+    // Start at the lowest-leftmost point.
+    let mut start = 0;
+    for (i, p) in pts.iter().enumerate().take(n) {
+        let s = pts.get(start).copied().unwrap_or([0.0; 2]);
+        if p[0] < s[0] || (p[0] == s[0] && p[1] < s[1]) {
+            start = i;
+        }
+    }
+    let mut len = 0;
+    let mut cur = start;
+    while let Some(c) = pts.get(cur).copied() {
+        if let Some(o) = out.get_mut(len) {
+            *o = c;
+        }
+        len += 1;
+        // The next point: every other point is to its left.
+        let mut next = (cur + 1) % n;
+        for (i, q) in pts.iter().enumerate().take(n) {
+            let nx = pts.get(next).copied().unwrap_or(c);
+            let cross = (nx[0] - c[0]) * (q[1] - c[1]) - (nx[1] - c[1]) * (q[0] - c[0]);
+            if cross < 0.0 {
+                next = i;
+            }
+        }
+        cur = next;
+        if cur == start || len >= n {
+            break;
+        }
+    }
+    len
+}
