@@ -12,6 +12,7 @@
 //! - [`error`]: the library's error type.
 //! - [`sweep`], [`table`], [`shard`]: the configuration sweep, the table writer and sweep parts.
 //! - [`plot`], [`heatmap`]: pictures of one polytope and maps of a table.
+//! - [`teleop`]: the scaffold-experiment replay of the haptic bound.
 
 pub mod config;
 pub mod error;
@@ -27,6 +28,7 @@ pub mod solver;
 pub mod statics;
 pub mod sweep;
 pub mod table;
+pub mod teleop;
 pub mod tolerance;
 
 pub use config::{Case, Config, LegRole};

@@ -15,4 +15,5 @@ mod polytope_props;
 mod shard;
 mod sweep;
 mod table_roundtrip;
+mod teleop;
 mod util;

@@ -80,6 +80,54 @@ pub enum Command {
     ///
     /// Example: ffp merge parts/ --out anymal_b_lf.ffpt
     Merge(MergeArgs),
+    /// Replay the paper's scaffold experiment (Sec. IV-E) on a configuration:
+    /// a scripted operator pushes the foot against a stiff wall and keeps
+    /// pushing, at 400 Hz control and 100 Hz device, once without the haptic
+    /// bound (the contact force leaves the FFP: when, across which facet,
+    /// and which limit a re-solve says it crossed) and once with it (the
+    /// force stays within shrink * FFP and the device renders the wall).
+    /// Writes a CSV and a picture of forces against time.
+    ///
+    /// Example: ffp teleop data/cases/anymal_b_nominal_LF.json --csv run.csv --plot run.png
+    Teleop(TeleopArgs),
+}
+
+/// Arguments of `ffp teleop`.
+#[derive(Debug, Args)]
+pub struct TeleopArgs {
+    /// The configuration (a case file).
+    #[arg(value_name = "CASE.json")]
+    pub case: PathBuf,
+    /// Push direction and wall normal (world), e.g. --push 1,0,0 (forward).
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true, default_value = "1,0,0")]
+    pub push: [f64; 3],
+    /// Foot impedance stiffness K (N/m, all axes).
+    #[arg(long, default_value_t = 500.0)]
+    pub stiffness: f64,
+    /// Workspace scaling alpha (m of foot per m of joystick).
+    #[arg(long, default_value_t = 8.0)]
+    pub scaling: f64,
+    /// Safety shrink of the FFP (the paper's 0.8).
+    #[arg(long, default_value_t = 0.8)]
+    pub shrink: f64,
+    /// Distance from the foot to the wall along the push (m); 0: touching.
+    #[arg(long, default_value_t = 0.0)]
+    pub wall_distance: f64,
+    /// Operator hand speed (m/s of joystick).
+    #[arg(long, default_value_t = 0.02)]
+    pub hand_speed: f64,
+    /// Length of the run (s).
+    #[arg(long, default_value_t = 8.0)]
+    pub duration: f64,
+    /// Both runs' samples as CSV (one row per 400 Hz control step).
+    #[arg(long, value_name = "FILE.csv")]
+    pub csv: Option<PathBuf>,
+    /// Forces against time with the FFP limit, without and with the bound (.svg or .png).
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+    /// One JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Arguments of `ffp sweep`.

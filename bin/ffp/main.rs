@@ -12,6 +12,7 @@ mod dump_cmd;
 mod model_cmd;
 mod solve_cmd;
 mod sweep_cmd;
+mod teleop_cmd;
 
 use std::process::ExitCode;
 
@@ -27,6 +28,7 @@ fn main() -> ExitCode {
         args::Command::Check(a) => check_cmd::run(a),
         args::Command::Sweep(a) => sweep_cmd::run(a),
         args::Command::Merge(a) => sweep_cmd::merge(a),
+        args::Command::Teleop(a) => teleop_cmd::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

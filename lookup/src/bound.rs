@@ -22,6 +22,11 @@ use crate::table::{Cell, QueryError, Table};
 pub const MAX_ROWS: usize = 256;
 /// Most stance feet for the CoM bound.
 pub const MAX_FEET: usize = 8;
+/// Most violated facets the command's projection considers (the rest are
+/// left to the radial pull-back).
+pub const MAX_PROJECTED: usize = 16;
+/// Sweeps of the projection over the violated facets.
+pub const PROJECTION_SWEEPS: usize = 12;
 
 /// Gains, limits and maps of the bound, with their units. The defaults are
 /// the paper's where it gives them (shrink 0.8, dead band 5 N, the 500 N/m
@@ -317,8 +322,9 @@ pub struct Input<'a> {
 pub struct Output {
     /// Force to render on the device (N, device frame).
     pub device_force: [f64; 3],
-    /// Foot offset to command (m, world): `alpha R p`, pulled back to the
-    /// bound along the ray to the centre when `p` is outside it.
+    /// Foot offset to command (m, world): `alpha R p`; when `p` is outside
+    /// the bound, `alpha R q` with `q` the point of the bound nearest `p`
+    /// (approximately; then pulled along the ray to the centre until inside).
     pub foot_offset: [f64; 3],
     /// Force rows whose wall acts (bit `k` for row `k`, rows 0..63; more
     /// in `active_count`).
@@ -542,7 +548,9 @@ impl Bound {
         ];
         let kmax = s.stiffness.iter().fold(0.0f64, |m, k| m.max(k.abs()));
         let far = -s.wall_margin * s.scaling.abs() * kmax;
-        let mut t_max = 1.0f64;
+        // Violated rows (joystick normal, offset) for the projection below.
+        let mut violated = [([0.0f64; 3], 0.0f64); MAX_PROJECTED];
+        let mut n_violated = 0usize;
         let mut best_wall = [0.0f64; 3];
         let mut best_norm = 0.0f64;
         for g in 0..self.rows.n_groups {
@@ -560,10 +568,6 @@ impl Bound {
                 }
                 if raw > 0.0 {
                     out.outside = true;
-                    // Radial pull-back: the largest t in [0, 1] with t p inside.
-                    if sb >= 0.0 && af > 0.0 {
-                        t_max = t_max.min(sb / af);
-                    }
                 }
                 if raw <= far {
                     continue;
@@ -572,6 +576,12 @@ impl Bound {
                 let len = norm(&gv);
                 if len <= 0.0 || !len.is_finite() {
                     continue;
+                }
+                if raw > 0.0
+                    && let Some(slot) = violated.get_mut(n_violated)
+                {
+                    *slot = ([gv[0] / len, gv[1] / len, gv[2] / len], sb / len);
+                    n_violated += 1;
                 }
                 let x = raw / len + s.wall_margin;
                 if x > 0.0 {
@@ -597,14 +607,50 @@ impl Bound {
         for (fi, w) in force.iter_mut().zip(best_wall) {
             *fi += w;
         }
-        // The commanded offset: alpha R (t p), held at zero when even the
-        // centre is outside.
-        let t = if out.origin_outside {
-            0.0
+        // The commanded offset: the joystick point projected onto the bound
+        // (Dykstra's alternating projections over the violated facets, a
+        // fixed number of sweeps), then pulled back along the ray to the
+        // centre until every facet holds, so the command is inside even if
+        // the projection has not converged. Zero when even the centre is
+        // outside.
+        out.foot_offset = if out.origin_outside {
+            [0.0; 3]
         } else {
-            t_max.clamp(0.0, 1.0)
+            let mut q = p;
+            if n_violated > 0 {
+                let mut incr = [[0.0f64; 3]; MAX_PROJECTED];
+                for _ in 0..PROJECTION_SWEEPS {
+                    for ((n, d), y) in violated.iter().zip(incr.iter_mut()).take(n_violated) {
+                        let z = [q[0] + y[0], q[1] + y[1], q[2] + y[2]];
+                        let over = (dot(n, &z) - d).max(0.0);
+                        q = [z[0] - over * n[0], z[1] - over * n[1], z[2] - over * n[2]];
+                        *y = [z[0] - q[0], z[1] - q[1], z[2] - q[2]];
+                    }
+                }
+            }
+            let eq = rv(&s.device_to_world, &q);
+            let eq = [s.scaling * eq[0], s.scaling * eq[1], s.scaling * eq[2]];
+            let fq = [
+                s.stiffness[0] * eq[0],
+                s.stiffness[1] * eq[1],
+                s.stiffness[2] * eq[2],
+            ];
+            let mut t = 1.0f64;
+            for (a, b) in self
+                .rows
+                .normal
+                .iter()
+                .zip(&self.rows.offset)
+                .take(self.rows.n)
+            {
+                let (sb, af) = (s.shrink * b, dot(a, &fq));
+                if af > sb && af > 0.0 {
+                    t = t.min(sb / af);
+                }
+            }
+            let t = t.clamp(0.0, 1.0);
+            [t * eq[0], t * eq[1], t * eq[2]]
         };
-        out.foot_offset = [t * e[0], t * e[1], t * e[2]];
         self.com_walls(input, &mut force, out);
         // Contact-force feedback, or the centring spring.
         if input.gripper {
