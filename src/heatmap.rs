@@ -71,21 +71,6 @@ fn viridis(t: f64) -> (String, bool) {
     (format!("#{:02x}{:02x}{:02x}", c[0], c[1], c[2]), t > 0.6)
 }
 
-fn nice_step(range: f64) -> f64 {
-    let raw = (range / 5.0).max(1e-12);
-    let p = 10f64.powf(raw.log10().floor());
-    let m = raw / p;
-    p * if m < 1.5 {
-        1.0
-    } else if m < 3.5 {
-        2.0
-    } else if m < 7.5 {
-        5.0
-    } else {
-        10.0
-    }
-}
-
 fn fmt_tick(v: f64) -> String {
     let s = format!("{:.3}", v + 0.0);
     let s = s.trim_end_matches('0').trim_end_matches('.');
@@ -260,7 +245,7 @@ pub fn svg(m: &HeatMap) -> String {
             o,
             r##"<rect x="{bar_x:.2}" y="{top}" width="18" height="{bh:.2}" fill="none" stroke="#333"/>"##
         );
-        let step = nice_step(hi - lo);
+        let step = crate::plot::tick_step(hi - lo);
         let mut v = (lo / step).ceil() * step;
         while v <= hi + 1e-9 * step {
             let y = top + (hi - v) / (hi - lo) * bh;

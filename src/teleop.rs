@@ -458,7 +458,7 @@ pub fn svg(r: &Replay, push: &[f64; 3], title: &str) -> String {
             r##"<rect x="{x0:.1}" y="{top}" width="{w}" height="{h}" fill="none" stroke="#333"/>"##
         );
         // Ticks.
-        let step_f = nice(fmax);
+        let step_f = crate::plot::tick_step(fmax);
         let mut f = 0.0;
         while f <= fmax + 1e-9 {
             let y = py(f);
@@ -471,7 +471,7 @@ pub fn svg(r: &Replay, push: &[f64; 3], title: &str) -> String {
             );
             f += step_f;
         }
-        let step_t = nice(tmax);
+        let step_t = crate::plot::tick_step(tmax);
         let mut t = 0.0;
         while t <= tmax + 1e-9 {
             let x = px(t);
@@ -567,19 +567,4 @@ pub fn svg(r: &Replay, push: &[f64; 3], title: &str) -> String {
     }
     o.push_str("</svg>\n");
     o
-}
-
-fn nice(range: f64) -> f64 {
-    let raw = (range / 5.0).max(1e-12);
-    let p = 10f64.powf(raw.log10().floor());
-    let m = raw / p;
-    p * if m < 1.5 {
-        1.0
-    } else if m < 3.5 {
-        2.0
-    } else if m < 7.5 {
-        5.0
-    } else {
-        10.0
-    }
 }
