@@ -6,8 +6,11 @@
 //!
 //! Axes are what a controller measures: `foot_x`, `foot_y`, `foot_z` (the
 //! manipulating foot's contact point in the base frame, m), `base_height`
-//! (m), `roll` and `pitch` (rad). Stance feet stay at their ground points of
-//! the nominal pose.
+//! (m), `roll` and `pitch` (rad), or, for robots where that is the better
+//! key, the manipulating leg's joint angles by name (rad; then that leg is
+//! placed by its angles, and foot axes are an error). Stance feet stay at
+//! their ground points of the nominal pose. `torque_limits = { JOINT =
+//! [min, max] }` (Nm) overrides the URDF's effort limits of leg joints.
 //!
 //! Inverse kinematics: Newton on each leg's 3x3 contact Jacobian, started
 //! from the nominal joint angles, so it stays on the nominal knee branch; a
@@ -41,6 +44,8 @@ struct RawSpec {
     stance_legs: Vec<String>,
     mu: f64,
     pyramid_faces: i64,
+    #[serde(default)]
+    torque_limits: std::collections::BTreeMap<String, [f64; 2]>,
     nominal: RawNominal,
     axis: Vec<RawAxis>,
 }
@@ -199,19 +204,53 @@ impl Spec {
             gravity: Vector3::new(0.0, 0.0, -9.81),
             extra_force_halfspaces: Vec::new(),
         };
+        let mut nominal = nominal;
+        let leg_joints: Vec<usize> = model.legs().iter().flat_map(|l| l.joints).collect();
+        for (name, lim) in &raw.torque_limits {
+            let field = format!("torque_limits.{name}");
+            let k = model
+                .joint_index(name)
+                .filter(|k| leg_joints.contains(k))
+                .ok_or_else(|| bad(path, &field, format!("{lim:?}"), "not a leg joint"))?;
+            if !(lim[0].is_finite() && lim[1].is_finite() && lim[0] < lim[1]) {
+                return Err(bad(
+                    path,
+                    &field,
+                    format!("{lim:?}"),
+                    "need finite min < max (Nm)",
+                ));
+            }
+            nominal.torque_limits[k] = *lim;
+        }
         if raw.axis.is_empty() || raw.axis.len() > ffp_lookup::format::MAX_AXES {
             return Err(bad(path, "axis", raw.axis.len(), "between 1 and 8 axes"));
         }
         let mut axes = Vec::new();
+        let manip_joints = model.legs()[manip].joints;
         for (i, a) in raw.axis.iter().enumerate() {
             let field = format!("axis[{i}]");
-            if !AXIS_NAMES.contains(&a.name.as_str()) {
-                return Err(bad(
-                    path,
-                    &format!("{field}.name"),
-                    format!("{:?}", a.name),
-                    &format!("unknown axis (one of {AXIS_NAMES:?})"),
-                ));
+            let joint = model.joint_index(&a.name);
+            match joint {
+                Some(k) if manip_joints.contains(&k) => {}
+                Some(_) => {
+                    return Err(bad(
+                        path,
+                        &format!("{field}.name"),
+                        format!("{:?}", a.name),
+                        "only the manipulating leg's joints can be axes (stance legs are placed on their ground points)",
+                    ));
+                }
+                None if AXIS_NAMES.contains(&a.name.as_str()) => {}
+                None => {
+                    return Err(bad(
+                        path,
+                        &format!("{field}.name"),
+                        format!("{:?}", a.name),
+                        &format!(
+                            "unknown axis (one of {AXIS_NAMES:?} or a joint of the manipulating leg)"
+                        ),
+                    ));
+                }
             }
             if axes.iter().any(|x: &AxisSpec| x.name == a.name) {
                 return Err(bad(
@@ -239,6 +278,16 @@ impl Spec {
                 hi: a.hi,
                 count: a.count,
             });
+        }
+        let has_joint = axes.iter().any(|a| model.joint_index(&a.name).is_some());
+        let has_foot = axes.iter().any(|a| a.name.starts_with("foot_"));
+        if has_joint && has_foot {
+            return Err(bad(
+                path,
+                "axis",
+                "",
+                "foot_* axes and joint-angle axes both place the manipulating leg: use one kind",
+            ));
         }
         Ok(Spec {
             path: path.to_path_buf(),
@@ -352,6 +401,7 @@ pub fn cell_config(
     let mut h = spec.nominal.world_from_base.translation.vector.z;
     let (mut roll, mut pitch) = (0.0, 0.0);
     let mut foot = *foot0;
+    let mut by_joints = false;
     for (a, &v) in spec.axes.iter().zip(key) {
         match a.name.as_str() {
             "foot_x" => foot.x = v,
@@ -360,7 +410,12 @@ pub fn cell_config(
             "base_height" => h = v,
             "roll" => roll = v,
             "pitch" => pitch = v,
-            _ => {}
+            name => {
+                if let Some(k) = model.joint_index(name) {
+                    cfg.q[k] = v;
+                    by_joints = true;
+                }
+            }
         }
     }
     cfg.world_from_base = Isometry3::from_parts(
@@ -368,6 +423,17 @@ pub fn cell_config(
         UnitQuaternion::from_euler_angles(roll, pitch, 0.0),
     );
     for l in 0..model.legs().len() {
+        if l == cfg.manip_leg && by_joints {
+            // Placed by its joint angles: only the limits to check.
+            let inside = model.legs()[l].joints.iter().all(|&j| {
+                let [a, b] = model.joints()[j].position_limits;
+                cfg.q[j] >= a && cfg.q[j] <= b
+            });
+            if !inside {
+                return None;
+            }
+            continue;
+        }
         let knee = model.legs()[l].joints[2];
         let sign = spec.nominal.q[knee].signum();
         let target = if l == cfg.manip_leg {

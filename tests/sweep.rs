@@ -180,3 +180,73 @@ fn interpolated_margin_is_the_worst_corner_and_check_reports_rates() {
     assert_eq!(rep.rates.len(), 6);
     assert_eq!(rep.margin_errors.len(), 3);
 }
+
+#[test]
+fn joint_angle_axes_and_torque_limits() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = std::fs::read_to_string(util::small_spec(dir.path())).unwrap();
+    let head = &base[..base.find("[[axis]]").unwrap()];
+    let head = head.replace(
+        "pyramid_faces = 8",
+        "pyramid_faces = 8\ntorque_limits = { RH_KFE = [-30.0, 30.0] }",
+    );
+    let text = format!(
+        "{head}[[axis]]\nname = \"LF_HFE\"\nlo = 0.2\nhi = 0.6\ncount = 3\n\n[[axis]]\nname = \"LF_KFE\"\nlo = -1.2\nhi = -0.6\ncount = 2\n\n[[axis]]\nname = \"pitch\"\nlo = -0.1\nhi = 0.1\ncount = 2\n"
+    );
+    let p = dir.path().join("joints.toml");
+    std::fs::write(&p, &text).unwrap();
+    let spec = Spec::load(&p).unwrap();
+    let rh_kfe = spec.model.joint_index("RH_KFE").unwrap();
+    assert_eq!(spec.nominal.torque_limits[rh_kfe], [-30.0, 30.0]);
+    let tol = Tolerances::default();
+    let r = sweep::run(&spec, &tol, &|_| {});
+    let (ground, foot0) = spec.nominal_points();
+    let mut ws = Workspace::new(&spec.model);
+    let hfe = spec.model.joint_index("LF_HFE").unwrap();
+    for i in 0..spec.n_cells() {
+        let key = spec.key(i);
+        let cfg = sweep::cell_config(&spec, &mut ws, &key, &ground, &foot0).unwrap();
+        // The manipulating leg stands at the key's angles.
+        assert_eq!(cfg.q[hfe], key[0]);
+        assert_eq!(cfg.torque_limits[rh_kfe], [-30.0, 30.0]);
+        let s = solver::solve(&spec.model, &mut ws, &cfg, Method::Lifted, &tol).unwrap();
+        assert_eq!(r.cells[i], CellData::from_solution(&s), "cell {i}");
+    }
+    // The torque limit matters: the table differs from one without it.
+    let p2 = dir.path().join("joints_no_limit.toml");
+    std::fs::write(
+        &p2,
+        text.replace("torque_limits = { RH_KFE = [-30.0, 30.0] }\n", ""),
+    )
+    .unwrap();
+    let r2 = sweep::run(&Spec::load(&p2).unwrap(), &tol, &|_| {});
+    assert_ne!(r.cells, r2.cells);
+    // Errors name the field.
+    for (from, to, want) in [
+        (
+            "name = \"LF_HFE\"",
+            "name = \"RH_HFE\"",
+            "only the manipulating leg's joints",
+        ),
+        (
+            "name = \"pitch\"",
+            "name = \"foot_x\"",
+            "foot_* axes and joint-angle axes",
+        ),
+        (
+            "RH_KFE = [-30.0, 30.0]",
+            "RH_KFE = [30.0, -30.0]",
+            "torque_limits.RH_KFE",
+        ),
+        (
+            "RH_KFE = [-30.0, 30.0]",
+            "BASE_X = [-30.0, 30.0]",
+            "not a leg joint",
+        ),
+    ] {
+        let bad = dir.path().join("bad.toml");
+        std::fs::write(&bad, text.replace(from, to)).unwrap();
+        let err = Spec::load(&bad).unwrap_err().to_string();
+        assert!(err.contains(want), "{from} -> {to}: {err}");
+    }
+}

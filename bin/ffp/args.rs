@@ -50,9 +50,10 @@ pub enum Command {
     Bench(BenchArgs),
     /// Sweep a grid of configurations into a look-up table.
     ///
-    /// The spec (TOML) names the robot, the leg roles, friction, a nominal
-    /// pose and the grid axes (foot_x, foot_y, foot_z of the manipulating
-    /// foot in the base frame, base_height, roll, pitch). Every cell is
+    /// The spec (TOML) names the robot, the leg roles, friction, optional
+    /// torque limits, a nominal pose and the grid axes (foot_x, foot_y,
+    /// foot_z of the manipulating foot in the base frame, base_height, roll,
+    /// pitch, or the manipulating leg's joint angles by name). Every cell is
     /// placed by inverse kinematics and solved in parallel; the table's
     /// bytes do not depend on the thread count (RAYON_NUM_THREADS).
     ///

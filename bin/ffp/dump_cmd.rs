@@ -29,10 +29,12 @@ pub fn status_name(s: CellStatus) -> &'static str {
     }
 }
 
+/// The unit of an axis: lengths for the foot and base height, radians for
+/// the tilts and joint-angle axes.
 fn unit(axis: &str) -> &'static str {
     match axis {
-        "roll" | "pitch" => "rad",
-        _ => "m",
+        "foot_x" | "foot_y" | "foot_z" | "base_height" => "m",
+        _ => "rad",
     }
 }
 
