@@ -131,9 +131,8 @@ proptest! {
 
     #[test]
     fn v_h_v_round_trip(seed in any::<u64>(), d in 2usize..=6, n in 1usize..40, discrete in any::<bool>()) {
-        // 5-D and 6-D hulls of many points are the DD hull's slow case (its
-        // intermediate facet count) and hold a known bug (see
-        // `known_bug_5d_hull_round_trip` below); keep them small.
+        // 5-D and 6-D hulls of many points are the slow case (see
+        // `degenerate_5d_hull_round_trip` below); keep them small.
         let n = if d >= 5 { n.min(16) } else { n };
         let mut rng = Rng::new(seed);
         let v = random_v(d, n, discrete, &mut rng);
@@ -221,17 +220,20 @@ proptest! {
     }
 }
 
-/// Known bug (issue #3): a 5-D hull of 22 random points, found by the
-/// property test above with another seed. `v_to_h` gives an H-rep that holds
-/// every point and matches their support on 20 random directions, but its
-/// vertex enumeration has 3190 vertices instead of 21, and the round trip
-/// takes minutes. Ignored until fixed; run with `cargo test -- --ignored`.
+/// A 5-D hull of 22 random points round-trips to its 21 vertices (issue
+/// #3). The float H->V of its 166 rounded facets (up to 40 through each
+/// vertex) fails its checks, and the exact fallback finds the rounded rows'
+/// exact polytope: clusters of vertices a rounding error apart, merged back
+/// to 21. Ignored because the exact path takes ~20 s here; run with
+/// `cargo test --release -- --ignored`.
 #[test]
-#[ignore = "known bug, issue #3: 5-D V->H->V round trip of 22 points"]
-fn known_bug_5d_hull_round_trip() {
+#[ignore = "slow (~20 s): the exact H->V fallback on a 5-D degenerate polytope"]
+fn degenerate_5d_hull_round_trip() {
     let mut rng = Rng::new(8985328905783991415);
     let v = random_v(5, 22, false, &mut rng);
     let p = v_to_h(&v, &tol()).unwrap();
+    assert_eq!((p.n_facets(), p.n_vertices()), (166, 21));
     let q = h_to_v(&p.h, &tol()).unwrap();
     assert_eq!(q.n_vertices(), p.n_vertices());
+    assert_eq!(q.n_facets(), p.n_facets());
 }

@@ -28,10 +28,16 @@ pub fn h_to_v(h: &HRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
     if h.has_non_finite() {
         return Err(PolytopeError::NonFinite);
     }
+    // The exact polytope of rounded rows through a degenerate vertex (say
+    // the facets of a simplicial hull, 40 through each vertex) has a
+    // cluster of vertices a rounding error apart where the data meant one:
+    // after the exact fallback they are merged as a report merges them
+    // (within `tol.facet_offset` of the scale, see [`super::clean`]).
+    let exact = |h: &HRep| h_to_v_exact(h, tol).map(|p| super::clean::merge_close(&p, tol));
     match h_to_v_float(h, tol) {
         Ok(p) => match assemble::verify(&p, Some(h), tol) {
             Ok(()) => Ok(p),
-            Err(why) if tol.exact_fallback => h_to_v_exact(h, tol).map_err(|e| {
+            Err(why) if tol.exact_fallback => exact(h).map_err(|e| {
                 if e == PolytopeError::Unbounded {
                     e
                 } else {
@@ -41,7 +47,7 @@ pub fn h_to_v(h: &HRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
             Err(why) => Err(PolytopeError::Numerical(why)),
         },
         Err(PolytopeError::Numerical(why)) if tol.exact_fallback => {
-            h_to_v_exact(h, tol).map_err(|_| PolytopeError::Numerical(why))
+            exact(h).map_err(|_| PolytopeError::Numerical(why))
         }
         Err(e) => Err(e),
     }

@@ -194,9 +194,10 @@ fn extreme_first_order(coords: &[f64], r: usize) -> Vec<usize> {
     first
 }
 
-/// Exact recomputation: for a full-dimensional set the original
+/// The hull in exact rational arithmetic (the fallback of [`v_to_h_dd`]):
+/// for a full-dimensional set the original
 /// coordinates, exactly; for a flat one, its (rounded) local coordinates.
-fn v_to_h_dd_exact(v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
+pub fn v_to_h_dd_exact(v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
     let loc = localise(v, tol);
     let full = loc.dim == v.dim();
     let r = loc.dim;
