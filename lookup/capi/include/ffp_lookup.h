@@ -208,6 +208,20 @@ enum FfpStatus ffp_bound_new(const struct FfpSettings *settings, struct FfpBound
 // `b` from `ffp_bound_new`, not used afterwards.
 void ffp_bound_free(struct FfpBound *b);
 
+// Run one cycle with a polytope the caller computed (an online solve)
+// instead of a table: `n` facets `normals[3k..3k+3] . f <= offsets[k]` (N,
+// world). `input.key` is ignored (may be NULL).
+//
+// # Safety
+// `b` from `ffp_bound_new`; `normals` points to `3 n` doubles, `offsets`
+// to `n`; `input` and `output` valid.
+enum FfpStatus ffp_bound_update_polytope(struct FfpBound *b,
+                                         const double *normals,
+                                         const double *offsets,
+                                         size_t n,
+                                         const struct FfpBoundInput *input,
+                                         struct FfpBoundOutput *output);
+
 // Run one cycle of the bound against the table `t`: inputs in `*input`,
 // outputs written to `*output` (zero force and offset on failure).
 // Allocation-free.

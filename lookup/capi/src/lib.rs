@@ -421,6 +421,8 @@ pub unsafe extern "C" fn ffp_settings_default(out: *mut FfpSettings) -> FfpStatu
 /// A haptic bound (opaque).
 pub struct FfpBound {
     bound: bound::Bound,
+    /// Scratch for `ffp_bound_update_polytope`.
+    poly: bound::ForcePolytope,
 }
 
 /// Create a bound with `settings` (NULL: the defaults); free it with
@@ -443,6 +445,7 @@ pub unsafe extern "C" fn ffp_bound_new(
             .unwrap_or_default();
         let b = Box::new(FfpBound {
             bound: bound::Bound::new(s),
+            poly: bound::ForcePolytope::default(),
         });
         // SAFETY: checked non-NULL.
         unsafe { *out = Box::into_raw(b) };
@@ -459,6 +462,77 @@ pub unsafe extern "C" fn ffp_bound_free(b: *mut FfpBound) {
     if !b.is_null() {
         // SAFETY: from Box::into_raw in ffp_bound_new.
         drop(unsafe { Box::from_raw(b) });
+    }
+}
+
+/// Run one cycle with a polytope the caller computed (an online solve)
+/// instead of a table: `n` facets `normals[3k..3k+3] . f <= offsets[k]` (N,
+/// world). `input.key` is ignored (may be NULL).
+///
+/// # Safety
+/// `b` from `ffp_bound_new`; `normals` points to `3 n` doubles, `offsets`
+/// to `n`; `input` and `output` valid.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn ffp_bound_update_polytope(
+    b: *mut FfpBound,
+    normals: *const f64,
+    offsets: *const f64,
+    n: usize,
+    input: *const FfpBoundInput,
+    output: *mut FfpBoundOutput,
+) -> FfpStatus {
+    guard(|| {
+        // SAFETY: pointers checked for NULL; sizes are the caller's contract.
+        let (Some(bd), Some(normals), Some(offsets), Some(i), Some(o)) = (
+            unsafe { b.as_mut() },
+            unsafe { slice(normals, 3 * n) },
+            unsafe { slice(offsets, n) },
+            unsafe { input.as_ref() },
+            unsafe { output.as_mut() },
+        ) else {
+            return fail(
+                FfpStatus::NullPointer,
+                "ffp_bound_update_polytope: NULL argument",
+            );
+        };
+        *o = FfpBoundOutput::default();
+        // The scratch polytope lives in the bound (no allocation per call).
+        let poly = &mut bd.poly;
+        poly.clear();
+        for (nk, &bk) in normals.chunks_exact(3).zip(offsets) {
+            if let Err(s) = poly.push([nk[0], nk[1], nk[2]], bk) {
+                return from_bound(s);
+            }
+        }
+        let inp = bound::Input {
+            position: i.position,
+            velocity: i.velocity,
+            gripper: i.gripper != 0,
+            source: bound::Source::Polytope(poly),
+            foot_error: i.foot_error,
+            com: i.com,
+            feet: i.feet,
+            n_feet: i.n_feet,
+        };
+        let mut out = bound::Output::default();
+        let s = bd.bound.update(&inp, &mut out);
+        *o = to_c(&out);
+        from_bound(s)
+    })
+}
+
+fn to_c(out: &bound::Output) -> FfpBoundOutput {
+    FfpBoundOutput {
+        device_force: out.device_force,
+        foot_offset: out.foot_offset,
+        active_facets: out.active_facets,
+        active_count: out.active_count,
+        active_com_edges: out.active_com_edges,
+        near: c_int::from(out.near),
+        outside: c_int::from(out.outside),
+        extrapolated: c_int::from(out.extrapolated),
+        origin_outside: c_int::from(out.origin_outside),
+        force_margin: out.force_margin,
     }
 }
 
@@ -563,18 +637,7 @@ pub unsafe extern "C" fn ffp_bound_update(
         };
         let mut out = bound::Output::default();
         let s = b.bound.update(&inp, &mut out);
-        *o = FfpBoundOutput {
-            device_force: out.device_force,
-            foot_offset: out.foot_offset,
-            active_facets: out.active_facets,
-            active_count: out.active_count,
-            active_com_edges: out.active_com_edges,
-            near: c_int::from(out.near),
-            outside: c_int::from(out.outside),
-            extrapolated: c_int::from(out.extrapolated),
-            origin_outside: c_int::from(out.origin_outside),
-            force_margin: out.force_margin,
-        };
+        *o = to_c(&out);
         from_bound(s)
     })
 }

@@ -92,6 +92,25 @@ int main(int argc, char **argv) {
            bits(out.device_force[2]), bits(out.foot_offset[0]), bits(out.foot_offset[1]),
            bits(out.foot_offset[2]), bits(out.force_margin));
   }
+  /* An online polytope instead of the table: a 100 N cube. At the centre
+   * with the gripper open and no velocity the device force is zero; far
+   * outside it is saturated at the limit and the command stays inside. */
+  double normals[18] = {1, 0, 0, -1, 0, 0, 0, 1, 0, 0, -1, 0, 0, 0, 1, 0, 0, -1};
+  double offsets[6] = {100, 100, 100, 100, 100, 100};
+  memset(&in, 0, sizeof in);
+  FfpBoundOutput out;
+  if (ffp_bound_update_polytope(b, normals, offsets, 6, &in, &out) != FFP_STATUS_OK ||
+      out.device_force[0] != 0.0 || out.near) {
+    fprintf(stderr, "polytope source at the centre: %s\n", ffp_last_error());
+    return 1;
+  }
+  in.position[0] = 1.0;
+  if (ffp_bound_update_polytope(b, normals, offsets, 6, &in, &out) != FFP_STATUS_OK ||
+      !out.outside || out.device_force[0] > -s.force_limit + 1e-9 ||
+      s.stiffness[0] * out.foot_offset[0] > s.shrink * 100.0 + 1e-9) {
+    fprintf(stderr, "polytope source outside: wrong output\n");
+    return 1;
+  }
   ffp_bound_free(b);
   ffp_table_free(t);
   return 0;
