@@ -164,8 +164,16 @@ impl HRep {
     /// Largest violation `max(a_i . x - b_i, |e_j . x - f_j|, 0)` at `x`.
     pub fn violation(&self, x: &[f64]) -> f64 {
         let mut worst = 0.0f64;
-        for (a, b) in self.rows() {
-            worst = worst.max(linalg::dot(a, x) - b);
+        if let ([x0, x1, x2], 3) = (x, self.dim) {
+            // The FFP's dimension: a fixed-size dot product (this runs for
+            // every vertex and facet of every solve's checks).
+            for (a, b) in self.a.chunks_exact(3).zip(&self.b) {
+                worst = worst.max(a[0] * x0 + a[1] * x1 + a[2] * x2 - b);
+            }
+        } else {
+            for (a, b) in self.rows() {
+                worst = worst.max(linalg::dot(a, x) - b);
+            }
         }
         for (e, f) in self.eq_rows() {
             worst = worst.max((linalg::dot(e, x) - f).abs());
