@@ -20,7 +20,7 @@ use std::fmt::Write as _;
 use ffp_lookup::bound::{Bound, ForcePolytope, Input, MAX_FEET, Output, Settings, Source, Status};
 
 use crate::config::Config;
-use crate::kinematics::{self, Workspace};
+use crate::kinematics::Workspace;
 use crate::polytope::linalg;
 use crate::robot::Model;
 use crate::solver::{self, Method, Solution};
@@ -144,8 +144,6 @@ fn simulate(
     settings: &Settings,
     poly: &ForcePolytope,
     ffp: &crate::polytope::Polytope,
-    feet: &[[f64; 2]],
-    com: [f64; 2],
     bounded: bool,
 ) -> Run {
     let mut bound = Bound::new(*settings);
@@ -158,10 +156,6 @@ fn simulate(
         r[0][1] * push[0] + r[1][1] * push[1] + r[2][1] * push[2],
         r[0][2] * push[0] + r[1][2] * push[1] + r[2][2] * push[2],
     ];
-    let mut feet_arr = [[0.0; 2]; MAX_FEET];
-    for (o, f) in feet_arr.iter_mut().zip(feet) {
-        *o = *f;
-    }
     let (dt, per_device) = (
         1.0 / sc.control_hz,
         (sc.control_hz / sc.device_hz).round().max(1.0) as usize,
@@ -202,9 +196,10 @@ fn simulate(
                 gripper: true,
                 source: Source::Polytope(if bounded { poly } else { &empty }),
                 foot_error,
-                com,
-                feet: feet_arr,
-                n_feet: feet.len().min(MAX_FEET),
+                // No stance feet: the CoM bound stays off (see `replay`).
+                com: [0.0; 2],
+                feet: [[0.0; 2]; MAX_FEET],
+                n_feet: 0,
             };
             let st = bound.update(&inp, &mut out);
             let ok = st == Status::Ok;
@@ -339,23 +334,10 @@ pub fn replay(
             .map_err(|e| format!("{e:?}"))?;
     }
     let limit = crate::solver::report::ray_max(&ffp.polytope, &sc.push, ffp.slack()).unwrap_or(0.0);
-    // Stance feet and CoM on the ground, for the CoM bound.
-    kinematics::forward_kinematics(model, &mut ws, &cfg.world_from_base, &cfg.q);
-    let feet: Vec<[f64; 2]> = cfg
-        .stance_legs
-        .iter()
-        .map(|&l| {
-            let c =
-                kinematics::contact_point(model, &ws, l, &cfg.contact_normals[l], cfg.foot_radius);
-            [c.x, c.y]
-        })
-        .collect();
-    let com = [ffp.com.x, ffp.com.y];
-    // The experiment is about the force bound; the CoM bound (whose
-    // default model is a rough one) is left out of the replay.
-    let _ = (&feet, com);
-    let free = simulate(&sc, settings, &poly, &ffp.polytope, &[], com, false);
-    let bounded = simulate(&sc, settings, &poly, &ffp.polytope, &[], com, true);
+    // The experiment is about the force bound: no stance feet are passed,
+    // so the CoM bound (whose default model is a rough one) stays off.
+    let free = simulate(&sc, settings, &poly, &ffp.polytope, false);
+    let bounded = simulate(&sc, settings, &poly, &ffp.polytope, true);
     let cause = free
         .exit
         .and_then(|(_, k)| cause(model, cfg, ffp.polytope.h.normal(k), tol));

@@ -125,29 +125,28 @@ fn bad_part_sets_are_rejected_by_name() {
 #[test]
 fn cli_shards_from_slurm_variables_merge_to_the_table_and_resume_works() {
     let dir = tempfile::tempdir().unwrap();
-    util::small_spec(dir.path());
     let d = dir.path();
-    let o = util::ffp(d, &["sweep", "spec.toml", "--out", "full.ffpt", "--quiet"]);
-    assert!(o.status.success());
-    let full = std::fs::read(d.join("full.ffpt")).unwrap();
+    let full = util::small_full_table(d);
     // The SLURM array recipe of docs/cluster.md, one task at a time.
     std::fs::create_dir(d.join("parts")).unwrap();
     for k in 0..3 {
-        let o = std::process::Command::new(env!("CARGO_BIN_EXE_ffp"))
-            .current_dir(d)
-            .env("SLURM_ARRAY_TASK_ID", k.to_string())
-            .env("SLURM_ARRAY_TASK_COUNT", "3")
-            .args([
+        let out = format!("parts/part-{k}.ffpp");
+        let o = util::ffp_env(
+            d,
+            &[
+                ("SLURM_ARRAY_TASK_ID", k.to_string()),
+                ("SLURM_ARRAY_TASK_COUNT", "3".into()),
+            ],
+            &[
                 "sweep",
                 "spec.toml",
                 "--shard-from-env",
                 "SLURM_ARRAY_TASK_ID/SLURM_ARRAY_TASK_COUNT",
                 "--out",
-                &format!("parts/part-{k}.ffpp"),
+                &out,
                 "--quiet",
-            ])
-            .output()
-            .unwrap();
+            ],
+        );
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     }
     let o = util::ffp(d, &["merge", "parts", "--out", "merged.ffpt"]);
@@ -214,11 +213,8 @@ fn cli_shards_from_slurm_variables_merge_to_the_table_and_resume_works() {
 #[test]
 fn cluster_scripts_run_by_hand() {
     let dir = tempfile::tempdir().unwrap();
-    util::small_spec(dir.path());
     let d = dir.path();
-    let o = util::ffp(d, &["sweep", "spec.toml", "--out", "full.ffpt", "--quiet"]);
-    assert!(o.status.success());
-    let full = std::fs::read(d.join("full.ffpt")).unwrap();
+    let full = util::small_full_table(d);
     let scripts = util::root().join("docs/cluster");
     let run = |script: &str, env: &[(&str, String)]| {
         let o = std::process::Command::new("bash")
@@ -255,20 +251,20 @@ fn cluster_scripts_run_by_hand() {
     // The Indexed Job's command, N written in it, the index from Kubernetes.
     std::fs::create_dir(d.join("k8s")).unwrap();
     for k in 0..3 {
-        let o = std::process::Command::new(env!("CARGO_BIN_EXE_ffp"))
-            .current_dir(d)
-            .env("JOB_COMPLETION_INDEX", k.to_string())
-            .args([
+        let out = format!("k8s/part-{k}.ffpp");
+        let o = util::ffp_env(
+            d,
+            &[("JOB_COMPLETION_INDEX", k.to_string())],
+            &[
                 "sweep",
                 "spec.toml",
                 "--quiet",
                 "--shard-from-env",
                 "JOB_COMPLETION_INDEX/3",
                 "--out",
-                &format!("k8s/part-{k}.ffpp"),
-            ])
-            .output()
-            .unwrap();
+                &out,
+            ],
+        );
         assert!(o.status.success());
     }
     let o = util::ffp(d, &["merge", "k8s", "--out", "k8s.ffpt", "--quiet"]);

@@ -83,3 +83,26 @@ pub fn small_spec(dir: &std::path::Path) -> std::path::PathBuf {
     std::fs::write(&p, text).unwrap();
     p
 }
+
+/// Run the built `ffp` binary with `args` in `dir` and extra environment
+/// variables (what a cluster engine sets for one task).
+pub fn ffp_env(dir: &Path, env: &[(&str, String)], args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_ffp"))
+        .current_dir(dir)
+        .envs(env.iter().map(|(k, v)| (*k, v.as_str())))
+        .args(args)
+        .output()
+        .expect("run ffp")
+}
+
+/// The coarse spec of [`small_spec`] in `dir`, swept unsharded into
+/// `dir/full.ffpt`; its bytes.
+pub fn small_full_table(dir: &Path) -> Vec<u8> {
+    small_spec(dir);
+    let o = ffp(
+        dir,
+        &["sweep", "spec.toml", "--out", "full.ffpt", "--quiet"],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    std::fs::read(dir.join("full.ffpt")).unwrap()
+}

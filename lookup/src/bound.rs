@@ -14,7 +14,7 @@
 //! Everything here is allocation-free and panic-free, in fixed-capacity
 //! arrays, in time linear in the number of rows ([`MAX_ROWS`] at most).
 
-use crate::format::{CellStatus, MAX_AXES, NORMAL_SCALE, ROW_LEN};
+use crate::format::{CellStatus, MAX_AXES};
 use crate::table::{Cell, QueryError, Table};
 
 /// Most force rows a bound holds (facets, both sides of equalities, and
@@ -199,24 +199,13 @@ impl ForcePolytope {
             CellStatus::Ok | CellStatus::Degenerate => {}
             s => return Err(Status::NoPolytope(s)),
         }
-        // Decoded straight from the packed rows (the checked table holds
-        // finite values): this runs for every corner cell of every update.
-        let scale = 1.0 / NORMAL_SCALE;
-        for (j, c) in cell.rows.chunks_exact(ROW_LEN).enumerate() {
-            let Ok(r) = <&[u8; ROW_LEN]>::try_from(c) else {
-                continue;
-            };
-            let n = [
-                f64::from(i16::from_le_bytes([r[0], r[1]])) * scale,
-                f64::from(i16::from_le_bytes([r[2], r[3]])) * scale,
-                f64::from(i16::from_le_bytes([r[4], r[5]])) * scale,
-            ];
-            let b = f64::from(f32::from_le_bytes([r[6], r[7], r[8], r[9]]));
-            self.push(n, b)?;
-            if j < cell.n_eq {
-                // An equality bounds from both sides.
-                self.push(neg(n), -b)?;
-            }
+        for e in cell.equalities() {
+            // An equality bounds from both sides.
+            self.push(e.normal, e.offset)?;
+            self.push(neg(e.normal), -e.offset)?;
+        }
+        for r in cell.facets() {
+            self.push(r.normal, r.offset)?;
         }
         Ok(())
     }
@@ -591,11 +580,7 @@ impl Bound {
                     }
                     out.active_count += 1;
                     let n = [gv[0] / len, gv[1] / len, gv[2] / len];
-                    let vin = dot(&n, &v).max(0.0);
-                    let mag = wall_force(x, s.wall_margin, s.wall_stiffness) + s.wall_damping * vin;
-                    for (wi, nj) in wall.iter_mut().zip(n) {
-                        *wi -= mag * nj;
-                    }
+                    push_wall(&mut wall, &n, x, &v, &s);
                 }
             }
             let wn = norm(&wall);
@@ -744,13 +729,20 @@ impl Bound {
                 if j < 64 {
                     out.active_com_edges |= 1u64 << j;
                 }
-                let vin = dot(&n, &v).max(0.0);
-                let mag = wall_force(x, s.wall_margin, s.wall_stiffness) + s.wall_damping * vin;
-                for (fi, nj) in force.iter_mut().zip(n) {
-                    *fi -= mag * nj;
-                }
+                push_wall(force, &n, x, &v, s);
             }
         }
+    }
+}
+
+/// Add one wall's force to `force`: depth `x` (m) past the start of its
+/// margin, unit joystick normal `n`, plus damping on the velocity `v` into
+/// it; the force pushes back along `-n`. Shared by force facets and CoM edges.
+fn push_wall(force: &mut [f64; 3], n: &[f64; 3], x: f64, v: &[f64; 3], s: &Settings) {
+    let vin = dot(n, v).max(0.0);
+    let mag = wall_force(x, s.wall_margin, s.wall_stiffness) + s.wall_damping * vin;
+    for (f, nj) in force.iter_mut().zip(n) {
+        *f -= mag * nj;
     }
 }
 

@@ -99,19 +99,33 @@ pub struct Row {
     pub offset: f64,
 }
 
+/// The one decoder of the packed row layout: the normal's three stored
+/// integers (not yet divided by [`NORMAL_SCALE`]) and the offset.
+fn row_raw(r: &[u8; ROW_LEN]) -> ([f64; 3], f64) {
+    (
+        [
+            f64::from(i16::from_le_bytes([r[0], r[1]])),
+            f64::from(i16::from_le_bytes([r[2], r[3]])),
+            f64::from(i16::from_le_bytes([r[4], r[5]])),
+        ],
+        f64::from(f32::from_le_bytes([r[6], r[7], r[8], r[9]])),
+    )
+}
+
 fn read_row(s: &[u8]) -> Row {
-    let i = |k: usize| {
-        let lo = s.get(k).copied().unwrap_or(0);
-        let hi = s.get(k + 1).copied().unwrap_or(0);
-        f64::from(i16::from_le_bytes([lo, hi])) / NORMAL_SCALE
-    };
-    let mut o = [0u8; 4];
-    if let Some(x) = s.get(6..10) {
-        o.copy_from_slice(x);
+    // A checked table's rows are whole; a short slice reads as zeros.
+    let mut r = [0u8; ROW_LEN];
+    if let Some(x) = s.get(..ROW_LEN) {
+        r.copy_from_slice(x);
     }
+    let (n, offset) = row_raw(&r);
     Row {
-        normal: [i(0), i(2), i(4)],
-        offset: f64::from(f32::from_le_bytes(o)),
+        normal: [
+            n[0] / NORMAL_SCALE,
+            n[1] / NORMAL_SCALE,
+            n[2] / NORMAL_SCALE,
+        ],
+        offset,
     }
 }
 
@@ -558,8 +572,8 @@ pub enum QueryError {
 pub struct Cell<'a> {
     /// What the cell holds.
     pub status: CellStatus,
-    pub(crate) n_eq: usize,
-    pub(crate) rows: &'a [u8],
+    n_eq: usize,
+    rows: &'a [u8],
 }
 
 /// `min_k (b_k - a_k . f)` over packed rows, straight from the bytes.
@@ -577,11 +591,8 @@ fn facet_margin(rows: &[u8], f: &[f64; 3]) -> f64 {
         let Ok(r) = <&[u8; ROW_LEN]>::try_from(r) else {
             return f64::INFINITY;
         };
-        let n0 = f64::from(i16::from_le_bytes([r[0], r[1]]));
-        let n1 = f64::from(i16::from_le_bytes([r[2], r[3]]));
-        let n2 = f64::from(i16::from_le_bytes([r[4], r[5]]));
-        let b = f64::from(f32::from_le_bytes([r[6], r[7], r[8], r[9]]));
-        b - (n0 * s[0] + n1 * s[1] + n2 * s[2])
+        let (n, b) = row_raw(r);
+        b - (n[0] * s[0] + n[1] * s[1] + n[2] * s[2])
     };
     // Four running minima break the loop-carried dependency; the force is
     // checked finite by the callers, so a plain `<` is a correct minimum.

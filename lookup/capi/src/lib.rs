@@ -504,21 +504,26 @@ pub unsafe extern "C" fn ffp_bound_update_polytope(
                 return from_bound(s);
             }
         }
-        let inp = bound::Input {
-            position: i.position,
-            velocity: i.velocity,
-            gripper: i.gripper != 0,
-            source: bound::Source::Polytope(poly),
-            foot_error: i.foot_error,
-            com: i.com,
-            feet: i.feet,
-            n_feet: i.n_feet,
-        };
+        let inp = rust_input(i, bound::Source::Polytope(poly));
         let mut out = bound::Output::default();
         let s = bd.bound.update(&inp, &mut out);
         *o = to_c(&out);
         from_bound(s)
     })
+}
+
+/// The Rust input of a C input, with the bound's source chosen by the call.
+fn rust_input<'a>(i: &FfpBoundInput, source: bound::Source<'a>) -> bound::Input<'a> {
+    bound::Input {
+        position: i.position,
+        velocity: i.velocity,
+        gripper: i.gripper != 0,
+        source,
+        foot_error: i.foot_error,
+        com: i.com,
+        feet: i.feet,
+        n_feet: i.n_feet,
+    }
 }
 
 fn to_c(out: &bound::Output) -> FfpBoundOutput {
@@ -621,20 +626,14 @@ pub unsafe extern "C" fn ffp_bound_update(
         let Some(key) = (unsafe { slice(i.key, i.key_len) }) else {
             return fail(FfpStatus::NullPointer, "ffp_bound_update: NULL key");
         };
-        let inp = bound::Input {
-            position: i.position,
-            velocity: i.velocity,
-            gripper: i.gripper != 0,
-            source: bound::Source::Table {
+        let inp = rust_input(
+            i,
+            bound::Source::Table {
                 table: &t.table,
                 key,
                 interpolate: i.interpolate != 0,
             },
-            foot_error: i.foot_error,
-            com: i.com,
-            feet: i.feet,
-            n_feet: i.n_feet,
-        };
+        );
         let mut out = bound::Output::default();
         let s = b.bound.update(&inp, &mut out);
         *o = to_c(&out);
