@@ -352,7 +352,8 @@ impl Spec {
 }
 
 /// Place leg `leg`'s contact point at `target` (world) by Newton from the
-/// current angles; false when it fails (see the module doc).
+/// current angles; false when it fails (see the module doc). `ws` must hold
+/// the current poses of `cfg` (only the leg's bodies are updated here).
 fn place_leg(
     model: &Model,
     ws: &mut Workspace,
@@ -363,7 +364,7 @@ fn place_leg(
 ) -> bool {
     let joints = model.legs()[leg].joints;
     for _ in 0..50 {
-        kinematics::forward_kinematics(model, ws, &cfg.world_from_base, &cfg.q);
+        kinematics::forward_kinematics_below(model, ws, &cfg.q, joints[0]);
         let p =
             kinematics::contact_point(model, ws, leg, &cfg.contact_normals[leg], cfg.foot_radius);
         let err = target - p;
@@ -422,6 +423,8 @@ pub fn cell_config(
         Translation3::new(0.0, 0.0, h),
         UnitQuaternion::from_euler_angles(roll, pitch, 0.0),
     );
+    // Every pose once; each leg's Newton steps then update its own bodies.
+    kinematics::forward_kinematics(model, ws, &cfg.world_from_base, &cfg.q);
     for l in 0..model.legs().len() {
         if l == cfg.manip_leg && by_joints {
             // Placed by its joint angles: only the limits to check.

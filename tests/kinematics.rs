@@ -256,3 +256,32 @@ fn bad_legs_are_named() {
     let e = Model::from_urdf_str(TOY_URDF, Path::new("toy.urdf"), &LegSpec::Anymal).unwrap_err();
     assert!(e.to_string().contains("LF_FOOT"), "{e}");
 }
+
+#[test]
+fn one_leg_update_equals_the_full_pass() {
+    // The sweep's inverse kinematics updates one leg's bodies only; the
+    // poses must be the full pass's to the bit, or tables would change.
+    let mut rng = Rng::new(5);
+    for stem in ["b01_nominal_LF", "c01_nominal_LF"] {
+        let mut case = util::case(stem);
+        let model = case.model.clone();
+        let mut ws = Workspace::new(&model);
+        let mut full = Workspace::new(&model);
+        for _ in 0..20 {
+            randomise(&mut case, &mut rng);
+            let c = &case.config;
+            kinematics::forward_kinematics(&model, &mut ws, &c.world_from_base, &c.q);
+            let leg = (rng.range(0.0, 4.0) as usize).min(model.legs().len() - 1);
+            let joints = model.legs()[leg].joints;
+            let mut q = c.q.clone();
+            for &j in &joints {
+                q[j] += rng.range(-0.5, 0.5);
+            }
+            kinematics::forward_kinematics_below(&model, &mut ws, &q, joints[0]);
+            kinematics::forward_kinematics(&model, &mut full, &c.world_from_base, &q);
+            assert_eq!(ws.world_from_body, full.world_from_body, "{stem} leg {leg}");
+            assert_eq!(ws.joint_axis_world, full.joint_axis_world);
+            assert_eq!(ws.joint_origin_world, full.joint_origin_world);
+        }
+    }
+}

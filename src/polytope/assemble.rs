@@ -30,6 +30,51 @@ pub struct Prune {
     pub full: bool,
 }
 
+/// Lists of indices in one flat array (compressed rows): the transposes of
+/// incidence lists, built without one allocation per list.
+struct Csr {
+    start: Vec<usize>,
+    items: Vec<usize>,
+}
+
+impl Csr {
+    /// The transpose of `lists` (list `i` names columns `< ncols`; larger
+    /// entries are ignored): row `c` holds the `i` whose list names `c`,
+    /// in increasing order.
+    fn transpose<L: AsRef<[usize]>>(lists: &[L], ncols: usize) -> Csr {
+        let mut start = vec![0usize; ncols + 1];
+        for l in lists {
+            for &c in l.as_ref() {
+                if c < ncols {
+                    start[c + 1] += 1;
+                }
+            }
+        }
+        for c in 0..ncols {
+            start[c + 1] += start[c];
+        }
+        let mut fill = start.clone();
+        let mut items = vec![0usize; start[ncols]];
+        for (i, l) in lists.iter().enumerate() {
+            for &c in l.as_ref() {
+                if c < ncols {
+                    items[fill[c]] = i;
+                    fill[c] += 1;
+                }
+            }
+        }
+        Csr { start, items }
+    }
+
+    fn row(&self, c: usize) -> &[usize] {
+        &self.items[self.start[c]..self.start[c + 1]]
+    }
+
+    fn rows(&self) -> impl Iterator<Item = &[usize]> + '_ {
+        (0..self.start.len() - 1).map(|c| self.row(c))
+    }
+}
+
 /// Affine rank (dimension of the affine hull) of the selected points,
 /// counted up to `limit` (the search stops there).
 fn affine_rank(pts: &VRep, sel: &[usize], scale: f64, limit: usize, tol: &Tolerances) -> usize {
@@ -38,6 +83,9 @@ fn affine_rank(pts: &VRep, sel: &[usize], scale: f64, limit: usize, tol: &Tolera
     }
     let d = pts.dim();
     let p0 = pts.point(sel[0]);
+    if d == 3 {
+        return affine_rank_3d(pts, sel, scale, limit, tol.rank.max(1e-12) * 100.0);
+    }
     let mut diffs: Vec<f64> = Vec::with_capacity((sel.len() - 1) * d);
     for &i in &sel[1..] {
         diffs.extend(pts.point(i).iter().zip(p0).map(|(a, b)| (a - b) / scale));
@@ -47,6 +95,52 @@ fn affine_rank(pts: &VRep, sel: &[usize], scale: f64, limit: usize, tol: &Tolera
         ..*tol
     };
     linalg::independent_rows(&diffs, d, 0..sel.len() - 1, limit.min(d), &t).len()
+}
+
+/// [`affine_rank`] in 3-D without allocating (it runs once per facet of
+/// every FFP): the longest difference from the first point, then the
+/// largest area, then the largest volume, each against the relative
+/// threshold `t` (differences in units of `scale`).
+fn affine_rank_3d(pts: &VRep, sel: &[usize], scale: f64, limit: usize, t: f64) -> usize {
+    use super::hull3::{cross, dot};
+    let p0 = pts.point(sel[0]);
+    let diff = |i: usize| {
+        let p = pts.point(i);
+        [
+            (p[0] - p0[0]) / scale,
+            (p[1] - p0[1]) / scale,
+            (p[2] - p0[2]) / scale,
+        ]
+    };
+    let argmax =
+        |f: &dyn Fn([f64; 3]) -> f64| sel[1..].iter().map(|&i| f(diff(i))).fold(0.0f64, f64::max);
+    let Some(&i1) = sel[1..]
+        .iter()
+        .max_by(|&&a, &&b| dot(diff(a), diff(a)).total_cmp(&dot(diff(b), diff(b))))
+    else {
+        return 0;
+    };
+    let d1 = diff(i1);
+    let l1 = dot(d1, d1).sqrt();
+    if l1 <= t || limit < 2 {
+        return usize::from(l1 > t);
+    }
+    let Some(&i2) = sel[1..].iter().max_by(|&&a, &&b| {
+        let (ca, cb) = (cross(d1, diff(a)), cross(d1, diff(b)));
+        dot(ca, ca).total_cmp(&dot(cb, cb))
+    }) else {
+        return 1;
+    };
+    let n = cross(d1, diff(i2));
+    let area = dot(n, n).sqrt();
+    if area <= t * l1 {
+        return 1;
+    }
+    if limit < 3 {
+        return 2;
+    }
+    let vol = argmax(&|x| dot(n, x).abs());
+    if vol <= t * area { 2 } else { 3 }
 }
 
 /// Rank of the selected rows' normals projected on the hull directions.
@@ -119,18 +213,12 @@ pub fn assemble(
     let v = VRep::from_points(d, keep_pts.iter().map(|&p| pts.point(p)));
 
     // Per row, the kept vertices on it.
-    let mut on_row: Vec<Vec<usize>> = vec![Vec::new(); rows.len()];
-    for (k, &p) in keep_pts.iter().enumerate() {
-        for &i in &inc[p] {
-            if i < rows.len() {
-                on_row[i].push(k);
-            }
-        }
-    }
+    let kept_inc: Vec<&[usize]> = keep_pts.iter().map(|&p| inc[p].as_slice()).collect();
+    let on_row = Csr::transpose(&kept_inc, rows.len());
     let mut keep_rows: Vec<usize> = Vec::new();
     if r > 0 {
         let mut seen: HashMap<Vec<usize>, usize> = HashMap::new();
-        for (i, verts) in on_row.iter().enumerate() {
+        for (i, verts) in on_row.rows().enumerate() {
             if prune.rows {
                 if verts.len() < r || verts.len() == nv {
                     continue; // redundant, or tight everywhere (an implicit equality)
@@ -138,7 +226,7 @@ pub fn assemble(
                 if affine_rank(&v, verts, scale, r - 1, tol) + 1 < r {
                     continue;
                 }
-                if seen.insert(verts.clone(), i).is_some() {
+                if seen.insert(verts.to_vec(), i).is_some() {
                     continue;
                 }
             }
@@ -171,9 +259,12 @@ pub fn assemble(
         let n: Vec<f64> = hull.normals.column(c).iter().copied().collect();
         h.push_eq(&n, linalg::dot(&n, &hull.origin));
     }
-    let mut incidence: Vec<Vec<usize>> = vec![Vec::new(); nv];
+    let mut incidence: Vec<Vec<usize>> = kept_inc
+        .iter()
+        .map(|z| Vec::with_capacity(z.len()))
+        .collect();
     for (f, &i) in keep_rows.iter().enumerate() {
-        for &k in &on_row[i] {
+        for &k in on_row.row(i) {
             incidence[k].push(f);
         }
     }
@@ -205,19 +296,14 @@ pub fn verify(p: &Polytope, input: Option<&HRep>, tol: &Tolerances) -> Result<()
     let global = p.n_vertices().saturating_mul(p.n_facets()) <= 1 << 20;
     // Incidence as lists (bit sets are wide when there are many facets).
     let facets_of = &p.incidence;
-    let mut verts_of: Vec<Vec<usize>> = vec![Vec::new(); p.n_facets()];
-    for (k, fs) in facets_of.iter().enumerate() {
-        for &f in fs {
-            verts_of[f].push(k);
-        }
-    }
+    let verts_of = Csr::transpose(facets_of, p.n_facets());
     for (k, x) in p.v.points().enumerate() {
         let viol = if global {
             p.h.violation(x)
         } else {
             let mut worst = 0.0f64;
             for &g in &facets_of[k] {
-                for &w in &verts_of[g] {
+                for &w in verts_of.row(g) {
                     for &f in &facets_of[w] {
                         worst = worst.max(linalg::dot(p.h.normal(f), x) - p.h.offset(f));
                     }
@@ -259,7 +345,7 @@ pub fn verify(p: &Polytope, input: Option<&HRep>, tol: &Tolerances) -> Result<()
         }
     }
     let verts = verts_of;
-    for (f, vs) in verts.iter().enumerate() {
+    for (f, vs) in verts.rows().enumerate() {
         if vs.len() < r || affine_rank(&p.v, vs, scale, r - 1, tol) + 1 < r {
             return Err(format!(
                 "facet {f} holds too few independent vertices ({})",
@@ -277,8 +363,9 @@ pub fn verify(p: &Polytope, input: Option<&HRep>, tol: &Tolerances) -> Result<()
     if r == 3 {
         // Count, per facet, the facets it shares at least two vertices with.
         let mut shared = vec![0u32; p.n_facets()];
-        for (f, vs) in verts.iter().enumerate() {
-            let mut touched = Vec::new();
+        let mut touched = Vec::new();
+        for (f, vs) in verts.rows().enumerate() {
+            touched.clear();
             for &k in vs {
                 for &g in &facets_of[k] {
                     if g != f {
@@ -290,7 +377,7 @@ pub fn verify(p: &Polytope, input: Option<&HRep>, tol: &Tolerances) -> Result<()
                 }
             }
             let edges = touched.iter().filter(|&&g| shared[g] >= 2).count();
-            for g in touched {
+            for &g in &touched {
                 shared[g] = 0;
             }
             if edges != vs.len() {

@@ -62,14 +62,14 @@ pub fn h_to_v_float(h: &HRep, tol: &Tolerances) -> Result<Polytope, PolytopeErro
     let Some(red) = reduce::reduce(h, tol)? else {
         return Ok(Polytope::empty(d));
     };
-    let (x0, nbasis, rows_z) = (red.x0, red.basis, red.rows);
+    let (x0, nbasis) = (&red.x0, &red.basis);
     let k = nbasis.ncols();
     if k == 0 {
         // A single point x0.
-        if h.violation(&x0) > tol.feasibility * x0.iter().fold(1.0f64, |m, x| m.max(x.abs())) {
+        if h.violation(x0) > tol.feasibility * x0.iter().fold(1.0f64, |m, x| m.max(x.abs())) {
             return Ok(Polytope::empty(d));
         }
-        let pts = VRep::from_points(d, [&x0]);
+        let pts = VRep::from_points(d, [x0]);
         return assemble::assemble(
             &pts,
             &[],
@@ -83,17 +83,17 @@ pub fn h_to_v_float(h: &HRep, tol: &Tolerances) -> Result<Polytope, PolytopeErro
         )
         .map_err(PolytopeError::Numerical);
     }
-    if rows_z.is_empty() {
+    if red.is_empty() {
         return Err(PolytopeError::Unbounded);
     }
-    let scale = rows_z.iter().fold(0.0f64, |m, r| m.max(r.1.abs()));
+    let scale = red.offsets.iter().fold(0.0f64, |m, r| m.max(r.abs()));
     let scale = if scale > 0.0 { scale } else { 1.0 };
 
     // 3. Homogeneous rows (a, -b/scale), unit length; last row: -t <= 0.
     let n = k + 1;
-    let m = rows_z.len();
+    let m = red.len();
     let mut hom: Vec<f64> = Vec::with_capacity((m + 1) * n);
-    for (a, b, _) in &rows_z {
+    for (a, b, _) in red.rows() {
         let bs = -b / scale;
         let norm = (1.0 + bs * bs).sqrt();
         hom.extend(a.iter().map(|x| x / norm));
@@ -117,7 +117,7 @@ pub fn h_to_v_float(h: &HRep, tol: &Tolerances) -> Result<Polytope, PolytopeErro
         Ok(r) => r,
         Err(DdError::NotPointed { .. }) => {
             // The rows do not span: the set is empty or contains a line.
-            return lineality_case(&rows_z, k, d, tol);
+            return lineality_case(&red, k, d, tol);
         }
     };
 
@@ -131,14 +131,12 @@ pub fn h_to_v_float(h: &HRep, tol: &Tolerances) -> Result<Polytope, PolytopeErro
             _ => return Err(PolytopeError::Unbounded),
         }
         let z = nalgebra::DVector::from_iterator(k, y[..k].iter().map(|v| v / y[k] * scale));
-        let x: Vec<f64> = (&nbasis * z).iter().zip(&x0).map(|(a, b)| a + b).collect();
+        let x: Vec<f64> = (nbasis * z).iter().zip(x0).map(|(a, b)| a + b).collect();
         pts.push(&x);
         let zs = rays.zero_set(r);
-        let mut b: Vec<usize> = rows_z
-            .iter()
-            .enumerate()
-            .filter(|(j, _)| super::bitset::words::get(zs, *j))
-            .map(|(_, r)| r.2)
+        let mut b: Vec<usize> = (0..m)
+            .filter(|&j| super::bitset::words::get(zs, j))
+            .map(|j| red.source[j])
             .collect();
         b.sort_unstable();
         inc.push(b);
@@ -186,18 +184,17 @@ fn input_rows(h: &HRep) -> Vec<Row> {
 /// The rows do not span `R^k`: restrict to their span; a non-empty result
 /// there means the set is unbounded along the complement.
 fn lineality_case(
-    rows_z: &[(Vec<f64>, f64, usize)],
+    red: &reduce::Reduced,
     k: usize,
     d: usize,
     tol: &Tolerances,
 ) -> Result<Polytope, PolytopeError> {
-    let flat: Vec<f64> = rows_z.iter().flat_map(|r| r.0.iter().copied()).collect();
-    let (span, _) = linalg::row_and_null_space(&flat, rows_z.len(), k, tol);
+    let (span, _) = linalg::row_and_null_space(&red.normals, red.len(), k, tol);
     let mut reduced = HRep::new(span.ncols());
-    for (a, b, _) in rows_z {
+    for (a, b, _) in red.rows() {
         let av = nalgebra::DVector::from_column_slice(a);
         let ar: Vec<f64> = (span.transpose() * av).iter().copied().collect();
-        reduced.push(&ar, *b);
+        reduced.push(&ar, b);
     }
     let p = h_to_v(&reduced, tol)?;
     if p.is_empty() {

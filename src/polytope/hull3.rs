@@ -76,6 +76,18 @@ impl Mesh {
         }
     }
 
+    /// Forget all points and faces, keeping the memory (for reuse).
+    pub fn clear(&mut self) {
+        self.p.clear();
+        self.faces.clear();
+        self.removed.clear();
+        self.next.clear();
+        self.is_visible.clear();
+        self.horizon.clear();
+        self.start_of.clear();
+        self.end_of.clear();
+    }
+
     /// Exact orientation of point `q` relative to face `f`.
     pub fn orient(&self, f: usize, q: usize) -> Sign {
         let [a, b, c] = self.faces[f].v;
@@ -272,7 +284,6 @@ impl Mesh {
         // one; an area-weighted sum would let slivers tilt it).
         let mut normals: Vec<[f64; 3]> = vec![[0.0; 3]; ngroups];
         let mut best_area = vec![-1.0f64; ngroups];
-        let mut members: Vec<Vec<usize>> = vec![Vec::new(); ngroups];
         for (f, face) in self.faces.iter().enumerate() {
             if !face.alive {
                 continue;
@@ -283,15 +294,24 @@ impl Mesh {
                 best_area[gi] = area;
                 normals[gi] = face.n;
             }
-            members[gi].push(f);
         }
+        // The live faces by group, in face order.
+        let mut members: Vec<usize> = (0..self.faces.len())
+            .filter(|&f| self.faces[f].alive)
+            .collect();
+        members.sort_by_key(|&f| group[f]);
         let mut rows = Vec::with_capacity(ngroups);
         let mut inc: Vec<Vec<usize>> = vec![Vec::new(); self.p.len()];
+        let mut at = 0;
         for (gi, n) in normals.iter().enumerate() {
             let len = dot(*n, *n).sqrt();
             let un = [n[0] / len, n[1] / len, n[2] / len];
             let mut off = f64::NEG_INFINITY;
-            for &f in &members[gi] {
+            let from = at;
+            while at < members.len() && group[members[at]] == gi {
+                at += 1;
+            }
+            for &f in &members[from..at] {
                 for &x in &self.faces[f].v {
                     off = off.max(dot(un, self.p[x]));
                     if inc[x].last() != Some(&gi) {

@@ -34,16 +34,19 @@ pub fn independent_rows<F: Field>(
     limit: usize,
     tol: &Tolerances,
 ) -> Vec<usize> {
-    // Reduced basis rows with their pivot columns.
-    let mut basis: Vec<(Vec<F>, usize)> = Vec::new();
-    let mut chosen = Vec::new();
+    // Reduced basis rows (flat, `ncols` each) with their pivot columns.
+    let mut basis: Vec<F> = Vec::with_capacity(limit * ncols);
+    let mut pivots: Vec<usize> = Vec::with_capacity(limit);
+    let mut chosen = Vec::with_capacity(limit);
+    let mut r: Vec<F> = Vec::with_capacity(ncols);
     for i in order {
         if chosen.len() == limit {
             break;
         }
-        let mut r: Vec<F> = rows[i * ncols..(i + 1) * ncols].to_vec();
+        r.clear();
+        r.extend_from_slice(&rows[i * ncols..(i + 1) * ncols]);
         let scale = r.iter().map(Field::magnitude).fold(0.0f64, f64::max);
-        for (b, p) in &basis {
+        for (b, p) in basis.chunks_exact(ncols).zip(&pivots) {
             let f = r[*p].div(&b[*p]);
             if f.signum_raw() != 0 {
                 for (x, y) in r.iter_mut().zip(b) {
@@ -56,7 +59,8 @@ pub fn independent_rows<F: Field>(
             |acc, (j, m)| if m > acc.1 { (j, m) } else { acc },
         );
         if scale > 0.0 && predicates::is_pivot(&r[p], scale, tol) && m > 0.0 {
-            basis.push((r, p));
+            basis.extend_from_slice(&r);
+            pivots.push(p);
             chosen.push(i);
         }
     }

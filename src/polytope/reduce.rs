@@ -17,9 +17,40 @@ pub struct Reduced {
     pub x0: Vec<f64>,
     /// Orthonormal basis of the null space, `d x k`, columns.
     pub basis: DMatrix<f64>,
-    /// Rows `(unit normal in z, offset, index of the input row)`; rows that
-    /// are constant on the null space (and satisfied) are left out.
-    pub rows: Vec<(Vec<f64>, f64, usize)>,
+    /// Unit normals in `z`, row-major, `k` per row; rows that are constant
+    /// on the null space (and satisfied) are left out.
+    pub normals: Vec<f64>,
+    /// Offsets of the rows.
+    pub offsets: Vec<f64>,
+    /// Index of each row in the input.
+    pub source: Vec<usize>,
+}
+
+impl Reduced {
+    /// Number of rows.
+    pub fn len(&self) -> usize {
+        self.offsets.len()
+    }
+
+    /// Whether no row is left.
+    pub fn is_empty(&self) -> bool {
+        self.offsets.is_empty()
+    }
+
+    /// Row `i`: unit normal, offset, input index.
+    pub fn row(&self, i: usize) -> (&[f64], f64, usize) {
+        let k = self.basis.ncols();
+        (
+            &self.normals[i * k..(i + 1) * k],
+            self.offsets[i],
+            self.source[i],
+        )
+    }
+
+    /// The rows in order.
+    pub fn rows(&self) -> impl Iterator<Item = (&[f64], f64, usize)> + '_ {
+        (0..self.len()).map(|i| self.row(i))
+    }
 }
 
 /// Reduce `h`; `None` when the equalities are inconsistent or a constant row
@@ -36,63 +67,83 @@ pub fn reduce(h: &HRep, tol: &Tolerances) -> Result<Option<Reduced>, PolytopeErr
     } else {
         (vec![0.0; d], DMatrix::identity(d, d))
     };
-    let mut rows = Vec::with_capacity(h.len());
+    let k = basis.ncols();
+    let mut red = Reduced {
+        normals: Vec::with_capacity(h.len() * k),
+        offsets: Vec::with_capacity(h.len()),
+        source: Vec::with_capacity(h.len()),
+        x0,
+        basis,
+    };
+    let x0_norm = linalg::dot(&red.x0, &red.x0).sqrt();
+    // Rows are sparse in the lifts (a leg's rows touch its 3 forces only):
+    // N^T a over the non-zero entries of a.
     for (i, (a, b)) in h.rows().enumerate() {
         let an = a.iter().map(|x| x * x).sum::<f64>().sqrt();
-        // N^T a, column by column (no temporary matrices per row).
-        let az: Vec<f64> = (0..basis.ncols())
-            .map(|c| basis.column(c).iter().zip(a).map(|(x, y)| x * y).sum())
-            .collect();
-        let bz = b - linalg::dot(a, &x0);
+        let start = red.normals.len();
+        red.normals.resize(start + k, 0.0);
+        let az = &mut red.normals[start..];
+        for (r, &ar) in a.iter().enumerate() {
+            if ar != 0.0 {
+                for (c, v) in az.iter_mut().enumerate() {
+                    *v += red.basis[(r, c)] * ar;
+                }
+            }
+        }
+        let bz = b - linalg::dot(a, &red.x0);
         let nz = az.iter().map(|x| x * x).sum::<f64>().sqrt();
         if an == 0.0 || nz <= 1e-12 * an {
+            red.normals.truncate(start);
             // Constant on the subspace: 0 <= bz.
             let slack = if an > 0.0 { bz / an } else { bz };
-            if slack < -tol.feasibility * (1.0 + linalg::dot(&x0, &x0).sqrt()) {
+            if slack < -tol.feasibility * (1.0 + x0_norm) {
                 return Ok(None);
             }
             continue;
         }
-        rows.push((az.iter().map(|x| x / nz).collect(), bz / nz, i));
+        az.iter_mut().for_each(|x| *x /= nz);
+        red.offsets.push(bz / nz);
+        red.source.push(i);
     }
-    dedupe(&mut rows);
-    Ok(Some(Reduced { x0, basis, rows }))
+    dedupe(&mut red);
+    Ok(Some(red))
 }
 
 /// Drop rows that repeat another up to rounding (unit normals within 1e-12,
 /// offsets within 1e-12 of the offsets' scale), keeping the tighter. Such
 /// pairs come from sums and preimages that produce one facet twice; left in,
 /// they make every ray on them degenerate.
-fn dedupe(rows: &mut Vec<(Vec<f64>, f64, usize)>) {
-    if rows.len() < 2 {
+fn dedupe(red: &mut Reduced) {
+    let n = red.len();
+    if n < 2 {
         return;
     }
-    let scale = rows.iter().fold(1.0f64, |m, r| m.max(r.1.abs()));
+    let k = red.basis.ncols();
+    let scale = red.offsets.iter().fold(1.0f64, |m, r| m.max(r.abs()));
     let eps = 1e-12;
-    let mut order: Vec<usize> = (0..rows.len()).collect();
-    order.sort_by(|&a, &b| rows[a].0[0].total_cmp(&rows[b].0[0]));
-    let mut drop = vec![false; rows.len()];
+    let first = |i: usize| red.normals[i * k];
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&a, &b| first(a).total_cmp(&first(b)));
+    let mut drop = vec![false; n];
     for w in 0..order.len() {
         let a = order[w];
         if drop[a] {
             continue;
         }
         for &b in &order[w + 1..] {
-            if rows[b].0[0] - rows[a].0[0] > eps {
+            if first(b) - first(a) > eps {
                 break;
             }
             if drop[b] {
                 continue;
             }
-            let same = rows[a]
-                .0
-                .iter()
-                .zip(&rows[b].0)
-                .all(|(x, y)| (x - y).abs() <= eps)
-                && (rows[a].1 - rows[b].1).abs() <= eps * scale;
+            let (na, oa, _) = red.row(a);
+            let (nb, ob, _) = red.row(b);
+            let same = na.iter().zip(nb).all(|(x, y)| (x - y).abs() <= eps)
+                && (oa - ob).abs() <= eps * scale;
             if same {
                 // Keep the tighter of the two.
-                if rows[b].1 < rows[a].1 {
+                if ob < oa {
                     drop[a] = true;
                     break;
                 }
@@ -100,11 +151,21 @@ fn dedupe(rows: &mut Vec<(Vec<f64>, f64, usize)>) {
             }
         }
     }
-    let mut k = 0;
-    rows.retain(|_| {
-        k += 1;
-        !drop[k - 1]
-    });
+    if !drop.contains(&true) {
+        return;
+    }
+    let mut w = 0;
+    for i in 0..n {
+        if !drop[i] {
+            red.normals.copy_within(i * k..(i + 1) * k, w * k);
+            red.offsets[w] = red.offsets[i];
+            red.source[w] = red.source[i];
+            w += 1;
+        }
+    }
+    red.normals.truncate(w * k);
+    red.offsets.truncate(w);
+    red.source.truncate(w);
 }
 
 /// `E x = e` as `x = x0 + N z`: `x0` the least-norm solution, `N` an

@@ -31,6 +31,29 @@ pub enum LpError {
     Stalled,
 }
 
+/// Saved vertices of one [`Simplex`] (basis, inverse, point), to test
+/// optimality or warm-start from later.
+#[derive(Debug, Clone, Default)]
+pub struct Bank {
+    k: usize,
+    basis: Vec<usize>,
+    binv: Vec<f64>,
+    z: Vec<f64>,
+    slack: Vec<f64>,
+    since: Vec<usize>,
+}
+
+impl Bank {
+    /// Forget every saved vertex (keeping the memory).
+    pub fn clear(&mut self) {
+        self.basis.clear();
+        self.binv.clear();
+        self.z.clear();
+        self.slack.clear();
+        self.since.clear();
+    }
+}
+
 /// The simplex state on one polytope.
 #[derive(Debug, Clone, Default)]
 pub struct Simplex {
@@ -71,6 +94,61 @@ impl Simplex {
     /// The current basis (tight rows).
     pub fn basis(&self) -> &[usize] {
         &self.basis
+    }
+
+    /// Save the current vertex and basis in `bank`; returns its index there.
+    pub fn save(&self, bank: &mut Bank) -> usize {
+        bank.k = self.k;
+        bank.basis.extend_from_slice(&self.basis);
+        bank.binv.extend_from_slice(&self.binv);
+        bank.z.extend_from_slice(&self.z);
+        bank.slack.extend_from_slice(&self.slack);
+        bank.since.push(self.since_refactor);
+        bank.since.len() - 1
+    }
+
+    /// Whether saved vertex `id` is optimal for `c`: its multipliers
+    /// `A_B^{-T} c` are non-negative within the tolerance [`Simplex::maximize`]
+    /// uses, so a solve started there would stop at once. Returns `c . z`.
+    pub fn optimal_at(&self, bank: &Bank, id: usize, c: &[f64]) -> Option<f64> {
+        let k = self.k;
+        let c = &c[..k];
+        let cscale = c.iter().fold(0.0f64, |x, v| x.max(v.abs())).max(1e-300);
+        let eps_y = 1e-12 * cscale;
+        let binv = &bank.binv[id * k * k..(id + 1) * k * k];
+        // Column q of A_B^{-1} dotted with c, stopping at the first
+        // negative multiplier (most saved vertices fail early).
+        for q in 0..k {
+            let mut y = 0.0;
+            for (r, &cr) in c.iter().enumerate() {
+                y += binv[r * k + q] * cr;
+            }
+            if y < -eps_y {
+                return None;
+            }
+        }
+        let z = &bank.z[id * k..(id + 1) * k];
+        Some(c.iter().zip(z).map(|(x, y)| x * y).sum())
+    }
+
+    /// Make saved vertex `id` the current one (a warm start near a known
+    /// answer).
+    pub fn restore(&mut self, bank: &Bank, id: usize) {
+        let (k, m) = (self.k, self.m);
+        for &i in &self.basis {
+            self.in_basis[i] = false;
+        }
+        self.basis
+            .copy_from_slice(&bank.basis[id * k..(id + 1) * k]);
+        for &i in &self.basis {
+            self.in_basis[i] = true;
+        }
+        self.binv
+            .copy_from_slice(&bank.binv[id * k * k..(id + 1) * k * k]);
+        self.z.copy_from_slice(&bank.z[id * k..(id + 1) * k]);
+        self.slack
+            .copy_from_slice(&bank.slack[id * m..(id + 1) * m]);
+        self.since_refactor = bank.since[id];
     }
 
     /// Set up `{z in R^k : a_i . z <= b_i}` (rows row-major) and find a first
@@ -254,75 +332,81 @@ impl Simplex {
     /// Maximise `c . z` from the current vertex; returns the optimum. The
     /// optimal vertex is then [`Simplex::vertex`].
     pub fn maximize(&mut self, c: &[f64]) -> Result<f64, LpError> {
-        let k = self.k;
+        let (k, m) = (self.k, self.m);
+        let c = &c[..k];
         let cscale = c.iter().fold(0.0f64, |x, v| x.max(v.abs())).max(1e-300);
+        let eps_y = 1e-12 * cscale;
         let mut degenerate_streak = 0usize;
-        for _ in 0..(50 * (self.m + k) + 100) {
+        for _ in 0..(50 * (m + k) + 100) {
             // Multipliers y = A_B^{-T} c.
-            self.y.iter_mut().for_each(|v| *v = 0.0);
-            for (r, &cr) in c.iter().enumerate() {
-                for (y, b) in self.y.iter_mut().zip(&self.binv[r * k..(r + 1) * k]) {
-                    *y += b * cr;
+            let y = &mut self.y[..k];
+            y.fill(0.0);
+            for (row, &cr) in self.binv.chunks_exact(k).zip(c) {
+                for (yq, bq) in y.iter_mut().zip(row) {
+                    *yq += bq * cr;
                 }
             }
+            // The leaving row: the most negative multiplier (the first of
+            // equals), or the lowest row index under Bland's rule.
             let bland = degenerate_streak > 8;
-            let eps_y = 1e-12 * cscale;
-            let leave = if bland {
-                (0..k)
-                    .filter(|&j| self.y[j] < -eps_y)
-                    .min_by_key(|&j| self.basis[j])
-            } else {
-                (0..k)
-                    .filter(|&j| self.y[j] < -eps_y)
-                    .min_by(|&x, &y| self.y[x].total_cmp(&self.y[y]))
-            };
-            let Some(j) = leave else {
-                return Ok(c.iter().zip(&self.z).map(|(x, y)| x * y).sum());
-            };
-            // Direction d = -A_B^{-1} e_j.
-            for r in 0..k {
-                self.d[r] = -self.binv[r * k + j];
+            let mut leave = usize::MAX;
+            let mut best = f64::INFINITY;
+            for (j, &yj) in y.iter().enumerate() {
+                if yj < -eps_y {
+                    let key = if bland { self.basis[j] as f64 } else { yj };
+                    if key < best {
+                        best = key;
+                        leave = j;
+                    }
+                }
             }
-            let dnorm = self.d.iter().fold(0.0f64, |x, v| x.max(v.abs()));
+            if leave == usize::MAX {
+                return Ok(c.iter().zip(&self.z).map(|(x, y)| x * y).sum());
+            }
+            let j = leave;
+            // Direction d = -A_B^{-1} e_j.
+            let d = &mut self.d[..k];
+            for (dr, row) in d.iter_mut().zip(self.binv.chunks_exact(k)) {
+                *dr = -row[j];
+            }
+            let dnorm = d.iter().fold(0.0f64, |x, v| x.max(v.abs()));
             let eps_p = 1e-11 * dnorm;
             // a_i . d for every row at once, column by column.
-            let m = self.m;
-            self.ad.iter_mut().for_each(|v| *v = 0.0);
-            for (j, &dj) in self.d.iter().enumerate() {
+            let ad = &mut self.ad[..m];
+            ad.fill(0.0);
+            for (j, &dj) in d.iter().enumerate() {
                 if dj != 0.0 {
-                    for (v, a) in self.ad.iter_mut().zip(&self.at[j * m..(j + 1) * m]) {
-                        *v += dj * a;
+                    let col = &self.at[j * m..(j + 1) * m];
+                    for i in 0..m {
+                        ad[i] += dj * col[i];
                     }
                 }
             }
-            let mut enter: Option<(usize, f64, f64)> = None;
+            // Ratio test; among ties (1e-15 relative) the larger |a . d|
+            // (stability), or the lowest index under Bland's rule.
+            let (mut ie, mut bt, mut bad) = (usize::MAX, f64::INFINITY, 0.0f64);
+            let slack = &self.slack[..m];
+            let in_basis = &self.in_basis[..m];
             for i in 0..m {
-                let ad = self.ad[i];
-                if self.in_basis[i] || ad <= eps_p {
+                let adi = ad[i];
+                if adi <= eps_p || in_basis[i] {
                     continue;
                 }
-                let t = self.slack[i].max(0.0) / ad;
-                let better = match enter {
-                    None => true,
-                    Some((bi, bt, bad)) => {
-                        if bland {
-                            t < bt - 1e-15 * (1.0 + bt) || (t <= bt + 1e-15 * (1.0 + bt) && i < bi)
-                        } else {
-                            // Among ties, prefer the larger |a . d| (stability).
-                            t < bt - 1e-15 * (1.0 + bt)
-                                || (t <= bt + 1e-15 * (1.0 + bt) && ad > bad)
-                        }
-                    }
-                };
-                if better {
-                    enter = Some((i, t, ad));
+                let t = slack[i].max(0.0) / adi;
+                let tie = 1e-15 * (1.0 + bt);
+                if ie == usize::MAX || t < bt - tie || (t <= bt + tie && !bland && adi > bad) {
+                    (ie, bt, bad) = (i, t, adi);
                 }
             }
-            let Some((ie, t, ad)) = enter else {
+            if ie == usize::MAX {
                 return Err(LpError::Unbounded);
+            }
+            degenerate_streak = if bt <= 1e-13 {
+                degenerate_streak + 1
+            } else {
+                0
             };
-            degenerate_streak = if t <= 1e-13 { degenerate_streak + 1 } else { 0 };
-            self.pivot(j, ie, t, ad)?;
+            self.pivot(j, ie, bt, bad)?;
         }
         Err(LpError::Stalled)
     }
@@ -339,11 +423,14 @@ impl Simplex {
         if self.since_refactor >= REFACTOR_EVERY {
             return self.refactor();
         }
-        for r in 0..k {
-            self.z[r] += t * self.d[r];
+        let d = &self.d[..k];
+        for (zr, dr) in self.z.iter_mut().zip(d) {
+            *zr += t * dr;
         }
-        for (s, ad) in self.slack.iter_mut().zip(&self.ad) {
-            *s -= t * ad;
+        let m = self.m;
+        let (slack, step) = (&mut self.slack[..m], &self.ad[..m]);
+        for i in 0..m {
+            slack[i] -= t * step[i];
         }
         self.slack[ie] = 0.0;
         // Sherman-Morrison for replacing row j by w = a_ie:
@@ -353,18 +440,20 @@ impl Simplex {
         if den.abs() < 1e-14 {
             return self.refactor();
         }
-        for q in 0..k {
-            let mut s = 0.0;
-            for p in 0..k {
-                s += self.a[ie * k + p] * self.binv[p * k + q];
+        let w = &self.a[ie * k..(ie + 1) * k];
+        let r = &mut self.r[..k];
+        r.fill(0.0);
+        for (&wp, row) in w.iter().zip(self.binv.chunks_exact(k)) {
+            for (rq, bq) in r.iter_mut().zip(row) {
+                *rq += wp * bq;
             }
-            self.r[q] = s - if q == j { 1.0 } else { 0.0 };
         }
-        for p in 0..k {
-            let up = -self.d[p] / den;
+        r[j] -= 1.0;
+        for (row, &dp) in self.binv.chunks_exact_mut(k).zip(d) {
+            let up = -dp / den;
             if up != 0.0 {
-                for q in 0..k {
-                    self.binv[p * k + q] -= up * self.r[q];
+                for (bq, rq) in row.iter_mut().zip(r.iter()) {
+                    *bq -= up * rq;
                 }
             }
         }
@@ -423,5 +512,27 @@ mod tests {
         assert!((s.maximize(&[0.0, 0.0, 1.0]).unwrap() - 1.0).abs() < 1e-12);
         let v = s.maximize(&[1.0, 0.0, 0.0]).unwrap();
         assert!((v - 1.0).abs() < 1e-12, "{v}");
+    }
+
+    #[test]
+    fn saved_vertices_answer_and_restart() {
+        let (a, b) = cube(3);
+        let mut s = Simplex::default();
+        s.start(3, &a, &b, 1e3).unwrap();
+        let mut bank = Bank::default();
+        let c1 = [1.0, 1.0, 1.0];
+        let v1 = s.maximize(&c1).unwrap();
+        let id = s.save(&mut bank);
+        s.maximize(&[-1.0, -1.0, -1.0]).unwrap();
+        // Still optimal for c1 and for a nearby objective, not for -c1.
+        assert_eq!(s.optimal_at(&bank, id, &c1), Some(v1));
+        assert!(s.optimal_at(&bank, id, &[1.0, 0.5, 2.0]).is_some());
+        assert_eq!(s.optimal_at(&bank, id, &[-1.0, 1.0, 1.0]), None);
+        // Restarting there solves c1 without a pivot.
+        s.restore(&bank, id);
+        let before = s.pivots;
+        assert_eq!(s.maximize(&c1).unwrap(), v1);
+        assert_eq!(s.pivots, before);
+        assert_eq!(s.vertex(), &[1.0, 2.0, 3.0]);
     }
 }

@@ -18,7 +18,7 @@
 
 use nalgebra::DMatrix;
 
-use super::lp::{LpError, Simplex};
+use super::lp::{Bank, LpError, Simplex};
 use super::problem::Problem;
 use crate::polytope::assemble::{self, Prune, Row};
 use crate::polytope::hull3::{self, Mesh};
@@ -27,25 +27,28 @@ use crate::polytope::{Polytope, PolytopeError, VRep, clean, linalg, reduce};
 use crate::tolerance::Tolerances;
 
 /// Support queries on the lift, answered in `f` space.
+#[derive(Default)]
 struct Oracle {
     lp: Simplex,
     /// `f = fmap z + f0` (3 x k, row-major).
     fmap: Vec<f64>,
     f0: [f64; 3],
     c: Vec<f64>,
+    /// Every optimum found, to answer later queries without a solve.
+    bank: Bank,
     /// LP solves made (for tests and tuning).
     queries: usize,
 }
 
 impl Oracle {
-    fn support(&mut self, u: [f64; 3]) -> Result<(f64, [f64; 3]), PolytopeError> {
-        let k = self.lp.dim();
-        for j in 0..k {
-            self.c[j] = u[0] * self.fmap[j] + u[1] * self.fmap[k + j] + u[2] * self.fmap[2 * k + j];
-        }
+    /// The support value and a maximiser along `u`, and the maximiser's
+    /// index in the bank.
+    fn support(&mut self, u: [f64; 3]) -> Result<(f64, [f64; 3], usize), PolytopeError> {
+        self.objective(u);
         self.queries += 1;
         self.lp.maximize(&self.c).map_err(lp_error)?;
         let z = self.lp.vertex();
+        let k = z.len();
         let mut f = self.f0;
         for (r, fr) in f.iter_mut().enumerate() {
             *fr += self.fmap[r * k..(r + 1) * k]
@@ -54,7 +57,27 @@ impl Oracle {
                 .map(|(a, b)| a * b)
                 .sum::<f64>();
         }
-        Ok((hull3::dot(u, f), f))
+        let id = self.lp.save(&mut self.bank);
+        Ok((hull3::dot(u, f), f, id))
+    }
+
+    /// The support value along `u` if one of the saved optima `known` (with
+    /// their points) is optimal for it: the solve a warm start there would
+    /// make, without making it.
+    fn known_support(&mut self, u: [f64; 3], known: &[(usize, [f64; 3])]) -> Option<f64> {
+        self.objective(u);
+        known.iter().find_map(|&(id, x)| {
+            self.lp
+                .optimal_at(&self.bank, id, &self.c)
+                .map(|_| hull3::dot(u, x))
+        })
+    }
+
+    fn objective(&mut self, u: [f64; 3]) {
+        let k = self.lp.dim();
+        for j in 0..k {
+            self.c[j] = u[0] * self.fmap[j] + u[1] * self.fmap[k + j] + u[2] * self.fmap[2 * k + j];
+        }
     }
 }
 
@@ -65,40 +88,63 @@ fn lp_error(e: LpError) -> PolytopeError {
     }
 }
 
+/// The buffers of one projection, kept per thread: repeated solves (a
+/// sweep, a control loop) reuse their memory instead of allocating it again.
+#[derive(Default)]
+struct Scratch {
+    oracle: Oracle,
+    mesh: Mesh,
+    confirmed: Vec<([f64; 3], f64)>,
+    stack: Vec<usize>,
+    done: Vec<bool>,
+    ids: Vec<usize>,
+}
+
+thread_local! {
+    static SCRATCH: std::cell::RefCell<Scratch> = std::cell::RefCell::new(Scratch::default());
+}
+
 /// The FFP by incremental projection, merged for reporting.
 pub fn solve_projection(problem: &Problem, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
     let h = problem.lifted_hrep();
     let Some(red) = reduce::reduce(&h, tol)? else {
         return Ok(Polytope::empty(3));
     };
+    SCRATCH.with(|cell| match cell.try_borrow_mut() {
+        Ok(mut scratch) => solve_reduced(&red, tol, &mut scratch),
+        // Only a re-entrant call finds it taken; it gets fresh buffers.
+        Err(_) => solve_reduced(&red, tol, &mut Scratch::default()),
+    })
+}
+
+fn solve_reduced(
+    red: &reduce::Reduced,
+    tol: &Tolerances,
+    s: &mut Scratch,
+) -> Result<Polytope, PolytopeError> {
     let k = red.basis.ncols();
-    let fmap: Vec<f64> = (0..3)
-        .flat_map(|r| (0..k).map(move |j| (r, j)))
-        .map(|(r, j)| red.basis[(r, j)])
-        .collect();
     let f0 = [red.x0[0], red.x0[1], red.x0[2]];
     if k == 0 {
         let p = VRep::from_points(3, [f0]);
         return assemble::assemble(&p, &[], &[Vec::new()], no_prune(), tol)
             .map_err(PolytopeError::Numerical);
     }
-    let a: Vec<f64> = red.rows.iter().flat_map(|r| r.0.iter().copied()).collect();
-    let b: Vec<f64> = red.rows.iter().map(|r| r.1).collect();
-    let scale = b.iter().fold(1.0f64, |m, x| m.max(x.abs()));
-    let mut lp = Simplex::default();
-    match lp.start(k, &a, &b, 1e4 * scale) {
+    let o = &mut s.oracle;
+    o.fmap.clear();
+    o.fmap
+        .extend((0..3).flat_map(|r| (0..k).map(move |j| red.basis[(r, j)])));
+    o.f0 = f0;
+    o.c.clear();
+    o.c.resize(k, 0.0);
+    o.bank.clear();
+    o.queries = 0;
+    let scale = red.offsets.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+    match o.lp.start(k, &red.normals, &red.offsets, 1e4 * scale) {
         Ok(()) => {}
         Err(LpError::Infeasible) => return Ok(Polytope::empty(3)),
         Err(e) => return Err(lp_error(e)),
     }
-    let mut oracle = Oracle {
-        lp,
-        fmap,
-        f0,
-        c: vec![0.0; k],
-        queries: 0,
-    };
-    let p = project(&mut oracle, scale, tol)?;
+    let p = project(s, scale, tol)?;
     Ok(clean::merge_close(&p, tol))
 }
 
@@ -112,13 +158,17 @@ fn no_prune() -> Prune {
 
 /// Points found so far and the affine hull they span, widened by support
 /// queries along its normals until it is the FFP's affine hull.
-fn project(o: &mut Oracle, scale: f64, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
+fn project(s: &mut Scratch, scale: f64, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
+    let o = &mut s.oracle;
     let mut pts: Vec<[f64; 3]> = Vec::new();
+    let mut ids: Vec<usize> = Vec::new();
     // Four directions of a regular tetrahedron: four support points are
     // enough to start a 3-D hull (six axis queries cost ~30% more pivots).
     let s3 = 1.0 / 3f64.sqrt();
     for u in [[s3, s3, s3], [s3, -s3, -s3], [-s3, s3, -s3], [-s3, -s3, s3]] {
-        pts.push(o.support(u)?.1);
+        let (_, x, id) = o.support(u)?;
+        pts.push(x);
+        ids.push(id);
     }
     // A query beyond the current span by more than this widens it.
     let fscale = pts
@@ -143,9 +193,10 @@ fn project(o: &mut Oracle, scale: f64, tol: &Tolerances) -> Result<Polytope, Pol
             let base = hull3::dot(w, [hull.origin[0], hull.origin[1], hull.origin[2]]);
             for s in [1.0, -1.0] {
                 let u = [s * w[0], s * w[1], s * w[2]];
-                let (v, x) = o.support(u)?;
+                let (v, x, id) = o.support(u)?;
                 if v > s * base + conf {
                     pts.push(x);
+                    ids.push(id);
                     widened = true;
                 }
             }
@@ -155,7 +206,7 @@ fn project(o: &mut Oracle, scale: f64, tol: &Tolerances) -> Result<Polytope, Pol
         }
     };
     match hull.dim() {
-        3 => project_3d(o, pts, conf, tol),
+        3 => project_3d(s, pts, ids, conf, tol),
         2 => project_2d(o, pts, &hull.basis, &hull.origin, conf, tol),
         _ => {
             // A segment or a point: its extreme points along the span.
@@ -180,23 +231,35 @@ fn close(a: &[f64; 3], b: &[f64; 3], eps: f64) -> bool {
 }
 
 fn project_3d(
-    o: &mut Oracle,
+    s: &mut Scratch,
     found: Vec<[f64; 3]>,
+    found_ids: Vec<usize>,
     conf: f64,
     tol: &Tolerances,
 ) -> Result<Polytope, PolytopeError> {
-    let mut pts: Vec<[f64; 3]> = Vec::with_capacity(found.len());
-    for x in found {
-        if !pts.iter().any(|p| close(p, &x, conf)) {
-            pts.push(x);
+    let Scratch {
+        oracle: o,
+        mesh,
+        confirmed,
+        stack,
+        done,
+        ids,
+        ..
+    } = s;
+    mesh.clear();
+    // The bank index of each mesh point's optimum.
+    ids.clear();
+    for (x, id) in found.into_iter().zip(found_ids) {
+        if !mesh.p.iter().any(|p| close(p, &x, conf)) {
+            mesh.p.push(x);
+            ids.push(id);
         }
     }
-    let Some(t) = hull3::initial_tetrahedron(&pts) else {
+    let Some(t) = hull3::initial_tetrahedron(&mesh.p) else {
         return Err(PolytopeError::Numerical(
             "no tetrahedron among support points".into(),
         ));
     };
-    let mut mesh = Mesh::with_points(pts);
     mesh.tetrahedron(t);
     // The other starting points, inserted where they are outside.
     for q in 0..mesh.p.len() {
@@ -209,11 +272,11 @@ fn project_3d(
             mesh.insert(q, f);
         }
     }
-    let mut confirmed: Vec<([f64; 3], f64)> = Vec::new();
-    let mut stack: Vec<usize> = (0..mesh.faces.len())
-        .filter(|&f| mesh.faces[f].alive)
-        .collect();
-    let mut done: Vec<bool> = vec![false; mesh.faces.len()];
+    confirmed.clear();
+    stack.clear();
+    stack.extend((0..mesh.faces.len()).filter(|&f| mesh.faces[f].alive));
+    done.clear();
+    done.resize(mesh.faces.len(), false);
     let limit = 20_000;
     while let Some(f) = stack.pop() {
         if !mesh.faces[f].alive || done[f] {
@@ -233,7 +296,20 @@ fn project_3d(
             done[f] = true;
             continue;
         }
-        let (value, x) = o.support(un)?;
+        // A corner's optimum that stays optimal along the normal gives the
+        // support value without a solve.
+        let known = face.v.map(|x| (ids[x], mesh.p[x]));
+        if let Some(value) = o.known_support(un, &known)
+            && value <= off + conf
+        {
+            confirmed.push((un, value));
+            done[f] = true;
+            continue;
+        }
+        // Warm start at a corner of the triangle: the optimum beyond it is
+        // nearer there than at the last query's (~25% fewer pivots).
+        o.lp.restore(&o.bank, known[0].0);
+        let (value, x, id) = o.support(un)?;
         if value <= off + conf {
             confirmed.push((un, value));
             done[f] = true;
@@ -253,6 +329,7 @@ fn project_3d(
         }
         let q = mesh.p.len();
         mesh.p.push(x);
+        ids.push(id);
         // The exact hull decides where the point goes; a float normal of a
         // thin face can be off, so the seed is any face the point is above.
         let seed = if mesh.orient(f, q) == Sign::Positive {
@@ -263,6 +340,7 @@ fn project_3d(
         };
         let Some(seed) = seed else {
             mesh.p.pop();
+            ids.pop();
             done[f] = true;
             continue;
         };
@@ -314,7 +392,7 @@ fn project_2d(
             }
             let u = edge_normal(i, j, &all);
             let off = hull3::dot(u, all[i]);
-            let (value, x) = o.support(u)?;
+            let (value, x, _) = o.support(u)?;
             if value <= off + conf {
                 confirmed.push((i, j));
             } else {
