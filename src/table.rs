@@ -72,8 +72,15 @@ impl CellData {
             FfpStatus::Degenerate => CellStatus::Degenerate,
         };
         let p = &s.polytope;
+        // Each facet's vertices, from one pass over the incidence lists.
+        let mut on: Vec<Vec<usize>> = vec![Vec::new(); p.n_facets()];
+        for (v, fs) in p.incidence.iter().enumerate() {
+            for &f in fs {
+                on[f].push(v);
+            }
+        }
         let facets = (0..p.n_facets())
-            .map(|f| quantised_row(p, p.h.normal(f), &p.facet_vertices(f), p.h.offset(f)))
+            .map(|f| quantised_row(p, p.h.normal(f), &on[f], p.h.offset(f)))
             .collect();
         let all: Vec<usize> = (0..p.n_vertices()).collect();
         let equalities =

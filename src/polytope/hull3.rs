@@ -233,7 +233,7 @@ impl Mesh {
         let nf = self.faces.len();
         let mut seeds: Vec<usize> = (0..nf).filter(|&f| self.faces[f].alive).collect();
         let area = |f: usize| dot(self.faces[f].n, self.faces[f].n);
-        seeds.sort_by(|&a, &b| area(b).total_cmp(&area(a)));
+        seeds.sort_unstable_by(|&a, &b| area(b).total_cmp(&area(a)).then(a.cmp(&b)));
         let mut group = vec![NONE; nf];
         let mut ngroups = 0;
         let mut stack = Vec::new();
@@ -299,7 +299,7 @@ impl Mesh {
         let mut members: Vec<usize> = (0..self.faces.len())
             .filter(|&f| self.faces[f].alive)
             .collect();
-        members.sort_by_key(|&f| group[f]);
+        members.sort_unstable_by_key(|&f| (group[f], f));
         let mut rows = Vec::with_capacity(ngroups);
         let mut inc: Vec<Vec<usize>> = vec![Vec::new(); self.p.len()];
         let mut at = 0;

@@ -123,7 +123,7 @@ fn dedupe(red: &mut Reduced) {
     let eps = 1e-12;
     let first = |i: usize| red.normals[i * k];
     let mut order: Vec<usize> = (0..n).collect();
-    order.sort_by(|&a, &b| first(a).total_cmp(&first(b)));
+    order.sort_unstable_by(|&a, &b| first(a).total_cmp(&first(b)).then(a.cmp(&b)));
     let mut drop = vec![false; n];
     for w in 0..order.len() {
         let a = order[w];
@@ -180,15 +180,19 @@ pub fn equality_space(
 ) -> Option<(Vec<f64>, DMatrix<f64>)> {
     let p = f.len();
     let scale = e.iter().fold(0.0f64, |m, x| m.max(x.abs())).max(1e-300);
-    // Orthonormal rows q_j spanning the row space, and for each input row
-    // its coefficients on them (so that e_i = sum_j l_ij q_j).
-    let mut q: Vec<Vec<f64>> = Vec::new();
-    let mut l: Vec<Vec<f64>> = vec![Vec::new(); p];
+    // Orthonormal rows q_j spanning the row space (flat, `d` each), and for
+    // each input row its coefficients on them (row i of `l`, `p` wide, so
+    // that e_i = sum_j l_ij q_j; `nl[i]` of them are set).
+    let mut q: Vec<f64> = Vec::with_capacity(p * d);
+    let mut l = vec![0.0; p * p];
+    let mut nl = vec![0usize; p];
+    let mut v = vec![0.0; d];
     for i in 0..p {
-        let mut v = e[i * d..(i + 1) * d].to_vec();
-        let mut coef = vec![0.0; q.len()];
+        v.copy_from_slice(&e[i * d..(i + 1) * d]);
+        let r = q.len() / d;
+        let coef = &mut l[i * p..(i + 1) * p];
         for _ in 0..2 {
-            for (j, qj) in q.iter().enumerate() {
+            for (j, qj) in q.chunks_exact(d).enumerate() {
                 let c: f64 = v.iter().zip(qj).map(|(a, b)| a * b).sum();
                 coef[j] += c;
                 for (a, b) in v.iter_mut().zip(qj) {
@@ -197,23 +201,25 @@ pub fn equality_space(
             }
         }
         let n = v.iter().map(|a| a * a).sum::<f64>().sqrt();
+        nl[i] = r;
         if n > tol.rank.max(1e-12) * scale {
             v.iter_mut().for_each(|a| *a /= n);
-            coef.push(n);
-            q.push(v);
+            coef[r] = n;
+            nl[i] = r + 1;
+            q.extend_from_slice(&v);
         }
-        l[i] = coef;
     }
-    let r = q.len();
+    let r = q.len() / d;
     // Least squares for y in L y = f (L is p x r, lower trapezoidal in the
     // rows that added a direction): normal equations are tiny; solve them.
     let mut ata = vec![0.0; r * r];
     let mut atb = vec![0.0; r];
     for i in 0..p {
-        for a in 0..l[i].len() {
-            atb[a] += l[i][a] * f[i];
-            for b in 0..l[i].len() {
-                ata[a * r + b] += l[i][a] * l[i][b];
+        let li = &l[i * p..i * p + nl[i]];
+        for a in 0..li.len() {
+            atb[a] += li[a] * f[i];
+            for b in 0..li.len() {
+                ata[a * r + b] += li[a] * li[b];
             }
         }
     }
@@ -223,7 +229,7 @@ pub fn equality_space(
         Vec::new()
     };
     let mut x0 = vec![0.0; d];
-    for (j, qj) in q.iter().enumerate() {
+    for (j, qj) in q.chunks_exact(d).enumerate() {
         for (x, b) in x0.iter_mut().zip(qj) {
             *x += y[j] * b;
         }
@@ -241,23 +247,24 @@ pub fn equality_space(
         }
     }
     // Null space: coordinate vectors orthogonalised against the row space
-    // and each other, the d - r largest residuals kept.
-    let mut null: Vec<Vec<f64>> = Vec::new();
+    // and each other, the d - r largest residuals kept. `q` grows by the
+    // null vectors (row space first, then null space).
     let mut cands: Vec<(f64, usize)> = (0..d)
         .map(|j| {
-            let res: f64 = 1.0 - q.iter().map(|qi| qi[j] * qi[j]).sum::<f64>();
+            let res: f64 = 1.0 - q.chunks_exact(d).map(|qi| qi[j] * qi[j]).sum::<f64>();
             (res, j)
         })
         .collect();
     cands.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let mut found = 0;
     for &(_, j) in &cands {
-        if null.len() == d - r {
+        if found == d - r {
             break;
         }
-        let mut v = vec![0.0; d];
+        v.fill(0.0);
         v[j] = 1.0;
         for _ in 0..2 {
-            for b in q.iter().chain(null.iter()) {
+            for b in q.chunks_exact(d) {
                 let c: f64 = v.iter().zip(b).map(|(a, c)| a * c).sum();
                 for (a, c2) in v.iter_mut().zip(b) {
                     *a -= c * c2;
@@ -267,12 +274,14 @@ pub fn equality_space(
         let n = v.iter().map(|a| a * a).sum::<f64>().sqrt();
         if n > 1e-6 {
             v.iter_mut().for_each(|a| *a /= n);
-            null.push(v);
+            q.extend_from_slice(&v);
+            found += 1;
         }
     }
-    if null.len() != d - r {
+    if found != d - r {
         return None;
     }
-    let basis = DMatrix::from_fn(d, d - r, |i, c| null[c][i]);
+    let null = &q[r * d..];
+    let basis = DMatrix::from_fn(d, d - r, |i, c| null[c * d + i]);
     Some((x0, basis))
 }

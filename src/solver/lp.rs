@@ -18,7 +18,7 @@
 //! point or sparse simplex) cost more per solve than the whole projection.
 
 /// Pivots between refactorisations of the basis inverse.
-pub const REFACTOR_EVERY: usize = 24;
+pub const REFACTOR_EVERY: usize = 48;
 
 /// Why an LP could not be solved.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -111,7 +111,14 @@ impl Simplex {
     /// `A_B^{-T} c` are non-negative within the tolerance [`Simplex::maximize`]
     /// uses, so a solve started there would stop at once. Returns `c . z`.
     pub fn optimal_at(&self, bank: &Bank, id: usize, c: &[f64]) -> Option<f64> {
-        let k = self.k;
+        match self.k {
+            6 => self.optimal_at_k::<6>(bank, id, c),
+            _ => self.optimal_at_k::<0>(bank, id, c),
+        }
+    }
+
+    fn optimal_at_k<const K: usize>(&self, bank: &Bank, id: usize, c: &[f64]) -> Option<f64> {
+        let k = if K > 0 { K } else { self.k };
         let c = &c[..k];
         let cscale = c.iter().fold(0.0f64, |x, v| x.max(v.abs())).max(1e-300);
         let eps_y = 1e-12 * cscale;
@@ -155,6 +162,15 @@ impl Simplex {
     /// vertex. `radius` must exceed the polytope's extent from the origin
     /// (phase 1 starts at a corner of the box `|z_j| <= radius`).
     pub fn start(&mut self, k: usize, a: &[f64], b: &[f64], radius: f64) -> Result<(), LpError> {
+        // The origin is feasible in most FFP lifts (it is the least-norm
+        // force distribution); a vertex is then k ratio tests away, where
+        // phase 1 costs ~15 pivots of a larger problem.
+        if b.iter().all(|&x| x >= 0.0) {
+            match self.crash(k, a, b) {
+                Err(LpError::Stalled) => {}
+                r => return r,
+            }
+        }
         let m = b.len();
         // Phase 1 in (z, s): a_i . z - s <= b_i, |z_j| <= R, -s <= 0; max -s.
         let n = k + 1;
@@ -219,6 +235,109 @@ impl Simplex {
         self.a.copy_from_slice(a);
         self.b.copy_from_slice(b);
         self.set_basis(&basis)
+    }
+
+    /// A vertex from the feasible origin: k moves, each along a direction
+    /// on which the rows already tight stay tight, to the first row that
+    /// blocks it. Every blocking row is independent of the earlier ones (it
+    /// has `a . d != 0` where they have 0), so they form a basis.
+    fn crash(&mut self, k: usize, a: &[f64], b: &[f64]) -> Result<(), LpError> {
+        let m = b.len();
+        self.reset(k, m);
+        self.a.copy_from_slice(a);
+        self.b.copy_from_slice(b);
+        self.slack.copy_from_slice(b);
+        self.z.fill(0.0);
+        // Orthonormal normals of the chosen rows, k each.
+        self.work.clear();
+        self.work.resize(k * k, 0.0);
+        let mut chosen: Vec<usize> = Vec::with_capacity(k);
+        let mut d = vec![0.0; k];
+        for step in 0..k {
+            // The coordinate axis with the largest part off the chosen
+            // normals, made orthogonal to them.
+            let mut best = (0usize, -1.0f64);
+            for c in 0..k {
+                let res = 1.0
+                    - (0..step)
+                        .map(|q| self.work[q * k + c] * self.work[q * k + c])
+                        .sum::<f64>();
+                if res > best.1 {
+                    best = (c, res);
+                }
+            }
+            d.fill(0.0);
+            d[best.0] = 1.0;
+            for _ in 0..2 {
+                for q in 0..step {
+                    let row = &self.work[q * k..(q + 1) * k];
+                    let c: f64 = d.iter().zip(row).map(|(x, y)| x * y).sum();
+                    for (x, y) in d.iter_mut().zip(row) {
+                        *x -= c * y;
+                    }
+                }
+            }
+            // Along d or -d, whichever meets a row first.
+            for i in 0..m {
+                self.ad[i] = linalg_dot(&self.a[i * k..(i + 1) * k], &d);
+            }
+            let mut hit: Option<(usize, f64, f64)> = None;
+            for sign in [1.0, -1.0] {
+                for i in 0..m {
+                    if self.in_basis[i] {
+                        continue;
+                    }
+                    let ad = sign * self.ad[i];
+                    if ad <= 1e-9 {
+                        continue;
+                    }
+                    let t = self.slack[i].max(0.0) / ad;
+                    if hit.is_none_or(|(_, bt, _)| t < bt) {
+                        hit = Some((i, t, sign));
+                    }
+                }
+                if hit.is_some() {
+                    break;
+                }
+            }
+            let Some((i, t, sign)) = hit else {
+                return Err(LpError::Unbounded);
+            };
+            for (zr, dr) in self.z.iter_mut().zip(&d) {
+                *zr += sign * t * dr;
+            }
+            for (sr, adr) in self.slack.iter_mut().zip(&self.ad) {
+                *sr -= sign * t * adr;
+            }
+            self.in_basis[i] = true;
+            chosen.push(i);
+            // The new row's normal, orthonormalised against the others.
+            let mut v: Vec<f64> = self.a[i * k..(i + 1) * k].to_vec();
+            for _ in 0..2 {
+                for q in 0..step {
+                    let row = &self.work[q * k..(q + 1) * k];
+                    let c: f64 = v.iter().zip(row).map(|(x, y)| x * y).sum();
+                    for (x, y) in v.iter_mut().zip(row) {
+                        *x -= c * y;
+                    }
+                }
+            }
+            let n = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+            if n < 1e-9 {
+                return Err(LpError::Stalled);
+            }
+            for (w, x) in self.work[step * k..(step + 1) * k].iter_mut().zip(&v) {
+                *w = x / n;
+            }
+        }
+        self.set_basis(&chosen)?;
+        // The basis's vertex must be feasible (it is, up to rounding, the
+        // point the moves reached).
+        let scale = b.iter().fold(1.0f64, |x, v| x.max(v.abs()));
+        if self.slack.iter().any(|&s| s < -1e-9 * scale) {
+            return Err(LpError::Stalled);
+        }
+        Ok(())
     }
 
     fn reset(&mut self, k: usize, m: usize) {
@@ -332,7 +451,23 @@ impl Simplex {
     /// Maximise `c . z` from the current vertex; returns the optimum. The
     /// optimal vertex is then [`Simplex::vertex`].
     pub fn maximize(&mut self, c: &[f64]) -> Result<f64, LpError> {
-        let (k, m) = (self.k, self.m);
+        // The FFP lifts of three stance legs have k = 6 (two legs: 3), their
+        // phase-1 problems one more; a constant k lets the compiler unroll
+        // the k-loops of every pivot.
+        match self.k {
+            6 => self.maximize_k::<6>(c),
+            7 => self.maximize_k::<7>(c),
+            3 => self.maximize_k::<3>(c),
+            4 => self.maximize_k::<4>(c),
+            _ => self.maximize_k::<0>(c),
+        }
+    }
+
+    /// [`Simplex::maximize`] with `k == K` known at compile time (`K = 0`:
+    /// any `k`).
+    fn maximize_k<const K: usize>(&mut self, c: &[f64]) -> Result<f64, LpError> {
+        let k = if K > 0 { K } else { self.k };
+        let m = self.m;
         let c = &c[..k];
         let cscale = c.iter().fold(0.0f64, |x, v| x.max(v.abs())).max(1e-300);
         let eps_y = 1e-12 * cscale;
@@ -341,7 +476,7 @@ impl Simplex {
             // Multipliers y = A_B^{-T} c.
             let y = &mut self.y[..k];
             y.fill(0.0);
-            for (row, &cr) in self.binv.chunks_exact(k).zip(c) {
+            for (row, &cr) in self.binv[..k * k].chunks_exact(k).zip(c) {
                 for (yq, bq) in y.iter_mut().zip(row) {
                     *yq += bq * cr;
                 }
@@ -366,21 +501,21 @@ impl Simplex {
             let j = leave;
             // Direction d = -A_B^{-1} e_j.
             let d = &mut self.d[..k];
-            for (dr, row) in d.iter_mut().zip(self.binv.chunks_exact(k)) {
+            for (dr, row) in d.iter_mut().zip(self.binv[..k * k].chunks_exact(k)) {
                 *dr = -row[j];
             }
             let dnorm = d.iter().fold(0.0f64, |x, v| x.max(v.abs()));
             let eps_p = 1e-11 * dnorm;
-            // a_i . d for every row at once, column by column.
+            // a_i . d for every row at once, from the column-major copy
+            // (the row loop vectorises; with K known the column loop unrolls).
             let ad = &mut self.ad[..m];
-            ad.fill(0.0);
-            for (j, &dj) in d.iter().enumerate() {
-                if dj != 0.0 {
-                    let col = &self.at[j * m..(j + 1) * m];
-                    for i in 0..m {
-                        ad[i] += dj * col[i];
-                    }
+            let at = &self.at[..k * m];
+            for (i, v) in ad.iter_mut().enumerate() {
+                let mut sum = 0.0;
+                for (j, &dj) in d.iter().enumerate() {
+                    sum += dj * at[j * m + i];
                 }
+                *v = sum;
             }
             // Ratio test; among ties (1e-15 relative) the larger |a . d|
             // (stability), or the lowest index under Bland's rule.
@@ -406,14 +541,20 @@ impl Simplex {
             } else {
                 0
             };
-            self.pivot(j, ie, bt, bad)?;
+            self.pivot::<K>(j, ie, bt, bad)?;
         }
         Err(LpError::Stalled)
     }
 
     /// Replace basis row `j` by row `ie`, moving `t` along `d`.
-    fn pivot(&mut self, j: usize, ie: usize, t: f64, ad: f64) -> Result<(), LpError> {
-        let k = self.k;
+    fn pivot<const K: usize>(
+        &mut self,
+        j: usize,
+        ie: usize,
+        t: f64,
+        ad: f64,
+    ) -> Result<(), LpError> {
+        let k = if K > 0 { K } else { self.k };
         self.pivots += 1;
         let leaving = self.basis[j];
         self.basis[j] = ie;
@@ -443,13 +584,13 @@ impl Simplex {
         let w = &self.a[ie * k..(ie + 1) * k];
         let r = &mut self.r[..k];
         r.fill(0.0);
-        for (&wp, row) in w.iter().zip(self.binv.chunks_exact(k)) {
+        for (&wp, row) in w.iter().zip(self.binv[..k * k].chunks_exact(k)) {
             for (rq, bq) in r.iter_mut().zip(row) {
                 *rq += wp * bq;
             }
         }
         r[j] -= 1.0;
-        for (row, &dp) in self.binv.chunks_exact_mut(k).zip(d) {
+        for (row, &dp) in self.binv[..k * k].chunks_exact_mut(k).zip(d) {
             let up = -dp / den;
             if up != 0.0 {
                 for (bq, rq) in row.iter_mut().zip(r.iter()) {
@@ -459,6 +600,10 @@ impl Simplex {
         }
         Ok(())
     }
+}
+
+fn linalg_dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 #[cfg(test)]
@@ -534,5 +679,45 @@ mod tests {
         assert_eq!(s.maximize(&c1).unwrap(), v1);
         assert_eq!(s.pivots, before);
         assert_eq!(s.vertex(), &[1.0, 2.0, 3.0]);
+    }
+
+    #[test]
+    fn crash_and_phase_one_reach_the_same_optima() {
+        // A random-ish polytope around the origin (crash start) and the same
+        // polytope moved so the origin is outside it (phase 1).
+        let k = 4;
+        let mut a = Vec::new();
+        let mut b = Vec::new();
+        let mut x = 0.3f64;
+        for _ in 0..30 {
+            let mut row = [0.0; 4];
+            for v in row.iter_mut() {
+                x = (x * 3.7 + 0.1).fract();
+                *v = x - 0.5;
+            }
+            a.extend(row);
+            b.push(1.0);
+        }
+        let (ca, cb) = cube(k);
+        a.extend(&ca);
+        b.extend(cb.iter().map(|v| v + 3.0));
+        let shift = [5.0, -7.0, 2.0, 9.0];
+        let b2: Vec<f64> = (0..b.len())
+            .map(|i| b[i] + (0..k).map(|j| a[i * k + j] * shift[j]).sum::<f64>())
+            .collect();
+        assert!(b2.iter().any(|&v| v < 0.0), "origin outside the moved copy");
+        let (mut s1, mut s2) = (Simplex::default(), Simplex::default());
+        s1.start(k, &a, &b, 1e3).unwrap();
+        s2.start(k, &a, &b2, 1e3).unwrap();
+        for c in [
+            [1.0, 0.0, 0.0, 0.0],
+            [0.3, -1.0, 0.5, 2.0],
+            [-1.0, -1.0, 1.0, 0.0],
+        ] {
+            let v1 = s1.maximize(&c).unwrap();
+            let v2 = s2.maximize(&c).unwrap();
+            let moved: f64 = c.iter().zip(&shift).map(|(x, y)| x * y).sum();
+            assert!((v1 + moved - v2).abs() < 1e-9, "{v1} {v2}");
+        }
     }
 }
