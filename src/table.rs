@@ -234,7 +234,7 @@ pub fn cell_solution(
     for r in cell.facets() {
         h.push(&r.normal, r.offset);
     }
-    let p = clean::merge_close(&enumerate::h_to_v(&h, tol)?, tol);
+    let p = clean::merge_close(enumerate::h_to_v(&h, tol)?, tol);
     // Quantisation may flatten or thicken a cell by a rounding error; the
     // status follows the polytope now at hand.
     let status = match p.status() {

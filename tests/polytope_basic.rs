@@ -328,7 +328,7 @@ fn near_coplanar_fans_merge_for_reports() {
     let p = h_to_v_exact(&h, &tol()).unwrap();
     assert_eq!(p.n_facets(), 8);
     assert_eq!(p.n_vertices(), 12);
-    let m = merge_close(&p, &tol());
+    let m = merge_close(p.clone(), &tol());
     assert_eq!(m.n_facets(), 7);
     assert_eq!(m.n_vertices(), 10);
     for u in [[1.0, 1.0, 1.0], [0.3, -0.2, 1.0], [-1.0, 0.5, 0.2]] {

@@ -112,34 +112,39 @@ fn affine_rank_3d(pts: &VRep, sel: &[usize], scale: f64, limit: usize, t: f64) -
             (p[2] - p0[2]) / scale,
         ]
     };
-    let argmax =
-        |f: &dyn Fn([f64; 3]) -> f64| sel[1..].iter().map(|&i| f(diff(i))).fold(0.0f64, f64::max);
-    let Some(&i1) = sel[1..]
-        .iter()
-        .max_by(|&&a, &&b| dot(diff(a), diff(a)).total_cmp(&dot(diff(b), diff(b))))
-    else {
-        return 0;
-    };
-    let d1 = diff(i1);
-    let l1 = dot(d1, d1).sqrt();
+    // The farthest point from the first.
+    let (mut d1, mut l1) = ([0.0; 3], 0.0f64);
+    for &i in &sel[1..] {
+        let x = diff(i);
+        let l = dot(x, x);
+        if l > l1 {
+            (d1, l1) = (x, l);
+        }
+    }
+    let l1 = l1.sqrt();
     if l1 <= t || limit < 2 {
         return usize::from(l1 > t);
     }
-    let Some(&i2) = sel[1..].iter().max_by(|&&a, &&b| {
-        let (ca, cb) = (cross(d1, diff(a)), cross(d1, diff(b)));
-        dot(ca, ca).total_cmp(&dot(cb, cb))
-    }) else {
-        return 1;
-    };
-    let n = cross(d1, diff(i2));
-    let area = dot(n, n).sqrt();
+    // The largest triangle with that edge.
+    let (mut n, mut area) = ([0.0; 3], 0.0f64);
+    for &i in &sel[1..] {
+        let c = cross(d1, diff(i));
+        let a = dot(c, c);
+        if a > area {
+            (n, area) = (c, a);
+        }
+    }
+    let area = area.sqrt();
     if area <= t * l1 {
         return 1;
     }
     if limit < 3 {
         return 2;
     }
-    let vol = argmax(&|x| dot(n, x).abs());
+    let vol = sel[1..]
+        .iter()
+        .map(|&i| dot(n, diff(i)).abs())
+        .fold(0.0f64, f64::max);
     if vol <= t * area { 2 } else { 3 }
 }
 

@@ -11,10 +11,11 @@ use super::assemble::{self, Prune, Row};
 use super::{Polytope, VRep};
 use crate::tolerance::Tolerances;
 
-/// `p` with near-coplanar facets and near-coincident vertices merged.
-pub fn merge_close(p: &Polytope, tol: &Tolerances) -> Polytope {
+/// `p` with near-coplanar facets and near-coincident vertices merged (`p`
+/// itself when nothing merges).
+pub fn merge_close(p: Polytope, tol: &Tolerances) -> Polytope {
     if p.is_empty() || p.aff_dim == 0 {
-        return p.clone();
+        return p;
     }
     let scale = p.scale();
     let d = p.dim;
@@ -61,7 +62,7 @@ pub fn merge_close(p: &Polytope, tol: &Tolerances) -> Polytope {
     }
     if reps.len() == nf && vreps.len() == nv {
         // Nothing to merge.
-        return p.clone();
+        return p;
     }
     let pts = VRep::from_points(d, vreps.iter().map(|&v| p.v.point(v)));
     let mut inc: Vec<Vec<usize>> = vec![Vec::new(); vreps.len()];
@@ -103,11 +104,11 @@ pub fn merge_close(p: &Polytope, tol: &Tolerances) -> Polytope {
         tol,
     ) {
         Ok(q) => q,
-        Err(_) => return p.clone(),
+        Err(_) => return p,
     };
     out.exact = p.exact;
     // Keep the input's affine hull description (same set).
-    out.h = rebuild_with_eqs(&out, p);
+    out.h = rebuild_with_eqs(&out, &p);
     out
 }
 

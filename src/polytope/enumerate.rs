@@ -33,7 +33,7 @@ pub fn h_to_v(h: &HRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
     // cluster of vertices a rounding error apart where the data meant one:
     // after the exact fallback they are merged as a report merges them
     // (within `tol.facet_offset` of the scale, see [`super::clean`]).
-    let exact = |h: &HRep| h_to_v_exact(h, tol).map(|p| super::clean::merge_close(&p, tol));
+    let exact = |h: &HRep| h_to_v_exact(h, tol).map(|p| super::clean::merge_close(p, tol));
     match h_to_v_float(h, tol) {
         Ok(p) => match assemble::verify(&p, Some(h), tol) {
             Ok(()) => Ok(p),

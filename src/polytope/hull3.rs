@@ -12,7 +12,7 @@
 //! The incremental [`Mesh`] is shared with the FFP's incremental projection
 //! (`solver::project`), which inserts points as an LP finds them.
 
-use super::assemble::{self, Prune, Row};
+use super::assemble::{self, Row};
 use super::predicates::{self, Sign};
 use super::{Polytope, PolytopeError, VRep};
 use crate::tolerance::Tolerances;
@@ -325,16 +325,21 @@ impl Mesh {
             });
         }
         let keep: Vec<usize> = (0..self.p.len()).filter(|&x| inc[x].len() >= 3).collect();
-        let pts = VRep::from_points(3, keep.iter().map(|&x| &self.p[x][..]));
-        let inc: Vec<Vec<usize>> = keep.iter().map(|&x| std::mem::take(&mut inc[x])).collect();
-        // Vertices on three distinct planes of a convex polytope span 3-D.
-        let prune = Prune {
-            points: false,
-            rows: false,
-            full: true,
+        // Vertices on three distinct planes of a convex polytope span 3-D, so
+        // the polytope is built as it stands (every group is a facet, its
+        // vertices the kept points on it); the checks below confirm it.
+        let mut h = super::HRep::new(3);
+        for row in &rows {
+            h.push(&row.normal, row.offset);
+        }
+        let poly = Polytope {
+            dim: 3,
+            aff_dim: 3,
+            h,
+            v: VRep::from_points(3, keep.iter().map(|&x| &self.p[x][..])),
+            incidence: keep.iter().map(|&x| std::mem::take(&mut inc[x])).collect(),
+            exact: false,
         };
-        let poly =
-            assemble::assemble(&pts, &rows, &inc, prune, tol).map_err(PolytopeError::Numerical)?;
         // The triangulation is exact but the grouping into planes uses a
         // tolerance: check the result where that is cheap (all pairs up to
         // 10^6 vertex-facet tests).

@@ -121,7 +121,15 @@ fn dedupe(red: &mut Reduced) {
     let k = red.basis.ncols();
     let scale = red.offsets.iter().fold(1.0f64, |m, r| m.max(r.abs()));
     let eps = 1e-12;
-    let first = |i: usize| red.normals[i * k];
+    // Rows sorted by a generic linear key (weights 0.77^j): repeated rows
+    // have keys within eps * sum(w) and other rows rarely do, where the first
+    // coordinate alone ties often (rows of one leg share zeros).
+    let weights: Vec<f64> = (0..k).map(|j| 0.77f64.powi(j as i32)).collect();
+    let key_eps = eps * weights.iter().sum::<f64>();
+    let keys: Vec<f64> = (0..n)
+        .map(|i| linalg::dot(&red.normals[i * k..(i + 1) * k], &weights))
+        .collect();
+    let first = |i: usize| keys[i];
     let mut order: Vec<usize> = (0..n).collect();
     order.sort_unstable_by(|&a, &b| first(a).total_cmp(&first(b)).then(a.cmp(&b)));
     let mut drop = vec![false; n];
@@ -131,7 +139,7 @@ fn dedupe(red: &mut Reduced) {
             continue;
         }
         for &b in &order[w + 1..] {
-            if first(b) - first(a) > eps {
+            if first(b) - first(a) > key_eps {
                 break;
             }
             if drop[b] {

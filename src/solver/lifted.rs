@@ -17,5 +17,5 @@ pub fn solve_dd(problem: &Problem, tol: &Tolerances) -> Result<Polytope, Polytop
         return Ok(Polytope::empty(3));
     }
     let p = ops::project_vertices(&lift.v, &[0, 1, 2], tol)?;
-    Ok(clean::merge_close(&p, tol))
+    Ok(clean::merge_close(p, tol))
 }

@@ -71,5 +71,5 @@ pub fn solve_per_leg(problem: &Problem, tol: &Tolerances) -> Result<Polytope, Po
         h.push_eq(a.as_slice(), c + shift);
     }
     let p = enumerate::h_to_v(&h, tol)?;
-    Ok(clean::merge_close(&p, tol))
+    Ok(clean::merge_close(p, tol))
 }

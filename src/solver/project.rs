@@ -145,7 +145,7 @@ fn solve_reduced(
         Err(e) => return Err(lp_error(e)),
     }
     let p = project(s, scale, tol)?;
-    Ok(clean::merge_close(&p, tol))
+    Ok(clean::merge_close(p, tol))
 }
 
 fn no_prune() -> Prune {
