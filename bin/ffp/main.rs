@@ -18,6 +18,12 @@ use std::process::ExitCode;
 
 use clap::Parser;
 
+// A sweep allocates each cell's polytope and report (~150 small blocks per
+// cell on two threads); mimalloc serves those faster than the system
+// allocator.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn main() -> ExitCode {
     let cli = args::Cli::parse();
     let result = match &cli.command {

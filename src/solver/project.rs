@@ -178,6 +178,11 @@ fn project(s: &mut Scratch, scale: f64, tol: &Tolerances) -> Result<Polytope, Po
         .max(scale.min(1e6));
     let conf = tol.zero * fscale * 10.0;
     let hull = loop {
+        // Four points that are far from coplanar (normalised volume 1e-6,
+        // a thousand times the rank tolerance) span 3-D: no SVD needed.
+        if pts.len() == 4 && well_spread(&pts) {
+            return project_3d(s, pts, ids, conf, tol);
+        }
         let flat: Vec<f64> = pts.iter().flatten().copied().collect();
         let hull = linalg::affine_hull(&flat, 3, tol);
         if hull.dim() == 3 {
@@ -222,6 +227,19 @@ fn project(s: &mut Scratch, scale: f64, tol: &Tolerances) -> Result<Polytope, Po
             crate::polytope::hull::v_to_h(&v, tol)
         }
     }
+}
+
+/// Whether four points are a well-shaped tetrahedron: volume over the
+/// product of the edge lengths from the first point above 1e-6.
+fn well_spread(p: &[[f64; 3]]) -> bool {
+    let e = [
+        hull3::sub(p[1], p[0]),
+        hull3::sub(p[2], p[0]),
+        hull3::sub(p[3], p[0]),
+    ];
+    let vol = hull3::dot(hull3::cross(e[0], e[1]), e[2]).abs();
+    let lens: f64 = e.iter().map(|x| hull3::dot(*x, *x).sqrt()).product();
+    lens > 0.0 && vol > 1e-6 * lens
 }
 
 /// The full-dimensional case: grow a triangulated hull until every triangle
