@@ -398,64 +398,109 @@ pub fn verify(p: &Polytope, input: Option<&HRep>, tol: &Tolerances) -> Result<()
 
 /// Check that every vertex has at least `r` edge neighbours. Two vertices
 /// are joined by an edge (decided combinatorially) when they share at least
-/// `r - 1` facets and no third vertex lies on all of those.
+/// `r - 1` facets and no third vertex lies on all of those. Candidates come
+/// from the facets through each vertex (not from all pairs), and the count
+/// stops at `r`.
 fn vertex_degrees(p: &Polytope, facets_of: &[Vec<usize>], r: usize) -> Result<(), String> {
     let nv = p.n_vertices();
     let nf = p.n_facets();
-    let words = nf.div_ceil(64).max(1);
-    let mut bits = vec![0u64; nv * words];
-    for (v, fs) in facets_of.iter().enumerate() {
-        for &f in fs {
-            bits[v * words + f / 64] |= 1 << (f % 64);
-        }
-    }
+    let on = Csr::transpose(facets_of, nf);
     let vw = nv.div_ceil(64).max(1);
-    // Per facet, the vertices on it (for the "no third vertex" test).
-    let mut on = vec![0u64; nf * vw];
-    for (v, fs) in facets_of.iter().enumerate() {
-        for &f in fs {
-            on[f * vw + v / 64] |= 1 << (v % 64);
+    // Per facet, the vertices on it as bits (for the "no third vertex" test).
+    let mut on_bits = vec![0u64; nf * vw];
+    for f in 0..nf {
+        for &v in on.row(f) {
+            on_bits[f * vw + v / 64] |= 1 << (v % 64);
         }
     }
-    let mut degree = vec![0usize; nv];
+    let mut shared = vec![0u32; nv];
+    let mut touched: Vec<usize> = Vec::new();
     let mut acc = vec![0u64; vw];
+    // Prefix intersections of a simple vertex's facet sets.
+    let mut pre = vec![0u64; (r + 1) * vw];
     for a in 0..nv {
-        for b in a + 1..nv {
-            let (za, zb) = (
-                &bits[a * words..(a + 1) * words],
-                &bits[b * words..(b + 1) * words],
-            );
-            let common: u32 = za.iter().zip(zb).map(|(x, y)| (x & y).count_ones()).sum();
-            if (common as usize) < r - 1 {
+        let fa = &facets_of[a];
+        if fa.len() == r {
+            // A simple vertex: its r edges are the sets of vertices on all
+            // its facets but one, each of which must hold exactly one other
+            // vertex.
+            // pre[t]: vertices on fa[..t]; acc: on fa[t + 1..] (running).
+            pre[..vw].fill(u64::MAX);
+            for (t, &f) in fa.iter().enumerate() {
+                let (done, rest) = pre.split_at_mut((t + 1) * vw);
+                let src = &done[t * vw..];
+                let row = &on_bits[f * vw..(f + 1) * vw];
+                for ((x, y), z) in rest[..vw].iter_mut().zip(src).zip(row) {
+                    *x = y & z;
+                }
+            }
+            acc.fill(u64::MAX);
+            let mut degree = 0;
+            for t in (0..r).rev() {
+                let mut count = 0u32;
+                for (x, y) in pre[t * vw..(t + 1) * vw].iter().zip(acc.iter()) {
+                    count += (x & y).count_ones();
+                }
+                // a itself is on all of them.
+                if count == 2 {
+                    degree += 1;
+                }
+                let row = &on_bits[fa[t] * vw..(fa[t] + 1) * vw];
+                for (x, y) in acc.iter_mut().zip(row) {
+                    *x &= y;
+                }
+            }
+            if degree < r {
+                return Err(format!("vertex {a} has {degree} edges, fewer than {r}"));
+            }
+            continue;
+        }
+        touched.clear();
+        for &f in &facets_of[a] {
+            for &b in on.row(f) {
+                if b != a {
+                    if shared[b] == 0 {
+                        touched.push(b);
+                    }
+                    shared[b] += 1;
+                }
+            }
+        }
+        let mut degree = 0;
+        for &b in &touched {
+            if degree >= r || (shared[b] as usize) < r - 1 {
                 continue;
             }
             acc.iter_mut().for_each(|w| *w = u64::MAX);
-            for (wi, (x, y)) in za.iter().zip(zb).enumerate() {
-                let mut m = x & y;
-                while m != 0 {
-                    let f = wi * 64 + m.trailing_zeros() as usize;
-                    m &= m - 1;
-                    for (w, o) in acc.iter_mut().zip(&on[f * vw..(f + 1) * vw]) {
-                        *w &= o;
+            // The facets a and b share (both lists are sorted).
+            let (fa, fb) = (&facets_of[a], &facets_of[b]);
+            let (mut i, mut j) = (0, 0);
+            while i < fa.len() && j < fb.len() {
+                match fa[i].cmp(&fb[j]) {
+                    std::cmp::Ordering::Less => i += 1,
+                    std::cmp::Ordering::Greater => j += 1,
+                    std::cmp::Ordering::Equal => {
+                        let f = fa[i];
+                        for (w, o) in acc.iter_mut().zip(&on_bits[f * vw..(f + 1) * vw]) {
+                            *w &= o;
+                        }
+                        i += 1;
+                        j += 1;
                     }
                 }
             }
             acc[a / 64] &= !(1 << (a % 64));
             acc[b / 64] &= !(1 << (b % 64));
-            if !nv.is_multiple_of(64) {
-                acc[vw - 1] &= (1u64 << (nv % 64)) - 1;
-            }
             if acc.iter().all(|&w| w == 0) {
-                degree[a] += 1;
-                degree[b] += 1;
+                degree += 1;
             }
         }
+        for &b in &touched {
+            shared[b] = 0;
+        }
+        if degree < r {
+            return Err(format!("vertex {a} has {degree} edges, fewer than {r}"));
+        }
     }
-    match degree.iter().position(|&g| g < r) {
-        Some(v) => Err(format!(
-            "vertex {v} has {} edges, fewer than {r}",
-            degree[v]
-        )),
-        None => Ok(()),
-    }
+    Ok(())
 }

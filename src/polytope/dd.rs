@@ -119,6 +119,8 @@ pub fn extreme_rays<F: Field>(
         acc: Vec::new(),
         minus_z: Vec::new(),
         candidates: Vec::new(),
+        pre: Vec::new(),
+        rows: Vec::new(),
     };
     let mut next = Rays {
         n,
@@ -156,6 +158,8 @@ struct Scratch<F> {
     acc: Vec<u64>,
     minus_z: Vec<u64>,
     candidates: Vec<usize>,
+    pre: Vec<u64>,
+    rows: Vec<usize>,
 }
 
 /// Intersect the cone with `row . y <= 0` (row index `i`).
@@ -177,6 +181,8 @@ fn add_row<F: Field>(
         acc,
         minus_z,
         candidates,
+        pre,
+        rows,
     } = scratch;
     let n = rays.n;
     let w = rays.words;
@@ -246,6 +252,21 @@ fn add_row<F: Field>(
     for &p in plus.iter() {
         let zp = &rays.zero_sets[p * w..(p + 1) * w];
         candidates.clear();
+        let zcount: u32 = zp.iter().map(|x| x.count_ones()).sum();
+        if zcount == need + 1 {
+            // A simple ray (on exactly n - 1 rows): a neighbour shares all
+            // but one of them, and the rays on those n - 2 rows are the
+            // AND of their inverted-index rows. Adjacent exactly when that
+            // set is {p, q}; prefix and suffix ANDs give all n - 1 sets.
+            simple_neighbours(zp, by_row, rw, nr, p, acc, pre, rows, candidates);
+            candidates.retain(|q| signs[*q] == Sign::Negative);
+            candidates.sort_unstable();
+            for &q in candidates.iter() {
+                let zq = &rays.zero_sets[q * w..(q + 1) * w];
+                push_combination(rays, next, values, p, q, zp, zq, i, common);
+            }
+            continue;
+        }
         if w == 1 {
             let a = zp[0];
             for (k, &b) in minus_z.iter().enumerate() {
@@ -284,23 +305,109 @@ fn add_row<F: Field>(
             if acc.iter().any(|&x| x != 0) {
                 continue;
             }
-            // new = v_p * ray_q - v_q * ray_p: both coefficients positive, and
-            // row . new = v_p v_q - v_q v_p = 0.
-            let (vp, vq) = (&values[p], &values[q]);
-            let start = next.coords.len();
-            for k in 0..n {
-                let c = vp
-                    .mul(&rays.coords[q * n + k])
-                    .sub(&vq.mul(&rays.coords[p * n + k]));
-                next.coords.push(c);
-            }
-            F::normalize_ray(&mut next.coords[start..start + n]);
-            for (c, (a, b)) in common.iter_mut().zip(zp.iter().zip(zq)) {
-                *c = a & b;
-            }
-            words::set(common, i);
-            next.zero_sets.extend_from_slice(common);
+            push_combination(rays, next, values, p, q, zp, zq, i, common);
         }
     }
     std::mem::swap(rays, next);
+}
+
+/// The rays adjacent to the simple ray `p` (zero set `zp`, on `n - 1` rows):
+/// for each row of `zp`, the rays on all its other rows; where that set is
+/// `{p, q}`, `q` goes to `out` (any sign; the caller filters). `nr` rays,
+/// `rw` words per inverted-index row.
+#[allow(clippy::too_many_arguments)]
+fn simple_neighbours(
+    zp: &[u64],
+    by_row: &[u64],
+    rw: usize,
+    nr: usize,
+    p: usize,
+    acc: &mut Vec<u64>,
+    pre: &mut Vec<u64>,
+    rows: &mut Vec<usize>,
+    out: &mut Vec<usize>,
+) {
+    rows.clear();
+    for (wi, &word) in zp.iter().enumerate() {
+        let mut bits = word;
+        while bits != 0 {
+            rows.push(wi * 64 + bits.trailing_zeros() as usize);
+            bits &= bits - 1;
+        }
+    }
+    let nz = rows.len();
+    // pre[t] = AND of by_row over rows[..t]; acc runs the suffix. Both
+    // start from the nr real rays (bits past nr are not rays). Every other
+    // word of pre is written before it is read.
+    if pre.len() < (nz + 1) * rw {
+        pre.resize((nz + 1) * rw, 0);
+    }
+    pre[..rw].fill(u64::MAX);
+    if !nr.is_multiple_of(64) {
+        pre[rw - 1] = (1u64 << (nr % 64)) - 1;
+    }
+    for (t, &j) in rows.iter().enumerate() {
+        let (done, rest) = pre.split_at_mut((t + 1) * rw);
+        let row = &by_row[j * rw..(j + 1) * rw];
+        for ((x, y), z) in rest[..rw].iter_mut().zip(&done[t * rw..]).zip(row) {
+            *x = y & z;
+        }
+    }
+    acc.clear();
+    acc.extend_from_slice(&pre[..rw]);
+    let (pw, pbit) = (p / 64, 1u64 << (p % 64));
+    for t in (0..nz).rev() {
+        // Rays on every row but rows[t]: pre[t] & suffix, less p.
+        let mut count = 0u32;
+        let mut other = usize::MAX;
+        for (q, (x, y)) in pre[t * rw..(t + 1) * rw].iter().zip(acc.iter()).enumerate() {
+            let mut v = x & y;
+            if q == pw {
+                v &= !pbit;
+            }
+            if v != 0 {
+                count += v.count_ones();
+                other = q * 64 + v.trailing_zeros() as usize;
+            }
+        }
+        if count == 1 {
+            out.push(other);
+        }
+        let row = &by_row[rows[t] * rw..(rows[t] + 1) * rw];
+        for (x, y) in acc.iter_mut().zip(row) {
+            *x &= y;
+        }
+    }
+}
+
+/// Append to `next` the ray on row `i` between `p` (positive value) and `q`
+/// (negative): `v_p ray_q - v_q ray_p` (both coefficients positive, so
+/// `row . new = v_p v_q - v_q v_p = 0`), with zero set `Z(p) & Z(q) + i`.
+#[allow(clippy::too_many_arguments)]
+fn push_combination<F: Field>(
+    rays: &Rays<F>,
+    next: &mut Rays<F>,
+    values: &[F],
+    p: usize,
+    q: usize,
+    zp: &[u64],
+    zq: &[u64],
+    i: usize,
+    common: &mut [u64],
+) {
+    let n = rays.n;
+    let (vp, vq) = (&values[p], &values[q]);
+    let start = next.coords.len();
+    for k in 0..n {
+        let c = vp
+            .mul(&rays.coords[q * n + k])
+            .sub(&vq.mul(&rays.coords[p * n + k]));
+        next.coords.push(c);
+    }
+    F::normalize_ray(&mut next.coords[start..start + n]);
+    for (c, (a, b)) in common.iter_mut().zip(zp.iter().zip(zq)) {
+        *c = a & b;
+    }
+    words::set(common, i);
+    next.zero_sets.extend_from_slice(common);
 }

@@ -123,21 +123,39 @@ pub fn h_to_v_float(h: &HRep, tol: &Tolerances) -> Result<Polytope, PolytopeErro
 
     // 4. Vertices from rays with t > 0; t = 0 means a recession direction.
     let mut pts = VRep::new(d);
-    let mut inc = Vec::new();
+    let mut inc = Vec::with_capacity(rays.len());
+    let mut z = vec![0.0; k];
+    let mut x = vec![0.0; d];
     for r in 0..rays.len() {
         let y = rays.ray(r);
         match predicates::sign(&y[k], tol) {
             Sign::Positive => {}
             _ => return Err(PolytopeError::Unbounded),
         }
-        let z = nalgebra::DVector::from_iterator(k, y[..k].iter().map(|v| v / y[k] * scale));
-        let x: Vec<f64> = (nbasis * z).iter().zip(x0).map(|(a, b)| a + b).collect();
+        for (zj, yj) in z.iter_mut().zip(&y[..k]) {
+            *zj = yj / y[k] * scale;
+        }
+        // x = x0 + N z (N column-major, d x k).
+        x.copy_from_slice(x0);
+        for (c, &zc) in z.iter().enumerate() {
+            for (xi, ni) in x.iter_mut().zip(nbasis.column(c).iter()) {
+                *xi += ni * zc;
+            }
+        }
         pts.push(&x);
-        let zs = rays.zero_set(r);
-        let mut b: Vec<usize> = (0..m)
-            .filter(|&j| super::bitset::words::get(zs, j))
-            .map(|j| red.source[j])
-            .collect();
+        // The input rows the vertex lies on: the zero set's bits below m
+        // (bit m is the homogenising row t >= 0).
+        let mut b: Vec<usize> = Vec::with_capacity(k + 1);
+        for (wi, &word) in rays.zero_set(r).iter().enumerate() {
+            let mut bits = word;
+            while bits != 0 {
+                let j = wi * 64 + bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                if j < m {
+                    b.push(red.source[j]);
+                }
+            }
+        }
         b.sort_unstable();
         inc.push(b);
     }

@@ -170,9 +170,20 @@ impl HRep {
             for (a, b) in self.a.chunks_exact(3).zip(&self.b) {
                 worst = worst.max(a[0] * x0 + a[1] * x1 + a[2] * x2 - b);
             }
-        } else {
-            for (a, b) in self.rows() {
+        } else if let (Ok(x6), 6) = (<&[f64; 6]>::try_from(x), self.dim) {
+            // The lifts' null spaces and the wrench space: fixed size again.
+            for (a, b) in self.a.chunks_exact(6).zip(&self.b) {
+                let s = a[0] * x6[0] + a[1] * x6[1] + a[2] * x6[2];
+                let t = a[3] * x6[3] + a[4] * x6[4] + a[5] * x6[5];
+                worst = worst.max(s + t - b);
+            }
+        } else if self.dim > 0 {
+            for (a, b) in self.a.chunks_exact(self.dim).zip(&self.b) {
                 worst = worst.max(linalg::dot(a, x) - b);
+            }
+        } else {
+            for (_, b) in self.rows() {
+                worst = worst.max(-b);
             }
         }
         for (e, f) in self.eq_rows() {
