@@ -429,3 +429,38 @@ fn hull3_agrees_with_parry_on_points_in_general_position() {
         }
     }
 }
+
+#[test]
+fn completeness_check_catches_missing_and_extra_vertices() {
+    use ffp::polytope::enumerate::complete;
+    // Cross-polytopes: every vertex lies on 2^(d-1) > d facets (degenerate),
+    // where the vertex-degree check is weak and this one runs.
+    for d in [3, 4, 5] {
+        let p = h_to_v(&cross_polytope_h(d), &tol()).unwrap();
+        assert_eq!(p.n_vertices(), 2 * d);
+        assert_eq!(complete(&p, &tol()), Ok(()), "d = {d}");
+        // One vertex dropped: every point left satisfies every facet.
+        let mut missing = p.clone();
+        let mut v = VRep::new(d);
+        for k in 1..p.n_vertices() {
+            v.push(p.v.point(k));
+        }
+        missing.v = v;
+        missing.incidence.remove(0);
+        assert!(
+            complete(&missing, &tol()).is_err(),
+            "d = {d}: missing vertex"
+        );
+        // A point that is no vertex (the centre) listed as one.
+        let mut extra = p.clone();
+        extra.v.push(&vec![0.0; d]);
+        extra.incidence.push(Vec::new());
+        assert!(complete(&extra, &tol()).is_err(), "d = {d}: extra point");
+    }
+    // A simple polytope (the cube) is left to the vertex-degree check.
+    let cube = h_to_v(&cube_h(4, 1.0), &tol()).unwrap();
+    let mut missing = cube.clone();
+    missing.v = VRep::from_points(4, (1..16).map(|k| cube.v.point(k)));
+    missing.incidence.remove(0);
+    assert!(ffp::polytope::assemble::verify(&missing, None, &tol()).is_err());
+}

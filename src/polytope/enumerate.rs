@@ -35,7 +35,7 @@ pub fn h_to_v(h: &HRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
     // (within `tol.facet_offset` of the scale, see [`super::clean`]).
     let exact = |h: &HRep| h_to_v_exact(h, tol).map(|p| super::clean::merge_close(p, tol));
     match h_to_v_float(h, tol) {
-        Ok(p) => match assemble::verify(&p, Some(h), tol) {
+        Ok(p) => match assemble::verify(&p, Some(h), tol).and_then(|()| complete(&p, tol)) {
             Ok(()) => Ok(p),
             Err(why) if tol.exact_fallback => exact(h).map_err(|e| {
                 if e == PolytopeError::Unbounded {
@@ -51,6 +51,75 @@ pub fn h_to_v(h: &HRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
         }
         Err(e) => Err(e),
     }
+}
+
+/// Largest vertex count for which [`complete`] runs (the hull of the
+/// result is then cheap next to the enumeration).
+pub const COMPLETENESS_MAX_VERTICES: usize = 64;
+
+/// The completeness check of an enumeration: [`assemble::verify`] shows that
+/// what was found is sound, not that nothing is missing or extra. A missed
+/// vertex leaves the hull of the found ones with a facet that is no facet of
+/// the result (it cuts the missing corner off); a point that is not a vertex
+/// is not a vertex of that hull. So the hull of the result's vertices must
+/// have the result's vertices and, plane for plane (within the report
+/// tolerances), its facets. Run up to [`COMPLETENESS_MAX_VERTICES`] vertices
+/// and only when some vertex is degenerate (on more than `aff_dim` facets):
+/// an edge from a simple vertex is checked already (the vertex-degree and
+/// edge-closure checks find exactly one other vertex on it, which must then
+/// be its far end), so a missed vertex whose neighbours are all simple is
+/// caught there; degenerate neighbours are where those checks are weak.
+pub fn complete(p: &Polytope, tol: &Tolerances) -> Result<(), String> {
+    if p.aff_dim < 1 || p.n_vertices() > COMPLETENESS_MAX_VERTICES {
+        return Ok(());
+    }
+    let r = p.aff_dim as usize;
+    if p.incidence.iter().all(|f| f.len() <= r) {
+        return Ok(());
+    }
+    let hull = super::hull::v_to_h(&p.v, tol).map_err(|e| format!("hull of the vertices: {e}"))?;
+    if hull.n_vertices() != p.n_vertices() {
+        return Err(format!(
+            "only {} of the {} vertices are vertices of their hull",
+            hull.n_vertices(),
+            p.n_vertices()
+        ));
+    }
+    if hull.aff_dim != p.aff_dim {
+        return Err(format!(
+            "the vertices span {} dimensions, the result {}",
+            hull.aff_dim, p.aff_dim
+        ));
+    }
+    // Planes compared as report facets are: unit normals within
+    // facet_normal (x10 for the hull's rounding), offsets within
+    // facet_offset of the scale; near-duplicate planes count once.
+    let scale = p.scale();
+    let (ne, oe) = (tol.facet_normal * 10.0, tol.facet_offset * 10.0 * scale);
+    let same = |a: &Polytope, f: usize, b: &Polytope, g: usize| {
+        a.h.normal(f)
+            .iter()
+            .zip(b.h.normal(g))
+            .all(|(x, y)| (x - y).abs() <= ne)
+            && (a.h.offset(f) - b.h.offset(g)).abs() <= oe
+    };
+    for g in 0..hull.n_facets() {
+        if !(0..p.n_facets()).any(|f| same(&hull, g, p, f)) {
+            return Err(format!(
+                "the hull of the vertices has a facet ({:?} . x <= {:e}) that the result lacks",
+                hull.h.normal(g),
+                hull.h.offset(g)
+            ));
+        }
+    }
+    for f in 0..p.n_facets() {
+        if !(0..hull.n_facets()).any(|g| same(p, f, &hull, g)) {
+            return Err(format!(
+                "facet {f} of the result is no facet of the hull of its vertices"
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// The floating-point path alone, without checks or fallback (for tests and
