@@ -464,3 +464,27 @@ fn completeness_check_catches_missing_and_extra_vertices() {
     missing.incidence.remove(0);
     assert!(ffp::polytope::assemble::verify(&missing, None, &tol()).is_err());
 }
+
+#[test]
+fn close_sign_calls_are_counted() {
+    use ffp::polytope::dd::extreme_rays;
+    // The square |x|, |y| <= 1 with a row x + y <= c, homogenised as
+    // (a, -b) . (x, t) <= 0 with t >= 0.
+    let rays = |c: f64| {
+        let rows = [
+            [1.0, 0.0, -1.0],
+            [-1.0, 0.0, -1.0],
+            [0.0, 1.0, -1.0],
+            [0.0, -1.0, -1.0],
+            [1.0, 1.0, -c],
+            [0.0, 0.0, -1.0],
+        ];
+        let flat: Vec<f64> = rows.iter().flatten().copied().collect();
+        extreme_rays(&flat, 3, &[0, 1, 2, 3, 4, 5], &tol()).unwrap()
+    };
+    // Far from the corner (1, 1): every decision is clear.
+    assert_eq!(rays(3.0).close_calls, 0);
+    // 1e-10 past it: the corner's value on that row is a close call, so
+    // h_to_v would also run its completeness check.
+    assert!(rays(2.0 + 1e-10).close_calls > 0);
+}

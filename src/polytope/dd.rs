@@ -26,6 +26,10 @@ pub struct Rays<F> {
     pub coords: Vec<F>,
     /// Zero sets, `words` per ray: bit `i` set when the ray lies on row `i`.
     pub zero_sets: Vec<u64>,
+    /// Sign decisions (floating point only) whose value was within a factor
+    /// 1000 of the zero threshold either way: where rounding could have
+    /// decided them otherwise. Zero means every decision was clear.
+    pub close_calls: usize,
 }
 
 impl<F: Field> Rays<F> {
@@ -87,6 +91,7 @@ pub fn extreme_rays<F: Field>(
         words,
         coords: Vec::with_capacity(n * n * 4),
         zero_sets: Vec::with_capacity(n * words * 4),
+        close_calls: 0,
     };
     for j in 0..n {
         let mut rhs = vec![F::zero(); n];
@@ -127,6 +132,7 @@ pub fn extreme_rays<F: Field>(
         words,
         coords: Vec::new(),
         zero_sets: Vec::new(),
+        close_calls: 0,
     };
     for &i in order {
         if is_initial[i] {
@@ -191,9 +197,16 @@ fn add_row<F: Field>(
     signs.clear();
     plus.clear();
     minus.clear();
+    let (lo, hi) = (tol.zero * 1e-3, tol.zero * 1e3);
     for r in 0..nr {
         let v = linalg::dot_f(row, rays.ray(r));
         let s = predicates::sign(&v, tol);
+        if !F::EXACT {
+            let a = v.to_f64().abs();
+            if a > lo && a < hi {
+                rays.close_calls += 1;
+            }
+        }
         match s {
             Sign::Positive => plus.push(r),
             Sign::Negative => minus.push(r),
@@ -308,6 +321,7 @@ fn add_row<F: Field>(
             push_combination(rays, next, values, p, q, zp, zq, i, common);
         }
     }
+    next.close_calls = rays.close_calls;
     std::mem::swap(rays, next);
 }
 

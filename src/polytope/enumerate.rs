@@ -34,8 +34,10 @@ pub fn h_to_v(h: &HRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
     // after the exact fallback they are merged as a report merges them
     // (within `tol.facet_offset` of the scale, see [`super::clean`]).
     let exact = |h: &HRep| h_to_v_exact(h, tol).map(|p| super::clean::merge_close(p, tol));
-    match h_to_v_float(h, tol) {
-        Ok(p) => match assemble::verify(&p, Some(h), tol).and_then(|()| complete(&p, tol)) {
+    match float_enumeration(h, tol) {
+        Ok((p, doubtful)) => match assemble::verify(&p, Some(h), tol)
+            .and_then(|()| if doubtful { complete(&p, tol) } else { Ok(()) })
+        {
             Ok(()) => Ok(p),
             Err(why) if tol.exact_fallback => exact(h).map_err(|e| {
                 if e == PolytopeError::Unbounded {
@@ -69,6 +71,9 @@ pub const COMPLETENESS_MAX_VERTICES: usize = 64;
 /// edge-closure checks find exactly one other vertex on it, which must then
 /// be its far end), so a missed vertex whose neighbours are all simple is
 /// caught there; degenerate neighbours are where those checks are weak.
+/// [`h_to_v`] runs it when some sign decision of the enumeration was a close
+/// call (within a factor 1000 of the zero threshold): with every decision
+/// clear, rounding cannot have changed the combinatorics.
 pub fn complete(p: &Polytope, tol: &Tolerances) -> Result<(), String> {
     if p.aff_dim < 1 || p.n_vertices() > COMPLETENESS_MAX_VERTICES {
         return Ok(());
@@ -125,18 +130,25 @@ pub fn complete(p: &Polytope, tol: &Tolerances) -> Result<(), String> {
 /// The floating-point path alone, without checks or fallback (for tests and
 /// for callers that verify by other means).
 pub fn h_to_v_float(h: &HRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
+    float_enumeration(h, tol).map(|(p, _)| p)
+}
+
+/// [`h_to_v_float`], and whether any of its sign decisions was a close call
+/// (see [`dd::Rays::close_calls`]): only then can rounding have made it
+/// miss or invent a vertex.
+fn float_enumeration(h: &HRep, tol: &Tolerances) -> Result<(Polytope, bool), PolytopeError> {
     let d = h.dim();
     // 1-2. Equalities eliminated (x = x0 + N z), rows in z normalised,
     // constant rows decided.
     let Some(red) = reduce::reduce(h, tol)? else {
-        return Ok(Polytope::empty(d));
+        return Ok((Polytope::empty(d), false));
     };
     let (x0, nbasis) = (&red.x0, &red.basis);
     let k = nbasis.ncols();
     if k == 0 {
         // A single point x0.
         if h.violation(x0) > tol.feasibility * x0.iter().fold(1.0f64, |m, x| m.max(x.abs())) {
-            return Ok(Polytope::empty(d));
+            return Ok((Polytope::empty(d), false));
         }
         let pts = VRep::from_points(d, [x0]);
         return assemble::assemble(
@@ -150,6 +162,7 @@ pub fn h_to_v_float(h: &HRep, tol: &Tolerances) -> Result<Polytope, PolytopeErro
             },
             tol,
         )
+        .map(|p| (p, false))
         .map_err(PolytopeError::Numerical);
     }
     if red.is_empty() {
@@ -186,7 +199,7 @@ pub fn h_to_v_float(h: &HRep, tol: &Tolerances) -> Result<Polytope, PolytopeErro
         Ok(r) => r,
         Err(DdError::NotPointed { .. }) => {
             // The rows do not span: the set is empty or contains a line.
-            return lineality_case(&red, k, d, tol);
+            return lineality_case(&red, k, d, tol).map(|p| (p, true));
         }
     };
 
@@ -228,7 +241,7 @@ pub fn h_to_v_float(h: &HRep, tol: &Tolerances) -> Result<Polytope, PolytopeErro
         b.sort_unstable();
         inc.push(b);
     }
-    finish(h, &pts, &inc, tol)
+    Ok((finish(h, &pts, &inc, tol)?, rays.close_calls > 0))
 }
 
 /// The polytope of enumerated vertices and their incidences on the input's
