@@ -250,3 +250,20 @@ fn joint_angle_axes_and_torque_limits() {
         assert!(err.contains(want), "{from} -> {to}: {err}");
     }
 }
+
+#[test]
+fn the_throughput_benchmark_spec_has_a_million_cells() {
+    // data/sweeps/anymal_b_lf_1m.toml is the bundled spec on a finer grid
+    // (BENCHMARKS.md times it); it must stay loadable and that size.
+    let dir = util::root().join("data/sweeps");
+    let big = Spec::load(&dir.join("anymal_b_lf_1m.toml")).unwrap();
+    let small = Spec::load(&dir.join("anymal_b_lf.toml")).unwrap();
+    assert_eq!(big.n_cells(), 1_000_000);
+    let ranges = |s: &Spec| {
+        s.axes
+            .iter()
+            .map(|a| (a.name.clone(), a.lo, a.hi))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(ranges(&big), ranges(&small));
+}
