@@ -268,18 +268,10 @@ impl Simplex {
             }
             d.fill(0.0);
             d[best.0] = 1.0;
-            for _ in 0..2 {
-                for q in 0..step {
-                    let row = &self.work[q * k..(q + 1) * k];
-                    let c: f64 = d.iter().zip(row).map(|(x, y)| x * y).sum();
-                    for (x, y) in d.iter_mut().zip(row) {
-                        *x -= c * y;
-                    }
-                }
-            }
+            orthogonalise(&mut d, &self.work[..step * k]);
             // Along d or -d, whichever meets a row first.
             for i in 0..m {
-                self.ad[i] = linalg_dot(&self.a[i * k..(i + 1) * k], &d);
+                self.ad[i] = crate::polytope::linalg::dot(&self.a[i * k..(i + 1) * k], &d);
             }
             let mut hit: Option<(usize, f64, f64)> = None;
             for sign in [1.0, -1.0] {
@@ -313,15 +305,7 @@ impl Simplex {
             chosen.push(i);
             // The new row's normal, orthonormalised against the others.
             let mut v: Vec<f64> = self.a[i * k..(i + 1) * k].to_vec();
-            for _ in 0..2 {
-                for q in 0..step {
-                    let row = &self.work[q * k..(q + 1) * k];
-                    let c: f64 = v.iter().zip(row).map(|(x, y)| x * y).sum();
-                    for (x, y) in v.iter_mut().zip(row) {
-                        *x -= c * y;
-                    }
-                }
-            }
+            orthogonalise(&mut v, &self.work[..step * k]);
             let n = v.iter().map(|x| x * x).sum::<f64>().sqrt();
             if n < 1e-9 {
                 return Err(LpError::Stalled);
@@ -602,8 +586,20 @@ impl Simplex {
     }
 }
 
-fn linalg_dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+/// Remove from `v` its parts along the orthonormal rows of `basis` (each
+/// `v.len()` long), twice (Gram-Schmidt is orthogonal to rounding then).
+fn orthogonalise(v: &mut [f64], basis: &[f64]) {
+    if v.is_empty() {
+        return;
+    }
+    for _ in 0..2 {
+        for row in basis.chunks_exact(v.len()) {
+            let c: f64 = v.iter().zip(row).map(|(x, y)| x * y).sum();
+            for (x, y) in v.iter_mut().zip(row) {
+                *x -= c * y;
+            }
+        }
+    }
 }
 
 #[cfg(test)]
