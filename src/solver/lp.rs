@@ -10,10 +10,12 @@
 //! entering row, and the inverse is updated by Sherman-Morrison and
 //! refactored every [`REFACTOR_EVERY`] pivots. Successive objectives start
 //! from the previous optimum, so an incremental projection pays a few pivots
-//! per direction. A first vertex comes from a phase-1 problem started at a
-//! corner of a large box.
+//! per direction. A first vertex comes from k ratio tests when the origin is
+//! feasible (a crash), else from a phase-1 problem started at a corner of a
+//! large box. Optima can be saved and restored ([`Bank`]), and the pivot
+//! loop is compiled for the k of the FFP lifts (3, 4, 6, 7).
 //!
-//! Why hand-written: the LP has 6 variables and ~50 rows and is solved ~100
+//! Why hand-written: the LP has 6 variables and ~50 rows and is solved ~30-50
 //! times per configuration from a warm start; general LP crates (interior
 //! point or sparse simplex) cost more per solve than the whole projection.
 

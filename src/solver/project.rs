@@ -8,8 +8,11 @@
 //! support points: for each unconfirmed triangle the LP maximises its outward
 //! normal; if nothing lies beyond the triangle's plane the plane is a facet
 //! plane (confirmed), else the maximiser is added to the hull. When every
-//! triangle is confirmed, the hull is the FFP. About one LP per vertex and
-//! one per facet, each a few pivots from the previous optimum.
+//! triangle is confirmed, the hull is the FFP. Every optimum is saved (its
+//! basis and inverse, [`super::lp::Bank`]): a triangle whose corner's saved
+//! basis is already optimal along its normal is confirmed without a solve,
+//! and a solve starts at a corner's basis, a few pivots from the answer. So
+//! about one LP per vertex, three pivots each on the ANYmal cases.
 //!
 //! Lower-dimensional FFPs (two stance legs, a pinched torque box) are found
 //! the same way: support queries along the normals of the span of the points
