@@ -185,7 +185,6 @@ pub fn assemble(
     if pts.is_empty() {
         return Ok(Polytope::empty(d));
     }
-    let scale = pts.flat().iter().fold(1.0f64, |m, x| m.max(x.abs()));
     let hull = if prune.full {
         linalg::AffineHull {
             origin: pts.point(0).to_vec(),
@@ -195,6 +194,25 @@ pub fn assemble(
     } else {
         linalg::affine_hull(pts.flat(), d, tol)
     };
+    assemble_in(pts, rows, inc, prune, hull, tol)
+}
+
+/// [`assemble`] when the caller knows the points' affine hull (an
+/// enumeration in the null space of its equalities, no implicit equality
+/// among its rows): no SVD.
+pub fn assemble_in(
+    pts: &VRep,
+    rows: &[Row],
+    inc: &[Vec<usize>],
+    prune: Prune,
+    hull: AffineHull,
+    tol: &Tolerances,
+) -> Result<Polytope, String> {
+    let d = pts.dim();
+    if pts.is_empty() {
+        return Ok(Polytope::empty(d));
+    }
+    let scale = pts.flat().iter().fold(1.0f64, |m, x| m.max(x.abs()));
     let r = hull.dim();
 
     // Vertices.

@@ -241,7 +241,27 @@ fn float_enumeration(h: &HRep, tol: &Tolerances) -> Result<(Polytope, bool), Pol
         b.sort_unstable();
         inc.push(b);
     }
-    Ok((finish(h, &pts, &inc, tol)?, rays.close_calls > 0))
+    // Without a row tight at every vertex (an implicit equality) the
+    // polytope spans the null space: its affine hull is x0 + span(N).
+    let mut on_all = vec![u64::MAX; rays.words];
+    for r in 0..rays.len() {
+        for (a, z) in on_all.iter_mut().zip(rays.zero_set(r)) {
+            *a &= z;
+        }
+    }
+    let implicit = (0..m).any(|j| super::bitset::words::get(&on_all, j));
+    let p = if implicit || pts.is_empty() {
+        finish(h, &pts, &inc, tol)?
+    } else {
+        let hull = linalg::AffineHull {
+            origin: x0.clone(),
+            basis: nbasis.clone(),
+            normals: red.space_normals.clone(),
+        };
+        assemble::assemble_in(&pts, &input_rows(h), &inc, finish_prune(), hull, tol)
+            .map_err(PolytopeError::Numerical)?
+    };
+    Ok((p, rays.close_calls > 0))
 }
 
 /// The polytope of enumerated vertices and their incidences on the input's
@@ -252,12 +272,17 @@ fn finish(
     inc: &[Vec<usize>],
     tol: &Tolerances,
 ) -> Result<Polytope, PolytopeError> {
-    let prune = Prune {
+    assemble::assemble(pts, &input_rows(h), inc, finish_prune(), tol)
+        .map_err(PolytopeError::Numerical)
+}
+
+/// Enumerated vertices are all vertices; rows are pruned to the facets.
+fn finish_prune() -> Prune {
+    Prune {
         points: false,
         rows: true,
         full: false,
-    };
-    assemble::assemble(pts, &input_rows(h), inc, prune, tol).map_err(PolytopeError::Numerical)
+    }
 }
 
 /// The input's inequalities with unit normals (zero rows kept as they are;

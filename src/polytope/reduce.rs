@@ -17,6 +17,9 @@ pub struct Reduced {
     pub x0: Vec<f64>,
     /// Orthonormal basis of the null space, `d x k`, columns.
     pub basis: DMatrix<f64>,
+    /// Orthonormal basis of the equalities' row space, `d x (d - k)`,
+    /// columns: the normals of the affine subspace `x0 + N z`.
+    pub space_normals: DMatrix<f64>,
     /// Unit normals in `z`, row-major, `k` per row; rows that are constant
     /// on the null space (and satisfied) are left out.
     pub normals: Vec<f64>,
@@ -57,7 +60,7 @@ impl Reduced {
 /// is violated (the set is empty).
 pub fn reduce(h: &HRep, tol: &Tolerances) -> Result<Option<Reduced>, PolytopeError> {
     let d = h.dim();
-    let (x0, basis) = if h.n_eq() > 0 {
+    let (x0, basis, space_normals) = if h.n_eq() > 0 {
         let e: Vec<f64> = h.eq_rows().flat_map(|(a, _)| a.iter().copied()).collect();
         let f: Vec<f64> = h.eq_rows().map(|(_, b)| b).collect();
         match equality_space(&e, &f, d, tol) {
@@ -65,7 +68,7 @@ pub fn reduce(h: &HRep, tol: &Tolerances) -> Result<Option<Reduced>, PolytopeErr
             None => return Ok(None),
         }
     } else {
-        (vec![0.0; d], DMatrix::identity(d, d))
+        (vec![0.0; d], DMatrix::identity(d, d), DMatrix::zeros(d, 0))
     };
     let k = basis.ncols();
     let mut red = Reduced {
@@ -74,6 +77,7 @@ pub fn reduce(h: &HRep, tol: &Tolerances) -> Result<Option<Reduced>, PolytopeErr
         source: Vec::with_capacity(h.len()),
         x0,
         basis,
+        space_normals,
     };
     let x0_norm = linalg::dot(&red.x0, &red.x0).sqrt();
     // Rows are sparse in the lifts (a leg's rows touch its 3 forces only):
@@ -179,13 +183,15 @@ fn dedupe(red: &mut Reduced) {
 /// `E x = e` as `x = x0 + N z`: `x0` the least-norm solution, `N` an
 /// orthonormal basis of `null(E)`, by modified Gram-Schmidt (twice, for
 /// orthogonality to rounding) on the rows of `E` — a few microseconds where
-/// an SVD costs tens. `None` when the equalities are inconsistent.
+/// an SVD costs tens — and an orthonormal basis of the row space of `E` (the
+/// complement of `N`), both as columns. `None` when the equalities are
+/// inconsistent.
 pub fn equality_space(
     e: &[f64],
     f: &[f64],
     d: usize,
     tol: &Tolerances,
-) -> Option<(Vec<f64>, DMatrix<f64>)> {
+) -> Option<(Vec<f64>, DMatrix<f64>, DMatrix<f64>)> {
     let p = f.len();
     let scale = e.iter().fold(0.0f64, |m, x| m.max(x.abs())).max(1e-300);
     // Orthonormal rows q_j spanning the row space (flat, `d` each), and for
@@ -291,5 +297,6 @@ pub fn equality_space(
     }
     let null = &q[r * d..];
     let basis = DMatrix::from_fn(d, d - r, |i, c| null[c * d + i]);
-    Some((x0, basis))
+    let rowspace = DMatrix::from_fn(d, r, |i, c| q[c * d + i]);
+    Some((x0, basis, rowspace))
 }
