@@ -258,10 +258,8 @@ fn add_row<F: Field>(
     // The (positive, negative) pair loop is the innermost loop of the whole
     // method: gather the negative rays' zero sets contiguously, and filter
     // pairs by the cardinality bound first (one popcount per word).
+    // Gathered when the first non-simple positive ray needs them.
     minus_z.clear();
-    for &q in minus.iter() {
-        minus_z.extend_from_slice(&rays.zero_sets[q * w..(q + 1) * w]);
-    }
     for &p in plus.iter() {
         let zp = &rays.zero_sets[p * w..(p + 1) * w];
         candidates.clear();
@@ -279,6 +277,11 @@ fn add_row<F: Field>(
                 push_combination(rays, next, values, p, q, zp, zq, i, common);
             }
             continue;
+        }
+        if minus_z.is_empty() {
+            for &q in minus.iter() {
+                minus_z.extend_from_slice(&rays.zero_sets[q * w..(q + 1) * w]);
+            }
         }
         if w == 1 {
             let a = zp[0];
