@@ -22,7 +22,7 @@ pub fn merge_close(p: Polytope, tol: &Tolerances) -> Polytope {
     // Facet groups (greedy, in order: the first facet of a group is its representative).
     let nf = p.n_facets();
     let mut group = vec![usize::MAX; nf];
-    let mut reps: Vec<usize> = Vec::new();
+    let mut reps: Vec<usize> = Vec::with_capacity(nf);
     for f in 0..nf {
         let hit = reps.iter().position(|&r| {
             let (a, b) = (p.h.normal(f), p.h.normal(r));
@@ -42,7 +42,7 @@ pub fn merge_close(p: Polytope, tol: &Tolerances) -> Polytope {
     // Vertex clusters.
     let nv = p.n_vertices();
     let mut cluster = vec![usize::MAX; nv];
-    let mut vreps: Vec<usize> = Vec::new();
+    let mut vreps: Vec<usize> = Vec::with_capacity(nv);
     let close = tol.facet_offset * scale;
     for v in 0..nv {
         let x = p.v.point(v);

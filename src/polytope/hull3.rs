@@ -239,7 +239,7 @@ impl Mesh {
         let seeds: Vec<usize> = by_area.iter().map(|&(_, f)| f).collect();
         let mut group = vec![NONE; nf];
         let mut ngroups = 0;
-        let mut stack = Vec::new();
+        let mut stack = Vec::with_capacity(nf);
         for &seed in &seeds {
             if group[seed] != NONE {
                 continue;
@@ -331,7 +331,7 @@ impl Mesh {
         // Vertices on three distinct planes of a convex polytope span 3-D, so
         // the polytope is built as it stands (every group is a facet, its
         // vertices the kept points on it); the checks below confirm it.
-        let mut h = super::HRep::new(3);
+        let mut h = super::HRep::with_capacity(3, rows.len(), 0);
         for row in &rows {
             h.push(&row.normal, row.offset);
         }

@@ -78,6 +78,18 @@ impl HRep {
         }
     }
 
+    /// An empty H-polytope in `dim` dimensions with room for `rows`
+    /// inequalities and `eqs` equalities.
+    pub fn with_capacity(dim: usize, rows: usize, eqs: usize) -> Self {
+        HRep {
+            dim,
+            a: Vec::with_capacity(rows * dim),
+            b: Vec::with_capacity(rows),
+            eq_a: Vec::with_capacity(eqs * dim),
+            eq_b: Vec::with_capacity(eqs),
+        }
+    }
+
     /// From inequality rows `(a_i, b_i)`.
     pub fn from_rows<'a>(dim: usize, rows: impl IntoIterator<Item = (&'a [f64], f64)>) -> Self {
         let mut h = HRep::new(dim);
@@ -224,7 +236,9 @@ impl VRep {
 
     /// From a list of points.
     pub fn from_points<P: AsRef<[f64]>>(dim: usize, pts: impl IntoIterator<Item = P>) -> Self {
+        let pts = pts.into_iter();
         let mut v = VRep::new(dim);
+        v.pts.reserve(pts.size_hint().0 * dim);
         for p in pts {
             v.push(p.as_ref());
         }

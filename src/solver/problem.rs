@@ -50,7 +50,8 @@ impl LegStatics {
     /// Rows of the leg's feasible contact force polytope `FCP_i`: torque box
     /// and, for a stance leg, its `m`-face friction pyramid and unilaterality.
     pub fn fcp_rows(&self, pyramid_faces: usize) -> Vec<(Vector3<f64>, f64)> {
-        let mut rows: Vec<(Vector3<f64>, f64)> = self.torque_rows().to_vec();
+        let mut rows: Vec<(Vector3<f64>, f64)> = Vec::with_capacity(6 + pyramid_faces);
+        rows.extend_from_slice(&self.torque_rows());
         rows.extend(friction::pyramid_rows(&self.normal, self.mu, pyramid_faces).map(|a| (a, 0.0)));
         rows
     }
@@ -145,7 +146,8 @@ impl Problem {
     pub fn lifted_hrep(&self) -> HRep {
         let k = self.stance.len();
         let d = 3 + 3 * k;
-        let mut h = HRep::new(d);
+        let rows = 6 + self.extra.len() + k * (6 + self.pyramid_faces);
+        let mut h = HRep::with_capacity(d, rows, 6);
         let mut row = vec![0.0; d];
         for (a, b) in self.manip_rows() {
             row.fill(0.0);
