@@ -37,7 +37,6 @@ pub enum LpError {
 /// optimality or warm-start from later.
 #[derive(Debug, Clone, Default)]
 pub struct Bank {
-    k: usize,
     basis: Vec<usize>,
     binv: Vec<f64>,
     z: Vec<f64>,
@@ -100,7 +99,6 @@ impl Simplex {
 
     /// Save the current vertex and basis in `bank`; returns its index there.
     pub fn save(&self, bank: &mut Bank) -> usize {
-        bank.k = self.k;
         bank.basis.extend_from_slice(&self.basis);
         bank.binv.extend_from_slice(&self.binv);
         bank.z.extend_from_slice(&self.z);

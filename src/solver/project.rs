@@ -48,6 +48,12 @@ impl Oracle {
     /// index in the bank.
     fn support(&mut self, u: [f64; 3]) -> Result<(f64, [f64; 3], usize), PolytopeError> {
         self.objective(u);
+        self.solve_objective(u)
+    }
+
+    /// [`Oracle::support`] with the objective for `u` already in `c` (set by
+    /// [`Oracle::known_support`]).
+    fn solve_objective(&mut self, u: [f64; 3]) -> Result<(f64, [f64; 3], usize), PolytopeError> {
         self.queries += 1;
         self.lp.maximize(&self.c).map_err(lp_error)?;
         let z = self.lp.vertex();
@@ -330,7 +336,8 @@ fn project_3d(
         // Warm start at a corner of the triangle: the optimum beyond it is
         // nearer there than at the last query's (~25% fewer pivots).
         o.lp.restore(&o.bank, known[0].0);
-        let (value, x, id) = o.support(un)?;
+        // known_support left the objective for `un` in place.
+        let (value, x, id) = o.solve_objective(un)?;
         if value <= off + conf {
             confirmed.push((un, value));
             done[f] = true;
