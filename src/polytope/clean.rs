@@ -19,51 +19,36 @@ pub fn merge_close(p: Polytope, tol: &Tolerances) -> Polytope {
     }
     let scale = p.scale();
     let d = p.dim;
-    // Facet groups (greedy, in order: the first facet of a group is its representative).
+    // Facet groups (greedy, in order: the first facet of a group is its
+    // representative). Candidates come from a window of the facets sorted
+    // by their normals' first component, so the pass is O(n log n) (most
+    // windows hold the facet alone) with the same groups as the greedy
+    // scan over all earlier representatives.
     let nf = p.n_facets();
-    let mut group = vec![usize::MAX; nf];
-    let mut reps: Vec<usize> = Vec::with_capacity(nf);
-    for f in 0..nf {
-        let hit = reps.iter().position(|&r| {
-            let (a, b) = (p.h.normal(f), p.h.normal(r));
-            a.iter()
-                .zip(b)
-                .all(|(x, y)| (x - y).abs() <= tol.facet_normal)
-                && (p.h.offset(f) - p.h.offset(r)).abs() <= tol.facet_offset * scale
-        });
-        match hit {
-            Some(g) => group[f] = g,
-            None => {
-                group[f] = reps.len();
-                reps.push(f);
-            }
-        }
-    }
-    // Vertex clusters.
+    let same_facet = |f: usize, r: usize| {
+        let (a, b) = (p.h.normal(f), p.h.normal(r));
+        a.iter()
+            .zip(b)
+            .all(|(x, y)| (x - y).abs() <= tol.facet_normal)
+            && (p.h.offset(f) - p.h.offset(r)).abs() <= tol.facet_offset * scale
+    };
+    let (group, nreps) = greedy_groups(nf, |f| p.h.normal(f)[0], tol.facet_normal, same_facet);
+    // Vertex clusters, the same way (by first coordinate).
     let nv = p.n_vertices();
-    let mut cluster = vec![usize::MAX; nv];
-    let mut vreps: Vec<usize> = Vec::with_capacity(nv);
     let close = tol.facet_offset * scale;
-    for v in 0..nv {
-        let x = p.v.point(v);
-        let hit = vreps.iter().position(|&r| {
-            p.v.point(r)
-                .iter()
-                .zip(x)
-                .all(|(a, b)| (a - b).abs() <= close)
-        });
-        match hit {
-            Some(c) => cluster[v] = c,
-            None => {
-                cluster[v] = vreps.len();
-                vreps.push(v);
-            }
-        }
-    }
-    if reps.len() == nf && vreps.len() == nv {
+    let same_vertex = |v: usize, r: usize| {
+        p.v.point(r)
+            .iter()
+            .zip(p.v.point(v))
+            .all(|(a, b)| (a - b).abs() <= close)
+    };
+    let (cluster, nvreps) = greedy_groups(nv, |v| p.v.point(v)[0], close, same_vertex);
+    if nreps == nf && nvreps == nv {
         // Nothing to merge.
         return p;
     }
+    let reps = representatives(&group, nreps);
+    let vreps = representatives(&cluster, nvreps);
     let pts = VRep::from_points(d, vreps.iter().map(|&v| p.v.point(v)));
     let mut inc: Vec<Vec<usize>> = vec![Vec::new(); vreps.len()];
     for v in 0..nv {
@@ -110,6 +95,71 @@ pub fn merge_close(p: Polytope, tol: &Tolerances) -> Polytope {
     // Keep the input's affine hull description (same set).
     out.h = rebuild_with_eqs(&out, &p);
     out
+}
+
+/// Greedy grouping of items `0..n` in order: an item joins the first
+/// earlier representative `same` accepts, else it starts a group. `key`
+/// must differ by at most `window` between items `same` accepts. Returns
+/// each item's group (numbered in order of their representatives) and the
+/// number of groups.
+fn greedy_groups(
+    n: usize,
+    key: impl Fn(usize) -> f64,
+    window: f64,
+    same: impl Fn(usize, usize) -> bool,
+) -> (Vec<usize>, usize) {
+    let keys: Vec<f64> = (0..n).map(&key).collect();
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_unstable_by(|&a, &b| keys[a].total_cmp(&keys[b]).then(a.cmp(&b)));
+    let mut group = vec![usize::MAX; n];
+    // Representatives' group numbers, by item; the earliest matching
+    // representative is the one of lowest item index.
+    let mut rep_group = vec![usize::MAX; n];
+    let mut ngroups = 0;
+    let mut pos = vec![0usize; n];
+    for (at, &i) in order.iter().enumerate() {
+        pos[i] = at;
+    }
+    for i in 0..n {
+        let at = pos[i];
+        let ki = keys[i];
+        let mut best = usize::MAX;
+        for &j in order[..at].iter().rev() {
+            if ki - keys[j] > window {
+                break;
+            }
+            if j < i && j < best && rep_group[j] != usize::MAX && same(i, j) {
+                best = j;
+            }
+        }
+        for &j in &order[at + 1..] {
+            if keys[j] - ki > window {
+                break;
+            }
+            if j < i && j < best && rep_group[j] != usize::MAX && same(i, j) {
+                best = j;
+            }
+        }
+        if best == usize::MAX {
+            rep_group[i] = ngroups;
+            group[i] = ngroups;
+            ngroups += 1;
+        } else {
+            group[i] = rep_group[best];
+        }
+    }
+    (group, ngroups)
+}
+
+/// The representative (first item) of each group.
+fn representatives(group: &[usize], n: usize) -> Vec<usize> {
+    let mut reps = vec![usize::MAX; n];
+    for (i, &g) in group.iter().enumerate() {
+        if reps[g] == usize::MAX {
+            reps[g] = i;
+        }
+    }
+    reps
 }
 
 fn rebuild_with_eqs(out: &Polytope, p: &Polytope) -> super::HRep {

@@ -111,31 +111,45 @@ impl Simplex {
     /// `A_B^{-T} c` are non-negative within the tolerance [`Simplex::maximize`]
     /// uses, so a solve started there would stop at once. Returns `c . z`.
     pub fn optimal_at(&self, bank: &Bank, id: usize, c: &[f64]) -> Option<f64> {
+        (self.negative_multipliers(bank, id, c).0 == 0).then(|| {
+            let k = self.k;
+            let z = &bank.z[id * k..(id + 1) * k];
+            c.iter().zip(z).map(|(x, y)| x * y).sum()
+        })
+    }
+
+    /// How far saved vertex `id` is from optimal for `c`: the number of
+    /// multipliers below the tolerance of [`Simplex::maximize`] (0: optimal)
+    /// and the least multiplier. Of several saved vertices, the one with
+    /// the fewest negative multipliers tends to need the fewest pivots.
+    pub fn negative_multipliers(&self, bank: &Bank, id: usize, c: &[f64]) -> (usize, f64) {
         match self.k {
-            6 => self.optimal_at_k::<6>(bank, id, c),
-            _ => self.optimal_at_k::<0>(bank, id, c),
+            6 => self.negative_multipliers_k::<6>(bank, id, c),
+            _ => self.negative_multipliers_k::<0>(bank, id, c),
         }
     }
 
-    fn optimal_at_k<const K: usize>(&self, bank: &Bank, id: usize, c: &[f64]) -> Option<f64> {
+    fn negative_multipliers_k<const K: usize>(
+        &self,
+        bank: &Bank,
+        id: usize,
+        c: &[f64],
+    ) -> (usize, f64) {
         let k = if K > 0 { K } else { self.k };
         let c = &c[..k];
         let cscale = c.iter().fold(0.0f64, |x, v| x.max(v.abs())).max(1e-300);
         let eps_y = 1e-12 * cscale;
         let binv = &bank.binv[id * k * k..(id + 1) * k * k];
-        // Column q of A_B^{-1} dotted with c, stopping at the first
-        // negative multiplier (most saved vertices fail early).
+        let (mut count, mut least) = (0, f64::INFINITY);
         for q in 0..k {
             let mut y = 0.0;
             for (r, &cr) in c.iter().enumerate() {
                 y += binv[r * k + q] * cr;
             }
-            if y < -eps_y {
-                return None;
-            }
+            count += usize::from(y < -eps_y);
+            least = least.min(y);
         }
-        let z = &bank.z[id * k..(id + 1) * k];
-        Some(c.iter().zip(z).map(|(x, y)| x * y).sum())
+        (count, least)
     }
 
     /// Make saved vertex `id` the current one (a warm start near a known
@@ -504,6 +518,9 @@ impl Simplex {
             // Ratio test; among ties (1e-15 relative) the larger |a . d|
             // (stability), or the lowest index under Bland's rule.
             let (mut ie, mut bt, mut bad) = (usize::MAX, f64::INFINITY, 0.0f64);
+            // `bt + tie`, kept up to date where `bt` changes (rarely), so
+            // the common row costs one compare after its division.
+            let mut reach = f64::INFINITY;
             let slack = &self.slack[..m];
             let in_basis = &self.in_basis[..m];
             for i in 0..m {
@@ -512,9 +529,13 @@ impl Simplex {
                     continue;
                 }
                 let t = slack[i].max(0.0) / adi;
+                if t > reach {
+                    continue;
+                }
                 let tie = 1e-15 * (1.0 + bt);
-                if ie == usize::MAX || t < bt - tie || (t <= bt + tie && !bland && adi > bad) {
+                if ie == usize::MAX || t < bt - tie || (!bland && adi > bad) {
                     (ie, bt, bad) = (i, t, adi);
+                    reach = bt + 1e-15 * (1.0 + bt);
                 }
             }
             if ie == usize::MAX {
