@@ -169,15 +169,7 @@ fn solve_reduced(
         Err(LpError::Infeasible) => return Ok(Polytope::empty(3)),
         Err(e) => return Err(lp_error(e)),
     }
-    let pv0 = s.oracle.lp.pivots;
     let p = project(s, scale, tol)?;
-    if std::env::var_os("FFP_DBG").is_some() {
-        eprintln!(
-            "queries {} pivots {}",
-            s.oracle.queries,
-            s.oracle.lp.pivots - pv0
-        );
-    }
     Ok(clean::merge_close(p, tol))
 }
 
