@@ -207,7 +207,7 @@ pub fn equality_space(
         let coef = &mut l[i * p..(i + 1) * p];
         for _ in 0..2 {
             for (j, qj) in q.chunks_exact(d).enumerate() {
-                let c: f64 = v.iter().zip(qj).map(|(a, b)| a * b).sum();
+                let c = linalg::dot(&v, qj);
                 coef[j] += c;
                 for (a, b) in v.iter_mut().zip(qj) {
                     *a -= c * b;
@@ -279,7 +279,7 @@ pub fn equality_space(
         v[j] = 1.0;
         for _ in 0..2 {
             for b in q.chunks_exact(d) {
-                let c: f64 = v.iter().zip(b).map(|(a, c)| a * c).sum();
+                let c = linalg::dot(&v, b);
                 for (a, c2) in v.iter_mut().zip(b) {
                     *a -= c * c2;
                 }

@@ -140,15 +140,20 @@ impl Simplex {
         let cscale = c.iter().fold(0.0f64, |x, v| x.max(v.abs())).max(1e-300);
         let eps_y = 1e-12 * cscale;
         let binv = &bank.binv[id * k * k..(id + 1) * k * k];
-        let (mut count, mut least) = (0, f64::INFINITY);
-        for q in 0..k {
-            let mut y = 0.0;
-            for (r, &cr) in c.iter().enumerate() {
-                y += binv[r * k + q] * cr;
-            }
-            count += usize::from(y < -eps_y);
-            least = least.min(y);
+        // y = A_B^{-T} c, row by row of the inverse (the inner loop runs
+        // along a row and vectorises; column order would stride).
+        let mut y = [0.0f64; 8];
+        if k > y.len() {
+            return (usize::MAX, f64::NEG_INFINITY);
         }
+        let y = &mut y[..k];
+        for (row, &cr) in binv.chunks_exact(k).zip(c) {
+            for (yq, bq) in y.iter_mut().zip(row) {
+                *yq += bq * cr;
+            }
+        }
+        let count = y.iter().filter(|&&v| v < -eps_y).count();
+        let least = y.iter().fold(f64::INFINITY, |a, &b| a.min(b));
         (count, least)
     }
 
