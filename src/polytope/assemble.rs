@@ -86,21 +86,63 @@ fn affine_rank(pts: &VRep, sel: &[usize], scale: f64, limit: usize, tol: &Tolera
     if d == 3 {
         return affine_rank_3d(pts, sel, scale, limit, tol.rank.max(1e-12) * 100.0);
     }
-    let mut diffs: Vec<f64> = Vec::with_capacity((sel.len() - 1) * d);
-    for &i in &sel[1..] {
-        diffs.extend(pts.point(i).iter().zip(p0).map(|(a, b)| (a - b) / scale));
-    }
     let t = Tolerances {
         rank: tol.rank.max(1e-12) * 100.0,
         ..*tol
     };
+    if d <= SMALL_RANK_DIM {
+        return affine_rank_small(pts, sel, scale, limit.min(d), &t);
+    }
+    let mut diffs: Vec<f64> = Vec::with_capacity((sel.len() - 1) * d);
+    for &i in &sel[1..] {
+        diffs.extend(pts.point(i).iter().zip(p0).map(|(a, b)| (a - b) / scale));
+    }
     linalg::independent_rows(&diffs, d, 0..sel.len() - 1, limit.min(d), &t).len()
 }
 
-/// [`affine_rank`] in 3-D without allocating (it runs once per facet of
-/// every FFP): the longest difference from the first point, then the
-/// largest area, then the largest volume, each against the relative
-/// threshold `t` (differences in units of `scale`).
+/// Largest dimension [`affine_rank_small`] handles (the FFP lifts have 12).
+const SMALL_RANK_DIM: usize = 16;
+
+/// [`linalg::independent_rows`] on the differences `p_i - p_0` (over
+/// `scale`), the same operations in the same order, on stack buffers: the
+/// facet checks of a 12-D enumeration make ~30 calls, and the five
+/// allocations each cost more than the arithmetic.
+fn affine_rank_small(pts: &VRep, sel: &[usize], scale: f64, limit: usize, t: &Tolerances) -> usize {
+    const N: usize = SMALL_RANK_DIM;
+    let d = pts.dim();
+    let p0 = pts.point(sel[0]);
+    let mut basis = [[0.0f64; N]; N];
+    let mut pivots = [0usize; N];
+    let mut found = 0;
+    let mut r = [0.0f64; N];
+    for &i in &sel[1..] {
+        if found == limit {
+            break;
+        }
+        let r = &mut r[..d];
+        for ((x, a), b) in r.iter_mut().zip(pts.point(i)).zip(p0) {
+            *x = (a - b) / scale;
+        }
+        let row_scale = r.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        for (b, &p) in basis[..found].iter().zip(&pivots[..found]) {
+            let f = r[p] / b[p];
+            if f != 0.0 {
+                for (x, y) in r.iter_mut().zip(&b[..d]) {
+                    *x -= f * y;
+                }
+            }
+        }
+        let (p, m) = r.iter().enumerate().fold((0, 0.0f64), |acc, (j, x)| {
+            if x.abs() > acc.1 { (j, x.abs()) } else { acc }
+        });
+        if row_scale > 0.0 && predicates::is_pivot(&r[p], row_scale, t) && m > 0.0 {
+            basis[found][..d].copy_from_slice(r);
+            pivots[found] = p;
+            found += 1;
+        }
+    }
+    found
+}
 fn affine_rank_3d(pts: &VRep, sel: &[usize], scale: f64, limit: usize, t: f64) -> usize {
     use super::hull3::{cross, dot};
     let p0 = pts.point(sel[0]);
@@ -240,7 +282,7 @@ pub fn assemble_in(
     let on_row = Csr::transpose(&kept_inc, rows.len());
     let mut keep_rows: Vec<usize> = Vec::new();
     if r > 0 {
-        let mut seen: HashMap<Vec<usize>, usize> = HashMap::new();
+        let mut seen: HashMap<&[usize], usize> = HashMap::new();
         for (i, verts) in on_row.rows().enumerate() {
             if prune.rows {
                 if verts.len() < r || verts.len() == nv {
@@ -249,7 +291,7 @@ pub fn assemble_in(
                 if affine_rank(&v, verts, scale, r - 1, tol) + 1 < r {
                     continue;
                 }
-                if seen.insert(verts.to_vec(), i).is_some() {
+                if seen.insert(verts, i).is_some() {
                     continue;
                 }
             }
@@ -381,7 +423,7 @@ pub fn verify(p: &Polytope, input: Option<&HRep>, tol: &Tolerances) -> Result<()
         // edges. A vertex lost by a wrong sign decision leaves its
         // neighbours with an edge that goes nowhere, which this sees (in
         // 3-D the edge closure below is the sharper test).
-        vertex_degrees(p, facets_of, r)?;
+        vertex_degrees(p, facets_of, r, p.n_vertices() <= PAIRWISE_MAX_VERTICES)?;
     }
     if r == 3 {
         // Count, per facet, the facets it shares at least two vertices with.
@@ -419,7 +461,16 @@ pub fn verify(p: &Polytope, input: Option<&HRep>, tol: &Tolerances) -> Result<()
 /// `r - 1` facets and no third vertex lies on all of those. Candidates come
 /// from the facets through each vertex (not from all pairs), and the count
 /// stops at `r`.
-fn vertex_degrees(p: &Polytope, facets_of: &[Vec<usize>], r: usize) -> Result<(), String> {
+/// Up to this many vertices, [`vertex_degrees`] tests every pair of
+/// vertices by facet bit sets instead of gathering neighbours.
+const PAIRWISE_MAX_VERTICES: usize = 256;
+
+fn vertex_degrees(
+    p: &Polytope,
+    facets_of: &[Vec<usize>],
+    r: usize,
+    pairwise: bool,
+) -> Result<(), String> {
     let nv = p.n_vertices();
     let nf = p.n_facets();
     let on = Csr::transpose(facets_of, nf);
@@ -431,6 +482,18 @@ fn vertex_degrees(p: &Polytope, facets_of: &[Vec<usize>], r: usize) -> Result<()
             on_bits[f * vw + v / 64] |= 1 << (v % 64);
         }
     }
+    // Per vertex, its facets as bits, when all pairs of vertices are few
+    // enough to test directly.
+    let fw = nf.div_ceil(64).max(1);
+    let facet_bits = pairwise.then(|| {
+        let mut bits = vec![0u64; nv * fw];
+        for (v, fs) in facets_of.iter().enumerate() {
+            for &f in fs {
+                bits[v * fw + f / 64] |= 1 << (f % 64);
+            }
+        }
+        bits
+    });
     let mut shared = vec![0u32; nv];
     let mut touched: Vec<usize> = Vec::new();
     let mut acc = vec![0u64; vw];
@@ -466,6 +529,46 @@ fn vertex_degrees(p: &Polytope, facets_of: &[Vec<usize>], r: usize) -> Result<()
                 let row = &on_bits[fa[t] * vw..(fa[t] + 1) * vw];
                 for (x, y) in acc.iter_mut().zip(row) {
                     *x &= y;
+                }
+            }
+            if degree < r {
+                return Err(format!("vertex {a} has {degree} edges, fewer than {r}"));
+            }
+            continue;
+        }
+        if let Some(bits) = &facet_bits {
+            // Few vertices: every other vertex is a candidate, its shared
+            // facets one AND away (cheaper than gathering neighbours).
+            let fa_bits = &bits[a * fw..(a + 1) * fw];
+            let mut degree = 0;
+            for b in 0..nv {
+                if b == a || degree >= r {
+                    continue;
+                }
+                let fb_bits = &bits[b * fw..(b + 1) * fw];
+                let common: u32 = fa_bits
+                    .iter()
+                    .zip(fb_bits)
+                    .map(|(x, y)| (x & y).count_ones())
+                    .sum();
+                if (common as usize) < r - 1 {
+                    continue;
+                }
+                acc.fill(u64::MAX);
+                for (wi, (x, y)) in fa_bits.iter().zip(fb_bits).enumerate() {
+                    let mut w = x & y;
+                    while w != 0 {
+                        let f = wi * 64 + w.trailing_zeros() as usize;
+                        w &= w - 1;
+                        for (o, q) in acc.iter_mut().zip(&on_bits[f * vw..(f + 1) * vw]) {
+                            *o &= q;
+                        }
+                    }
+                }
+                acc[a / 64] &= !(1 << (a % 64));
+                acc[b / 64] &= !(1 << (b % 64));
+                if acc.iter().all(|&w| w == 0) {
+                    degree += 1;
                 }
             }
             if degree < r {
@@ -521,4 +624,117 @@ fn vertex_degrees(p: &Polytope, facets_of: &[Vec<usize>], r: usize) -> Result<()
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// SplitMix64, for repeatable random points.
+    fn rng(seed: &mut u64) -> f64 {
+        *seed = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = *seed;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    }
+
+    #[test]
+    fn stack_affine_rank_equals_the_generic_one() {
+        let tol = Tolerances::default();
+        let mut seed = 7;
+        for d in [2usize, 4, 6, 9, 12, 16] {
+            for rank in 0..=d {
+                // Points x0 + B c with B of `rank` random columns: affine
+                // rank `rank` (flat sets, duplicates when rank is 0).
+                let basis: Vec<f64> = (0..d * rank).map(|_| rng(&mut seed)).collect();
+                let npts = rank + 4;
+                let mut flat = Vec::new();
+                for _ in 0..npts {
+                    let c: Vec<f64> = (0..rank).map(|_| rng(&mut seed)).collect();
+                    for i in 0..d {
+                        let v: f64 = (0..rank).map(|j| basis[i * rank + j] * c[j]).sum();
+                        flat.push(3.0 + 100.0 * v);
+                    }
+                }
+                let pts = VRep::from_points(d, flat.chunks_exact(d));
+                let sel: Vec<usize> = (0..npts).collect();
+                let t = Tolerances {
+                    rank: tol.rank.max(1e-12) * 100.0,
+                    ..tol
+                };
+                let p0 = pts.point(0).to_vec();
+                let diffs: Vec<f64> = sel[1..]
+                    .iter()
+                    .flat_map(|&i| pts.point(i).iter().zip(&p0).map(|(a, b)| (a - b) / 100.0))
+                    .collect();
+                for limit in [d, rank.max(1)] {
+                    let generic =
+                        linalg::independent_rows(&diffs, d, 0..npts - 1, limit.min(d), &t).len();
+                    let small = affine_rank_small(&pts, &sel, 100.0, limit.min(d), &t);
+                    assert_eq!(small, generic, "d {d} rank {rank} limit {limit}");
+                    if limit >= rank {
+                        assert_eq!(small, rank, "d {d} rank {rank}");
+                    }
+                }
+            }
+        }
+    }
+
+    /// The cross-polytope `|x|_1 <= 1` in `d` dimensions with its vertices
+    /// `±e_j` (numbered `2j`, `2j + 1`) for which `keep` holds.
+    fn cross_polytope(d: usize, keep: impl Fn(usize) -> bool) -> Polytope {
+        let mut h = HRep::new(d);
+        let mut facets = Vec::new();
+        for mask in 0..(1usize << d) {
+            let a: Vec<f64> = (0..d)
+                .map(|j| if mask >> j & 1 == 1 { -1.0 } else { 1.0 } / (d as f64).sqrt())
+                .collect();
+            h.push(&a, 1.0 / (d as f64).sqrt());
+            facets.push(a);
+        }
+        let mut pts = Vec::new();
+        let mut incidence = Vec::new();
+        for v in 0..2 * d {
+            if !keep(v) {
+                continue;
+            }
+            let mut x = vec![0.0; d];
+            x[v / 2] = if v % 2 == 0 { 1.0 } else { -1.0 };
+            let on: Vec<usize> = (0..facets.len())
+                .filter(|&f| (linalg::dot(&facets[f], &x) - 1.0 / (d as f64).sqrt()).abs() < 1e-12)
+                .collect();
+            pts.extend_from_slice(&x);
+            incidence.push(on);
+        }
+        Polytope {
+            dim: d,
+            aff_dim: d as i32,
+            h,
+            v: VRep::from_points(d, pts.chunks_exact(d)),
+            incidence,
+            exact: false,
+        }
+    }
+
+    #[test]
+    fn vertex_degree_paths_agree() {
+        for d in 4..=6 {
+            let whole = cross_polytope(d, |_| true);
+            // One vertex gone: every other (degenerate, on 2^(d-1) facets)
+            // keeps at least 2d - 3 >= d edges. Three left: e_1 has one.
+            let cut = cross_polytope(d, |v| v != 0);
+            let few = cross_polytope(d, |v| v < 3);
+            for pairwise in [false, true] {
+                for (p, ok) in [(&whole, true), (&cut, true), (&few, false)] {
+                    assert_eq!(
+                        vertex_degrees(p, &p.incidence, d, pairwise).is_ok(),
+                        ok,
+                        "d {d} pairwise {pairwise} vertices {}",
+                        p.n_vertices()
+                    );
+                }
+            }
+        }
+    }
 }

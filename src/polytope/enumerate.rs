@@ -219,8 +219,9 @@ fn float_enumeration(h: &HRep, tol: &Tolerances) -> Result<(Polytope, bool), Pol
         }
         // x = x0 + N z (N column-major, d x k).
         x.copy_from_slice(x0);
-        for (c, &zc) in z.iter().enumerate() {
-            for (xi, ni) in x.iter_mut().zip(nbasis.column(c).iter()) {
+        // Column c of N is a contiguous slice (nalgebra stores columns).
+        for (col, &zc) in nbasis.as_slice().chunks_exact(d).zip(&z) {
+            for (xi, ni) in x.iter_mut().zip(col) {
                 *xi += ni * zc;
             }
         }

@@ -33,6 +33,17 @@ pub fn dot(a: &[f64], b: &[f64]) -> f64 {
     t
 }
 
+/// `a . b` for vectors of a length known at compile time: unrolled, two
+/// partial sums (the FFP's 3-, 6-, 9- and 12-D checks).
+#[inline]
+pub fn dot_fixed<const N: usize>(a: &[f64; N], b: &[f64; N]) -> f64 {
+    let mut s = [0.0f64; 2];
+    for j in 0..N {
+        s[j & 1] += a[j] * b[j];
+    }
+    s[0] + s[1]
+}
+
 /// `a . b` in any field.
 #[inline]
 pub fn dot_f<F: Field>(a: &[F], b: &[F]) -> F {

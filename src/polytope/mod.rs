@@ -175,33 +175,42 @@ impl HRep {
 
     /// Largest violation `max(a_i . x - b_i, |e_j . x - f_j|, 0)` at `x`.
     pub fn violation(&self, x: &[f64]) -> f64 {
-        let mut worst = 0.0f64;
-        if let ([x0, x1, x2], 3) = (x, self.dim) {
-            // The FFP's dimension: a fixed-size dot product (this runs for
-            // every vertex and facet of every solve's checks).
-            for (a, b) in self.a.chunks_exact(3).zip(&self.b) {
-                worst = worst.max(a[0] * x0 + a[1] * x1 + a[2] * x2 - b);
-            }
-        } else if let (Ok(x6), 6) = (<&[f64; 6]>::try_from(x), self.dim) {
-            // The lifts' null spaces and the wrench space: fixed size again.
-            for (a, b) in self.a.chunks_exact(6).zip(&self.b) {
-                let s = a[0] * x6[0] + a[1] * x6[1] + a[2] * x6[2];
-                let t = a[3] * x6[3] + a[4] * x6[4] + a[5] * x6[5];
-                worst = worst.max(s + t - b);
-            }
-        } else if self.dim > 0 {
-            for (a, b) in self.a.chunks_exact(self.dim).zip(&self.b) {
-                worst = worst.max(linalg::dot(a, x) - b);
-            }
-        } else {
-            for (_, b) in self.rows() {
-                worst = worst.max(-b);
-            }
+        // The dimensions of the FFP (3), the lifts' null spaces and the
+        // wrench space (6), the two- and three-leg lifts (9, 12): fixed-size
+        // dot products (this runs for every vertex of every result check).
+        let mut worst = match self.dim {
+            3 => self.worst_fixed::<3>(x),
+            6 => self.worst_fixed::<6>(x),
+            9 => self.worst_fixed::<9>(x),
+            12 => self.worst_fixed::<12>(x),
+            _ => None,
         }
+        .unwrap_or_else(|| {
+            if self.dim > 0 {
+                self.a
+                    .chunks_exact(self.dim)
+                    .zip(&self.b)
+                    .fold(0.0f64, |w, (a, b)| w.max(linalg::dot(a, x) - b))
+            } else {
+                self.b.iter().fold(0.0f64, |w, b| w.max(-b))
+            }
+        });
         for (e, f) in self.eq_rows() {
             worst = worst.max((linalg::dot(e, x) - f).abs());
         }
         worst
+    }
+
+    /// The largest `a . x - b` over the inequality rows, for `x` of length
+    /// `N` (`None` otherwise).
+    fn worst_fixed<const N: usize>(&self, x: &[f64]) -> Option<f64> {
+        let x: &[f64; N] = x.try_into().ok()?;
+        let mut worst = 0.0f64;
+        for (a, b) in self.a.chunks_exact(N).zip(&self.b) {
+            let a: &[f64; N] = a.try_into().ok()?;
+            worst = worst.max(linalg::dot_fixed(a, x) - b);
+        }
+        Some(worst)
     }
 
     /// The rows of `self` followed by those of `other` (the intersection).
