@@ -300,7 +300,12 @@ pub fn assemble_in(
     }
 
     // Facets in the affine hull's terms; equalities from the hull.
-    let mut h = HRep::new(d);
+    let mut h = HRep::with_capacity(d, keep_rows.len(), hull.normals.ncols());
+    // Scratch for the projection of a normal onto the hull directions
+    // (N^T a, then N N^T a), column slices of the column-major basis.
+    let basis = hull.basis.as_slice();
+    let mut coef = vec![0.0; r];
+    let mut ap = vec![0.0; d];
     for &i in &keep_rows {
         let row = &rows[i];
         if r == d {
@@ -308,16 +313,28 @@ pub fn assemble_in(
         } else {
             // Project the normal onto the hull directions: for x in the hull,
             // a . x = a_p . x + (a - a_p) . x0.
-            let a = nalgebra::DVector::from_column_slice(&row.normal);
-            let ap = &hull.basis * (hull.basis.transpose() * &a);
-            let x0 = nalgebra::DVector::from_column_slice(&hull.origin);
-            let norm = ap.norm();
+            let a = &row.normal;
+            for (c, col) in coef.iter_mut().zip(basis.chunks_exact(d)) {
+                *c = linalg::dot(col, a);
+            }
+            ap.fill(0.0);
+            for (&c, col) in coef.iter().zip(basis.chunks_exact(d)) {
+                for (x, y) in ap.iter_mut().zip(col) {
+                    *x += c * y;
+                }
+            }
+            let norm = linalg::dot(&ap, &ap).sqrt();
             if norm < 1e-12 {
                 continue;
             }
-            let off = row.offset - (&a - &ap).dot(&x0);
-            let apn: Vec<f64> = ap.iter().map(|x| x / norm).collect();
-            h.push(&apn, off / norm);
+            let off = row.offset
+                - a.iter()
+                    .zip(&ap)
+                    .zip(&hull.origin)
+                    .map(|((x, y), o)| (x - y) * o)
+                    .sum::<f64>();
+            ap.iter_mut().for_each(|x| *x /= norm);
+            h.push(&ap, off / norm);
         }
     }
     for c in 0..hull.normals.ncols() {
