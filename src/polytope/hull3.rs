@@ -51,6 +51,16 @@ pub struct Mesh {
     horizon: Vec<(usize, usize, usize)>,
     start_of: Vec<usize>,
     end_of: Vec<usize>,
+    /// Inverse step of the grid of the predicate points (a power of two;
+    /// 0: no grid, the predicates see `p` itself).
+    grid: f64,
+    /// The points as the orientation tests see them when there is a grid:
+    /// `p` rounded to it, so that nearly coplanar tests, which send the
+    /// adaptive predicate to its slow stages, run in integers
+    /// ([`predicates::orient3_grid`]). Every test sees the same point set,
+    /// so the mesh is exactly consistent; planes, heights and the output
+    /// use `p` (rounding a sliver's corners would tilt its float normal).
+    g: Vec<[f64; 3]>,
 }
 
 pub(crate) fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
@@ -86,18 +96,67 @@ impl Mesh {
         self.horizon.clear();
         self.start_of.clear();
         self.end_of.clear();
+        self.grid = 0.0;
+        self.g.clear();
+    }
+
+    /// Round the predicate points to the grid of step `1 / inv_step` (a
+    /// power of two; 0 turns the grid off). Call before any face exists.
+    pub fn set_grid(&mut self, inv_step: f64) {
+        self.grid = inv_step;
+        self.g.clear();
+        if inv_step > 0.0 {
+            let g = self.p.iter().map(|&x| snap(x, inv_step)).collect();
+            self.g = g;
+        }
+    }
+
+    /// Add a point (its index is the old `p.len()`).
+    pub fn push_point(&mut self, x: [f64; 3]) {
+        self.p.push(x);
+        if self.grid > 0.0 {
+            self.g.push(snap(x, self.grid));
+        }
+    }
+
+    /// Remove the last point (one no face uses).
+    pub fn pop_point(&mut self) {
+        self.p.pop();
+        if self.grid > 0.0 {
+            self.g.pop();
+        }
+    }
+
+    /// The points as the predicates see them.
+    pub fn predicate_points(&self) -> &[[f64; 3]] {
+        if self.grid > 0.0 { &self.g } else { &self.p }
     }
 
     /// Exact orientation of point `q` relative to face `f`.
     pub fn orient(&self, f: usize, q: usize) -> Sign {
         let [a, b, c] = self.faces[f].v;
-        predicates::orient3(&self.p[a], &self.p[b], &self.p[c], &self.p[q])
+        let p = self.predicate_points();
+        if self.grid > 0.0 {
+            predicates::orient3_on_grid(&p[a], &p[b], &p[c], &p[q], self.grid)
+        } else {
+            predicates::orient3(&p[a], &p[b], &p[c], &p[q])
+        }
+    }
+
+    /// [`predicates::orient2`], on the grid when there is one.
+    fn orient2(&self, a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> Sign {
+        if self.grid > 0.0 {
+            predicates::orient2_on_grid(a, b, p, self.grid)
+        } else {
+            predicates::orient2(a, b, p)
+        }
     }
 
     /// Whether `q`, known to lie on face `f`'s plane, is outside its triangle.
     fn outside_in_plane(&self, f: usize, q: usize) -> bool {
         let [a, b, c] = self.faces[f].v;
-        let (pa, pb, pc) = (self.p[a], self.p[b], self.p[c]);
+        let p = self.predicate_points();
+        let (pa, pb, pc) = (p[a], p[b], p[c]);
         let n = cross(sub(pb, pa), sub(pc, pa));
         // Drop the axis of the largest normal component: an exact projection
         // that keeps the triangle non-degenerate.
@@ -109,10 +168,10 @@ impl Mesh {
             1 => [v[2], v[0]],
             _ => [v[0], v[1]],
         };
-        let s = predicates::orient2(pr(pa), pr(pb), pr(pc));
-        let pq = pr(self.p[q]);
+        let s = self.orient2(pr(pa), pr(pb), pr(pc));
+        let pq = pr(p[q]);
         [(pa, pb), (pb, pc), (pc, pa)].iter().any(|&(u, w)| {
-            let o = predicates::orient2(pr(u), pr(w), pq);
+            let o = self.orient2(pr(u), pr(w), pq);
             o != Sign::Zero && o != s
         })
     }
@@ -148,7 +207,7 @@ impl Mesh {
 
     /// Start from the tetrahedron of points `t` (not coplanar).
     pub fn tetrahedron(&mut self, t: [usize; 4]) {
-        let p = &self.p;
+        let p = self.predicate_points();
         let [a, b, c, d] =
             if predicates::orient3(&p[t[0]], &p[t[1]], &p[t[2]], &p[t[3]]) == Sign::Positive {
                 [t[0], t[2], t[1], t[3]]
@@ -351,6 +410,12 @@ impl Mesh {
         }
         Ok(poly)
     }
+}
+
+/// `x` rounded to the grid of step `1 / inv_step` (a power of two, so the
+/// scaling is exact).
+fn snap(x: [f64; 3], inv_step: f64) -> [f64; 3] {
+    x.map(|v| (v * inv_step).round() / inv_step)
 }
 
 /// Four points in general position, or `None` when the set is flat.

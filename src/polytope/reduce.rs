@@ -80,6 +80,11 @@ pub fn reduce(h: &HRep, tol: &Tolerances) -> Result<Option<Reduced>, PolytopeErr
         space_normals,
     };
     let x0_norm = linalg::dot(&red.x0, &red.x0).sqrt();
+    // N row-major (row r of N is contiguous), for N^T a = sum_r a_r N_r.
+    let nrows: Vec<f64> = (0..d)
+        .flat_map(|r| (0..k).map(move |c| (r, c)))
+        .map(|(r, c)| red.basis[(r, c)])
+        .collect();
     // Rows are sparse in the lifts (a leg's rows touch its 3 forces only):
     // N^T a over the non-zero entries of a.
     for (i, (a, b)) in h.rows().enumerate() {
@@ -87,10 +92,10 @@ pub fn reduce(h: &HRep, tol: &Tolerances) -> Result<Option<Reduced>, PolytopeErr
         let start = red.normals.len();
         red.normals.resize(start + k, 0.0);
         let az = &mut red.normals[start..];
-        for (r, &ar) in a.iter().enumerate() {
+        for (&ar, nr) in a.iter().zip(nrows.chunks_exact(k.max(1))) {
             if ar != 0.0 {
-                for (c, v) in az.iter_mut().enumerate() {
-                    *v += red.basis[(r, c)] * ar;
+                for (v, n) in az.iter_mut().zip(nr) {
+                    *v += n * ar;
                 }
             }
         }

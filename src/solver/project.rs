@@ -297,11 +297,21 @@ fn project_3d(
     ids.clear();
     for (x, id) in found.into_iter().zip(found_ids) {
         if !mesh.p.iter().any(|p| close(p, &x, conf)) {
-            mesh.p.push(x);
+            mesh.push_point(x);
             ids.push(id);
         }
     }
-    let Some(t) = hull3::initial_tetrahedron(&mesh.p) else {
+    // The exact orientation tests see the points on a grid of 2^60 steps
+    // over eight times their extent (points of that size are unchanged,
+    // small coordinates move by ~1e-17 of it), where nearly coplanar tests
+    // (every new vertex lies on facet planes found before) run in integers
+    // (see `Mesh::set_grid`); points beyond the grid take the adaptive test.
+    let extent = mesh.p.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+    if extent > 0.0 && extent.is_finite() {
+        let e = (extent * 8.0).log2().ceil() as i32;
+        mesh.set_grid(2f64.powi(60 - e));
+    }
+    let Some(t) = hull3::initial_tetrahedron(mesh.predicate_points()) else {
         return Err(PolytopeError::Numerical(
             "no tetrahedron among support points".into(),
         ));
@@ -391,7 +401,7 @@ fn project_3d(
             continue;
         }
         let q = mesh.p.len();
-        mesh.p.push(x);
+        mesh.push_point(x);
         ids.push(id);
         // The exact hull decides where the point goes; a float normal of a
         // thin face can be off, so the seed is any face the point is above.
@@ -402,7 +412,7 @@ fn project_3d(
                 .find(|&g| mesh.faces[g].alive && mesh.orient(g, q) == Sign::Positive)
         };
         let Some(seed) = seed else {
-            mesh.p.pop();
+            mesh.pop_point();
             ids.pop();
             done[f] = true;
             continue;
