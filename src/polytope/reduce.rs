@@ -280,14 +280,21 @@ pub fn equality_space(
         if found == d - r {
             break;
         }
+        // First pass: e_j minus its parts along the orthonormal rows so far,
+        // which are just their j-th entries (no dot products); the second,
+        // a modified Gram-Schmidt pass, makes it orthogonal to rounding.
         v.fill(0.0);
         v[j] = 1.0;
-        for _ in 0..2 {
-            for b in q.chunks_exact(d) {
-                let c = linalg::dot(&v, b);
-                for (a, c2) in v.iter_mut().zip(b) {
-                    *a -= c * c2;
-                }
+        for b in q.chunks_exact(d) {
+            let c = b[j];
+            for (a, c2) in v.iter_mut().zip(b) {
+                *a -= c * c2;
+            }
+        }
+        for b in q.chunks_exact(d) {
+            let c = linalg::dot(&v, b);
+            for (a, c2) in v.iter_mut().zip(b) {
+                *a -= c * c2;
             }
         }
         let n = v.iter().map(|a| a * a).sum::<f64>().sqrt();
