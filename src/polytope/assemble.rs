@@ -90,12 +90,16 @@ fn affine_rank(pts: &VRep, sel: &[usize], scale: f64, limit: usize, tol: &Tolera
         rank: tol.rank.max(1e-12) * 100.0,
         ..*tol
     };
+    // Differences over the scale, by a multiplication (a division per
+    // coordinate was the slowest part of the facet checks); only the rank
+    // decision, relative to `t`, depends on the scale.
+    let inv = 1.0 / scale;
     if d <= SMALL_RANK_DIM {
-        return affine_rank_small(pts, sel, scale, limit.min(d), &t);
+        return affine_rank_small(pts, sel, inv, limit.min(d), &t);
     }
     let mut diffs: Vec<f64> = Vec::with_capacity((sel.len() - 1) * d);
     for &i in &sel[1..] {
-        diffs.extend(pts.point(i).iter().zip(p0).map(|(a, b)| (a - b) / scale));
+        diffs.extend(pts.point(i).iter().zip(p0).map(|(a, b)| (a - b) * inv));
     }
     linalg::independent_rows(&diffs, d, 0..sel.len() - 1, limit.min(d), &t).len()
 }
@@ -103,11 +107,11 @@ fn affine_rank(pts: &VRep, sel: &[usize], scale: f64, limit: usize, tol: &Tolera
 /// Largest dimension [`affine_rank_small`] handles (the FFP lifts have 12).
 const SMALL_RANK_DIM: usize = 16;
 
-/// [`linalg::independent_rows`] on the differences `p_i - p_0` (over
-/// `scale`), the same operations in the same order, on stack buffers: the
+/// [`linalg::independent_rows`] on the differences `(p_i - p_0) inv`, the
+/// same operations in the same order, on stack buffers: the
 /// facet checks of a 12-D enumeration make ~30 calls, and the five
 /// allocations each cost more than the arithmetic.
-fn affine_rank_small(pts: &VRep, sel: &[usize], scale: f64, limit: usize, t: &Tolerances) -> usize {
+fn affine_rank_small(pts: &VRep, sel: &[usize], inv: f64, limit: usize, t: &Tolerances) -> usize {
     const N: usize = SMALL_RANK_DIM;
     let d = pts.dim();
     let p0 = pts.point(sel[0]);
@@ -121,7 +125,7 @@ fn affine_rank_small(pts: &VRep, sel: &[usize], scale: f64, limit: usize, t: &To
         }
         let r = &mut r[..d];
         for ((x, a), b) in r.iter_mut().zip(pts.point(i)).zip(p0) {
-            *x = (a - b) / scale;
+            *x = (a - b) * inv;
         }
         let row_scale = r.iter().fold(0.0f64, |m, x| m.max(x.abs()));
         for (b, &p) in basis[..found].iter().zip(&pivots[..found]) {
@@ -146,12 +150,15 @@ fn affine_rank_small(pts: &VRep, sel: &[usize], scale: f64, limit: usize, t: &To
 fn affine_rank_3d(pts: &VRep, sel: &[usize], scale: f64, limit: usize, t: f64) -> usize {
     use super::hull3::{cross, dot};
     let p0 = pts.point(sel[0]);
+    // Differences over the scale (a multiplication: only the rank
+    // decision, relative to `t`, depends on it).
+    let inv = 1.0 / scale;
     let diff = |i: usize| {
         let p = pts.point(i);
         [
-            (p[0] - p0[0]) / scale,
-            (p[1] - p0[1]) / scale,
-            (p[2] - p0[2]) / scale,
+            (p[0] - p0[0]) * inv,
+            (p[1] - p0[1]) * inv,
+            (p[2] - p0[2]) * inv,
         ]
     };
     // The farthest point from the first.
@@ -683,12 +690,12 @@ mod tests {
                 let p0 = pts.point(0).to_vec();
                 let diffs: Vec<f64> = sel[1..]
                     .iter()
-                    .flat_map(|&i| pts.point(i).iter().zip(&p0).map(|(a, b)| (a - b) / 100.0))
+                    .flat_map(|&i| pts.point(i).iter().zip(&p0).map(|(a, b)| (a - b) * 0.01))
                     .collect();
                 for limit in [d, rank.max(1)] {
                     let generic =
                         linalg::independent_rows(&diffs, d, 0..npts - 1, limit.min(d), &t).len();
-                    let small = affine_rank_small(&pts, &sel, 100.0, limit.min(d), &t);
+                    let small = affine_rank_small(&pts, &sel, 0.01, limit.min(d), &t);
                     assert_eq!(small, generic, "d {d} rank {rank} limit {limit}");
                     if limit >= rank {
                         assert_eq!(small, rank, "d {d} rank {rank}");

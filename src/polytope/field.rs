@@ -97,8 +97,11 @@ impl Field for f64 {
     fn normalize_ray(v: &mut [Self]) {
         let n = v.iter().map(|x| x * x).sum::<f64>().sqrt();
         if n > 0.0 {
+            // One division, then products (a division per entry costs
+            // several times a product).
+            let inv = 1.0 / n;
             for x in v.iter_mut() {
-                *x /= n;
+                *x *= inv;
             }
         }
     }

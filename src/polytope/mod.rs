@@ -205,12 +205,12 @@ impl HRep {
     /// `N` (`None` otherwise).
     fn worst_fixed<const N: usize>(&self, x: &[f64]) -> Option<f64> {
         let x: &[f64; N] = x.try_into().ok()?;
-        let mut worst = 0.0f64;
-        for (a, b) in self.a.chunks_exact(N).zip(&self.b) {
-            let a: &[f64; N] = a.try_into().ok()?;
-            worst = worst.max(linalg::dot_fixed(a, x) - b);
-        }
-        Some(worst)
+        let (rows, _) = self.a.as_chunks::<N>();
+        Some(
+            rows.iter()
+                .zip(&self.b)
+                .fold(0.0f64, |w, (a, b)| w.max(linalg::dot_fixed(a, x) - b)),
+        )
     }
 
     /// The rows of `self` followed by those of `other` (the intersection).
