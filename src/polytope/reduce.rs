@@ -110,7 +110,8 @@ pub fn reduce(h: &HRep, tol: &Tolerances) -> Result<Option<Reduced>, PolytopeErr
             }
             continue;
         }
-        az.iter_mut().for_each(|x| *x /= nz);
+        let inv = 1.0 / nz;
+        az.iter_mut().for_each(|x| *x *= inv);
         red.offsets.push(bz / nz);
         red.source.push(i);
     }

@@ -620,8 +620,10 @@ impl Simplex {
             }
         }
         r[j] -= 1.0;
+        // One division for the k rows (a division costs several products).
+        let inv_den = -1.0 / den;
         for (row, &dp) in self.binv[..k * k].chunks_exact_mut(k).zip(d) {
-            let up = -dp / den;
+            let up = dp * inv_den;
             if up != 0.0 {
                 for (bq, rq) in row.iter_mut().zip(r.iter()) {
                     *bq -= up * rq;
