@@ -340,8 +340,9 @@ pub fn assemble_in(
                     .zip(&hull.origin)
                     .map(|((x, y), o)| (x - y) * o)
                     .sum::<f64>();
-            ap.iter_mut().for_each(|x| *x /= norm);
-            h.push(&ap, off / norm);
+            let inv = 1.0 / norm;
+            ap.iter_mut().for_each(|x| *x *= inv);
+            h.push(&ap, off * inv);
         }
     }
     for c in 0..hull.normals.ncols() {

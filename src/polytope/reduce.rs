@@ -223,7 +223,8 @@ pub fn equality_space(
         let n = v.iter().map(|a| a * a).sum::<f64>().sqrt();
         nl[i] = r;
         if n > tol.rank.max(1e-12) * scale {
-            v.iter_mut().for_each(|a| *a /= n);
+            let inv = 1.0 / n;
+            v.iter_mut().for_each(|a| *a *= inv);
             coef[r] = n;
             nl[i] = r + 1;
             q.extend_from_slice(&v);
@@ -300,7 +301,8 @@ pub fn equality_space(
         }
         let n = v.iter().map(|a| a * a).sum::<f64>().sqrt();
         if n > 1e-6 {
-            v.iter_mut().for_each(|a| *a /= n);
+            let inv = 1.0 / n;
+            v.iter_mut().for_each(|a| *a *= inv);
             q.extend_from_slice(&v);
             found += 1;
         }
