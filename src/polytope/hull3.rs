@@ -10,7 +10,11 @@
 //! facet instead of piercing it.
 //!
 //! The incremental [`Mesh`] is shared with the FFP's incremental projection
-//! (`solver::project`), which inserts points as an LP finds them.
+//! (`solver::project`), which inserts points as an LP finds them. It puts
+//! its orientation tests on a fine grid ([`Mesh::set_grid`]): the points
+//! the tests see are rounded to it, and a test is a float filter, then an
+//! integer determinant, both exact, instead of the adaptive predicate's
+//! expensive stages on nearly coplanar points.
 
 use super::assemble::{self, Row};
 use super::predicates::{self, Sign};
@@ -40,7 +44,8 @@ pub struct Face {
 /// A triangulated convex hull that grows one point at a time.
 #[derive(Debug, Clone, Default)]
 pub struct Mesh {
-    /// The points (hull vertices and others).
+    /// The points (hull vertices and others). Add them with
+    /// [`Mesh::push_point`] once a grid is set.
     pub p: Vec<[f64; 3]>,
     /// All faces ever made; dead ones have `alive == false`.
     pub faces: Vec<Face>,
