@@ -655,14 +655,7 @@ fn vertex_degrees(
 mod tests {
     use super::*;
 
-    /// SplitMix64, for repeatable random points.
-    fn rng(seed: &mut u64) -> f64 {
-        *seed = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = *seed;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-    }
+    use crate::polytope::test_rng as rng;
 
     #[test]
     fn stack_affine_rank_equals_the_generic_one() {

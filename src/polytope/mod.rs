@@ -395,3 +395,13 @@ impl Polytope {
         self.v.flat().iter().fold(1.0f64, |m, x| m.max(x.abs()))
     }
 }
+
+/// SplitMix64 in [-0.5, 0.5), for repeatable random points in unit tests.
+#[cfg(test)]
+pub(crate) fn test_rng(seed: &mut u64) -> f64 {
+    *seed = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    let mut z = *seed;
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+}

@@ -274,14 +274,7 @@ pub fn orient2(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> Sign {
 mod tests {
     use super::*;
 
-    /// SplitMix64 in [-0.5, 0.5).
-    fn rng(seed: &mut u64) -> f64 {
-        *seed = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = *seed;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-    }
+    use crate::polytope::test_rng as rng;
 
     /// A point on the grid of step 2^-50 (within 2 of the origin, so that
     /// `2b - a` is exact).
