@@ -328,6 +328,9 @@ fn add_row<F: Field>(
     std::mem::swap(rays, next);
 }
 
+/// Prefix-AND buffer length of the one-word path of [`simple_neighbours`].
+const SMALL_PREFIX: usize = 33;
+
 /// The rays adjacent to the simple ray `p` (zero set `zp`, on `n - 1` rows):
 /// for each row of `zp`, the rays on all its other rows; where that set is
 /// `{p, q}`, `q` goes to `out` (any sign; the caller filters). `nr` rays,
@@ -352,6 +355,26 @@ fn simple_neighbours(
             bits &= bits - 1;
         }
     }
+    let nz = rows.len();
+    if rw == 1 && nz < SMALL_PREFIX {
+        simple_neighbours_one_word(rows, by_row, nr, p, out);
+    } else {
+        simple_neighbours_words(rows, by_row, rw, nr, p, acc, pre, out);
+    }
+}
+
+/// [`simple_neighbours`] for ray sets of `rw` words, the rows of `p` given.
+#[allow(clippy::too_many_arguments)]
+fn simple_neighbours_words(
+    rows: &[usize],
+    by_row: &[u64],
+    rw: usize,
+    nr: usize,
+    p: usize,
+    acc: &mut Vec<u64>,
+    pre: &mut Vec<u64>,
+    out: &mut Vec<usize>,
+) {
     let nz = rows.len();
     // pre[t] = AND of by_row over rows[..t]; acc runs the suffix. Both
     // start from the nr real rays (bits past nr are not rays). Every other
@@ -397,6 +420,33 @@ fn simple_neighbours(
     }
 }
 
+/// [`simple_neighbours`] when every ray set is one word (at most 64 rays,
+/// as in the FFP lifts) and `rows` (the rows of `p`) are fewer than
+/// [`SMALL_PREFIX`]: the prefix ANDs live on the stack.
+fn simple_neighbours_one_word(
+    rows: &[usize],
+    by_row: &[u64],
+    nr: usize,
+    p: usize,
+    out: &mut Vec<usize>,
+) {
+    let all = if nr >= 64 { u64::MAX } else { (1u64 << nr) - 1 };
+    let mut pre = [0u64; SMALL_PREFIX];
+    pre[0] = all;
+    for (t, &j) in rows.iter().enumerate() {
+        pre[t + 1] = pre[t] & by_row[j];
+    }
+    let mut suffix = all;
+    let not_p = !(1u64 << p);
+    for t in (0..rows.len()).rev() {
+        let v = pre[t] & suffix & not_p;
+        if v.count_ones() == 1 {
+            out.push(v.trailing_zeros() as usize);
+        }
+        suffix &= by_row[rows[t]];
+    }
+}
+
 /// Append to `next` the ray on row `i` between `p` (positive value) and `q`
 /// (negative): `v_p ray_q - v_q ray_p` (both coefficients positive, so
 /// `row . new = v_p v_q - v_q v_p = 0`), with zero set `Z(p) & Z(q) + i`.
@@ -427,4 +477,49 @@ fn push_combination<F: Field>(
     }
     words::set(common, i);
     next.zero_sets.extend_from_slice(common);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn one_word_neighbours_equal_the_general_path() {
+        // Random inverted indexes over up to 64 rays and random row sets.
+        let mut seed = 5u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            seed >> 11
+        };
+        let mut found = 0;
+        for trial in 0..2000 {
+            let nr = 1 + (next() % 64) as usize;
+            let nrows = 12;
+            // Dense or sparse memberships, so that some sets are {p, q}.
+            let density = 1 + trial % 4;
+            let by_row: Vec<u64> = (0..nrows)
+                .map(|_| {
+                    let mut w = u64::MAX;
+                    for _ in 0..density {
+                        w &= next();
+                    }
+                    if nr < 64 { w & ((1u64 << nr) - 1) } else { w }
+                })
+                .collect();
+            let p = (next() % nr as u64) as usize;
+            let rows: Vec<usize> = (0..nrows).filter(|_| next() % 2 == 0).collect();
+            let (mut a, mut b) = (Vec::new(), Vec::new());
+            simple_neighbours_one_word(&rows, &by_row, nr, p, &mut a);
+            let (mut acc, mut pre) = (Vec::new(), Vec::new());
+            simple_neighbours_words(&rows, &by_row, 1, nr, p, &mut acc, &mut pre, &mut b);
+            assert_eq!(a, b, "trial {trial}");
+            found += a.len();
+        }
+        assert!(
+            found > 200,
+            "only {found} neighbours found: the inputs test little"
+        );
+    }
 }
