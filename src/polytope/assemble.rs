@@ -117,6 +117,7 @@ fn affine_rank_small(pts: &VRep, sel: &[usize], inv: f64, limit: usize, t: &Tole
     let p0 = pts.point(sel[0]);
     let mut basis = [[0.0f64; N]; N];
     let mut pivots = [0usize; N];
+    let mut inv_pivots = [0.0f64; N];
     let mut found = 0;
     let mut r = [0.0f64; N];
     for &i in &sel[1..] {
@@ -128,8 +129,12 @@ fn affine_rank_small(pts: &VRep, sel: &[usize], inv: f64, limit: usize, t: &Tole
             *x = (a - b) * inv;
         }
         let row_scale = r.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-        for (b, &p) in basis[..found].iter().zip(&pivots[..found]) {
-            let f = r[p] / b[p];
+        for ((b, &p), &ip) in basis[..found]
+            .iter()
+            .zip(&pivots[..found])
+            .zip(&inv_pivots[..found])
+        {
+            let f = r[p] * ip;
             if f != 0.0 {
                 for (x, y) in r.iter_mut().zip(&b[..d]) {
                     *x -= f * y;
@@ -142,6 +147,7 @@ fn affine_rank_small(pts: &VRep, sel: &[usize], inv: f64, limit: usize, t: &Tole
         if row_scale > 0.0 && predicates::is_pivot(&r[p], row_scale, t) && m > 0.0 {
             basis[found][..d].copy_from_slice(r);
             pivots[found] = p;
+            inv_pivots[found] = 1.0 / r[p];
             found += 1;
         }
     }

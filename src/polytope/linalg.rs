@@ -67,6 +67,9 @@ pub fn independent_rows<F: Field>(
     // Reduced basis rows (flat, `ncols` each) with their pivot columns.
     let mut basis: Vec<F> = Vec::with_capacity(limit * ncols);
     let mut pivots: Vec<usize> = Vec::with_capacity(limit);
+    // Reciprocals of the pivots: one division per basis row, not per
+    // elimination (a division costs several products).
+    let mut inv: Vec<F> = Vec::with_capacity(limit);
     let mut chosen = Vec::with_capacity(limit);
     let mut r: Vec<F> = Vec::with_capacity(ncols);
     for i in order {
@@ -76,8 +79,8 @@ pub fn independent_rows<F: Field>(
         r.clear();
         r.extend_from_slice(&rows[i * ncols..(i + 1) * ncols]);
         let scale = r.iter().map(Field::magnitude).fold(0.0f64, f64::max);
-        for (b, p) in basis.chunks_exact(ncols).zip(&pivots) {
-            let f = r[*p].div(&b[*p]);
+        for ((b, p), ip) in basis.chunks_exact(ncols).zip(&pivots).zip(&inv) {
+            let f = r[*p].mul(ip);
             if f.signum_raw() != 0 {
                 for (x, y) in r.iter_mut().zip(b) {
                     *x = x.sub(&f.mul(y));
@@ -89,6 +92,7 @@ pub fn independent_rows<F: Field>(
             |acc, (j, m)| if m > acc.1 { (j, m) } else { acc },
         );
         if scale > 0.0 && predicates::is_pivot(&r[p], scale, tol) && m > 0.0 {
+            inv.push(F::one().div(&r[p]));
             basis.extend_from_slice(&r);
             pivots.push(p);
             chosen.push(i);
