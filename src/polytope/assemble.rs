@@ -381,6 +381,28 @@ pub fn assemble_in(
 /// `aff_dim` facets; in 3-D, every facet polygon meets as many other facets
 /// in an edge as it has vertices (a missing facet would leave a hole).
 pub fn verify(p: &Polytope, input: Option<&HRep>, tol: &Tolerances) -> Result<(), String> {
+    verify_checks(p, input, tol, true)
+}
+
+/// [`verify`] for a polytope that [`assemble`] or [`assemble_in`] built
+/// with row pruning: those kept only rows whose vertices have the full
+/// affine rank, by the same test on the same vertex sets at the same
+/// scale, so that check is not made twice (it was ~6% of a 12-D
+/// enumeration).
+pub fn verify_assembled(
+    p: &Polytope,
+    input: Option<&HRep>,
+    tol: &Tolerances,
+) -> Result<(), String> {
+    verify_checks(p, input, tol, false)
+}
+
+fn verify_checks(
+    p: &Polytope,
+    input: Option<&HRep>,
+    tol: &Tolerances,
+    facet_rank: bool,
+) -> Result<(), String> {
     if p.is_empty() {
         return Ok(());
     }
@@ -442,7 +464,7 @@ pub fn verify(p: &Polytope, input: Option<&HRep>, tol: &Tolerances) -> Result<()
     }
     let verts = verts_of;
     for (f, vs) in verts.rows().enumerate() {
-        if vs.len() < r || affine_rank(&p.v, vs, scale, r - 1, tol) + 1 < r {
+        if vs.len() < r || (facet_rank && affine_rank(&p.v, vs, scale, r - 1, tol) + 1 < r) {
             return Err(format!(
                 "facet {f} holds too few independent vertices ({})",
                 vs.len()

@@ -35,7 +35,8 @@ pub fn h_to_v(h: &HRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
     // (within `tol.facet_offset` of the scale, see [`super::clean`]).
     let exact = |h: &HRep| h_to_v_exact(h, tol).map(|p| super::clean::merge_close(p, tol));
     match float_enumeration(h, tol) {
-        Ok((p, doubtful)) => match assemble::verify(&p, Some(h), tol)
+        // Assembled with row pruning (the facet rank test is made there).
+        Ok((p, doubtful)) => match assemble::verify_assembled(&p, Some(h), tol)
             .and_then(|()| if doubtful { complete(&p, tol) } else { Ok(()) })
         {
             Ok(()) => Ok(p),
