@@ -114,26 +114,31 @@ pub fn extreme_rays<F: Field>(
     for &i in &initial {
         is_initial[i] = true;
     }
+    // Buffers sized for a few dozen rays per dimension (the FFP lifts stay
+    // below that), so the first rows do not grow them step by step.
+    let cap = 8 * n * n;
     let mut scratch = Scratch {
-        values: Vec::new(),
-        signs: Vec::new(),
-        plus: Vec::new(),
-        minus: Vec::new(),
+        values: Vec::with_capacity(cap),
+        signs: Vec::with_capacity(cap),
+        plus: Vec::with_capacity(cap),
+        minus: Vec::with_capacity(cap),
         common: vec![0u64; words],
-        by_row: Vec::new(),
+        by_row: Vec::with_capacity(words * 64 * cap.div_ceil(64)),
         acc: Vec::new(),
-        minus_z: Vec::new(),
-        candidates: Vec::new(),
+        minus_z: Vec::with_capacity(cap * words),
+        candidates: Vec::with_capacity(cap),
         pre: Vec::new(),
-        rows: Vec::new(),
+        rows: Vec::with_capacity(nrows),
     };
     let mut next = Rays {
         n,
         words,
-        coords: Vec::new(),
-        zero_sets: Vec::new(),
+        coords: Vec::with_capacity(cap * n),
+        zero_sets: Vec::with_capacity(cap * words),
         close_calls: 0,
     };
+    rays.coords.reserve(cap * n);
+    rays.zero_sets.reserve(cap * words);
     for &i in order {
         if is_initial[i] {
             continue;
@@ -465,12 +470,9 @@ fn push_combination<F: Field>(
     let n = rays.n;
     let (vp, vq) = (&values[p], &values[q]);
     let start = next.coords.len();
-    for k in 0..n {
-        let c = vp
-            .mul(&rays.coords[q * n + k])
-            .sub(&vq.mul(&rays.coords[p * n + k]));
-        next.coords.push(c);
-    }
+    let (yp, yq) = (rays.ray(p), rays.ray(q));
+    next.coords
+        .extend(yq.iter().zip(yp).map(|(a, b)| vp.mul(a).sub(&vq.mul(b))));
     F::normalize_ray(&mut next.coords[start..start + n]);
     for (c, (a, b)) in common.iter_mut().zip(zp.iter().zip(zq)) {
         *c = a & b;
