@@ -39,6 +39,15 @@ pub trait Field: Clone + std::fmt::Debug + PartialEq {
     /// its numbers tame: unit length for `f64`, primitive integers for
     /// rationals.
     fn normalize_ray(v: &mut [Self]);
+    /// `a . b`. The default sums in order; `f64` keeps partial sums (one
+    /// running sum makes every product wait for the previous add).
+    fn dot(a: &[Self], b: &[Self]) -> Self {
+        let mut s = Self::zero();
+        for (x, y) in a.iter().zip(b) {
+            s = s.add(&x.mul(y));
+        }
+        s
+    }
 }
 
 impl Field for f64 {
@@ -104,6 +113,17 @@ impl Field for f64 {
                 *x *= inv;
             }
         }
+    }
+    #[inline]
+    fn dot(a: &[f64], b: &[f64]) -> f64 {
+        if a.len() >= 8 {
+            return super::linalg::dot(a, b);
+        }
+        let mut s = [0.0f64; 2];
+        for (j, (x, y)) in a.iter().zip(b).enumerate() {
+            s[j & 1] += x * y;
+        }
+        s[0] + s[1]
     }
 }
 

@@ -44,14 +44,10 @@ pub fn dot_fixed<const N: usize>(a: &[f64; N], b: &[f64; N]) -> f64 {
     s[0] + s[1]
 }
 
-/// `a . b` in any field.
+/// `a . b` in any field ([`Field::dot`]).
 #[inline]
 pub fn dot_f<F: Field>(a: &[F], b: &[F]) -> F {
-    let mut s = F::zero();
-    for (x, y) in a.iter().zip(b) {
-        s = s.add(&x.mul(y));
-    }
-    s
+    F::dot(a, b)
 }
 
 /// Greedily pick rows (in the order of `order`) of the `ncols`-column matrix
