@@ -488,3 +488,28 @@ fn close_sign_calls_are_counted() {
     // h_to_v would also run its completeness check.
     assert!(rays(2.0 + 1e-10).close_calls > 0);
 }
+
+#[test]
+fn solving_many_right_hand_sides_equals_solving_each() {
+    use ffp::polytope::linalg::{solve, solve_many};
+    let mut rng = Rng::new(17);
+    for n in 1..=7 {
+        for k in 1..=n {
+            let a: Vec<f64> = (0..n * n).map(|_| rng.range(-1.0, 1.0)).collect();
+            let rhs: Vec<f64> = (0..n * k).map(|_| rng.range(-1.0, 1.0)).collect();
+            let all = solve_many(&a, &rhs, n, k).expect("random systems are regular");
+            for q in 0..k {
+                let col: Vec<f64> = (0..n).map(|i| rhs[i * k + q]).collect();
+                let one = solve(&a, &col, n).expect("regular");
+                for i in 0..n {
+                    // The same operations in the same order: bit for bit.
+                    assert_eq!(all[i * k + q].to_bits(), one[i].to_bits(), "n {n} k {k}");
+                }
+            }
+        }
+    }
+    // A singular matrix is refused by both.
+    let a = [1.0, 2.0, 2.0, 4.0];
+    assert!(solve_many(&a, &[1.0, 0.0, 0.0, 1.0], 2, 2).is_none());
+    assert!(solve(&a, &[1.0, 0.0], 2).is_none());
+}

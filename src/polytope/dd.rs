@@ -93,14 +93,20 @@ pub fn extreme_rays<F: Field>(
         zero_sets: Vec::with_capacity(n * words * 4),
         close_calls: 0,
     };
+    // All n columns from one elimination of H0 against -I.
+    let mut minus_identity = vec![F::zero(); n * n];
     for j in 0..n {
-        let mut rhs = vec![F::zero(); n];
-        rhs[j] = F::one().neg();
-        let Some(mut r) = linalg::solve(&h0, &rhs, n) else {
-            return Err(DdError::NotPointed { rank: n - 1 });
-        };
+        minus_identity[j * n + j] = F::one().neg();
+    }
+    let Some(columns) = linalg::solve_many(&h0, &minus_identity, n, n) else {
+        return Err(DdError::NotPointed { rank: n - 1 });
+    };
+    let mut r: Vec<F> = Vec::with_capacity(n);
+    for j in 0..n {
+        r.clear();
+        r.extend((0..n).map(|i| columns[i * n + j].clone()));
         F::normalize_ray(&mut r);
-        rays.coords.extend(r);
+        rays.coords.extend_from_slice(&r);
         let mut z = vec![0u64; words];
         for (k, &i) in initial.iter().enumerate() {
             if k != j {

@@ -97,6 +97,59 @@ pub fn independent_rows<F: Field>(
     chosen
 }
 
+/// [`solve`] for `k` right-hand sides at once (`rhs` row-major `n x k`,
+/// column `c` one system): one elimination, the same operations per column
+/// as [`solve`] on that column alone. Returns the solutions row-major
+/// `n x k`.
+pub fn solve_many<F: Field>(a: &[F], rhs: &[F], n: usize, k: usize) -> Option<Vec<F>> {
+    let mut m: Vec<F> = a.to_vec();
+    let mut x: Vec<F> = rhs.to_vec();
+    for c in 0..n {
+        let p = (c..n).max_by(|&i, &j| {
+            m[i * n + c]
+                .magnitude()
+                .partial_cmp(&m[j * n + c].magnitude())
+                .unwrap_or(std::cmp::Ordering::Equal)
+        })?;
+        if m[p * n + c].signum_raw() == 0 {
+            return None;
+        }
+        if p != c {
+            for j in 0..n {
+                m.swap(p * n + j, c * n + j);
+            }
+            for q in 0..k {
+                x.swap(p * k + q, c * k + q);
+            }
+        }
+        let piv = m[c * n + c].clone();
+        for i in c + 1..n {
+            let f = m[i * n + c].div(&piv);
+            if f.signum_raw() == 0 {
+                continue;
+            }
+            for j in c..n {
+                let v = m[i * n + j].sub(&f.mul(&m[c * n + j]));
+                m[i * n + j] = v;
+            }
+            for q in 0..k {
+                let v = x[i * k + q].sub(&f.mul(&x[c * k + q]));
+                x[i * k + q] = v;
+            }
+        }
+    }
+    for c in (0..n).rev() {
+        for q in 0..k {
+            let mut s = x[c * k + q].clone();
+            for j in c + 1..n {
+                s = s.sub(&m[c * n + j].mul(&x[j * k + q]));
+            }
+            x[c * k + q] = s.div(&m[c * n + c]);
+        }
+    }
+    Some(x)
+}
+
 /// Solve the square system `a x = rhs` (`a` row-major `n x n`) by Gaussian
 /// elimination with partial pivoting; `None` when singular.
 pub fn solve<F: Field>(a: &[F], rhs: &[F], n: usize) -> Option<Vec<F>> {
