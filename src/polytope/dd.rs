@@ -234,19 +234,11 @@ fn add_row<F: Field>(
         }
         return;
     }
+    // `next` collects the new rays only; the survivors stay in `rays` and
+    // are compacted in place at the end (copying them every row was a
+    // good part of the method's memory traffic).
     next.coords.clear();
     next.zero_sets.clear();
-    // Survivors: negative and zero rays (zero ones now also lie on row i).
-    for r in 0..nr {
-        if signs[r] != Sign::Positive {
-            next.coords.extend_from_slice(rays.ray(r));
-            let start = next.zero_sets.len();
-            next.zero_sets.extend_from_slice(rays.zero_set(r));
-            if signs[r] == Sign::Zero {
-                words::set(&mut next.zero_sets[start..start + w], i);
-            }
-        }
-    }
     let need = (n as u32).saturating_sub(2);
     // Inverted index: for each row, the set of rays lying on it. The rays
     // whose zero sets contain Z(p) & Z(q) are the AND of the rows of Z, which
@@ -335,8 +327,28 @@ fn add_row<F: Field>(
             push_combination(rays, next, values, p, q, zp, zq, i, common);
         }
     }
-    next.close_calls = rays.close_calls;
-    std::mem::swap(rays, next);
+    // Survivors: negative and zero rays (zero ones now also lie on row i),
+    // in order, then the new rays.
+    let mut kept = 0;
+    for r in 0..nr {
+        if signs[r] == Sign::Positive {
+            continue;
+        }
+        if kept != r {
+            // kept < r: the target lies before the source.
+            let (head, tail) = rays.coords.split_at_mut(r * n);
+            head[kept * n..(kept + 1) * n].clone_from_slice(&tail[..n]);
+            rays.zero_sets.copy_within(r * w..(r + 1) * w, kept * w);
+        }
+        if signs[r] == Sign::Zero {
+            words::set(&mut rays.zero_sets[kept * w..(kept + 1) * w], i);
+        }
+        kept += 1;
+    }
+    rays.coords.truncate(kept * n);
+    rays.zero_sets.truncate(kept * w);
+    rays.coords.extend_from_slice(&next.coords);
+    rays.zero_sets.extend_from_slice(&next.zero_sets);
 }
 
 /// Prefix-AND buffer length of the one-word path of [`simple_neighbours`].
