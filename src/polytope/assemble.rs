@@ -476,7 +476,13 @@ fn verify_checks(
         // edges. A vertex lost by a wrong sign decision leaves its
         // neighbours with an edge that goes nowhere, which this sees (in
         // 3-D the edge closure below is the sharper test).
-        vertex_degrees(p, facets_of, r, p.n_vertices() <= PAIRWISE_MAX_VERTICES)?;
+        vertex_degrees(
+            p,
+            facets_of,
+            &verts,
+            r,
+            p.n_vertices() <= PAIRWISE_MAX_VERTICES,
+        )?;
     }
     if r == 3 {
         // Count, per facet, the facets it shares at least two vertices with.
@@ -518,15 +524,16 @@ fn verify_checks(
 /// vertices by facet bit sets instead of gathering neighbours.
 const PAIRWISE_MAX_VERTICES: usize = 256;
 
+/// `on` is the transpose of `facets_of` (the vertices on each facet).
 fn vertex_degrees(
     p: &Polytope,
     facets_of: &[Vec<usize>],
+    on: &Csr,
     r: usize,
     pairwise: bool,
 ) -> Result<(), String> {
     let nv = p.n_vertices();
     let nf = p.n_facets();
-    let on = Csr::transpose(facets_of, nf);
     let vw = nv.div_ceil(64).max(1);
     // Per facet, the vertices on it as bits (for the "no third vertex" test).
     let mut on_bits = vec![0u64; nf * vw];
@@ -595,7 +602,10 @@ fn vertex_degrees(
             let fa_bits = &bits[a * fw..(a + 1) * fw];
             let mut degree = 0;
             for b in 0..nv {
-                if b == a || degree >= r {
+                if degree >= r {
+                    break;
+                }
+                if b == a {
                     continue;
                 }
                 let fb_bits = &bits[b * fw..(b + 1) * fw];
@@ -774,7 +784,14 @@ mod tests {
             for pairwise in [false, true] {
                 for (p, ok) in [(&whole, true), (&cut, true), (&few, false)] {
                     assert_eq!(
-                        vertex_degrees(p, &p.incidence, d, pairwise).is_ok(),
+                        vertex_degrees(
+                            p,
+                            &p.incidence,
+                            &Csr::transpose(&p.incidence, p.n_facets()),
+                            d,
+                            pairwise
+                        )
+                        .is_ok(),
                         ok,
                         "d {d} pairwise {pairwise} vertices {}",
                         p.n_vertices()
