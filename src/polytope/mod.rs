@@ -178,7 +178,7 @@ impl HRep {
         // The dimensions of the FFP (3), the lifts' null spaces and the
         // wrench space (6), the two- and three-leg lifts (9, 12): fixed-size
         // dot products (this runs for every vertex of every result check).
-        let mut worst = match self.dim {
+        let worst = match self.dim {
             3 => self.worst_fixed::<3>(x),
             6 => self.worst_fixed::<6>(x),
             9 => self.worst_fixed::<9>(x),
@@ -186,31 +186,34 @@ impl HRep {
             _ => None,
         }
         .unwrap_or_else(|| {
-            if self.dim > 0 {
+            let mut worst = if self.dim > 0 {
                 self.a
                     .chunks_exact(self.dim)
                     .zip(&self.b)
                     .fold(0.0f64, |w, (a, b)| w.max(linalg::dot(a, x) - b))
             } else {
                 self.b.iter().fold(0.0f64, |w, b| w.max(-b))
+            };
+            for (e, f) in self.eq_rows() {
+                worst = worst.max((linalg::dot(e, x) - f).abs());
             }
+            worst
         });
-        for (e, f) in self.eq_rows() {
-            worst = worst.max((linalg::dot(e, x) - f).abs());
-        }
         worst
     }
 
-    /// The largest `a . x - b` over the inequality rows, for `x` of length
-    /// `N` (`None` otherwise).
+    /// [`HRep::violation`] for `x` of length `N` (`None` otherwise).
     fn worst_fixed<const N: usize>(&self, x: &[f64]) -> Option<f64> {
         let x: &[f64; N] = x.try_into().ok()?;
         let (rows, _) = self.a.as_chunks::<N>();
-        Some(
-            rows.iter()
-                .zip(&self.b)
-                .fold(0.0f64, |w, (a, b)| w.max(linalg::dot_fixed(a, x) - b)),
-        )
+        let (eqs, _) = self.eq_a.as_chunks::<N>();
+        let worst = rows
+            .iter()
+            .zip(&self.b)
+            .fold(0.0f64, |w, (a, b)| w.max(linalg::dot_fixed(a, x) - b));
+        Some(eqs.iter().zip(&self.eq_b).fold(worst, |w, (e, f)| {
+            w.max((linalg::dot_fixed(e, x) - f).abs())
+        }))
     }
 
     /// The rows of `self` followed by those of `other` (the intersection).
