@@ -178,7 +178,7 @@ impl HRep {
         // The dimensions of the FFP (3), the lifts' null spaces and the
         // wrench space (6), the two- and three-leg lifts (9, 12): fixed-size
         // dot products (this runs for every vertex of every result check).
-        let worst = match self.dim {
+        match self.dim {
             3 => self.worst_fixed::<3>(x),
             6 => self.worst_fixed::<6>(x),
             9 => self.worst_fixed::<9>(x),
@@ -198,8 +198,7 @@ impl HRep {
                 worst = worst.max((linalg::dot(e, x) - f).abs());
             }
             worst
-        });
-        worst
+        })
     }
 
     /// [`HRep::violation`] for `x` of length `N` (`None` otherwise).
