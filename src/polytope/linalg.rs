@@ -153,46 +153,7 @@ pub fn solve_many<F: Field>(a: &[F], rhs: &[F], n: usize, k: usize) -> Option<Ve
 /// Solve the square system `a x = rhs` (`a` row-major `n x n`) by Gaussian
 /// elimination with partial pivoting; `None` when singular.
 pub fn solve<F: Field>(a: &[F], rhs: &[F], n: usize) -> Option<Vec<F>> {
-    let mut m: Vec<F> = a.to_vec();
-    let mut x: Vec<F> = rhs.to_vec();
-    for c in 0..n {
-        let p = (c..n).max_by(|&i, &j| {
-            m[i * n + c]
-                .magnitude()
-                .partial_cmp(&m[j * n + c].magnitude())
-                .unwrap_or(std::cmp::Ordering::Equal)
-        })?;
-        if m[p * n + c].signum_raw() == 0 {
-            return None;
-        }
-        if p != c {
-            for j in 0..n {
-                m.swap(p * n + j, c * n + j);
-            }
-            x.swap(p, c);
-        }
-        let piv = m[c * n + c].clone();
-        for i in c + 1..n {
-            let f = m[i * n + c].div(&piv);
-            if f.signum_raw() == 0 {
-                continue;
-            }
-            for j in c..n {
-                let v = m[i * n + j].sub(&f.mul(&m[c * n + j]));
-                m[i * n + j] = v;
-            }
-            let v = x[i].sub(&f.mul(&x[c]));
-            x[i] = v;
-        }
-    }
-    for c in (0..n).rev() {
-        let mut s = x[c].clone();
-        for j in c + 1..n {
-            s = s.sub(&m[c * n + j].mul(&x[j]));
-        }
-        x[c] = s.div(&m[c * n + c]);
-    }
-    Some(x)
+    solve_many(a, rhs, n, 1)
 }
 
 /// The affine hull of points (flat, `dim` each): a base point, an
