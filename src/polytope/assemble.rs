@@ -18,6 +18,41 @@ pub struct Row {
     pub offset: f64,
 }
 
+/// Candidate rows as [`assemble`] reads them: a slice of [`Row`]s, or the
+/// rows of an [`HRep`] (flat, one allocation for all of them).
+pub trait Rows {
+    /// Number of rows.
+    fn n_rows(&self) -> usize;
+    /// Unit normal of row `i`.
+    fn row_normal(&self, i: usize) -> &[f64];
+    /// Offset of row `i`.
+    fn row_offset(&self, i: usize) -> f64;
+}
+
+impl<T: AsRef<[Row]> + ?Sized> Rows for T {
+    fn n_rows(&self) -> usize {
+        self.as_ref().len()
+    }
+    fn row_normal(&self, i: usize) -> &[f64] {
+        &self.as_ref()[i].normal
+    }
+    fn row_offset(&self, i: usize) -> f64 {
+        self.as_ref()[i].offset
+    }
+}
+
+impl Rows for HRep {
+    fn n_rows(&self) -> usize {
+        self.len()
+    }
+    fn row_normal(&self, i: usize) -> &[f64] {
+        self.normal(i)
+    }
+    fn row_offset(&self, i: usize) -> f64 {
+        self.offset(i)
+    }
+}
+
 /// Which candidates to prune.
 #[derive(Debug, Clone, Copy)]
 pub struct Prune {
@@ -204,7 +239,12 @@ fn affine_rank_3d(pts: &VRep, sel: &[usize], scale: f64, limit: usize, t: f64) -
 }
 
 /// Rank of the selected rows' normals projected on the hull directions.
-fn normal_rank(rows: &[Row], sel: &[usize], hull: &AffineHull, tol: &Tolerances) -> usize {
+fn normal_rank<R: Rows + ?Sized>(
+    rows: &R,
+    sel: &[usize],
+    hull: &AffineHull,
+    tol: &Tolerances,
+) -> usize {
     let r = hull.dim();
     if r == 0 {
         return 0;
@@ -212,7 +252,7 @@ fn normal_rank(rows: &[Row], sel: &[usize], hull: &AffineHull, tol: &Tolerances)
     let proj: Vec<f64> = sel
         .iter()
         .flat_map(|&i| {
-            let n = nalgebra::DVector::from_column_slice(&rows[i].normal);
+            let n = nalgebra::DVector::from_column_slice(rows.row_normal(i));
             (hull.basis.transpose() * n)
                 .iter()
                 .copied()
@@ -229,10 +269,10 @@ fn normal_rank(rows: &[Row], sel: &[usize], hull: &AffineHull, tol: &Tolerances)
 /// Build a polytope from candidates. `inc[p]` is the set of rows point `p`
 /// lies on. The hull of the kept points must be the polytope; the kept rows
 /// must describe it (callers guarantee this, the checks below confirm it).
-pub fn assemble(
+pub fn assemble<R: Rows + ?Sized, L: AsRef<[usize]>>(
     pts: &VRep,
-    rows: &[Row],
-    inc: &[Vec<usize>],
+    rows: &R,
+    inc: &[L],
     prune: Prune,
     tol: &Tolerances,
 ) -> Result<Polytope, String> {
@@ -255,10 +295,10 @@ pub fn assemble(
 /// [`assemble`] when the caller knows the points' affine hull (an
 /// enumeration in the null space of its equalities, no implicit equality
 /// among its rows): no SVD.
-pub fn assemble_in(
+pub fn assemble_in<R: Rows + ?Sized, L: AsRef<[usize]>>(
     pts: &VRep,
-    rows: &[Row],
-    inc: &[Vec<usize>],
+    rows: &R,
+    inc: &[L],
     prune: Prune,
     hull: AffineHull,
     tol: &Tolerances,
@@ -276,11 +316,11 @@ pub fn assemble_in(
         keep_pts.push(0);
     } else if prune.points {
         let mut seen: HashMap<&[usize], usize> = HashMap::new();
-        for (p, z) in inc.iter().enumerate() {
+        for (p, z) in inc.iter().map(AsRef::as_ref).enumerate() {
             if z.len() < r || normal_rank(rows, z, &hull, tol) < r {
                 continue;
             }
-            if seen.insert(z.as_slice(), p).is_none() {
+            if seen.insert(z, p).is_none() {
                 keep_pts.push(p);
             }
         }
@@ -291,8 +331,8 @@ pub fn assemble_in(
     let v = VRep::from_points(d, keep_pts.iter().map(|&p| pts.point(p)));
 
     // Per row, the kept vertices on it.
-    let kept_inc: Vec<&[usize]> = keep_pts.iter().map(|&p| inc[p].as_slice()).collect();
-    let on_row = Csr::transpose(&kept_inc, rows.len());
+    let kept_inc: Vec<&[usize]> = keep_pts.iter().map(|&p| inc[p].as_ref()).collect();
+    let on_row = Csr::transpose(&kept_inc, rows.n_rows());
     let mut keep_rows: Vec<usize> = Vec::new();
     if r > 0 {
         let mut seen: HashMap<&[usize], usize> = HashMap::new();
@@ -320,13 +360,12 @@ pub fn assemble_in(
     let mut coef = vec![0.0; r];
     let mut ap = vec![0.0; d];
     for &i in &keep_rows {
-        let row = &rows[i];
+        let (a, offset) = (rows.row_normal(i), rows.row_offset(i));
         if r == d {
-            h.push(&row.normal, row.offset);
+            h.push(a, offset);
         } else {
             // Project the normal onto the hull directions: for x in the hull,
             // a . x = a_p . x + (a - a_p) . x0.
-            let a = &row.normal;
             for (c, col) in coef.iter_mut().zip(basis.chunks_exact(d)) {
                 *c = linalg::dot(col, a);
             }
@@ -340,7 +379,7 @@ pub fn assemble_in(
             if norm < 1e-12 {
                 continue;
             }
-            let off = row.offset
+            let off = offset
                 - a.iter()
                     .zip(&ap)
                     .zip(&hull.origin)
@@ -476,13 +515,17 @@ fn verify_checks(
         // edges. A vertex lost by a wrong sign decision leaves its
         // neighbours with an edge that goes nowhere, which this sees (in
         // 3-D the edge closure below is the sharper test).
-        vertex_degrees(
-            p,
-            facets_of,
-            &verts,
-            r,
-            p.n_vertices() <= PAIRWISE_MAX_VERTICES,
-        )?;
+        if p.n_vertices() <= 64 && p.n_facets() <= 64 {
+            vertex_degrees_one_word(facets_of, &verts, p.n_facets(), r)?;
+        } else {
+            vertex_degrees(
+                p,
+                facets_of,
+                &verts,
+                r,
+                p.n_vertices() <= PAIRWISE_MAX_VERTICES,
+            )?;
+        }
     }
     if r == 3 {
         // Count, per facet, the facets it shares at least two vertices with.
@@ -689,6 +732,79 @@ fn vertex_degrees(
     Ok(())
 }
 
+/// [`vertex_degrees`] (pairwise) for at most 64 vertices and 64 facets:
+/// every vertex and facet set is one word in a register (the 12-D FFP lifts
+/// have ~50 vertices and ~15 facets; the general path's slices of one word
+/// cost more than the bit operations).
+fn vertex_degrees_one_word(
+    facets_of: &[Vec<usize>],
+    on: &Csr,
+    nf: usize,
+    r: usize,
+) -> Result<(), String> {
+    const W: usize = 64;
+    let nv = facets_of.len();
+    debug_assert!(nv <= W && nf <= W);
+    let mut on_bits = [0u64; W];
+    for (f, word) in on_bits.iter_mut().enumerate().take(nf) {
+        for &v in on.row(f) {
+            *word |= 1 << v;
+        }
+    }
+    let mut bits = [0u64; W];
+    for (word, fs) in bits.iter_mut().zip(facets_of) {
+        for &f in fs {
+            *word |= 1 << f;
+        }
+    }
+    for a in 0..nv {
+        let fa = &facets_of[a];
+        let mut degree = 0;
+        if fa.len() == r {
+            // A simple vertex: its r edges are the vertex sets on all its
+            // facets but one, each holding exactly one other vertex.
+            let mut pre = [u64::MAX; W + 1];
+            for (t, &f) in fa.iter().enumerate() {
+                pre[t + 1] = pre[t] & on_bits[f];
+            }
+            let mut suffix = u64::MAX;
+            for t in (0..r).rev() {
+                // a itself is on all of them.
+                if (pre[t] & suffix).count_ones() == 2 {
+                    degree += 1;
+                }
+                suffix &= on_bits[fa[t]];
+            }
+        } else {
+            let not_a = !(1u64 << a);
+            for b in 0..nv {
+                if degree >= r {
+                    break;
+                }
+                if b == a {
+                    continue;
+                }
+                let mut common = bits[a] & bits[b];
+                if (common.count_ones() as usize) < r - 1 {
+                    continue;
+                }
+                let mut acc = not_a & !(1u64 << b);
+                while common != 0 && acc != 0 {
+                    acc &= on_bits[common.trailing_zeros() as usize];
+                    common &= common - 1;
+                }
+                if acc == 0 {
+                    degree += 1;
+                }
+            }
+        }
+        if degree < r {
+            return Err(format!("vertex {a} has {degree} edges, fewer than {r}"));
+        }
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -773,30 +889,74 @@ mod tests {
         }
     }
 
+    /// The d-cube `|x_j| <= 1` (simple: each vertex on d facets), with the
+    /// vertices `keep` accepts (by their sign mask).
+    fn hypercube(d: usize, keep: impl Fn(usize) -> bool) -> Polytope {
+        let mut h = HRep::new(d);
+        for j in 0..d {
+            for s in [1.0, -1.0] {
+                let mut a = vec![0.0; d];
+                a[j] = s;
+                h.push(&a, 1.0);
+            }
+        }
+        let mut pts = Vec::new();
+        let mut incidence = Vec::new();
+        for mask in (0..1usize << d).filter(|&m| keep(m)) {
+            let x: Vec<f64> = (0..d)
+                .map(|j| if mask >> j & 1 == 1 { -1.0 } else { 1.0 })
+                .collect();
+            // Facet 2j is x_j <= 1, 2j + 1 is -x_j <= 1.
+            incidence.push((0..d).map(|j| 2 * j + (mask >> j & 1)).collect());
+            pts.extend_from_slice(&x);
+        }
+        Polytope {
+            dim: d,
+            aff_dim: d as i32,
+            h,
+            v: VRep::from_points(d, pts.chunks_exact(d)),
+            incidence,
+            exact: false,
+        }
+    }
+
     #[test]
     fn vertex_degree_paths_agree() {
         for d in 4..=6 {
+            // Degenerate vertices (on 2^(d-1) facets): one gone, every
+            // other keeps at least 2d - 3 >= d edges; three left, e_1 has
+            // one.
             let whole = cross_polytope(d, |_| true);
-            // One vertex gone: every other (degenerate, on 2^(d-1) facets)
-            // keeps at least 2d - 3 >= d edges. Three left: e_1 has one.
             let cut = cross_polytope(d, |v| v != 0);
             let few = cross_polytope(d, |v| v < 3);
-            for pairwise in [false, true] {
-                for (p, ok) in [(&whole, true), (&cut, true), (&few, false)] {
+            // Simple vertices: a cube corner gone leaves its d neighbours
+            // with an edge to nowhere.
+            let cube = hypercube(d, |_| true);
+            let cube_cut = hypercube(d, |m| m != 5);
+            let cases = [
+                (&whole, true),
+                (&cut, true),
+                (&few, false),
+                (&cube, true),
+                (&cube_cut, false),
+            ];
+            for (p, ok) in cases {
+                let on = Csr::transpose(&p.incidence, p.n_facets());
+                for pairwise in [false, true] {
                     assert_eq!(
-                        vertex_degrees(
-                            p,
-                            &p.incidence,
-                            &Csr::transpose(&p.incidence, p.n_facets()),
-                            d,
-                            pairwise
-                        )
-                        .is_ok(),
+                        vertex_degrees(p, &p.incidence, &on, d, pairwise).is_ok(),
                         ok,
                         "d {d} pairwise {pairwise} vertices {}",
                         p.n_vertices()
                     );
                 }
+                assert!(p.n_vertices() <= 64 && p.n_facets() <= 64);
+                assert_eq!(
+                    vertex_degrees_one_word(&p.incidence, &on, p.n_facets(), d).is_ok(),
+                    ok,
+                    "d {d} one word, vertices {}",
+                    p.n_vertices()
+                );
             }
         }
     }

@@ -10,7 +10,7 @@
 
 use num_rational::BigRational;
 
-use super::assemble::{self, Prune, Row};
+use super::assemble::{self, Prune};
 use super::dd::{self, DdError};
 use super::field::Field;
 use super::linalg;
@@ -206,7 +206,9 @@ fn float_enumeration(h: &HRep, tol: &Tolerances) -> Result<(Polytope, bool), Pol
 
     // 4. Vertices from rays with t > 0; t = 0 means a recession direction.
     let mut pts = VRep::new(d);
-    let mut inc = Vec::with_capacity(rays.len());
+    // Incidence lists in one flat array (`ends[r]` closes ray r's list).
+    let mut flat: Vec<usize> = Vec::with_capacity(rays.len() * (k + 2));
+    let mut ends: Vec<usize> = Vec::with_capacity(rays.len());
     let mut z = vec![0.0; k];
     let mut x = vec![0.0; d];
     for r in 0..rays.len() {
@@ -229,20 +231,23 @@ fn float_enumeration(h: &HRep, tol: &Tolerances) -> Result<(Polytope, bool), Pol
         pts.push(&x);
         // The input rows the vertex lies on: the zero set's bits below m
         // (bit m is the homogenising row t >= 0).
-        let mut b: Vec<usize> = Vec::with_capacity(k + 1);
+        let from = flat.len();
         for (wi, &word) in rays.zero_set(r).iter().enumerate() {
             let mut bits = word;
             while bits != 0 {
                 let j = wi * 64 + bits.trailing_zeros() as usize;
                 bits &= bits - 1;
                 if j < m {
-                    b.push(red.source[j]);
+                    flat.push(red.source[j]);
                 }
             }
         }
-        b.sort_unstable();
-        inc.push(b);
+        flat[from..].sort_unstable();
+        ends.push(flat.len());
     }
+    let inc: Vec<&[usize]> = (0..ends.len())
+        .map(|r| &flat[if r == 0 { 0 } else { ends[r - 1] }..ends[r]])
+        .collect();
     // Without a row tight at every vertex (an implicit equality) the
     // polytope spans the null space: its affine hull is x0 + span(N).
     let mut on_all = vec![u64::MAX; rays.words];
@@ -268,10 +273,10 @@ fn float_enumeration(h: &HRep, tol: &Tolerances) -> Result<(Polytope, bool), Pol
 
 /// The polytope of enumerated vertices and their incidences on the input's
 /// rows: the facets are the input rows that hold enough vertices.
-fn finish(
+fn finish<L: AsRef<[usize]>>(
     h: &HRep,
     pts: &VRep,
-    inc: &[Vec<usize>],
+    inc: &[L],
     tol: &Tolerances,
 ) -> Result<Polytope, PolytopeError> {
     assemble::assemble(pts, &input_rows(h), inc, finish_prune(), tol)
@@ -288,24 +293,23 @@ fn finish_prune() -> Prune {
 }
 
 /// The input's inequalities with unit normals (zero rows kept as they are;
-/// they are never tight at a vertex of a bounded polytope... unless 0 <= 0).
-fn input_rows(h: &HRep) -> Vec<Row> {
-    h.rows()
-        .map(|(a, b)| {
-            let n = a.iter().map(|x| x * x).sum::<f64>().sqrt();
-            if n > 0.0 {
-                Row {
-                    normal: a.iter().map(|x| x / n).collect(),
-                    offset: b / n,
-                }
-            } else {
-                Row {
-                    normal: a.to_vec(),
-                    offset: b,
-                }
+/// they are never tight at a vertex of a bounded polytope... unless 0 <= 0),
+/// in one flat [`HRep`] (no allocation per row).
+fn input_rows(h: &HRep) -> HRep {
+    let mut out = HRep::with_capacity(h.dim(), h.len(), 0);
+    let mut unit = vec![0.0; h.dim()];
+    for (a, b) in h.rows() {
+        let n = a.iter().map(|x| x * x).sum::<f64>().sqrt();
+        if n > 0.0 {
+            for (u, x) in unit.iter_mut().zip(a) {
+                *u = x / n;
             }
-        })
-        .collect()
+            out.push(&unit, b / n);
+        } else {
+            out.push(a, b);
+        }
+    }
+    out
 }
 
 /// The rows do not span `R^k`: restrict to their span; a non-empty result
