@@ -454,9 +454,15 @@ fn verify_checks(
     // Incidence as lists (bit sets are wide when there are many facets).
     let facets_of = &p.incidence;
     let verts_of = Csr::transpose(facets_of, p.n_facets());
+    let own = if global {
+        p.h.violations(&p.v)
+    } else {
+        Vec::new()
+    };
+    let of_input = input.map(|h| h.violations(&p.v));
     for (k, x) in p.v.points().enumerate() {
         let viol = if global {
-            p.h.violation(x)
+            own[k]
         } else {
             let mut worst = 0.0f64;
             for &g in &facets_of[k] {
@@ -473,8 +479,8 @@ fn verify_checks(
                 "vertex {k} violates the result's own facets by {viol:e}"
             ));
         }
-        if let Some(h) = input {
-            let viol = h.violation(x);
+        if let Some(of_input) = &of_input {
+            let viol = of_input[k];
             if predicates::violates(viol, scale, tol) {
                 return Err(format!("vertex {k} violates the input by {viol:e}"));
             }

@@ -201,6 +201,73 @@ impl HRep {
         })
     }
 
+    /// [`HRep::violation`] at every point of `pts`, in order (the same
+    /// values up to the order of summation). Sparse rows (at most a third
+    /// of the entries non-zero, as in the lifts, whose rows touch one leg's
+    /// forces) take all points at once: the points are transposed and a
+    /// row costs one multiply-add per non-zero entry and point (a third of
+    /// the work of the 12-D lifts' input check). Dense rows keep the
+    /// per-point dot products, whose sums stay in registers.
+    pub fn violations(&self, pts: &VRep) -> Vec<f64> {
+        let (d, nv) = (self.dim, pts.len());
+        assert_eq!(pts.dim(), d, "point dimension");
+        let nnz = self
+            .a
+            .iter()
+            .chain(&self.eq_a)
+            .filter(|&&x| x != 0.0)
+            .count();
+        if d == 0 || 3 * nnz > self.a.len() + self.eq_a.len() {
+            return pts.points().map(|x| self.violation(x)).collect();
+        }
+        let mut worst = vec![0.0f64; nv];
+        if nv == 0 {
+            return worst;
+        }
+        // xt[j * nv + k] = coordinate j of point k.
+        let mut xt = vec![0.0f64; d * nv];
+        for (k, x) in pts.points().enumerate() {
+            for (j, &v) in x.iter().enumerate() {
+                xt[j * nv + k] = v;
+            }
+        }
+        let mut value = vec![0.0f64; nv];
+        let row_values = |a: &[f64], value: &mut [f64]| {
+            let mut first = true;
+            for (&aj, col) in a.iter().zip(xt.chunks_exact(nv)) {
+                if aj == 0.0 {
+                    continue;
+                }
+                if first {
+                    for (v, x) in value.iter_mut().zip(col) {
+                        *v = aj * x;
+                    }
+                    first = false;
+                } else {
+                    for (v, x) in value.iter_mut().zip(col) {
+                        *v += aj * x;
+                    }
+                }
+            }
+            if first {
+                value.fill(0.0);
+            }
+        };
+        for (a, &b) in self.a.chunks_exact(d).zip(&self.b) {
+            row_values(a, &mut value);
+            for (w, v) in worst.iter_mut().zip(&value) {
+                *w = w.max(v - b);
+            }
+        }
+        for (e, &f) in self.eq_a.chunks_exact(d).zip(&self.eq_b) {
+            row_values(e, &mut value);
+            for (w, v) in worst.iter_mut().zip(&value) {
+                *w = w.max((v - f).abs());
+            }
+        }
+        worst
+    }
+
     /// [`HRep::violation`] for `x` of length `N` (`None` otherwise).
     fn worst_fixed<const N: usize>(&self, x: &[f64]) -> Option<f64> {
         let x: &[f64; N] = x.try_into().ok()?;
@@ -406,4 +473,50 @@ pub(crate) fn test_rng(seed: &mut u64) -> f64 {
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
     ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `violations` (both its sparse and its dense path) against one
+    /// `violation` per point: random rows with a given share of zeros,
+    /// equalities, points inside and outside, in 3, 7 and 12 dimensions.
+    #[test]
+    fn violations_equal_the_per_point_values() {
+        let mut seed = 7u64;
+        for d in [3usize, 7, 12] {
+            for zero_share in [0.0, 0.5, 0.8, 1.0] {
+                let mut h = HRep::new(d);
+                let mut row = vec![0.0; d];
+                for i in 0..20 {
+                    for x in row.iter_mut() {
+                        let keep = test_rng(&mut seed) + 0.5 >= zero_share;
+                        *x = if keep { test_rng(&mut seed) } else { 0.0 };
+                    }
+                    if i % 7 == 3 {
+                        h.push_eq(&row, test_rng(&mut seed) * 0.1);
+                    } else {
+                        h.push(&row, 0.5 + test_rng(&mut seed));
+                    }
+                }
+                let mut pts = VRep::new(d);
+                for _ in 0..37 {
+                    let x: Vec<f64> = (0..d).map(|_| 3.0 * test_rng(&mut seed)).collect();
+                    pts.push(&x);
+                }
+                let all = h.violations(&pts);
+                assert_eq!(all.len(), pts.len());
+                for (k, x) in pts.points().enumerate() {
+                    let one = h.violation(x);
+                    assert!(
+                        (all[k] - one).abs() <= 1e-12 * (1.0 + one.abs()),
+                        "d {d} zeros {zero_share} point {k}: {} vs {one}",
+                        all[k]
+                    );
+                }
+                assert!(h.violations(&VRep::new(d)).is_empty());
+            }
+        }
+    }
 }
