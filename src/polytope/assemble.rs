@@ -289,14 +289,19 @@ pub fn assemble<R: Rows + ?Sized, L: AsRef<[usize]>>(
     } else {
         linalg::affine_hull(pts.flat(), d, tol)
     };
-    assemble_in(pts, rows, inc, prune, hull, tol)
+    assemble_in(pts, None, rows, inc, prune, hull, tol)
 }
 
 /// [`assemble`] when the caller knows the points' affine hull (an
 /// enumeration in the null space of its equalities, no implicit equality
-/// among its rows): no SVD.
+/// among its rows): no SVD. `coords`, when given, are the points in the
+/// hull's coordinates (`N^T (x - origin)`, same order): the facet rank
+/// tests then run there, on r entries instead of d (`N` is orthonormal,
+/// so the differences have the same lengths and the decisions are those
+/// in `R^d`).
 pub fn assemble_in<R: Rows + ?Sized, L: AsRef<[usize]>>(
     pts: &VRep,
+    coords: Option<&VRep>,
     rows: &R,
     inc: &[L],
     prune: Prune,
@@ -329,6 +334,8 @@ pub fn assemble_in<R: Rows + ?Sized, L: AsRef<[usize]>>(
     }
     let nv = keep_pts.len();
     let v = VRep::from_points(d, keep_pts.iter().map(|&p| pts.point(p)));
+    let in_hull = coords.map(|c| VRep::from_points(c.dim(), keep_pts.iter().map(|&p| c.point(p))));
+    let rank_pts = in_hull.as_ref().unwrap_or(&v);
 
     // Per row, the kept vertices on it.
     let kept_inc: Vec<&[usize]> = keep_pts.iter().map(|&p| inc[p].as_ref()).collect();
@@ -341,7 +348,7 @@ pub fn assemble_in<R: Rows + ?Sized, L: AsRef<[usize]>>(
                 if verts.len() < r || verts.len() == nv {
                     continue; // redundant, or tight everywhere (an implicit equality)
                 }
-                if affine_rank(&v, verts, scale, r - 1, tol) + 1 < r {
+                if affine_rank(rank_pts, verts, scale, r - 1, tol) + 1 < r {
                     continue;
                 }
                 if seen.insert(verts, i).is_some() {

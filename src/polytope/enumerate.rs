@@ -206,6 +206,8 @@ fn float_enumeration(h: &HRep, tol: &Tolerances) -> Result<(Polytope, bool), Pol
 
     // 4. Vertices from rays with t > 0; t = 0 means a recession direction.
     let mut pts = VRep::new(d);
+    // The vertices in null-space coordinates too (for the facet ranks).
+    let mut zpts = VRep::new(k);
     // Incidence lists in one flat array (`ends[r]` closes ray r's list).
     let mut flat: Vec<usize> = Vec::with_capacity(rays.len() * (k + 2));
     let mut ends: Vec<usize> = Vec::with_capacity(rays.len());
@@ -229,6 +231,7 @@ fn float_enumeration(h: &HRep, tol: &Tolerances) -> Result<(Polytope, bool), Pol
             }
         }
         pts.push(&x);
+        zpts.push(&z);
         // The input rows the vertex lies on: the zero set's bits below m
         // (bit m is the homogenising row t >= 0).
         let from = flat.len();
@@ -265,8 +268,16 @@ fn float_enumeration(h: &HRep, tol: &Tolerances) -> Result<(Polytope, bool), Pol
             basis: nbasis.clone(),
             normals: red.space_normals.clone(),
         };
-        assemble::assemble_in(&pts, &input_rows(h), &inc, finish_prune(), hull, tol)
-            .map_err(PolytopeError::Numerical)?
+        assemble::assemble_in(
+            &pts,
+            Some(&zpts),
+            &input_rows(h),
+            &inc,
+            finish_prune(),
+            hull,
+            tol,
+        )
+        .map_err(PolytopeError::Numerical)?
     };
     Ok((p, rays.close_calls > 0))
 }
