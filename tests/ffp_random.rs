@@ -89,3 +89,58 @@ fn lifted_and_per_leg_agree_on_1000_random_configurations() {
     // The sample must exercise more than one kind of outcome.
     assert!(statuses[0] > 100, "{statuses:?}");
 }
+
+/// The projection's lift drops rows the others imply (unilateral rows,
+/// torque rows whose halfspace holds the pyramid): on random
+/// configurations, with mu from 0 (nothing dropped but torque rows) to 10
+/// and 3-8 pyramid faces, the pruned and the full lift have the same
+/// vertices (12-D double description), and rows are dropped.
+#[test]
+fn pruned_lift_has_the_full_lifts_vertices() {
+    let mut rng = Rng::new(77);
+    let tol = Tolerances::default();
+    let bases = [util::case("b01_nominal_LF"), util::case("c01_nominal_LF")];
+    let mut dropped = 0;
+    for n in 0..120 {
+        let mut case = bases[n % 2].clone();
+        random_config(&mut case, &mut rng);
+        let mu = [0.0, 0.01, 0.5, 10.0][n % 4];
+        case.config.mu = vec![mu; case.model.legs().len()];
+        case.config.pyramid_faces = [3, 4, 6, 8][(n / 4) % 4];
+        let mut ws = Workspace::new(&case.model);
+        ffp::statics::evaluate(&case.model, &mut ws, &case.config);
+        let problem = solver::Problem::new(&case.model, &ws, &case.config);
+        let (full, pruned) = (problem.lifted_hrep(), problem.lifted_hrep_pruned());
+        assert!(pruned.len() <= full.len());
+        dropped += full.len() - pruned.len();
+        // Every kept row is a row of the full lift.
+        for (a, b) in pruned.rows() {
+            assert!(
+                full.rows().any(|(c, d)| c == a && d == b),
+                "config {n}: foreign row"
+            );
+        }
+        let vf = ffp::polytope::enumerate::h_to_v(&full, &tol).unwrap();
+        let vp = ffp::polytope::enumerate::h_to_v(&pruned, &tol).unwrap();
+        assert_eq!(vf.aff_dim, vp.aff_dim, "config {n} (mu {mu})");
+        assert_eq!(vf.n_vertices(), vp.n_vertices(), "config {n} (mu {mu})");
+        let scale = vf.scale();
+        for x in vp.v.points() {
+            let near =
+                vf.v.points()
+                    .map(|y| {
+                        x.iter()
+                            .zip(y)
+                            .map(|(a, b)| (a - b).abs())
+                            .fold(0.0, f64::max)
+                    })
+                    .fold(f64::INFINITY, f64::min);
+            assert!(
+                near <= 1e-7 * scale,
+                "config {n}: vertex {x:?} {near:e} from the full lift's"
+            );
+        }
+    }
+    // Three unilateral rows per configuration with mu > 0, and more.
+    assert!(dropped > 3 * 90, "{dropped} rows dropped");
+}

@@ -55,6 +55,44 @@ impl LegStatics {
         rows.extend(friction::pyramid_rows(&self.normal, self.mu, pyramid_faces).map(|a| (a, 0.0)));
         rows
     }
+
+    /// [`LegStatics::fcp_rows`] without rows the others imply: the
+    /// unilateral row when the pyramid has a positive friction coefficient
+    /// and at least three faces (the faces' rows sum to a positive multiple
+    /// of it), and every torque-box row whose halfspace holds the whole
+    /// pyramid (`b >= 0` and `a . r < 0` on every edge ray `r`; a knee
+    /// limit that only pulling could reach, say). The set is the same; the
+    /// projection's LP works on fewer rows (3-6 of 51 on ANYmal).
+    pub fn fcp_rows_pruned(&self, pyramid_faces: usize) -> Vec<(Vector3<f64>, f64)> {
+        let m = pyramid_faces;
+        let faces: Vec<Vector3<f64>> = friction::pyramid_rows(&self.normal, self.mu, m).collect();
+        let (faces, unilateral) = faces.split_at(m);
+        if m < 3 || self.mu <= 0.0 {
+            return self.fcp_rows(m);
+        }
+        // Edge rays: adjacent faces meet in a ray on the normal's side.
+        let edges: Vec<Vector3<f64>> = (0..m)
+            .map(|k| {
+                let r = faces[k].cross(&faces[(k + 1) % m]);
+                if r.dot(&self.normal) < 0.0 { -r } else { r }
+            })
+            .collect();
+        let holds_cone = |a: &Vector3<f64>, b: f64| {
+            b >= 0.0
+                && edges
+                    .iter()
+                    .all(|r| a.dot(r) < -1e-12 * a.norm() * r.norm())
+        };
+        let mut rows: Vec<(Vector3<f64>, f64)> = Vec::with_capacity(6 + m);
+        rows.extend(
+            self.torque_rows()
+                .into_iter()
+                .filter(|(a, b)| !holds_cone(a, *b)),
+        );
+        rows.extend(faces.iter().map(|a| (*a, 0.0)));
+        debug_assert_eq!(unilateral.len(), 1);
+        rows
+    }
 }
 
 /// Everything a solve needs, extracted from an evaluated model.
@@ -144,6 +182,17 @@ impl Problem {
     /// and the six equilibrium equalities
     /// `sum lambda_i - f = -m g`, `sum p_i x lambda_i - p_0 x f = -c x m g`.
     pub fn lifted_hrep(&self) -> HRep {
+        self.lift(false)
+    }
+
+    /// [`Problem::lifted_hrep`] without the stance rows that the others
+    /// imply ([`LegStatics::fcp_rows_pruned`]): the same polytope, fewer
+    /// rows for the projection's LP.
+    pub fn lifted_hrep_pruned(&self) -> HRep {
+        self.lift(true)
+    }
+
+    fn lift(&self, pruned: bool) -> HRep {
         let k = self.stance.len();
         let d = 3 + 3 * k;
         let rows = 6 + self.extra.len() + k * (6 + self.pyramid_faces);
@@ -155,7 +204,12 @@ impl Problem {
             h.push(&row, b);
         }
         for (i, s) in self.stance.iter().enumerate() {
-            for (a, b) in s.fcp_rows(self.pyramid_faces) {
+            let fcp = if pruned {
+                s.fcp_rows_pruned(self.pyramid_faces)
+            } else {
+                s.fcp_rows(self.pyramid_faces)
+            };
+            for (a, b) in fcp {
                 row.fill(0.0);
                 row[3 + 3 * i..6 + 3 * i].copy_from_slice(a.as_slice());
                 h.push(&row, b);

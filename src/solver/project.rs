@@ -131,7 +131,7 @@ thread_local! {
 
 /// The FFP by incremental projection, merged for reporting.
 pub fn solve_projection(problem: &Problem, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
-    let h = problem.lifted_hrep();
+    let h = problem.lifted_hrep_pruned();
     let Some(red) = reduce::reduce(&h, tol)? else {
         return Ok(Polytope::empty(3));
     };
