@@ -16,7 +16,7 @@
 //! integer determinant, both exact, instead of the adaptive predicate's
 //! expensive stages on nearly coplanar points.
 
-use super::assemble::{self, Row};
+use super::assemble;
 use super::predicates::{self, Sign};
 use super::{Polytope, PolytopeError, VRep};
 use crate::tolerance::Tolerances;
@@ -362,49 +362,74 @@ impl Mesh {
                 normals[gi] = face.n;
             }
         }
-        // The live faces by group, in face order.
-        let mut members: Vec<usize> = (0..self.faces.len())
-            .filter(|&f| self.faces[f].alive)
-            .collect();
-        members.sort_unstable_by_key(|&f| (group[f], f));
-        let mut rows = Vec::with_capacity(ngroups);
-        let mut inc: Vec<Vec<usize>> = vec![Vec::new(); self.p.len()];
-        let mut at = 0;
+        // The live faces by group, in face order (a counting sort: the
+        // groups are 0..ngroups).
+        let mut start = vec![0usize; ngroups + 1];
+        for (f, face) in self.faces.iter().enumerate() {
+            if face.alive {
+                start[group[f] + 1] += 1;
+            }
+        }
+        for g in 0..ngroups {
+            start[g + 1] += start[g];
+        }
+        let mut members = vec![0usize; start[ngroups]];
+        let mut fill = start.clone();
+        for (f, face) in self.faces.iter().enumerate() {
+            if face.alive {
+                members[fill[group[f]]] = f;
+                fill[group[f]] += 1;
+            }
+        }
+        // One row per group (offset the largest over its points); per point,
+        // the number of groups it is on.
+        let np = self.p.len();
+        let mut h = super::HRep::with_capacity(3, ngroups, 0);
+        let mut on_groups = vec![0u32; np];
+        let mut last = vec![NONE; np];
         for (gi, n) in normals.iter().enumerate() {
             let len = dot(*n, *n).sqrt();
             let un = [n[0] / len, n[1] / len, n[2] / len];
             let mut off = f64::NEG_INFINITY;
-            let from = at;
-            while at < members.len() && group[members[at]] == gi {
-                at += 1;
-            }
-            for &f in &members[from..at] {
+            for &f in &members[start[gi]..start[gi + 1]] {
                 for &x in &self.faces[f].v {
                     off = off.max(dot(un, self.p[x]));
-                    if inc[x].last() != Some(&gi) {
-                        inc[x].push(gi);
+                    if last[x] != gi {
+                        last[x] = gi;
+                        on_groups[x] += 1;
                     }
                 }
             }
-            rows.push(Row {
-                normal: un.to_vec(),
-                offset: off,
-            });
+            h.push(&un, off);
         }
-        let keep: Vec<usize> = (0..self.p.len()).filter(|&x| inc[x].len() >= 3).collect();
         // Vertices on three distinct planes of a convex polytope span 3-D, so
         // the polytope is built as it stands (every group is a facet, its
         // vertices the kept points on it); the checks below confirm it.
-        let mut h = super::HRep::with_capacity(3, rows.len(), 0);
-        for row in &rows {
-            h.push(&row.normal, row.offset);
+        let keep: Vec<usize> = (0..np).filter(|&x| on_groups[x] >= 3).collect();
+        let mut index = vec![NONE; np];
+        for (k, &x) in keep.iter().enumerate() {
+            index[x] = k;
+        }
+        let mut incidence: Vec<Vec<usize>> = keep
+            .iter()
+            .map(|&x| Vec::with_capacity(on_groups[x] as usize))
+            .collect();
+        for gi in 0..ngroups {
+            for &f in &members[start[gi]..start[gi + 1]] {
+                for &x in &self.faces[f].v {
+                    let k = index[x];
+                    if k != NONE && incidence[k].last() != Some(&gi) {
+                        incidence[k].push(gi);
+                    }
+                }
+            }
         }
         let poly = Polytope {
             dim: 3,
             aff_dim: 3,
             h,
             v: VRep::from_points(3, keep.iter().map(|&x| &self.p[x][..])),
-            incidence: keep.iter().map(|&x| std::mem::take(&mut inc[x])).collect(),
+            incidence,
             exact: false,
         };
         // The triangulation is exact but the grouping into planes uses a

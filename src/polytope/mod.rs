@@ -202,12 +202,13 @@ impl HRep {
     }
 
     /// [`HRep::violation`] at every point of `pts`, in order (the same
-    /// values up to the order of summation). Sparse rows (at most a third
-    /// of the entries non-zero, as in the lifts, whose rows touch one leg's
-    /// forces) take all points at once: the points are transposed and a
+    /// values up to the order of summation). Rows in up to 3-D, and sparse
+    /// rows (at most a third of the entries non-zero, as in the lifts,
+    /// whose rows touch one leg's forces), take all points at once: the points are transposed and a
     /// row costs one multiply-add per non-zero entry and point (a third of
-    /// the work of the 12-D lifts' input check). Dense rows keep the
-    /// per-point dot products, whose sums stay in registers.
+    /// the work of the 12-D lifts' input check; half for the FFP's 3-D
+    /// facets). Dense rows in more dimensions keep the per-point dot
+    /// products, whose sums stay in registers.
     pub fn violations(&self, pts: &VRep) -> Vec<f64> {
         let (d, nv) = (self.dim, pts.len());
         assert_eq!(pts.dim(), d, "point dimension");
@@ -217,7 +218,7 @@ impl HRep {
             .chain(&self.eq_a)
             .filter(|&&x| x != 0.0)
             .count();
-        if d == 0 || 3 * nnz > self.a.len() + self.eq_a.len() {
+        if d == 0 || (d > 3 && 3 * nnz > self.a.len() + self.eq_a.len()) {
             return pts.points().map(|x| self.violation(x)).collect();
         }
         let mut worst = vec![0.0f64; nv];

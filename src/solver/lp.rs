@@ -267,6 +267,7 @@ impl Simplex {
         self.b.copy_from_slice(b);
         self.slack.copy_from_slice(b);
         self.z.fill(0.0);
+        self.transpose_rows();
         // Orthonormal normals of the chosen rows, k each.
         self.work.clear();
         self.work.resize(k * k, 0.0);
@@ -288,9 +289,13 @@ impl Simplex {
             d.fill(0.0);
             d[best.0] = 1.0;
             orthogonalise(&mut d, &self.work[..step * k]);
-            // Along d or -d, whichever meets a row first.
-            for i in 0..m {
-                self.ad[i] = crate::polytope::linalg::dot(&self.a[i * k..(i + 1) * k], &d);
+            // Along d or -d, whichever meets a row first (`a_i . d` down
+            // the columns of the transposed rows, which vectorises).
+            self.ad.fill(0.0);
+            for (col, &dj) in self.at.chunks_exact(m).zip(&d) {
+                for (v, x) in self.ad.iter_mut().zip(col) {
+                    *v += dj * x;
+                }
             }
             let mut hit: Option<(usize, f64, f64)> = None;
             for sign in [1.0, -1.0] {
@@ -333,7 +338,7 @@ impl Simplex {
                 *w = x / n;
             }
         }
-        self.set_basis(&chosen)?;
+        self.set_basis_transposed(&chosen)?;
         // The basis's vertex must be feasible (it is, up to rounding, the
         // point the moves reached).
         let scale = b.iter().fold(1.0f64, |x, v| x.max(v.abs()));
@@ -368,6 +373,12 @@ impl Simplex {
 
     /// Make `basis` the current basis: invert it and move to its vertex.
     fn set_basis(&mut self, basis: &[usize]) -> Result<(), LpError> {
+        self.transpose_rows();
+        self.set_basis_transposed(basis)
+    }
+
+    /// The column-major copy of the rows, `at`.
+    fn transpose_rows(&mut self) {
         let (k, m) = (self.k, self.m);
         self.at.clear();
         self.at.resize(k * m, 0.0);
@@ -376,6 +387,10 @@ impl Simplex {
                 self.at[j * m + i] = self.a[i * k + j];
             }
         }
+    }
+
+    /// [`Simplex::set_basis`] with `at` already up to date.
+    fn set_basis_transposed(&mut self, basis: &[usize]) -> Result<(), LpError> {
         self.basis.clear();
         self.basis.extend_from_slice(basis);
         self.in_basis.iter_mut().for_each(|v| *v = false);
