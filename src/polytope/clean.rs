@@ -109,8 +109,9 @@ fn greedy_groups(
     same: impl Fn(usize, usize) -> bool,
 ) -> (Vec<usize>, usize) {
     let keys: Vec<f64> = (0..n).map(&key).collect();
-    let mut order: Vec<usize> = (0..n).collect();
-    order.sort_unstable_by(|&a, &b| keys[a].total_cmp(&keys[b]).then(a.cmp(&b)));
+    let mut sorted: Vec<(i64, usize)> = (0..n).map(|i| (super::total_key(keys[i]), i)).collect();
+    sorted.sort_unstable();
+    let order: Vec<usize> = sorted.iter().map(|&(_, i)| i).collect();
     let mut group = vec![usize::MAX; n];
     // Representatives' group numbers, by item; the earliest matching
     // representative is the one of lowest item index.

@@ -295,11 +295,12 @@ impl Mesh {
     /// Returns the group of every face (`NONE` for dead faces) and the count.
     pub fn planar_groups(&self, thresh: f64) -> (Vec<usize>, usize) {
         let nf = self.faces.len();
-        let mut by_area: Vec<(f64, usize)> = (0..nf)
+        // Largest first (keys negated), the lower face index among equals.
+        let mut by_area: Vec<(i64, usize)> = (0..nf)
             .filter(|&f| self.faces[f].alive)
-            .map(|f| (dot(self.faces[f].n, self.faces[f].n), f))
+            .map(|f| (super::total_key(-dot(self.faces[f].n, self.faces[f].n)), f))
             .collect();
-        by_area.sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+        by_area.sort_unstable();
         let seeds: Vec<usize> = by_area.iter().map(|&(_, f)| f).collect();
         let mut group = vec![NONE; nf];
         let mut ngroups = 0;

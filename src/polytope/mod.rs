@@ -467,6 +467,14 @@ impl Polytope {
 }
 
 /// SplitMix64 in [-0.5, 0.5), for repeatable random points in unit tests.
+/// `x` as an integer with the order of [`f64::total_cmp`]: sorting
+/// `(total_key(x), index)` pairs compares integers (about half the cost of
+/// a comparison closure on the small sorts of the result assembly).
+pub(crate) fn total_key(x: f64) -> i64 {
+    let bits = x.to_bits() as i64;
+    bits ^ (((bits >> 63) as u64) >> 1) as i64
+}
+
 #[cfg(test)]
 pub(crate) fn test_rng(seed: &mut u64) -> f64 {
     *seed = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);
@@ -517,6 +525,27 @@ mod tests {
                     );
                 }
                 assert!(h.violations(&VRep::new(d)).is_empty());
+            }
+        }
+    }
+
+    #[test]
+    fn total_key_orders_as_total_cmp() {
+        let mut seed = 3u64;
+        let mut xs: Vec<f64> = (0..500).map(|_| test_rng(&mut seed) * 1e3).collect();
+        xs.extend([
+            0.0,
+            -0.0,
+            1e-300,
+            -1e-300,
+            f64::MAX,
+            f64::MIN,
+            5e-324,
+            -5e-324,
+        ]);
+        for &a in &xs {
+            for &b in &xs[..40] {
+                assert_eq!(total_key(a).cmp(&total_key(b)), a.total_cmp(&b), "{a} {b}");
             }
         }
     }

@@ -140,8 +140,9 @@ fn dedupe(red: &mut Reduced) {
         .map(|i| linalg::dot(&red.normals[i * k..(i + 1) * k], &weights))
         .collect();
     let first = |i: usize| keys[i];
-    let mut order: Vec<usize> = (0..n).collect();
-    order.sort_unstable_by(|&a, &b| first(a).total_cmp(&first(b)).then(a.cmp(&b)));
+    let mut sorted: Vec<(i64, usize)> = (0..n).map(|i| (super::total_key(first(i)), i)).collect();
+    sorted.sort_unstable();
+    let order: Vec<usize> = sorted.iter().map(|&(_, i)| i).collect();
     let mut drop = vec![false; n];
     for w in 0..order.len() {
         let a = order[w];
