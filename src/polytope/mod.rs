@@ -232,6 +232,24 @@ impl HRep {
                 xt[j * nv + k] = v;
             }
         }
+        if d == 3 {
+            // The FFP's facets: one fused pass per row.
+            let (x0, rest) = xt.split_at(nv);
+            let (x1, x2) = rest.split_at(nv);
+            for (a, &b) in self.a.chunks_exact(3).zip(&self.b) {
+                let (a0, a1, a2) = (a[0], a[1], a[2]);
+                for (k, w) in worst.iter_mut().enumerate() {
+                    *w = w.max(a0 * x0[k] + a1 * x1[k] + a2 * x2[k] - b);
+                }
+            }
+            for (e, &f) in self.eq_a.chunks_exact(3).zip(&self.eq_b) {
+                let (e0, e1, e2) = (e[0], e[1], e[2]);
+                for (k, w) in worst.iter_mut().enumerate() {
+                    *w = w.max((e0 * x0[k] + e1 * x1[k] + e2 * x2[k] - f).abs());
+                }
+            }
+            return worst;
+        }
         let mut value = vec![0.0f64; nv];
         let row_values = |a: &[f64], value: &mut [f64]| {
             let mut first = true;
