@@ -892,6 +892,13 @@ mod tests {
             pts.extend_from_slice(&x);
             incidence.push(on);
         }
+        full_dimensional(h, &pts, incidence)
+    }
+
+    /// A full-dimensional polytope from its rows, vertices (flat) and
+    /// incidence.
+    fn full_dimensional(h: HRep, pts: &[f64], incidence: Vec<Vec<usize>>) -> Polytope {
+        let d = h.dim();
         Polytope {
             dim: d,
             aff_dim: d as i32,
@@ -923,14 +930,7 @@ mod tests {
             incidence.push((0..d).map(|j| 2 * j + (mask >> j & 1)).collect());
             pts.extend_from_slice(&x);
         }
-        Polytope {
-            dim: d,
-            aff_dim: d as i32,
-            h,
-            v: VRep::from_points(d, pts.chunks_exact(d)),
-            incidence,
-            exact: false,
-        }
+        full_dimensional(h, &pts, incidence)
     }
 
     #[test]
