@@ -65,11 +65,13 @@ impl LegStatics {
     /// projection's LP works on fewer rows (3-6 of 51 on ANYmal).
     pub fn fcp_rows_pruned(&self, pyramid_faces: usize) -> Vec<(Vector3<f64>, f64)> {
         let m = pyramid_faces;
-        let faces: Vec<Vector3<f64>> = friction::pyramid_rows(&self.normal, self.mu, m).collect();
-        let (faces, unilateral) = faces.split_at(m);
         if m < 3 || self.mu <= 0.0 {
             return self.fcp_rows(m);
         }
+        // The m faces (pyramid_rows ends with the unilateral row).
+        let faces: Vec<Vector3<f64>> = friction::pyramid_rows(&self.normal, self.mu, m)
+            .take(m)
+            .collect();
         // Edge rays: adjacent faces meet in a ray on the normal's side.
         let edges: Vec<Vector3<f64>> = (0..m)
             .map(|k| {
@@ -90,7 +92,6 @@ impl LegStatics {
                 .filter(|(a, b)| !holds_cone(a, *b)),
         );
         rows.extend(faces.iter().map(|a| (*a, 0.0)));
-        debug_assert_eq!(unilateral.len(), 1);
         rows
     }
 }
