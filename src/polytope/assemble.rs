@@ -366,10 +366,14 @@ pub fn assemble_in<R: Rows + ?Sized, L: AsRef<[usize]>>(
     let basis = hull.basis.as_slice();
     let mut coef = vec![0.0; r];
     let mut ap = vec![0.0; d];
+    // Rows constant on the hull (normal orthogonal to it) hold no facet;
+    // they leave `keep_rows` too, so the incidence numbering follows `h`.
+    let mut facet_rows = Vec::with_capacity(keep_rows.len());
     for &i in &keep_rows {
         let (a, offset) = (rows.row_normal(i), rows.row_offset(i));
         if r == d {
             h.push(a, offset);
+            facet_rows.push(i);
         } else {
             // Project the normal onto the hull directions: for x in the hull,
             // a . x = a_p . x + (a - a_p) . x0.
@@ -395,8 +399,10 @@ pub fn assemble_in<R: Rows + ?Sized, L: AsRef<[usize]>>(
             let inv = 1.0 / norm;
             ap.iter_mut().for_each(|x| *x *= inv);
             h.push(&ap, off * inv);
+            facet_rows.push(i);
         }
     }
+    let keep_rows = facet_rows;
     for c in 0..hull.normals.ncols() {
         let n: Vec<f64> = hull.normals.column(c).iter().copied().collect();
         h.push_eq(&n, linalg::dot(&n, &hull.origin));
@@ -893,6 +899,54 @@ mod tests {
             incidence.push(on);
         }
         full_dimensional(h, &pts, incidence)
+    }
+
+    /// A row constant on the points' affine hull (here `z <= 0` on a square
+    /// in `z = 0`) is no facet: without pruning it is dropped with its
+    /// incidence, and the facets keep their vertices.
+    #[test]
+    fn rows_constant_on_the_hull_are_dropped_with_their_incidence() {
+        let tol = Tolerances::default();
+        let pts = VRep::from_points(
+            3,
+            [
+                [1.0, 1.0, 0.0],
+                [-1.0, 1.0, 0.0],
+                [-1.0, -1.0, 0.0],
+                [1.0, -1.0, 0.0],
+            ]
+            .iter()
+            .map(|p| &p[..]),
+        );
+        let row = |normal: [f64; 3]| Row {
+            normal: normal.to_vec(),
+            offset: if normal[2] != 0.0 { 0.0 } else { 1.0 },
+        };
+        // Row 0 is the constant one, listed first so that a wrong
+        // numbering would shift every facet.
+        let rows = [
+            row([0.0, 0.0, 1.0]),
+            row([1.0, 0.0, 0.0]),
+            row([0.0, 1.0, 0.0]),
+            row([-1.0, 0.0, 0.0]),
+            row([0.0, -1.0, 0.0]),
+        ];
+        let inc = vec![vec![0, 1, 2], vec![0, 2, 3], vec![0, 3, 4], vec![0, 1, 4]];
+        let prune = Prune {
+            points: false,
+            rows: false,
+            full: false,
+        };
+        let p = assemble(&pts, &rows[..], &inc, prune, &tol).unwrap();
+        assert_eq!(p.aff_dim, 2);
+        assert_eq!(p.n_facets(), 4);
+        verify(&p, None, &tol).unwrap();
+        for (k, x) in p.v.points().enumerate() {
+            for &f in &p.incidence[k] {
+                let gap = linalg::dot(p.h.normal(f), x) - p.h.offset(f);
+                assert!(gap.abs() < 1e-12, "vertex {k} facet {f}: {gap}");
+            }
+        }
     }
 
     /// A full-dimensional polytope from its rows, vertices (flat) and
