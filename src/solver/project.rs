@@ -92,8 +92,10 @@ impl Oracle {
 
     fn objective(&mut self, u: [f64; 3]) {
         let k = self.lp.dim();
-        for j in 0..k {
-            self.c[j] = u[0] * self.fmap[j] + u[1] * self.fmap[k + j] + u[2] * self.fmap[2 * k + j];
+        let (r0, rest) = self.fmap.split_at(k);
+        let (r1, r2) = rest.split_at(k);
+        for (((c, a), b), d) in self.c[..k].iter_mut().zip(r0).zip(r1).zip(&r2[..k]) {
+            *c = u[0] * a + u[1] * b + u[2] * d;
         }
     }
 }
