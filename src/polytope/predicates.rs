@@ -184,14 +184,8 @@ pub fn orient3_filter(a: &[f64; 3], b: &[f64; 3], c: &[f64; 3], p: &[f64; 3]) ->
     let permanent = (bdxcdy.abs() + cdxbdy.abs()) * adz.abs()
         + (cdxady.abs() + adxcdy.abs()) * bdz.abs()
         + (adxbdy.abs() + bdxady.abs()) * cdz.abs();
-    let bound = O3D_ERRBOUND_A * permanent;
-    if det > bound {
-        Some(Sign::Negative)
-    } else if -det > bound {
-        Some(Sign::Positive)
-    } else {
-        None
-    }
+    // orient3's sign convention is the opposite of the determinant's.
+    decided(-det, O3D_ERRBOUND_A * permanent)
 }
 
 /// [`orient3`] for points on a grid of step `1 / inv_step`: the float
@@ -220,7 +214,13 @@ pub fn orient2_filter(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> Option<Sign> {
     let detleft = (a[0] - p[0]) * (b[1] - p[1]);
     let detright = (a[1] - p[1]) * (b[0] - p[0]);
     let det = detleft - detright;
-    let bound = CCW_ERRBOUND_A * (detleft.abs() + detright.abs());
+    decided(det, CCW_ERRBOUND_A * (detleft.abs() + detright.abs()))
+}
+
+/// The sign of a floating-point determinant whose error is below `bound`,
+/// or `None` when the bound does not decide it (NaN included).
+#[inline]
+fn decided(det: f64, bound: f64) -> Option<Sign> {
     if det > bound {
         Some(Sign::Positive)
     } else if -det > bound {
