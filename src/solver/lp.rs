@@ -568,7 +568,16 @@ impl Simplex {
                 if adi <= eps_p || in_basis[i] {
                     continue;
                 }
-                let t = slack[i].max(0.0) / adi;
+                // Most rows are far beyond the best ratio so far: a product
+                // rules them out without the division (whose throughput,
+                // not its instruction count, dominates this loop). The
+                // factor covers the product's and the quotient's rounding,
+                // so no row the quotient would keep is skipped.
+                let s = slack[i].max(0.0);
+                if s > reach * adi * (1.0 + 1e-15) {
+                    continue;
+                }
+                let t = s / adi;
                 if t > reach {
                     continue;
                 }
