@@ -195,6 +195,10 @@ impl Mesh {
         dot(self.faces[f].n, self.p[q]) - self.faces[f].off
     }
 
+    // Inlined: called by value from `insert`, the corner and neighbour
+    // arrays stay in registers (passed through memory, their 8-byte stores
+    // and the 16-byte loads that copy them stalled store forwarding).
+    #[inline(always)]
     fn new_face(&mut self, v: [usize; 3], nb: [usize; 3]) -> usize {
         let [a, b, c] = v;
         let n = cross(sub(self.p[b], self.p[a]), sub(self.p[c], self.p[a]));

@@ -398,7 +398,10 @@ fn project_3d(
         // The same vertex of the lift reached through another basis comes
         // back a rounding error away: it is the old point, and `f` (whose
         // float plane it seemed to cross) is a sliver.
-        if mesh.p.iter().any(|p| close(p, &x, conf)) {
+        // Every point found lies below the face's plane, so none is within
+        // `conf` (per coordinate) of a point more than `sqrt(3) conf`
+        // above it: the scan is needed only for points just beyond.
+        if value <= off + 4.0 * conf && mesh.p.iter().any(|p| close(p, &x, conf)) {
             done[f] = true;
             continue;
         }
