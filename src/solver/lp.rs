@@ -516,18 +516,30 @@ impl Simplex {
                         }
                     }
                 }
-                let mut best = f64::INFINITY;
-                for (j, &yj) in y.iter().enumerate() {
-                    if yj < -eps_y {
-                        let key = if bland {
-                            self.basis[j] as f64
-                        } else if k <= 8 {
-                            yj / len2[j].sqrt()
-                        } else {
-                            yj
-                        };
-                        if key < best {
-                            best = key;
+                if bland {
+                    let mut best = usize::MAX;
+                    for (j, &yj) in y.iter().enumerate() {
+                        if yj < -eps_y && self.basis[j] < best {
+                            best = self.basis[j];
+                            leave = j;
+                        }
+                    }
+                } else if k <= 8 {
+                    // The largest y_j^2 / len2_j among negative y_j, compared
+                    // by cross products: no square root or division per
+                    // candidate (their latency sat on every pivot's path).
+                    let (mut by2, mut bl2) = (0.0f64, 1.0f64);
+                    for (j, &yj) in y.iter().enumerate() {
+                        if yj < -eps_y && yj * yj * bl2 > by2 * len2[j] {
+                            (by2, bl2) = (yj * yj, len2[j]);
+                            leave = j;
+                        }
+                    }
+                } else {
+                    let mut best = f64::INFINITY;
+                    for (j, &yj) in y.iter().enumerate() {
+                        if yj < -eps_y && yj < best {
+                            best = yj;
                             leave = j;
                         }
                     }
