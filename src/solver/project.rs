@@ -53,6 +53,7 @@ impl Oracle {
 
     /// [`Oracle::support`] with the objective for `u` already in `c` (set by
     /// [`Oracle::known_support`]).
+    #[inline]
     fn solve_objective(&mut self, u: [f64; 3]) -> Result<(f64, [f64; 3], usize), PolytopeError> {
         self.queries += 1;
         self.lp.maximize(&self.c).map_err(lp_error)?;
@@ -348,9 +349,6 @@ fn project_3d(
             continue;
         }
         let face = &mesh.faces[f];
-        let len = hull3::dot(face.n, face.n).sqrt();
-        let un = [face.n[0] / len, face.n[1] / len, face.n[2] / len];
-        let off = face.off / len;
         // On a confirmed plane already? Planes confirmed before the face
         // was made can hold it only if they hold its apex (the point whose
         // insertion made it), so only those and the later ones are tried.
@@ -368,6 +366,11 @@ fn project_3d(
             done[f] = true;
             continue;
         }
+        // The unit plane, only now (its square root and division were a
+        // sixth of this loop's own time).
+        let inv = 1.0 / hull3::dot(face.n, face.n).sqrt();
+        let un = face.n.map(|x| x * inv);
+        let off = face.off * inv;
         // A corner's optimum that stays optimal along the normal gives the
         // support value without a solve.
         let known = face.v.map(|x| (ids[x], mesh.p[x]));
