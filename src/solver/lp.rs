@@ -181,11 +181,25 @@ impl Simplex {
     /// vertex. `radius` must exceed the polytope's extent from the origin
     /// (phase 1 starts at a corner of the box `|z_j| <= radius`).
     pub fn start(&mut self, k: usize, a: &[f64], b: &[f64], radius: f64) -> Result<(), LpError> {
+        self.start_towards(k, a, b, radius, None)
+    }
+
+    /// [`Simplex::start`], with the first vertex found by moving up the
+    /// objective `c` (projected on the rows met so far) when the origin is
+    /// feasible: the vertex is then a few pivots from `c`'s optimum.
+    pub fn start_towards(
+        &mut self,
+        k: usize,
+        a: &[f64],
+        b: &[f64],
+        radius: f64,
+        c: Option<&[f64]>,
+    ) -> Result<(), LpError> {
         // The origin is feasible in most FFP lifts (it is the least-norm
         // force distribution); a vertex is then k ratio tests away, where
         // phase 1 costs ~15 pivots of a larger problem.
         if b.iter().all(|&x| x >= 0.0) {
-            match self.crash(k, a, b) {
+            match self.crash(k, a, b, c) {
                 Err(LpError::Stalled) => {}
                 r => return r,
             }
@@ -260,7 +274,7 @@ impl Simplex {
     /// on which the rows already tight stay tight, to the first row that
     /// blocks it. Every blocking row is independent of the earlier ones (it
     /// has `a . d != 0` where they have 0), so they form a basis.
-    fn crash(&mut self, k: usize, a: &[f64], b: &[f64]) -> Result<(), LpError> {
+    fn crash(&mut self, k: usize, a: &[f64], b: &[f64], c: Option<&[f64]>) -> Result<(), LpError> {
         let m = b.len();
         self.reset(k, m);
         self.a.copy_from_slice(a);
@@ -286,9 +300,21 @@ impl Simplex {
                     best = (c, res);
                 }
             }
-            d.fill(0.0);
-            d[best.0] = 1.0;
-            orthogonalise(&mut d, &self.work[..step * k]);
+            // Up the objective where it has a part off the chosen normals
+            // (only +d then), else along the axis.
+            let mut up = false;
+            if let Some(c) = c {
+                d.copy_from_slice(&c[..k]);
+                let cn = d.iter().map(|x| x * x).sum::<f64>().sqrt();
+                orthogonalise(&mut d, &self.work[..step * k]);
+                let dn = d.iter().map(|x| x * x).sum::<f64>().sqrt();
+                up = cn > 0.0 && dn > 1e-6 * cn;
+            }
+            if !up {
+                d.fill(0.0);
+                d[best.0] = 1.0;
+                orthogonalise(&mut d, &self.work[..step * k]);
+            }
             // Along d or -d, whichever meets a row first (`a_i . d` down
             // the columns of the transposed rows, which vectorises).
             self.ad.fill(0.0);
@@ -298,7 +324,8 @@ impl Simplex {
                 }
             }
             let mut hit: Option<(usize, f64, f64)> = None;
-            for sign in [1.0, -1.0] {
+            let signs: &[f64] = if up { &[1.0] } else { &[1.0, -1.0] };
+            for &sign in signs {
                 for i in 0..m {
                     if self.in_basis[i] {
                         continue;

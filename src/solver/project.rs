@@ -167,7 +167,15 @@ fn solve_reduced(
     o.bank.clear();
     o.queries = 0;
     let scale = red.offsets.iter().fold(1.0f64, |m, x| m.max(x.abs()));
-    match o.lp.start(k, &red.normals, &red.offsets, 1e4 * scale) {
+    // The first vertex up the first query's objective (see `project`).
+    let u = FIRST_QUERIES[0];
+    for (j, c) in o.c.iter_mut().enumerate() {
+        *c = (0..3).map(|r| u[r] * o.fmap[r * k + j]).sum();
+    }
+    match o
+        .lp
+        .start_towards(k, &red.normals, &red.offsets, 1e4 * scale, Some(&o.c))
+    {
         Ok(()) => {}
         Err(LpError::Infeasible) => return Ok(Polytope::empty(3)),
         Err(e) => return Err(lp_error(e)),
@@ -184,16 +192,20 @@ fn no_prune() -> Prune {
     }
 }
 
+/// Four directions of a regular tetrahedron: four support points are
+/// enough to start a 3-D hull (six axis queries cost ~30% more pivots).
+const FIRST_QUERIES: [[f64; 3]; 4] = {
+    const S3: f64 = 0.577_350_269_189_625_8;
+    [[S3, S3, S3], [S3, -S3, -S3], [-S3, S3, -S3], [-S3, -S3, S3]]
+};
+
 /// Points found so far and the affine hull they span, widened by support
 /// queries along its normals until it is the FFP's affine hull.
 fn project(s: &mut Scratch, scale: f64, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
     let o = &mut s.oracle;
     let mut pts: Vec<[f64; 3]> = Vec::new();
     let mut ids: Vec<usize> = Vec::new();
-    // Four directions of a regular tetrahedron: four support points are
-    // enough to start a 3-D hull (six axis queries cost ~30% more pivots).
-    let s3 = 1.0 / 3f64.sqrt();
-    for u in [[s3, s3, s3], [s3, -s3, -s3], [-s3, s3, -s3], [-s3, -s3, s3]] {
+    for u in FIRST_QUERIES {
         let (_, x, id) = o.support(u)?;
         pts.push(x);
         ids.push(id);
