@@ -144,3 +144,57 @@ fn pruned_lift_has_the_full_lifts_vertices() {
     // Three unilateral rows per configuration with mu > 0, and more.
     assert!(dropped > 3 * 90, "{dropped} rows dropped");
 }
+
+#[test]
+fn force_coordinates_give_the_lifts_vertices() {
+    // The closed-form elimination (z = (f, t), t the internal forces) must
+    // describe the same polytope as the general one: an affine bijection
+    // maps the vertices of one onto the other, so their forces f agree.
+    let mut rng = Rng::new(78);
+    let tol = Tolerances::default();
+    let bases = [util::case("b01_nominal_LF"), util::case("c01_nominal_LF")];
+    let mut used = 0;
+    for n in 0..120 {
+        let mut case = bases[n % 2].clone();
+        random_config(&mut case, &mut rng);
+        let mu = [0.0, 0.01, 0.5, 10.0][n % 4];
+        case.config.mu = vec![mu; case.model.legs().len()];
+        case.config.pyramid_faces = [3, 4, 6, 8][(n / 4) % 4];
+        let mut ws = Workspace::new(&case.model);
+        ffp::statics::evaluate(&case.model, &mut ws, &case.config);
+        let problem = solver::Problem::new(&case.model, &ws, &case.config);
+        let (mut normals, mut offsets, mut source) = (Vec::new(), Vec::new(), Vec::new());
+        let Some(nonempty) =
+            problem.force_coordinate_rows(&mut normals, &mut offsets, &mut source, tol.feasibility)
+        else {
+            continue;
+        };
+        used += 1;
+        let lift = ffp::polytope::enumerate::h_to_v(&problem.lifted_hrep_pruned(), &tol).unwrap();
+        if !nonempty {
+            assert!(lift.is_empty(), "config {n}: a constant row said empty");
+            continue;
+        }
+        let mut h = ffp::polytope::HRep::new(6);
+        for (a, b) in normals.chunks_exact(6).zip(&offsets) {
+            h.push(a, *b);
+        }
+        let z = ffp::polytope::enumerate::h_to_v(&h, &tol).unwrap();
+        assert_eq!(z.aff_dim, lift.aff_dim, "config {n} (mu {mu})");
+        assert_eq!(z.n_vertices(), lift.n_vertices(), "config {n} (mu {mu})");
+        let scale = lift.scale();
+        for x in z.v.points() {
+            let near = lift
+                .v
+                .points()
+                .map(|y| (0..3).map(|i| (x[i] - y[i]).abs()).fold(0.0, f64::max))
+                .fold(f64::INFINITY, f64::min);
+            assert!(
+                near <= 1e-7 * scale,
+                "config {n}: f = {:?} of a vertex {near:e} from the lift's",
+                &x[..3]
+            );
+        }
+    }
+    assert!(used >= 100, "{used} configurations with three stance feet");
+}

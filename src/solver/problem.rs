@@ -193,6 +193,100 @@ impl Problem {
         self.lift(true)
     }
 
+    /// The pruned lift ([`Problem::lifted_hrep_pruned`]) with its six
+    /// equalities solved in closed form, for three stance legs whose feet
+    /// span a triangle: in the coordinates `z = (f, t)`, `t` the internal
+    /// forces along the triangle's edges (pairs of opposite forces on two
+    /// feet, which change neither the net force nor the moment), every
+    /// stance force is `lambda_i = L_i f + N_i t + lambda0_i`. Writes the
+    /// rows `n . z <= b` (unit `n`, 6 each; `source` the row's index in the
+    /// lift) and returns `Some(true)`; `Some(false)` when a row constant in
+    /// `z` is violated (the set is empty, `feasibility` relative slack);
+    /// `None` for other stance sets, which the general elimination serves.
+    ///
+    /// Why: the general elimination (an orthonormal null space of the
+    /// equalities, each 12-D row projected on it) cost a tenth of a solve;
+    /// here each row is two 3 x 3 products, and `f = z[0..3]`.
+    pub fn force_coordinate_rows(
+        &self,
+        normals: &mut Vec<f64>,
+        offsets: &mut Vec<f64>,
+        source: &mut Vec<usize>,
+        feasibility: f64,
+    ) -> Option<bool> {
+        normals.clear();
+        offsets.clear();
+        source.clear();
+        let [s1, s2, s3] = self.stance.as_slice() else {
+            return None;
+        };
+        let (p1, p2, p3) = (s1.p, s2.p, s3.p);
+        let (e12, e23, e31) = (p2 - p1, p3 - p2, p1 - p3);
+        let longest = e12.norm().max(e23.norm()).max(e31.norm());
+        // Nearly collinear feet leave the moment about their line to
+        // rounding: the general path decides those.
+        let area = e12.cross(&e23).norm();
+        if area.partial_cmp(&(1e-6 * longest * longest)) != Some(std::cmp::Ordering::Greater) {
+            return None;
+        }
+        let (u12, u23, u31) = (e12.normalize(), e23.normalize(), e31.normalize());
+        // Moments about the feet's centroid: then the forces' part of the
+        // solution is a third of the net force each.
+        let c = (p1 + p2 + p3) / 3.0;
+        let q = [p1 - c, p2 - c, p3 - c];
+        let b = q.iter().fold(Matrix3::zeros(), |m, qi| {
+            m + Matrix3::identity() * qi.norm_squared() - qi * qi.transpose()
+        });
+        let binv = b.try_inverse()?;
+        let w = self.weight();
+        let q0x = cross_matrix(&(self.manip.p - c));
+        let yw = binv * (self.com - c).cross(&w);
+        let third = Matrix3::identity() / 3.0;
+        // Internal force directions per foot (columns: t1 on edge 12, t2 on
+        // 23, t3 on 31).
+        let internal = [
+            Matrix3::from_columns(&[u12, Vector3::zeros(), -u31]),
+            Matrix3::from_columns(&[-u12, u23, Vector3::zeros()]),
+            Matrix3::from_columns(&[Vector3::zeros(), -u23, u31]),
+        ];
+        let mut push =
+            |nf: Vector3<f64>, nt: Vector3<f64>, off: f64, an: f64, scale: f64, i: usize| {
+                let nz = (nf.norm_squared() + nt.norm_squared()).sqrt();
+                if nz.partial_cmp(&(1e-12 * an)) != Some(std::cmp::Ordering::Greater) {
+                    // Constant on the coordinates: 0 <= off.
+                    let slack = if an > 0.0 { off / an } else { off };
+                    return slack >= -feasibility * (1.0 + scale);
+                }
+                let inv = 1.0 / nz;
+                normals.extend(nf.iter().chain(nt.iter()).map(|x| x * inv));
+                offsets.push(off * inv);
+                source.push(i);
+                true
+            };
+        let mut i = 0;
+        for (a, bound) in self.manip_rows() {
+            if !push(a, Vector3::zeros(), bound, a.norm(), 0.0, i) {
+                return Some(false);
+            }
+            i += 1;
+        }
+        for (leg, s) in self.stance.iter().enumerate() {
+            let qx = cross_matrix(&q[leg]);
+            // lambda_i = f / 3 - w / 3 - q_i x B^-1 (q0 x f - (com - c) x w).
+            let l = third - qx * binv * q0x;
+            let lambda0 = -w / 3.0 + qx * yw;
+            let (lt, nt) = (l.transpose(), internal[leg].transpose());
+            for (a, bound) in s.fcp_rows_pruned(self.pyramid_faces) {
+                let off = bound - a.dot(&lambda0);
+                if !push(lt * a, nt * a, off, a.norm(), lambda0.norm(), i) {
+                    return Some(false);
+                }
+                i += 1;
+            }
+        }
+        Some(true)
+    }
+
     fn lift(&self, pruned: bool) -> HRep {
         let k = self.stance.len();
         let d = 3 + 3 * k;

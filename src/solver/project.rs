@@ -126,6 +126,10 @@ struct Scratch {
     /// was on when it was inserted.
     planes_of: Vec<(usize, usize)>,
     plane_list: Vec<usize>,
+    /// The LP's rows, offsets and their rows in the lift.
+    lp_rows: Vec<f64>,
+    lp_offsets: Vec<f64>,
+    lp_source: Vec<usize>,
 }
 
 thread_local! {
@@ -134,22 +138,43 @@ thread_local! {
 
 /// The FFP by incremental projection, merged for reporting.
 pub fn solve_projection(problem: &Problem, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
+    SCRATCH.with(|cell| match cell.try_borrow_mut() {
+        Ok(mut scratch) => solve_lift(problem, tol, &mut scratch),
+        // Only a re-entrant call finds it taken; it gets fresh buffers.
+        Err(_) => solve_lift(problem, tol, &mut Scratch::default()),
+    })
+}
+
+/// The lift's rows in LP coordinates `z` (force coordinates when the
+/// stance feet span a triangle, else the general elimination of the
+/// equalities), then the projection.
+fn solve_lift(
+    problem: &Problem,
+    tol: &Tolerances,
+    s: &mut Scratch,
+) -> Result<Polytope, PolytopeError> {
+    let (normals, offsets, source) = (&mut s.lp_rows, &mut s.lp_offsets, &mut s.lp_source);
+    match problem.force_coordinate_rows(normals, offsets, source, tol.feasibility) {
+        Some(false) => return Ok(Polytope::empty(3)),
+        Some(true) => {
+            // z = (f, t): f is z's first three coordinates.
+            reduce::dedupe_rows(6, normals, offsets, source);
+            let o = &mut s.oracle;
+            o.fmap.clear();
+            o.fmap
+                .extend((0..3).flat_map(|r| (0..6).map(move |j| f64::from(u8::from(r == j)))));
+            o.f0 = [0.0; 3];
+            let (normals, offsets) = (std::mem::take(normals), std::mem::take(offsets));
+            let result = solve_rows(6, &normals, &offsets, tol, s);
+            (s.lp_rows, s.lp_offsets) = (normals, offsets);
+            return result;
+        }
+        None => {}
+    }
     let h = problem.lifted_hrep_pruned();
     let Some(red) = reduce::reduce(&h, tol)? else {
         return Ok(Polytope::empty(3));
     };
-    SCRATCH.with(|cell| match cell.try_borrow_mut() {
-        Ok(mut scratch) => solve_reduced(&red, tol, &mut scratch),
-        // Only a re-entrant call finds it taken; it gets fresh buffers.
-        Err(_) => solve_reduced(&red, tol, &mut Scratch::default()),
-    })
-}
-
-fn solve_reduced(
-    red: &reduce::Reduced,
-    tol: &Tolerances,
-    s: &mut Scratch,
-) -> Result<Polytope, PolytopeError> {
     let k = red.basis.ncols();
     let f0 = [red.x0[0], red.x0[1], red.x0[2]];
     if k == 0 {
@@ -158,15 +183,29 @@ fn solve_reduced(
             .map_err(PolytopeError::Numerical);
     }
     let o = &mut s.oracle;
+    let basis = &red.basis;
     o.fmap.clear();
     o.fmap
-        .extend((0..3).flat_map(|r| (0..k).map(move |j| red.basis[(r, j)])));
+        .extend((0..3).flat_map(|r| (0..k).map(move |j| basis[(r, j)])));
     o.f0 = f0;
+    solve_rows(k, &red.normals, &red.offsets, tol, s)
+}
+
+/// The projection of `{z in R^k : normals z <= offsets}` under the map the
+/// oracle holds (`fmap`, `f0`).
+fn solve_rows(
+    k: usize,
+    normals: &[f64],
+    offsets: &[f64],
+    tol: &Tolerances,
+    s: &mut Scratch,
+) -> Result<Polytope, PolytopeError> {
+    let o = &mut s.oracle;
     o.c.clear();
     o.c.resize(k, 0.0);
     o.bank.clear();
     o.queries = 0;
-    let scale = red.offsets.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+    let scale = offsets.iter().fold(1.0f64, |m, x| m.max(x.abs()));
     // The first vertex up the first query's objective (see `project`).
     let u = FIRST_QUERIES[0];
     for (j, c) in o.c.iter_mut().enumerate() {
@@ -174,7 +213,7 @@ fn solve_reduced(
     }
     match o
         .lp
-        .start_towards(k, &red.normals, &red.offsets, 1e4 * scale, Some(&o.c))
+        .start_towards(k, normals, offsets, 1e4 * scale, Some(&o.c))
     {
         Ok(()) => {}
         Err(LpError::Infeasible) => return Ok(Polytope::empty(3)),
@@ -306,6 +345,7 @@ fn project_3d(
         apex,
         planes_of,
         plane_list,
+        ..
     } = s;
     mesh.clear();
     // The bank index of each mesh point's optimum.
