@@ -164,9 +164,14 @@ fn force_coordinates_give_the_lifts_vertices() {
         ffp::statics::evaluate(&case.model, &mut ws, &case.config);
         let problem = solver::Problem::new(&case.model, &ws, &case.config);
         let (mut normals, mut offsets, mut source) = (Vec::new(), Vec::new(), Vec::new());
-        let Some(nonempty) =
-            problem.force_coordinate_rows(&mut normals, &mut offsets, &mut source, tol.feasibility)
-        else {
+        let mut fmap = [0.0; 18];
+        let Some(nonempty) = problem.force_coordinate_rows(
+            &mut normals,
+            &mut offsets,
+            &mut source,
+            &mut fmap,
+            tol.feasibility,
+        ) else {
             continue;
         };
         used += 1;
@@ -184,15 +189,18 @@ fn force_coordinates_give_the_lifts_vertices() {
         assert_eq!(z.n_vertices(), lift.n_vertices(), "config {n} (mu {mu})");
         let scale = lift.scale();
         for x in z.v.points() {
+            let f: Vec<f64> = fmap
+                .chunks_exact(6)
+                .map(|r| r.iter().zip(x).map(|(a, b)| a * b).sum())
+                .collect();
             let near = lift
                 .v
                 .points()
-                .map(|y| (0..3).map(|i| (x[i] - y[i]).abs()).fold(0.0, f64::max))
+                .map(|y| (0..3).map(|i| (f[i] - y[i]).abs()).fold(0.0, f64::max))
                 .fold(f64::INFINITY, f64::min);
             assert!(
                 near <= 1e-7 * scale,
-                "config {n}: f = {:?} of a vertex {near:e} from the lift's",
-                &x[..3]
+                "config {n}: f = {f:?} of a vertex {near:e} from the lift's"
             );
         }
     }

@@ -3,7 +3,7 @@
 //! and torque box, the stance legs' friction, the robot's mass and CoM, as
 //! halfspaces on forces. Both solution methods start from here.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 
 use crate::config::{Config, Halfspace, LegRole};
 use crate::friction;
@@ -195,23 +195,30 @@ impl Problem {
 
     /// The pruned lift ([`Problem::lifted_hrep_pruned`]) with its six
     /// equalities solved in closed form, for three stance legs whose feet
-    /// span a triangle: in the coordinates `z = (f, t)`, `t` the internal
+    /// span a triangle. In the coordinates `y = (f, t)`, `t` the internal
     /// forces along the triangle's edges (pairs of opposite forces on two
     /// feet, which change neither the net force nor the moment), every
-    /// stance force is `lambda_i = L_i f + N_i t + lambda0_i`. Writes the
-    /// rows `n . z <= b` (unit `n`, 6 each; `source` the row's index in the
-    /// lift) and returns `Some(true)`; `Some(false)` when a row constant in
-    /// `z` is violated (the set is empty, `feasibility` relative slack);
-    /// `None` for other stance sets, which the general elimination serves.
+    /// stance force is `lambda_i = L_i f + N_i t + lambda0_i`; the rows are
+    /// written in `z = R y`, `R` the Cholesky factor of the metric `y` has
+    /// in `(f, lambda)`, so that `z` is orthonormal there as the general
+    /// elimination's coordinates are (the LP's steepest-edge pricing
+    /// measures edges in them: in `y`, ~7% more pivots).
+    ///
+    /// Writes the rows `n . z <= b` (unit `n`, 6 each; `source` the row's
+    /// index in the lift) and `fmap` (`f = fmap z`, 3 x 6 row-major) and
+    /// returns `Some(true)`; `Some(false)` when a row constant in `z` is
+    /// violated (the set is empty, `feasibility` relative slack); `None`
+    /// for other stance sets, which the general elimination serves.
     ///
     /// Why: the general elimination (an orthonormal null space of the
     /// equalities, each 12-D row projected on it) cost a tenth of a solve;
-    /// here each row is two 3 x 3 products, and `f = z[0..3]`.
+    /// here each row is a few 3 x 3 and one 6 x 6 triangular product.
     pub fn force_coordinate_rows(
         &self,
         normals: &mut Vec<f64>,
         offsets: &mut Vec<f64>,
         source: &mut Vec<usize>,
+        fmap: &mut [f64; 18],
         feasibility: f64,
     ) -> Option<bool> {
         normals.clear();
@@ -242,43 +249,70 @@ impl Problem {
         let q0x = cross_matrix(&(self.manip.p - c));
         let yw = binv * (self.com - c).cross(&w);
         let third = Matrix3::identity() / 3.0;
-        // Internal force directions per foot (columns: t1 on edge 12, t2 on
-        // 23, t3 on 31).
+        // Per stance foot: lambda_i = L_i f + N_i t + lambda0_i, with
+        // lambda_i = f / 3 - w / 3 - q_i x B^-1 (q0 x f - (com - c) x w) for
+        // t = 0, and the internal forces' directions as the columns of N_i
+        // (t1 on edge 12, t2 on 23, t3 on 31).
         let internal = [
             Matrix3::from_columns(&[u12, Vector3::zeros(), -u31]),
             Matrix3::from_columns(&[-u12, u23, Vector3::zeros()]),
             Matrix3::from_columns(&[Vector3::zeros(), -u23, u31]),
         ];
-        let mut push =
-            |nf: Vector3<f64>, nt: Vector3<f64>, off: f64, an: f64, scale: f64, i: usize| {
-                let nz = (nf.norm_squared() + nt.norm_squared()).sqrt();
-                if nz.partial_cmp(&(1e-12 * an)) != Some(std::cmp::Ordering::Greater) {
-                    // Constant on the coordinates: 0 <= off.
-                    let slack = if an > 0.0 { off / an } else { off };
-                    return slack >= -feasibility * (1.0 + scale);
+        let maps: [(Matrix3<f64>, Vector3<f64>); 3] = std::array::from_fn(|i| {
+            let qx = cross_matrix(&q[i]);
+            (third - qx * binv * q0x, -w / 3.0 + qx * yw)
+        });
+        // The metric of y in (f, lambda): M^T M for M = [I 0; L_i N_i].
+        let mut g = Matrix6::<f64>::identity();
+        for ((l, _), n) in maps.iter().zip(&internal) {
+            let ff = l.transpose() * l;
+            let ft = l.transpose() * n;
+            let tt = n.transpose() * n;
+            for r in 0..3 {
+                for s in 0..3 {
+                    g[(r, s)] += ff[(r, s)];
+                    g[(r, s + 3)] += ft[(r, s)];
+                    g[(r + 3, s)] += ft[(s, r)];
+                    g[(r + 3, s + 3)] += tt[(r, s)];
                 }
-                let inv = 1.0 / nz;
-                normals.extend(nf.iter().chain(nt.iter()).map(|x| x * inv));
-                offsets.push(off * inv);
-                source.push(i);
-                true
-            };
+            }
+        }
+        // g = C C^T; z = C^T y, so a row n . y is (C^-1 n) . z and
+        // f = y[0..3] = (C^-T z)[0..3].
+        let cinv = g.cholesky()?.l().try_inverse()?;
+        for r in 0..3 {
+            for j in 0..6 {
+                fmap[r * 6 + j] = cinv[(j, r)];
+            }
+        }
+        let mut push = |n: Vector6<f64>, off: f64, an: f64, scale: f64, i: usize| {
+            let n = cinv * n;
+            let nz = n.norm();
+            if nz.partial_cmp(&(1e-12 * an)) != Some(std::cmp::Ordering::Greater) {
+                // Constant on the coordinates: 0 <= off.
+                let slack = if an > 0.0 { off / an } else { off };
+                return slack >= -feasibility * (1.0 + scale);
+            }
+            let inv = 1.0 / nz;
+            normals.extend(n.iter().map(|x| x * inv));
+            offsets.push(off * inv);
+            source.push(i);
+            true
+        };
         let mut i = 0;
         for (a, bound) in self.manip_rows() {
-            if !push(a, Vector3::zeros(), bound, a.norm(), 0.0, i) {
+            let n = Vector6::new(a[0], a[1], a[2], 0.0, 0.0, 0.0);
+            if !push(n, bound, a.norm(), 0.0, i) {
                 return Some(false);
             }
             i += 1;
         }
-        for (leg, s) in self.stance.iter().enumerate() {
-            let qx = cross_matrix(&q[leg]);
-            // lambda_i = f / 3 - w / 3 - q_i x B^-1 (q0 x f - (com - c) x w).
-            let l = third - qx * binv * q0x;
-            let lambda0 = -w / 3.0 + qx * yw;
-            let (lt, nt) = (l.transpose(), internal[leg].transpose());
+        for ((s, (l, lambda0)), nmat) in self.stance.iter().zip(&maps).zip(&internal) {
             for (a, bound) in s.fcp_rows_pruned(self.pyramid_faces) {
-                let off = bound - a.dot(&lambda0);
-                if !push(lt * a, nt * a, off, a.norm(), lambda0.norm(), i) {
+                let (nf, nt) = (l.transpose() * a, nmat.transpose() * a);
+                let n = Vector6::new(nf[0], nf[1], nf[2], nt[0], nt[1], nt[2]);
+                let off = bound - a.dot(lambda0);
+                if !push(n, off, a.norm(), lambda0.norm(), i) {
                     return Some(false);
                 }
                 i += 1;

@@ -154,15 +154,14 @@ fn solve_lift(
     s: &mut Scratch,
 ) -> Result<Polytope, PolytopeError> {
     let (normals, offsets, source) = (&mut s.lp_rows, &mut s.lp_offsets, &mut s.lp_source);
-    match problem.force_coordinate_rows(normals, offsets, source, tol.feasibility) {
+    let mut fmap = [0.0; 18];
+    match problem.force_coordinate_rows(normals, offsets, source, &mut fmap, tol.feasibility) {
         Some(false) => return Ok(Polytope::empty(3)),
         Some(true) => {
-            // z = (f, t): f is z's first three coordinates.
             reduce::dedupe_rows(6, normals, offsets, source);
             let o = &mut s.oracle;
             o.fmap.clear();
-            o.fmap
-                .extend((0..3).flat_map(|r| (0..6).map(move |j| f64::from(u8::from(r == j)))));
+            o.fmap.extend_from_slice(&fmap);
             o.f0 = [0.0; 3];
             let (normals, offsets) = (std::mem::take(normals), std::mem::take(offsets));
             let result = solve_rows(6, &normals, &offsets, tol, s);
