@@ -158,7 +158,12 @@ fn solve_lift(
     match problem.force_coordinate_rows(normals, offsets, source, &mut fmap, tol.feasibility) {
         Some(false) => return Ok(Polytope::empty(3)),
         Some(true) => {
-            reduce::dedupe_rows(6, normals, offsets, source);
+            // No duplicate-row pass here: rows of different feet differ in
+            // their internal-force parts (they could coincide only on a
+            // measure-zero set of configurations), one foot's rows only at
+            // an exact singularity (two parallel Jacobian columns); the
+            // LP's tie rules take a repeated row as a degenerate vertex.
+            // The general path's pass cost 1.3% of a solve.
             let o = &mut s.oracle;
             o.fmap.clear();
             o.fmap.extend_from_slice(&fmap);
