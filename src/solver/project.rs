@@ -53,7 +53,9 @@ impl Oracle {
 
     /// [`Oracle::support`] with the objective for `u` already in `c` (set by
     /// [`Oracle::known_support`]).
-    #[inline]
+    // Always inlined: its result (a tuple in a `Result`) came back through
+    // memory, and the loads stalled on the stores (store forwarding).
+    #[inline(always)]
     fn solve_objective(&mut self, u: [f64; 3]) -> Result<(f64, [f64; 3], usize), PolytopeError> {
         self.queries += 1;
         self.lp.maximize(&self.c).map_err(lp_error)?;
