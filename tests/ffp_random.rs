@@ -90,6 +90,19 @@ fn lifted_and_per_leg_agree_on_1000_random_configurations() {
     assert!(statuses[0] > 100, "{statuses:?}");
 }
 
+/// Configuration `n` of the lift tests: a random configuration of one of
+/// `bases`, mu from 0 to 10 and 3-8 pyramid faces; its mu and problem.
+fn varied_problem(bases: &[Case; 2], rng: &mut Rng, n: usize) -> (f64, solver::Problem) {
+    let mut case = bases[n % 2].clone();
+    random_config(&mut case, rng);
+    let mu = [0.0, 0.01, 0.5, 10.0][n % 4];
+    case.config.mu = vec![mu; case.model.legs().len()];
+    case.config.pyramid_faces = [3, 4, 6, 8][(n / 4) % 4];
+    let mut ws = Workspace::new(&case.model);
+    ffp::statics::evaluate(&case.model, &mut ws, &case.config);
+    (mu, solver::Problem::new(&case.model, &ws, &case.config))
+}
+
 /// The projection's lift drops rows the others imply (unilateral rows,
 /// torque rows whose halfspace holds the pyramid): on random
 /// configurations, with mu from 0 (nothing dropped but torque rows) to 10
@@ -102,14 +115,7 @@ fn pruned_lift_has_the_full_lifts_vertices() {
     let bases = [util::case("b01_nominal_LF"), util::case("c01_nominal_LF")];
     let mut dropped = 0;
     for n in 0..120 {
-        let mut case = bases[n % 2].clone();
-        random_config(&mut case, &mut rng);
-        let mu = [0.0, 0.01, 0.5, 10.0][n % 4];
-        case.config.mu = vec![mu; case.model.legs().len()];
-        case.config.pyramid_faces = [3, 4, 6, 8][(n / 4) % 4];
-        let mut ws = Workspace::new(&case.model);
-        ffp::statics::evaluate(&case.model, &mut ws, &case.config);
-        let problem = solver::Problem::new(&case.model, &ws, &case.config);
+        let (mu, problem) = varied_problem(&bases, &mut rng, n);
         let (full, pruned) = (problem.lifted_hrep(), problem.lifted_hrep_pruned());
         assert!(pruned.len() <= full.len());
         dropped += full.len() - pruned.len();
@@ -155,14 +161,7 @@ fn force_coordinates_give_the_lifts_vertices() {
     let bases = [util::case("b01_nominal_LF"), util::case("c01_nominal_LF")];
     let mut used = 0;
     for n in 0..120 {
-        let mut case = bases[n % 2].clone();
-        random_config(&mut case, &mut rng);
-        let mu = [0.0, 0.01, 0.5, 10.0][n % 4];
-        case.config.mu = vec![mu; case.model.legs().len()];
-        case.config.pyramid_faces = [3, 4, 6, 8][(n / 4) % 4];
-        let mut ws = Workspace::new(&case.model);
-        ffp::statics::evaluate(&case.model, &mut ws, &case.config);
-        let problem = solver::Problem::new(&case.model, &ws, &case.config);
+        let (mu, problem) = varied_problem(&bases, &mut rng, n);
         let (mut normals, mut offsets, mut source) = (Vec::new(), Vec::new(), Vec::new());
         let mut fmap = [0.0; 18];
         let Some(nonempty) = problem.force_coordinate_rows(
