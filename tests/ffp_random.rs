@@ -162,15 +162,11 @@ fn force_coordinates_give_the_lifts_vertices() {
     let mut used = 0;
     for n in 0..120 {
         let (mu, problem) = varied_problem(&bases, &mut rng, n);
-        let (mut normals, mut offsets, mut source) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut normals, mut offsets) = (Vec::new(), Vec::new());
         let mut fmap = [0.0; 18];
-        let Some(nonempty) = problem.force_coordinate_rows(
-            &mut normals,
-            &mut offsets,
-            &mut source,
-            &mut fmap,
-            tol.feasibility,
-        ) else {
+        let Some(nonempty) =
+            problem.force_coordinate_rows(&mut normals, &mut offsets, &mut fmap, tol.feasibility)
+        else {
             continue;
         };
         used += 1;

@@ -124,23 +124,12 @@ pub fn reduce(h: &HRep, tol: &Tolerances) -> Result<Option<Reduced>, PolytopeErr
 /// pairs come from sums and preimages that produce one facet twice; left in,
 /// they make every ray on them degenerate.
 fn dedupe(red: &mut Reduced) {
-    let k = red.basis.ncols();
-    dedupe_rows(k, &mut red.normals, &mut red.offsets, &mut red.source);
-}
-
-/// [`dedupe`] on rows `normals` (`k` each, unit), `offsets` and their
-/// `source` indices.
-pub(crate) fn dedupe_rows(
-    k: usize,
-    normals: &mut Vec<f64>,
-    offsets: &mut Vec<f64>,
-    source: &mut Vec<usize>,
-) {
-    let n = offsets.len();
+    let n = red.len();
     if n < 2 {
         return;
     }
-    let scale = offsets.iter().fold(1.0f64, |m, r| m.max(r.abs()));
+    let k = red.basis.ncols();
+    let scale = red.offsets.iter().fold(1.0f64, |m, r| m.max(r.abs()));
     let eps = 1e-12;
     // Rows sorted by a generic linear key (weights 0.77^j): repeated rows
     // have keys within eps * sum(w) and other rows rarely do, where the first
@@ -148,7 +137,7 @@ pub(crate) fn dedupe_rows(
     let weights: Vec<f64> = (0..k).map(|j| 0.77f64.powi(j as i32)).collect();
     let key_eps = eps * weights.iter().sum::<f64>();
     let keys: Vec<f64> = (0..n)
-        .map(|i| linalg::dot(&normals[i * k..(i + 1) * k], &weights))
+        .map(|i| linalg::dot(&red.normals[i * k..(i + 1) * k], &weights))
         .collect();
     let first = |i: usize| keys[i];
     let mut sorted: Vec<(i64, usize)> = (0..n).map(|i| (super::total_key(first(i)), i)).collect();
@@ -167,8 +156,8 @@ pub(crate) fn dedupe_rows(
             if drop[b] {
                 continue;
             }
-            let (na, oa) = (&normals[a * k..(a + 1) * k], offsets[a]);
-            let (nb, ob) = (&normals[b * k..(b + 1) * k], offsets[b]);
+            let (na, oa, _) = red.row(a);
+            let (nb, ob, _) = red.row(b);
             let same = na.iter().zip(nb).all(|(x, y)| (x - y).abs() <= eps)
                 && (oa - ob).abs() <= eps * scale;
             if same {
@@ -187,15 +176,15 @@ pub(crate) fn dedupe_rows(
     let mut w = 0;
     for i in 0..n {
         if !drop[i] {
-            normals.copy_within(i * k..(i + 1) * k, w * k);
-            offsets[w] = offsets[i];
-            source[w] = source[i];
+            red.normals.copy_within(i * k..(i + 1) * k, w * k);
+            red.offsets[w] = red.offsets[i];
+            red.source[w] = red.source[i];
             w += 1;
         }
     }
-    normals.truncate(w * k);
-    offsets.truncate(w);
-    source.truncate(w);
+    red.normals.truncate(w * k);
+    red.offsets.truncate(w);
+    red.source.truncate(w);
 }
 
 /// `E x = e` as `x = x0 + N z`: `x0` the least-norm solution, `N` an

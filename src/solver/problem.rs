@@ -204,8 +204,8 @@ impl Problem {
     /// elimination's coordinates are (the LP's steepest-edge pricing
     /// measures edges in them: in `y`, ~7% more pivots).
     ///
-    /// Writes the rows `n . z <= b` (unit `n`, 6 each; `source` the row's
-    /// index in the lift) and `fmap` (`f = fmap z`, 3 x 6 row-major) and
+    /// Writes the rows `n . z <= b` (unit `n`, 6 each) and `fmap`
+    /// (`f = fmap z`, 3 x 6 row-major) and
     /// returns `Some(true)`; `Some(false)` when a row constant in `z` is
     /// violated (the set is empty, `feasibility` relative slack); `None`
     /// for other stance sets, which the general elimination serves.
@@ -217,13 +217,11 @@ impl Problem {
         &self,
         normals: &mut Vec<f64>,
         offsets: &mut Vec<f64>,
-        source: &mut Vec<usize>,
         fmap: &mut [f64; 18],
         feasibility: f64,
     ) -> Option<bool> {
         normals.clear();
         offsets.clear();
-        source.clear();
         let [s1, s2, s3] = self.stance.as_slice() else {
             return None;
         };
@@ -285,7 +283,7 @@ impl Problem {
                 fmap[r * 6 + j] = cinv[(j, r)];
             }
         }
-        let mut push = |n: Vector6<f64>, off: f64, an: f64, scale: f64, i: usize| {
+        let mut push = |n: Vector6<f64>, off: f64, an: f64, scale: f64| {
             let n = cinv * n;
             let nz = n.norm();
             if nz.partial_cmp(&(1e-12 * an)) != Some(std::cmp::Ordering::Greater) {
@@ -296,26 +294,22 @@ impl Problem {
             let inv = 1.0 / nz;
             normals.extend(n.iter().map(|x| x * inv));
             offsets.push(off * inv);
-            source.push(i);
             true
         };
-        let mut i = 0;
         for (a, bound) in self.manip_rows() {
             let n = Vector6::new(a[0], a[1], a[2], 0.0, 0.0, 0.0);
-            if !push(n, bound, a.norm(), 0.0, i) {
+            if !push(n, bound, a.norm(), 0.0) {
                 return Some(false);
             }
-            i += 1;
         }
         for ((s, (l, lambda0)), nmat) in self.stance.iter().zip(&maps).zip(&internal) {
             for (a, bound) in s.fcp_rows_pruned(self.pyramid_faces) {
                 let (nf, nt) = (l.transpose() * a, nmat.transpose() * a);
                 let n = Vector6::new(nf[0], nf[1], nf[2], nt[0], nt[1], nt[2]);
                 let off = bound - a.dot(lambda0);
-                if !push(n, off, a.norm(), lambda0.norm(), i) {
+                if !push(n, off, a.norm(), lambda0.norm()) {
                     return Some(false);
                 }
-                i += 1;
             }
         }
         Some(true)

@@ -128,10 +128,9 @@ struct Scratch {
     /// was on when it was inserted.
     planes_of: Vec<(usize, usize)>,
     plane_list: Vec<usize>,
-    /// The LP's rows, offsets and their rows in the lift.
+    /// The LP's rows and offsets in force coordinates.
     lp_rows: Vec<f64>,
     lp_offsets: Vec<f64>,
-    lp_source: Vec<usize>,
 }
 
 thread_local! {
@@ -155,9 +154,9 @@ fn solve_lift(
     tol: &Tolerances,
     s: &mut Scratch,
 ) -> Result<Polytope, PolytopeError> {
-    let (normals, offsets, source) = (&mut s.lp_rows, &mut s.lp_offsets, &mut s.lp_source);
+    let (normals, offsets) = (&mut s.lp_rows, &mut s.lp_offsets);
     let mut fmap = [0.0; 18];
-    match problem.force_coordinate_rows(normals, offsets, source, &mut fmap, tol.feasibility) {
+    match problem.force_coordinate_rows(normals, offsets, &mut fmap, tol.feasibility) {
         Some(false) => return Ok(Polytope::empty(3)),
         Some(true) => {
             // No duplicate-row pass here: rows of different feet differ in
@@ -170,6 +169,7 @@ fn solve_lift(
             o.fmap.clear();
             o.fmap.extend_from_slice(&fmap);
             o.f0 = [0.0; 3];
+            // Taken out of the scratch for the solve, which borrows it.
             let (normals, offsets) = (std::mem::take(normals), std::mem::take(offsets));
             let result = solve_rows(6, &normals, &offsets, tol, s);
             (s.lp_rows, s.lp_offsets) = (normals, offsets);
