@@ -1,9 +1,11 @@
 //! The fast lifted route: the exact projection of the lift onto `f`, built
 //! from support queries (Bretl and Lall's incremental projection).
 //!
-//! The lift `{(f, lambda) : rows, 6 equalities}` is written in the null space
-//! of its equalities (`z`, 6-D for three stance legs) and handed to a
-//! warm-started simplex ([`super::lp::Simplex`]). An inner approximation of
+//! The lift `{(f, lambda) : rows, 6 equalities}` is written in coordinates
+//! `z` of the solutions of its equalities (6-D for three stance legs: in
+//! closed form, [`Problem::force_coordinate_rows`]; else an orthonormal
+//! null space) and handed to a warm-started simplex
+//! ([`super::lp::Simplex`]). An inner approximation of
 //! the FFP, a triangulated hull ([`crate::polytope::hull3::Mesh`]), grows from
 //! support points: for each unconfirmed triangle the LP maximises its outward
 //! normal; if nothing lies beyond the triangle's plane the plane is a facet
