@@ -3,6 +3,8 @@
 //! and torque box, the stance legs' friction, the robot's mass and CoM, as
 //! halfspaces on forces. Both solution methods start from here.
 
+use std::ops::AddAssign;
+
 use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 
 use crate::config::{Config, Halfspace, LegRole};
@@ -263,17 +265,11 @@ impl Problem {
         // The metric of y in (f, lambda): M^T M for M = [I 0; L_i N_i].
         let mut g = Matrix6::<f64>::identity();
         for ((l, _), n) in maps.iter().zip(&internal) {
-            let ff = l.transpose() * l;
             let ft = l.transpose() * n;
-            let tt = n.transpose() * n;
-            for r in 0..3 {
-                for s in 0..3 {
-                    g[(r, s)] += ff[(r, s)];
-                    g[(r, s + 3)] += ft[(r, s)];
-                    g[(r + 3, s)] += ft[(s, r)];
-                    g[(r + 3, s + 3)] += tt[(r, s)];
-                }
-            }
+            g.fixed_view_mut::<3, 3>(0, 0).add_assign(l.transpose() * l);
+            g.fixed_view_mut::<3, 3>(0, 3).add_assign(ft);
+            g.fixed_view_mut::<3, 3>(3, 0).add_assign(ft.transpose());
+            g.fixed_view_mut::<3, 3>(3, 3).add_assign(n.transpose() * n);
         }
         // g = C C^T; z = C^T y, so a row n . y is (C^-1 n) . z and
         // f = y[0..3] = (C^-T z)[0..3].
