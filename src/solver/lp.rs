@@ -279,63 +279,101 @@ impl Simplex {
         self.reset(k, m);
         self.a.copy_from_slice(a);
         self.b.copy_from_slice(b);
-        self.slack.copy_from_slice(b);
-        self.z.fill(0.0);
         self.transpose_rows();
+        self.crash_moves(c)
+    }
+
+    fn crash_moves(&mut self, c: Option<&[f64]>) -> Result<(), LpError> {
+        match self.k {
+            6 => self.crash_moves_k::<6>(c),
+            3 => self.crash_moves_k::<3>(c),
+            _ => self.crash_moves_k::<0>(c),
+        }
+    }
+
+    /// The moves of [`Simplex::crash`] with `k == K` known at compile time
+    /// (`K = 0`: any `k`), on buffers of the simplex (no allocation).
+    fn crash_moves_k<const K: usize>(&mut self, c: Option<&[f64]>) -> Result<(), LpError> {
+        let k = if K > 0 { K } else { self.k };
+        let m = self.m;
+        self.in_basis.iter_mut().for_each(|v| *v = false);
+        self.slack.copy_from_slice(&self.b);
+        self.z.fill(0.0);
+        self.basis.clear();
         // Orthonormal normals of the chosen rows, k each.
         self.work.clear();
         self.work.resize(k * k, 0.0);
-        let mut chosen: Vec<usize> = Vec::with_capacity(k);
-        let mut d = vec![0.0; k];
+        let cn = c.map_or(0.0, |c| c[..k].iter().map(|x| x * x).sum::<f64>().sqrt());
         for step in 0..k {
-            // The coordinate axis with the largest part off the chosen
-            // normals, made orthogonal to them.
-            let mut best = (0usize, -1.0f64);
-            for c in 0..k {
-                let res = 1.0
-                    - (0..step)
-                        .map(|q| self.work[q * k + c] * self.work[q * k + c])
-                        .sum::<f64>();
-                if res > best.1 {
-                    best = (c, res);
-                }
-            }
+            let Simplex {
+                work,
+                d,
+                r,
+                ad,
+                at,
+                slack,
+                in_basis,
+                z,
+                a,
+                basis,
+                ..
+            } = self;
+            let (q, d, r) = (&work[..step * k], &mut d[..k], &mut r[..k]);
             // Up the objective where it has a part off the chosen normals
-            // (only +d then), else along the axis.
+            // (only +d then), else along the coordinate axis with the
+            // largest part off them.
             let mut up = false;
             if let Some(c) = c {
                 d.copy_from_slice(&c[..k]);
-                let cn = d.iter().map(|x| x * x).sum::<f64>().sqrt();
-                orthogonalise(&mut d, &self.work[..step * k]);
+                orthogonalise(d, q);
                 let dn = d.iter().map(|x| x * x).sum::<f64>().sqrt();
                 up = cn > 0.0 && dn > 1e-6 * cn;
             }
             if !up {
+                let mut best = (0usize, -1.0f64);
+                for col in 0..k {
+                    let res = 1.0
+                        - (0..step)
+                            .map(|p| q[p * k + col] * q[p * k + col])
+                            .sum::<f64>();
+                    if res > best.1 {
+                        best = (col, res);
+                    }
+                }
                 d.fill(0.0);
                 d[best.0] = 1.0;
-                orthogonalise(&mut d, &self.work[..step * k]);
+                orthogonalise(d, q);
             }
-            // Along d or -d, whichever meets a row first (`a_i . d` down
-            // the columns of the transposed rows, which vectorises).
-            self.ad.fill(0.0);
-            for (col, &dj) in self.at.chunks_exact(m).zip(&d) {
-                for (v, x) in self.ad.iter_mut().zip(col) {
-                    *v += dj * x;
+            // `a_i . d` down the columns of the transposed rows (the row
+            // loop vectorises; with K known the column loop unrolls).
+            let (ad, at) = (&mut ad[..m], &at[..k * m]);
+            for (i, v) in ad.iter_mut().enumerate() {
+                let mut sum = 0.0;
+                for (j, &dj) in d.iter().enumerate() {
+                    sum += dj * at[j * m + i];
                 }
+                *v = sum;
             }
+            // Along d or -d, whichever meets a row first.
             let mut hit: Option<(usize, f64, f64)> = None;
             let signs: &[f64] = if up { &[1.0] } else { &[1.0, -1.0] };
+            let (slack, in_basis) = (&mut slack[..m], &mut in_basis[..m]);
             for &sign in signs {
+                let mut bt = f64::INFINITY;
                 for i in 0..m {
-                    if self.in_basis[i] {
+                    let adi = sign * ad[i];
+                    if adi <= 1e-9 || in_basis[i] {
                         continue;
                     }
-                    let ad = sign * self.ad[i];
-                    if ad <= 1e-9 {
+                    // A product rules out most rows without the division
+                    // (its factor covers both roundings; see `maximize`).
+                    let s = slack[i].max(0.0);
+                    if s > bt * adi * (1.0 + 1e-15) {
                         continue;
                     }
-                    let t = self.slack[i].max(0.0) / ad;
-                    if hit.is_none_or(|(_, bt, _)| t < bt) {
+                    let t = s / adi;
+                    if t < bt {
+                        bt = t;
                         hit = Some((i, t, sign));
                     }
                 }
@@ -346,29 +384,29 @@ impl Simplex {
             let Some((i, t, sign)) = hit else {
                 return Err(LpError::Unbounded);
             };
-            for (zr, dr) in self.z.iter_mut().zip(&d) {
+            for (zr, dr) in z[..k].iter_mut().zip(d.iter()) {
                 *zr += sign * t * dr;
             }
-            for (sr, adr) in self.slack.iter_mut().zip(&self.ad) {
+            for (sr, adr) in slack.iter_mut().zip(ad.iter()) {
                 *sr -= sign * t * adr;
             }
-            self.in_basis[i] = true;
-            chosen.push(i);
+            in_basis[i] = true;
+            basis.push(i);
             // The new row's normal, orthonormalised against the others.
-            let mut v: Vec<f64> = self.a[i * k..(i + 1) * k].to_vec();
-            orthogonalise(&mut v, &self.work[..step * k]);
-            let n = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+            r.copy_from_slice(&a[i * k..(i + 1) * k]);
+            orthogonalise(r, q);
+            let n = r.iter().map(|x| x * x).sum::<f64>().sqrt();
             if n < 1e-9 {
                 return Err(LpError::Stalled);
             }
-            for (w, x) in self.work[step * k..(step + 1) * k].iter_mut().zip(&v) {
+            for (w, x) in work[step * k..(step + 1) * k].iter_mut().zip(r.iter()) {
                 *w = x / n;
             }
         }
-        self.set_basis_transposed(&chosen)?;
+        self.refactor()?;
         // The basis's vertex must be feasible (it is, up to rounding, the
         // point the moves reached).
-        let scale = b.iter().fold(1.0f64, |x, v| x.max(v.abs()));
+        let scale = self.b.iter().fold(1.0f64, |x, v| x.max(v.abs()));
         if self.slack.iter().any(|&s| s < -1e-9 * scale) {
             return Err(LpError::Stalled);
         }
@@ -430,48 +468,60 @@ impl Simplex {
     /// Recompute the basis inverse (Gauss-Jordan, partial pivoting), the
     /// vertex and the slacks from scratch.
     fn refactor(&mut self) -> Result<(), LpError> {
-        let k = self.k;
-        self.work.clear();
-        self.work.resize(2 * k * k, 0.0);
+        match self.k {
+            6 => self.refactor_k::<6>(),
+            7 => self.refactor_k::<7>(),
+            3 => self.refactor_k::<3>(),
+            _ => self.refactor_k::<0>(),
+        }
+    }
+
+    /// [`Simplex::refactor`] with `k == K` known at compile time (`K = 0`:
+    /// any `k`): the loops over `[A_B | I]` unroll.
+    fn refactor_k<const K: usize>(&mut self) -> Result<(), LpError> {
+        let k = if K > 0 { K } else { self.k };
         let w = 2 * k;
+        self.work.clear();
+        self.work.resize(w * k, 0.0);
+        let work = &mut self.work[..w * k];
         for (j, &i) in self.basis.iter().enumerate() {
-            self.work[j * w..j * w + k].copy_from_slice(&self.a[i * k..(i + 1) * k]);
-            self.work[j * w + k + j] = 1.0;
+            work[j * w..j * w + k].copy_from_slice(&self.a[i * k..(i + 1) * k]);
+            work[j * w + k + j] = 1.0;
         }
         for c in 0..k {
-            let p = (c..k)
-                .max_by(|&x, &y| {
-                    self.work[x * w + c]
-                        .abs()
-                        .total_cmp(&self.work[y * w + c].abs())
-                })
-                .unwrap_or(c);
-            let piv = self.work[p * w + c];
+            let mut p = c;
+            for x in c + 1..k {
+                // The last of equals, as `max_by` chose before.
+                if work[x * w + c].abs() >= work[p * w + c].abs() {
+                    p = x;
+                }
+            }
+            let piv = work[p * w + c];
             if piv.abs() < 1e-14 {
                 return Err(LpError::Stalled);
             }
             if p != c {
                 for q in 0..w {
-                    self.work.swap(p * w + q, c * w + q);
+                    work.swap(p * w + q, c * w + q);
                 }
             }
-            for q in 0..w {
-                self.work[c * w + q] /= piv;
+            let (above, rest) = work.split_at_mut(c * w);
+            let (row_c, below) = rest.split_at_mut(w);
+            for x in row_c.iter_mut() {
+                *x /= piv;
             }
-            for r in 0..k {
-                if r != c {
-                    let f = self.work[r * w + c];
-                    if f != 0.0 {
-                        for q in 0..w {
-                            self.work[r * w + q] -= f * self.work[c * w + q];
-                        }
+            for row in above.chunks_exact_mut(w).chain(below.chunks_exact_mut(w)) {
+                let f = row[c];
+                if f != 0.0 {
+                    for (x, y) in row.iter_mut().zip(row_c.iter()) {
+                        *x -= f * y;
                     }
                 }
             }
         }
         // work = [I | A_B^{-1}].
         for r in 0..k {
-            self.binv[r * k..(r + 1) * k].copy_from_slice(&self.work[r * w + k..(r + 1) * w]);
+            self.binv[r * k..(r + 1) * k].copy_from_slice(&work[r * w + k..(r + 1) * w]);
         }
         // z = A_B^{-1} b_B.
         for r in 0..k {
@@ -481,13 +531,14 @@ impl Simplex {
             }
             self.z[r] = s;
         }
-        for i in 0..self.m {
-            let az: f64 = self.a[i * k..(i + 1) * k]
-                .iter()
-                .zip(&self.z)
-                .map(|(x, y)| x * y)
-                .sum();
-            self.slack[i] = self.b[i] - az;
+        let z = &self.z[..k];
+        for (row, (sl, &bi)) in self
+            .a
+            .chunks_exact(k)
+            .zip(self.slack.iter_mut().zip(&self.b))
+        {
+            let az: f64 = row.iter().zip(z).map(|(x, y)| x * y).sum();
+            *sl = bi - az;
         }
         self.since_refactor = 0;
         Ok(())
