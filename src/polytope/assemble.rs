@@ -190,12 +190,17 @@ fn affine_rank_small(pts: &VRep, sel: &[usize], inv: f64, limit: usize, t: &Tole
 }
 fn affine_rank_3d(pts: &VRep, sel: &[usize], scale: f64, limit: usize, t: f64) -> usize {
     use super::hull3::{cross, dot};
-    let p0 = pts.point(sel[0]);
+    let flat = pts.flat();
+    let at = |i: usize| -> [f64; 3] {
+        let p = &flat[3 * i..3 * i + 3];
+        [p[0], p[1], p[2]]
+    };
+    let p0 = at(sel[0]);
     // Differences over the scale (a multiplication: only the rank
     // decision, relative to `t`, depends on it).
     let inv = 1.0 / scale;
     let diff = |i: usize| {
-        let p = pts.point(i);
+        let p = at(i);
         [
             (p[0] - p0[0]) * inv,
             (p[1] - p0[1]) * inv,

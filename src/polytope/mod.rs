@@ -212,13 +212,16 @@ impl HRep {
     pub fn violations(&self, pts: &VRep) -> Vec<f64> {
         let (d, nv) = (self.dim, pts.len());
         assert_eq!(pts.dim(), d, "point dimension");
-        let nnz = self
-            .a
-            .iter()
-            .chain(&self.eq_a)
-            .filter(|&&x| x != 0.0)
-            .count();
-        if d == 0 || (d > 3 && 3 * nnz > self.a.len() + self.eq_a.len()) {
+        let sparse = || {
+            let nnz = self
+                .a
+                .iter()
+                .chain(&self.eq_a)
+                .filter(|&&x| x != 0.0)
+                .count();
+            3 * nnz <= self.a.len() + self.eq_a.len()
+        };
+        if d == 0 || (d > 3 && !sparse()) {
             return pts.points().map(|x| self.violation(x)).collect();
         }
         let mut worst = vec![0.0f64; nv];
@@ -236,16 +239,17 @@ impl HRep {
             // The FFP's facets: one fused pass per row.
             let (x0, rest) = xt.split_at(nv);
             let (x1, x2) = rest.split_at(nv);
+            // Zipped columns: no bounds checks, so the loop vectorises.
             for (a, &b) in self.a.chunks_exact(3).zip(&self.b) {
                 let (a0, a1, a2) = (a[0], a[1], a[2]);
-                for (k, w) in worst.iter_mut().enumerate() {
-                    *w = w.max(a0 * x0[k] + a1 * x1[k] + a2 * x2[k] - b);
+                for (((w, p), q), r) in worst.iter_mut().zip(x0).zip(x1).zip(x2) {
+                    *w = w.max(a0 * p + a1 * q + a2 * r - b);
                 }
             }
             for (e, &f) in self.eq_a.chunks_exact(3).zip(&self.eq_b) {
                 let (e0, e1, e2) = (e[0], e[1], e[2]);
-                for (k, w) in worst.iter_mut().enumerate() {
-                    *w = w.max((e0 * x0[k] + e1 * x1[k] + e2 * x2[k] - f).abs());
+                for (((w, p), q), r) in worst.iter_mut().zip(x0).zip(x1).zip(x2) {
+                    *w = w.max((e0 * p + e1 * q + e2 * r - f).abs());
                 }
             }
             return worst;
