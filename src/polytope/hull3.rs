@@ -66,6 +66,10 @@ pub struct Mesh {
     /// so the mesh is exactly consistent; planes, heights and the output
     /// use `p` (rounding a sliver's corners would tilt its float normal).
     g: Vec<[f64; 3]>,
+    /// The grid indices of `g` (`None` beyond the grid), made once per
+    /// point: an orientation test that the float filter leaves open reads
+    /// them instead of converting twelve coordinates.
+    gi: Vec<Option<[i64; 3]>>,
 }
 
 pub(crate) fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
@@ -103,6 +107,7 @@ impl Mesh {
         self.end_of.clear();
         self.grid = 0.0;
         self.g.clear();
+        self.gi.clear();
     }
 
     /// Round the predicate points to the grid of step `1 / inv_step` (a
@@ -110,9 +115,13 @@ impl Mesh {
     pub fn set_grid(&mut self, inv_step: f64) {
         self.grid = inv_step;
         self.g.clear();
+        self.gi.clear();
         if inv_step > 0.0 {
-            let g = self.p.iter().map(|&x| snap(x, inv_step)).collect();
-            self.g = g;
+            for &x in &self.p {
+                let s = snap(x, inv_step);
+                self.g.push(s);
+                self.gi.push(predicates::grid_indices(&s, inv_step));
+            }
         }
     }
 
@@ -120,7 +129,9 @@ impl Mesh {
     pub fn push_point(&mut self, x: [f64; 3]) {
         self.p.push(x);
         if self.grid > 0.0 {
-            self.g.push(snap(x, self.grid));
+            let s = snap(x, self.grid);
+            self.g.push(s);
+            self.gi.push(predicates::grid_indices(&s, self.grid));
         }
     }
 
@@ -129,6 +140,7 @@ impl Mesh {
         self.p.pop();
         if self.grid > 0.0 {
             self.g.pop();
+            self.gi.pop();
         }
     }
 
@@ -142,7 +154,14 @@ impl Mesh {
         let [a, b, c] = self.faces[f].v;
         let p = self.predicate_points();
         if self.grid > 0.0 {
-            predicates::orient3_on_grid(&p[a], &p[b], &p[c], &p[q], self.grid)
+            // The float filter, then the cached indices, then (off the
+            // grid) the adaptive predicate: `orient3_on_grid`'s stages.
+            predicates::orient3_filter(&p[a], &p[b], &p[c], &p[q])
+                .or_else(|| {
+                    let g = &self.gi;
+                    Some(predicates::orient3_indices(g[a]?, g[b]?, g[c]?, g[q]?))
+                })
+                .unwrap_or_else(|| predicates::orient3(&p[a], &p[b], &p[c], &p[q]))
         } else {
             predicates::orient3(&p[a], &p[b], &p[c], &p[q])
         }

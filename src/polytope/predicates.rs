@@ -140,14 +140,24 @@ pub fn orient3_grid(
     p: &[f64; 3],
     inv_step: f64,
 ) -> Option<Sign> {
-    let g = |v: &[f64; 3]| -> Option<[i64; 3]> {
-        Some([
-            grid_index(v[0], inv_step)?,
-            grid_index(v[1], inv_step)?,
-            grid_index(v[2], inv_step)?,
-        ])
-    };
-    let (a, b, c, p) = (g(a)?, g(b)?, g(c)?, g(p)?);
+    let g = |v: &[f64; 3]| grid_indices(v, inv_step);
+    Some(orient3_indices(g(a)?, g(b)?, g(c)?, g(p)?))
+}
+
+/// The points of a grid as their indices (see [`orient3_grid`]), `None`
+/// for a point off the grid or beyond [`GRID_MAX`] steps.
+#[inline]
+pub fn grid_indices(v: &[f64; 3], inv_step: f64) -> Option<[i64; 3]> {
+    Some([
+        grid_index(v[0], inv_step)?,
+        grid_index(v[1], inv_step)?,
+        grid_index(v[2], inv_step)?,
+    ])
+}
+
+/// [`orient3_grid`] on the points' grid indices ([`grid_indices`]).
+#[inline]
+pub fn orient3_indices(a: [i64; 3], b: [i64; 3], c: [i64; 3], p: [i64; 3]) -> Sign {
     let d = |u: [i64; 3]| [u[0] - p[0], u[1] - p[1], u[2] - p[2]];
     let (a, b, c) = (d(a), d(b), d(c));
     let w = |x: i64, y: i64| i128::from(x) * i128::from(y);
@@ -158,11 +168,11 @@ pub fn orient3_grid(
         w(b[2], c[0]) - w(b[0], c[2]),
         w(b[0], c[1]) - w(b[1], c[0]),
     ];
-    Some(match sign_of_dot3(a, m) {
+    match sign_of_dot3(a, m) {
         -1 => Sign::Positive,
         1 => Sign::Negative,
         _ => Sign::Zero,
-    })
+    }
 }
 
 /// Shewchuk's first-stage error bound for orient3d, `(7 + 56 eps) eps` with
