@@ -32,7 +32,6 @@ pub fn merge_close(p: Polytope, tol: &Tolerances) -> Polytope {
             .all(|(x, y)| (x - y).abs() <= tol.facet_normal)
             && (p.h.offset(f) - p.h.offset(r)).abs() <= tol.facet_offset * scale
     };
-    let (group, nreps) = greedy_groups(nf, |f| p.h.normal(f)[0], tol.facet_normal, same_facet);
     // Vertex clusters, the same way (by first coordinate).
     let nv = p.n_vertices();
     let close = tol.facet_offset * scale;
@@ -42,7 +41,17 @@ pub fn merge_close(p: Polytope, tol: &Tolerances) -> Polytope {
             .zip(p.v.point(v))
             .all(|(a, b)| (a - b).abs() <= close)
     };
-    let (cluster, nvreps) = greedy_groups(nv, |v| p.v.point(v)[0], close, same_vertex);
+    // Most results have nothing to merge: one sorted scan per kind says
+    // so, without building the groups.
+    let facet_key = |f: usize| p.h.normal(f)[0];
+    let vertex_key = |v: usize| p.v.point(v)[0];
+    if !any_pair(nf, facet_key, tol.facet_normal, same_facet)
+        && !any_pair(nv, vertex_key, close, same_vertex)
+    {
+        return p;
+    }
+    let (group, nreps) = greedy_groups(nf, facet_key, tol.facet_normal, same_facet);
+    let (cluster, nvreps) = greedy_groups(nv, vertex_key, close, same_vertex);
     if nreps == nf && nvreps == nv {
         // Nothing to merge.
         return p;
@@ -95,6 +104,26 @@ pub fn merge_close(p: Polytope, tol: &Tolerances) -> Polytope {
     // Keep the input's affine hull description (same set).
     out.h = rebuild_with_eqs(&out, &p);
     out
+}
+
+/// Whether `same` accepts any two of the items `0..n` (`key` as in
+/// [`greedy_groups`]): the candidates are the pairs within `window` of each
+/// other in key order.
+fn any_pair(
+    n: usize,
+    key: impl Fn(usize) -> f64,
+    window: f64,
+    same: impl Fn(usize, usize) -> bool,
+) -> bool {
+    let mut sorted: Vec<(i64, usize)> = (0..n).map(|i| (super::total_key(key(i)), i)).collect();
+    sorted.sort_unstable();
+    (0..n).any(|a| {
+        let (i, ki) = (sorted[a].1, key(sorted[a].1));
+        sorted[a + 1..]
+            .iter()
+            .take_while(|&&(_, j)| key(j) - ki <= window)
+            .any(|&(_, j)| same(i.max(j), i.min(j)))
+    })
 }
 
 /// Greedy grouping of items `0..n` in order: an item joins the first
