@@ -568,13 +568,18 @@ impl Simplex {
         let cscale = c.iter().fold(0.0f64, |x, v| x.max(v.abs())).max(1e-300);
         let eps_y = 1e-12 * cscale;
         let mut degenerate_streak = 0usize;
+        // Whether `y` holds the multipliers of the current basis (a pivot
+        // updates them in k operations; a refactorisation makes them anew).
+        let mut y_current = false;
         for _ in 0..(50 * (m + k) + 100) {
             // Multipliers y = A_B^{-T} c.
             let y = &mut self.y[..k];
-            y.fill(0.0);
-            for (row, &cr) in self.binv[..k * k].chunks_exact(k).zip(c) {
-                for (yq, bq) in y.iter_mut().zip(row) {
-                    *yq += bq * cr;
+            if !y_current {
+                y.fill(0.0);
+                for (row, &cr) in self.binv[..k * k].chunks_exact(k).zip(c) {
+                    for (yq, bq) in y.iter_mut().zip(row) {
+                        *yq += bq * cr;
+                    }
                 }
             }
             // The leaving row: steepest edge, the most negative multiplier
@@ -685,19 +690,33 @@ impl Simplex {
             } else {
                 0
             };
-            self.pivot::<K>(j, ie, bt, bad)?;
+            let yj = self.y[j];
+            match self.pivot::<K>(j, ie, bt, bad)? {
+                // With Binv' = Binv - u r^T / den and u . c = y_j:
+                // y' = y - r y_j / den.
+                Some(inv_den) => {
+                    let f = yj * inv_den;
+                    for (yq, rq) in self.y[..k].iter_mut().zip(&self.r[..k]) {
+                        *yq += f * rq;
+                    }
+                    y_current = true;
+                }
+                None => y_current = false,
+            }
         }
         Err(LpError::Stalled)
     }
 
-    /// Replace basis row `j` by row `ie`, moving `t` along `d`.
+    /// Replace basis row `j` by row `ie`, moving `t` along `d`. Returns
+    /// `-1 / den` of the Sherman-Morrison update (`r` then holds its
+    /// vector), or `None` after a refactorisation.
     fn pivot<const K: usize>(
         &mut self,
         j: usize,
         ie: usize,
         t: f64,
         ad: f64,
-    ) -> Result<(), LpError> {
+    ) -> Result<Option<f64>, LpError> {
         let k = if K > 0 { K } else { self.k };
         self.pivots += 1;
         let leaving = self.basis[j];
@@ -706,7 +725,7 @@ impl Simplex {
         self.in_basis[ie] = true;
         self.since_refactor += 1;
         if self.since_refactor >= REFACTOR_EVERY {
-            return self.refactor();
+            return self.refactor().map(|()| None);
         }
         let d = &self.d[..k];
         for (zr, dr) in self.z.iter_mut().zip(d) {
@@ -723,7 +742,7 @@ impl Simplex {
         // den = w . u = -ad.
         let den = -ad;
         if den.abs() < 1e-14 {
-            return self.refactor();
+            return self.refactor().map(|()| None);
         }
         let w = &self.a[ie * k..(ie + 1) * k];
         let r = &mut self.r[..k];
@@ -744,7 +763,7 @@ impl Simplex {
                 }
             }
         }
-        Ok(())
+        Ok(Some(inv_den))
     }
 }
 
