@@ -319,12 +319,17 @@ impl Mesh {
     pub fn planar_groups(&self, thresh: f64) -> (Vec<usize>, usize) {
         let nf = self.faces.len();
         // Largest first (keys negated), the lower face index among equals.
-        let mut by_area: Vec<(i64, usize)> = (0..nf)
+        // One integer key per face: the area's bits (non-negative floats
+        // order as their bits) complemented, so larger first, then the index.
+        let mut by_area: Vec<u128> = (0..nf)
             .filter(|&f| self.faces[f].alive)
-            .map(|f| (super::total_key(-dot(self.faces[f].n, self.faces[f].n)), f))
+            .map(|f| {
+                let area = dot(self.faces[f].n, self.faces[f].n);
+                (u128::from(!super::total_key(area) as u64) << 64) | f as u128
+            })
             .collect();
         by_area.sort_unstable();
-        let seeds: Vec<usize> = by_area.iter().map(|&(_, f)| f).collect();
+        let seeds: Vec<usize> = by_area.iter().map(|&key| key as u64 as usize).collect();
         let mut group = vec![NONE; nf];
         let mut ngroups = 0;
         let mut stack = Vec::with_capacity(nf);
