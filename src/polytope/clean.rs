@@ -115,14 +115,22 @@ fn any_pair(
     window: f64,
     same: impl Fn(usize, usize) -> bool,
 ) -> bool {
-    let mut sorted: Vec<(i64, usize)> = (0..n).map(|i| (super::total_key(key(i)), i)).collect();
+    // One integer per item: the key's order (the sign bit flipped maps
+    // `total_key`'s i64 order to u64), then the index.
+    let mut sorted: Vec<u128> = (0..n)
+        .map(|i| {
+            let k = super::total_key(key(i)) as u64 ^ (1 << 63);
+            (u128::from(k) << 64) | i as u128
+        })
+        .collect();
     sorted.sort_unstable();
+    let item = |a: usize| sorted[a] as u64 as usize;
     (0..n).any(|a| {
-        let (i, ki) = (sorted[a].1, key(sorted[a].1));
-        sorted[a + 1..]
-            .iter()
-            .take_while(|&&(_, j)| key(j) - ki <= window)
-            .any(|&(_, j)| same(i.max(j), i.min(j)))
+        let (i, ki) = (item(a), key(item(a)));
+        (a + 1..n)
+            .map(item)
+            .take_while(|&j| key(j) - ki <= window)
+            .any(|j| same(i.max(j), i.min(j)))
     })
 }
 
