@@ -26,13 +26,41 @@ pub fn contact_frame(n: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>, Vector3<f
 /// unilaterality `-n . lambda <= 0`). Normals are not unit.
 pub fn pyramid_rows(n: &Vector3<f64>, mu: f64, m: usize) -> impl Iterator<Item = Vector3<f64>> {
     let (t1, t2, n) = contact_frame(n);
-    let c = mu * (std::f64::consts::PI / m as f64).cos();
+    let circle = unit_circle(m);
+    let c = mu * circle.1;
     (0..m)
         .map(move |k| {
-            let th = 2.0 * std::f64::consts::PI * k as f64 / m as f64;
-            t1 * th.cos() + t2 * th.sin() - n * c
+            let [cos, sin] = circle.0[k];
+            t1 * cos + t2 * sin - n * c
         })
         .chain(std::iter::once(-n))
+}
+
+/// `(cos, sin)` of `2 pi k / m` for `k < m`, and `cos(pi / m)`: the same
+/// values the formulas give, computed once per thread and `m` (a solve
+/// builds three pyramids, and their 50 sines and cosines were ~0.3% of it).
+fn unit_circle(m: usize) -> (std::rc::Rc<[[f64; 2]]>, f64) {
+    type Table = Option<(usize, std::rc::Rc<[[f64; 2]]>, f64)>;
+    thread_local! {
+        static TABLE: std::cell::RefCell<Table> = const { std::cell::RefCell::new(None) };
+    }
+    TABLE.with(|t| {
+        let mut t = t.borrow_mut();
+        if let Some((tm, table, half)) = &*t
+            && *tm == m
+        {
+            return (table.clone(), *half);
+        }
+        let table: std::rc::Rc<[[f64; 2]]> = (0..m)
+            .map(|k| {
+                let th = 2.0 * std::f64::consts::PI * k as f64 / m as f64;
+                [th.cos(), th.sin()]
+            })
+            .collect();
+        let half = (std::f64::consts::PI / m as f64).cos();
+        *t = Some((m, table.clone(), half));
+        (table, half)
+    })
 }
 
 #[cfg(test)]
