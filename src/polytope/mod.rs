@@ -243,7 +243,10 @@ impl HRep {
             for (a, &b) in self.a.chunks_exact(3).zip(&self.b) {
                 let (a0, a1, a2) = (a[0], a[1], a[2]);
                 for (((w, p), q), r) in worst.iter_mut().zip(x0).zip(x1).zip(x2) {
-                    *w = w.max(a0 * p + a1 * q + a2 * r - b);
+                    // A compare, not `f64::max` (whose NaN rule costs a
+                    // compare and a blend per lane): `w` is never NaN.
+                    let v = a0 * p + a1 * q + a2 * r - b;
+                    *w = if v > *w { v } else { *w };
                 }
             }
             for (e, &f) in self.eq_a.chunks_exact(3).zip(&self.eq_b) {
