@@ -656,6 +656,8 @@ impl Simplex {
             // `bt + tie`, kept up to date where `bt` changes (rarely), so
             // the common row costs one compare after its division.
             let mut reach = f64::INFINITY;
+            // `reach` with the prefilter's factor, made where `reach` changes.
+            let mut reach_pre = f64::INFINITY;
             let slack = &self.slack[..m];
             let in_basis = &self.in_basis[..m];
             for i in 0..m {
@@ -667,9 +669,11 @@ impl Simplex {
                 // rules them out without the division (whose throughput,
                 // not its instruction count, dominates this loop). The
                 // factor covers the product's and the quotient's rounding,
-                // so no row the quotient would keep is skipped.
-                let s = slack[i].max(0.0);
-                if s > reach * adi * (1.0 + 1e-15) {
+                // so no row the quotient would keep is skipped. (A compare
+                // rather than `f64::max`: the same for every slack, NaN
+                // included, without the NaN rule's extra instructions.)
+                let s = if slack[i] > 0.0 { slack[i] } else { 0.0 };
+                if s > reach_pre * adi {
                     continue;
                 }
                 let t = s / adi;
@@ -680,6 +684,7 @@ impl Simplex {
                 if ie == usize::MAX || t < bt - tie || (!bland && adi > bad) {
                     (ie, bt, bad) = (i, t, adi);
                     reach = bt + 1e-15 * (1.0 + bt);
+                    reach_pre = reach * (1.0 + 1e-15);
                 }
             }
             if ie == usize::MAX {
