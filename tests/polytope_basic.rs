@@ -466,6 +466,35 @@ fn completeness_check_catches_missing_and_extra_vertices() {
 }
 
 #[test]
+fn edge_closure_check_catches_a_dropped_3d_vertex() {
+    use ffp::polytope::assemble::verify;
+    // A cube and an octahedron (one-word facet sets; an octahedron's facets
+    // also meet three others in a vertex only, which must not count) and a
+    // prism over a 70-gon (72 facets: the counting path). Without one
+    // vertex, every point left of the cube or prism satisfies every facet
+    // and the incidences are true, but the facets through the lost vertex
+    // meet one facet too few in an edge.
+    let cube = h_to_v(&cube_h(3, 1.0), &tol()).unwrap();
+    let octahedron = h_to_v(&cross_polytope_h(3), &tol()).unwrap();
+    let n = 70;
+    let ring = (0..n).flat_map(|k| {
+        let a = 2.0 * std::f64::consts::PI * k as f64 / n as f64;
+        [[a.cos(), a.sin(), -1.0], [a.cos(), a.sin(), 1.0]]
+    });
+    let prism = v_to_h(&VRep::from_points(3, ring), &tol()).unwrap();
+    assert_eq!(prism.n_facets(), n + 2);
+    assert_eq!(verify(&octahedron, None, &tol()), Ok(()));
+    for p in [cube, prism] {
+        assert_eq!(verify(&p, None, &tol()), Ok(()));
+        let mut missing = p.clone();
+        missing.v = VRep::from_points(3, (1..p.n_vertices()).map(|k| p.v.point(k)));
+        missing.incidence.remove(0);
+        let err = verify(&missing, None, &tol()).unwrap_err();
+        assert!(err.contains("in an edge"), "{err}");
+    }
+}
+
+#[test]
 fn close_sign_calls_are_counted() {
     use ffp::polytope::dd::extreme_rays;
     // The square |x|, |y| <= 1 with a row x + y <= c, homogenised as

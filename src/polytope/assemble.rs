@@ -551,7 +551,28 @@ fn verify_checks(
             )?;
         }
     }
-    if r == 3 {
+    if r == 3 && p.n_facets() <= 64 {
+        // The same count by one-word facet sets: per facet, the facets on
+        // two or more of its vertices (seen once, then twice).
+        let masks: Vec<u64> = facets_of
+            .iter()
+            .map(|fs| fs.iter().fold(0u64, |m, &g| m | (1u64 << g)))
+            .collect();
+        for (f, vs) in verts.rows().enumerate() {
+            let (mut once, mut twice) = (0u64, 0u64);
+            for &k in vs {
+                twice |= once & masks[k];
+                once |= masks[k];
+            }
+            let edges = (twice & !(1u64 << f)).count_ones() as usize;
+            if edges != vs.len() {
+                return Err(format!(
+                    "facet {f} has {} vertices but meets {edges} facets in an edge",
+                    vs.len()
+                ));
+            }
+        }
+    } else if r == 3 {
         // Count, per facet, the facets it shares at least two vertices with.
         let mut shared = vec![0u32; p.n_facets()];
         let mut touched = Vec::new();
