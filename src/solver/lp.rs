@@ -447,6 +447,19 @@ impl Simplex {
         let (k, m) = (self.k, self.m);
         self.at.clear();
         self.at.resize(k * m, 0.0);
+        if k == 6 {
+            // The lift's k: one pass over the rows into six column slices.
+            let (c0, rest) = self.at.split_at_mut(m);
+            let (c1, rest) = rest.split_at_mut(m);
+            let (c2, rest) = rest.split_at_mut(m);
+            let (c3, rest) = rest.split_at_mut(m);
+            let (c4, c5) = rest.split_at_mut(m);
+            for (i, r) in self.a[..6 * m].chunks_exact(6).enumerate() {
+                (c0[i], c1[i], c2[i]) = (r[0], r[1], r[2]);
+                (c3[i], c4[i], c5[i]) = (r[3], r[4], r[5]);
+            }
+            return;
+        }
         for i in 0..m {
             for j in 0..k {
                 self.at[j * m + i] = self.a[i * k + j];
