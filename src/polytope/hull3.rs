@@ -318,9 +318,9 @@ impl Mesh {
     /// Returns the group of every face (`NONE` for dead faces) and the count.
     pub fn planar_groups(&self, thresh: f64) -> (Vec<usize>, usize) {
         let nf = self.faces.len();
-        // Largest first (keys negated), the lower face index among equals.
-        // One integer key per face: the area's bits (non-negative floats
-        // order as their bits) complemented, so larger first, then the index.
+        // Largest first, the lower face index among equals: one integer key
+        // per face, the area's bits complemented (non-negative floats order
+        // as their bits), then the index.
         let mut by_area: Vec<u128> = (0..nf)
             .filter(|&f| self.faces[f].alive)
             .map(|f| {

@@ -292,13 +292,12 @@ impl Simplex {
     }
 
     /// The moves of [`Simplex::crash`] with `k == K` known at compile time
-    /// (`K = 0`: any `k`), on buffers of the simplex (no allocation).
+    /// (`K = 0`: any `k`), on buffers of the simplex (no allocation), from
+    /// the state `reset` left (origin, no row in the basis).
     fn crash_moves_k<const K: usize>(&mut self, c: Option<&[f64]>) -> Result<(), LpError> {
         let k = if K > 0 { K } else { self.k };
         let m = self.m;
-        self.in_basis.iter_mut().for_each(|v| *v = false);
         self.slack.copy_from_slice(&self.b);
-        self.z.fill(0.0);
         self.basis.clear();
         // Orthonormal normals of the chosen rows, k each.
         self.work.clear();
@@ -439,7 +438,13 @@ impl Simplex {
     /// Make `basis` the current basis: invert it and move to its vertex.
     fn set_basis(&mut self, basis: &[usize]) -> Result<(), LpError> {
         self.transpose_rows();
-        self.set_basis_transposed(basis)
+        self.basis.clear();
+        self.basis.extend_from_slice(basis);
+        self.in_basis.iter_mut().for_each(|v| *v = false);
+        for &i in basis {
+            self.in_basis[i] = true;
+        }
+        self.refactor()
     }
 
     /// The column-major copy of the rows, `at`.
@@ -465,17 +470,6 @@ impl Simplex {
                 self.at[j * m + i] = self.a[i * k + j];
             }
         }
-    }
-
-    /// [`Simplex::set_basis`] with `at` already up to date.
-    fn set_basis_transposed(&mut self, basis: &[usize]) -> Result<(), LpError> {
-        self.basis.clear();
-        self.basis.extend_from_slice(basis);
-        self.in_basis.iter_mut().for_each(|v| *v = false);
-        for &i in basis {
-            self.in_basis[i] = true;
-        }
-        self.refactor()
     }
 
     /// Recompute the basis inverse (Gauss-Jordan, partial pivoting), the
@@ -504,7 +498,7 @@ impl Simplex {
         for c in 0..k {
             let mut p = c;
             for x in c + 1..k {
-                // The last of equals, as `max_by` chose before.
+                // The last of equal magnitudes.
                 if work[x * w + c].abs() >= work[p * w + c].abs() {
                     p = x;
                 }
