@@ -542,3 +542,27 @@ fn solving_many_right_hand_sides_equals_solving_each() {
     assert!(solve_many(&a, &[1.0, 0.0, 0.0, 1.0], 2, 2).is_none());
     assert!(solve(&a, &[1.0, 0.0], 2).is_none());
 }
+
+/// Issue #16: a row whose normal is rounding noise (a condition that holds
+/// whatever x is, written with a ~1e-17 normal) has a normalised offset
+/// ~1e16 times the others'; the floating-point enumeration, scaled by it,
+/// once returned a single vertex, and its soundness checks passed. A result
+/// flatter than its equalities leave it now goes to the exact path, which
+/// finds the cube; without the fallback it is refused.
+#[test]
+fn a_noise_row_does_not_flatten_the_polytope() {
+    let mut h = cube_h(3, 1.0);
+    h.push(&[1e-17, -2e-17, 3e-17], 1.0);
+    let p = h_to_v(&h, &tol()).unwrap();
+    assert_eq!(p.status(), Status::Full);
+    assert_eq!(p.n_vertices(), 8);
+    assert_eq!(p.n_facets(), 6);
+    let strict = Tolerances {
+        exact_fallback: false,
+        ..tol()
+    };
+    match h_to_v(&h, &strict) {
+        Ok(p) => assert_eq!((p.aff_dim, p.n_vertices()), (3, 8)),
+        Err(e) => assert!(matches!(e, PolytopeError::Numerical(_)), "{e}"),
+    }
+}

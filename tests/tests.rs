@@ -7,6 +7,7 @@ mod cli;
 mod dump;
 mod ffp_cases;
 mod ffp_degenerate;
+mod ffp_nominal;
 mod ffp_random;
 mod kinematics;
 mod lp;

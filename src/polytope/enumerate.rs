@@ -285,7 +285,46 @@ fn float_enumeration(h: &HRep, tol: &Tolerances) -> Result<(Polytope, bool), Pol
         )
         .map_err(PolytopeError::Numerical)?
     };
+    // A result flatter than the equalities leave it is not trusted: the
+    // soundness checks pass for any subset of the vertices (a single vertex
+    // among them), so they cannot tell a thin polytope from an enumeration
+    // that lost its rays. It is decided again in exact arithmetic, where
+    // implicit equalities are exact.
+    // A result flatter than the equalities leave it, from rows whose
+    // largest offset swamps the others (a row with a rounding-noise normal
+    // has a normalised offset ~1e16 times the rest; scaled by it, every
+    // other row passes through the origin and the enumeration found a
+    // single vertex, which the soundness checks accept), is decided again
+    // exactly. A flat result from rows of comparable offsets (a pinched
+    // torque box, a friction cone with mu = 0) is what the rows say.
+    if p.aff_dim >= 0 && (p.aff_dim as usize) < k && swamped(&red.offsets, scale) {
+        return Err(PolytopeError::Numerical(format!(
+            "the floating-point enumeration found dimension {} where the equalities leave {k}, \
+             with offsets spread over more than {SWAMPED_SPREAD:e}",
+            p.aff_dim
+        )));
+    }
     Ok((p, rays.close_calls > 0))
+}
+
+/// Offsets whose largest is more than this times their median magnitude
+/// swamp the enumeration's scaling (see [`float_enumeration`]).
+pub const SWAMPED_SPREAD: f64 = 1e8;
+
+/// Whether `scale` (the largest |offset|) is more than [`SWAMPED_SPREAD`]
+/// times the median non-zero |offset|.
+fn swamped(offsets: &[f64], scale: f64) -> bool {
+    let mut mags: Vec<f64> = offsets
+        .iter()
+        .map(|x| x.abs())
+        .filter(|x| *x > 0.0)
+        .collect();
+    if mags.is_empty() {
+        return false;
+    }
+    let mid = mags.len() / 2;
+    let (_, median, _) = mags.select_nth_unstable_by(mid, f64::total_cmp);
+    scale > SWAMPED_SPREAD * *median
 }
 
 /// The polytope of enumerated vertices and their incidences on the input's

@@ -62,12 +62,32 @@ pub fn solve_per_leg(problem: &Problem, tol: &Tolerances) -> Result<Polytope, Po
         );
         (uf + um.cross(&p0), uf.dot(&wg[0]) + um.dot(&wg[1]))
     };
+    // A facet of W whose normal u is orthogonal to the image of G_0 (when
+    // the CoM lies on a support edge, a moment about that edge) pulls back
+    // to a = 0 up to rounding: a condition on gravity alone, not on f. Left
+    // in with a rounding-noise normal, its offset b / |a| would be ~1e16
+    // times the others' and swamp the enumeration's scale (it then found
+    // a single point). Decided here, where |u| = 1 gives the scale of a.
+    let zero_row = tol.rank * (1.0 + p0.norm());
+    let slack = |b: f64, shift: f64| tol.feasibility * (1.0 + b.abs() + shift.abs());
     for (u, b) in w.rows() {
         let (a, shift) = pull(u);
+        if a.norm() <= zero_row {
+            if b + shift < -slack(b, shift) {
+                return Ok(Polytope::empty(3));
+            }
+            continue;
+        }
         h.push(a.as_slice(), b + shift);
     }
     for (e, c) in w.eq_rows() {
         let (a, shift) = pull(e);
+        if a.norm() <= zero_row {
+            if (c + shift).abs() > slack(c, shift) {
+                return Ok(Polytope::empty(3));
+            }
+            continue;
+        }
         h.push_eq(a.as_slice(), c + shift);
     }
     let p = enumerate::h_to_v(&h, tol)?;
