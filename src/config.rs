@@ -24,6 +24,29 @@ pub const CASE_FORMAT: &str = "ffp-case/1";
 /// Default gravity (m/s^2), world frame.
 pub const DEFAULT_GRAVITY: [f64; 3] = [0.0, 0.0, -9.81];
 
+/// Upper bounds on a case's numbers, so that no input reaches a hang, an
+/// allocation failure or an overflow to infinity inside the solver. Each is
+/// far past any legged robot and is documented in `docs/case-format.md`.
+pub mod limits {
+    /// Most faces of a friction pyramid (each stance leg adds this many
+    /// rows to the lift; 256 approximates the circular cone to 8e-5).
+    pub const MAX_PYRAMID_FACES: usize = 256;
+    /// Largest friction coefficient.
+    pub const MAX_MU: f64 = 1e6;
+    /// Largest |torque limit| (Nm).
+    pub const MAX_TORQUE: f64 = 1e6;
+    /// Largest |gravity| (m/s^2); the smallest is any non-zero value.
+    pub const MAX_GRAVITY: f64 = 1e4;
+    /// Largest |base position coordinate| (m).
+    pub const MAX_POSITION: f64 = 1e6;
+    /// Largest |joint angle| (rad, or m for a prismatic joint).
+    pub const MAX_JOINT: f64 = 1e3;
+    /// Largest foot radius (m).
+    pub const MAX_FOOT_RADIUS: f64 = 10.0;
+    /// Largest |coefficient| or |offset| of an extra force halfspace.
+    pub const MAX_HALFSPACE: f64 = 1e9;
+}
+
 /// A quaternion whose norm is within this of 1 is normalised; further off it
 /// is an error (it is more likely a typo than rounding).
 pub const QUATERNION_NORM_TOLERANCE: f64 = 1e-6;
@@ -302,6 +325,20 @@ fn check_finite(path: &Path, field: &str, v: &[f64]) -> Result<()> {
     }
 }
 
+/// Every value finite and within `[-max, max]`.
+fn check_bounded(path: &Path, field: &str, v: &[f64], max: f64) -> Result<()> {
+    check_finite(path, field, v)?;
+    if v.iter().any(|x| x.abs() > max) {
+        return Err(Error::case(
+            path,
+            field,
+            fmt_values(v),
+            format!("out of range: |value| must be at most {max:e}"),
+        ));
+    }
+    Ok(())
+}
+
 fn leg_of(model: &Model, path: &Path, field: &str, name: &str) -> Result<usize> {
     model.leg_index(name).ok_or_else(|| {
         let known: Vec<&str> = model.legs().iter().map(|l| l.name.as_str()).collect();
@@ -331,7 +368,12 @@ fn check_input(
     warnings: &mut Vec<String>,
 ) -> Result<Config> {
     // Base pose.
-    check_finite(path, "input.base_position", &input.base_position)?;
+    check_bounded(
+        path,
+        "input.base_position",
+        &input.base_position,
+        limits::MAX_POSITION,
+    )?;
     check_finite(path, "input.base_quat_xyzw", &input.base_quat_xyzw)?;
     let [qx, qy, qz, qw] = input.base_quat_xyzw;
     let quat = Quaternion::new(qw, qx, qy, qz);
@@ -364,7 +406,7 @@ fn check_input(
                 "unknown joint (not a moving joint of the URDF)",
             )
         })?;
-        check_finite(path, &field, &[value])?;
+        check_bounded(path, &field, &[value], limits::MAX_JOINT)?;
         let [lo, hi] = model.joints()[k].position_limits;
         if value < lo || value > hi {
             warnings.push(format!(
@@ -419,7 +461,7 @@ fn check_input(
     let nl = model.legs().len();
     let mut mu = vec![0.0; nl];
     let check_mu = |field: &str, v: f64| -> Result<f64> {
-        check_finite(path, field, &[v])?;
+        check_bounded(path, field, &[v], limits::MAX_MU)?;
         if v <= 0.0 {
             return Err(Error::case(path, field, format!("{v}"), "mu must be > 0"));
         }
@@ -461,6 +503,14 @@ fn check_input(
             "the friction pyramid needs at least 3 faces",
         ));
     }
+    if input.pyramid_faces > limits::MAX_PYRAMID_FACES as i64 {
+        return Err(Error::case(
+            path,
+            "input.pyramid_faces",
+            format!("{}", input.pyramid_faces),
+            format!("at most {} faces", limits::MAX_PYRAMID_FACES),
+        ));
+    }
     let pyramid_faces = input.pyramid_faces as usize;
 
     let mut contact_normals = vec![Vector3::z(); nl];
@@ -472,7 +522,12 @@ fn check_input(
         }
     }
     let foot_radius = input.foot_radius.unwrap_or(0.0);
-    check_finite(path, "input.foot_radius", &[foot_radius])?;
+    check_bounded(
+        path,
+        "input.foot_radius",
+        &[foot_radius],
+        limits::MAX_FOOT_RADIUS,
+    )?;
     if foot_radius < 0.0 {
         return Err(Error::case(
             path,
@@ -496,16 +551,30 @@ fn check_input(
                 .joint_index(name)
                 .filter(|&k| model.legs().iter().any(|l| l.joints.contains(&k)))
                 .ok_or_else(|| Error::case(path, &field, &value, "not a leg joint"))?;
-            check_finite(path, &field, lim)?;
+            check_bounded(path, &field, lim, limits::MAX_TORQUE)?;
             if lim[0] >= lim[1] {
                 return Err(Error::case(path, &field, &value, "min must be < max"));
             }
             torque_limits[k] = *lim;
         }
     }
+    for (k, lim) in torque_limits.iter().enumerate() {
+        let leg_joint = model.legs().iter().any(|l| l.joints.contains(&k));
+        if leg_joint && lim.iter().any(|t| t.abs() > limits::MAX_TORQUE) {
+            return Err(Error::case(
+                path,
+                format!("input.torque_limits.{}", model.joints()[k].name),
+                fmt_values(lim),
+                format!(
+                    "out of range (the URDF's effort when not given): |limit| must be at most {:e} Nm",
+                    limits::MAX_TORQUE
+                ),
+            ));
+        }
+    }
 
     let gravity = input.gravity.unwrap_or(DEFAULT_GRAVITY);
-    check_finite(path, "input.gravity", &gravity)?;
+    check_bounded(path, "input.gravity", &gravity, limits::MAX_GRAVITY)?;
     if Vector3::from(gravity).norm() == 0.0 {
         return Err(Error::case(
             path,
@@ -517,8 +586,9 @@ fn check_input(
     let mut extra_force_halfspaces = Vec::new();
     for (i, h) in input.extra_force_halfspaces.iter().flatten().enumerate() {
         let field = format!("input.extra_force_halfspaces[{i}]");
-        check_finite(path, &format!("{field}.normal"), &h.normal)?;
-        check_finite(path, &format!("{field}.offset"), &[h.offset])?;
+        let max = limits::MAX_HALFSPACE;
+        check_bounded(path, &format!("{field}.normal"), &h.normal, max)?;
+        check_bounded(path, &format!("{field}.offset"), &[h.offset], max)?;
         if Vector3::from(h.normal).norm() < 1e-12 {
             return Err(Error::case(
                 path,

@@ -339,3 +339,54 @@ fn solve_json_lines_and_rays() {
     );
     assert!(!o.status.success());
 }
+
+/// Issue #16: numbers past their documented bounds are refused with the
+/// field named, before they reach a hang or an allocation failure.
+#[test]
+fn numbers_past_their_bounds() {
+    fails_naming(
+        run_edited(|v| v["input"]["pyramid_faces"] = json!(1_000_000_000_000i64)),
+        &["input.pyramid_faces", "1000000000000", "at most 256"],
+    );
+    fails_naming(
+        run_edited(|v| v["input"]["mu"] = json!(1e300)),
+        &["input.mu", "out of range"],
+    );
+    fails_naming(
+        run_edited(|v| v["input"]["torque_limits"]["RF_KFE"] = json!([-1e300, 1e300])),
+        &["input.torque_limits.RF_KFE", "out of range"],
+    );
+    fails_naming(
+        run_edited(|v| v["input"]["gravity"] = json!([0.0, 0.0, -1e200])),
+        &["input.gravity", "out of range"],
+    );
+}
+
+/// Issue #16: a negative --ray is a direction, not an option; absurd
+/// teleop and bench numbers are refused, not a panic.
+#[test]
+fn negative_rays_and_absurd_options() {
+    let case = util::root().join("tests/cases/b01_nominal_LF.json");
+    let case = case.to_str().unwrap();
+    let out = util::ffp(&util::root(), &["solve", case, "--ray", "-1,0,0", "--json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("\"-1,0,0\""));
+    for (args, needle) in [
+        (vec!["teleop", case, "--duration", "1e30"], "--duration"),
+        (vec!["teleop", case, "--stiffness", "1e300"], "--stiffness"),
+        (vec!["bench", case, "--runs", "100000000000"], "--runs"),
+        (
+            vec!["bench", case, "--max-seconds", "1e300"],
+            "--max-seconds",
+        ),
+    ] {
+        let out = util::ffp(&util::root(), &args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+}

@@ -102,22 +102,22 @@ pub struct TeleopArgs {
     /// Push direction and wall normal (world), e.g. --push 1,0,0 (forward).
     #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true, default_value = "1,0,0")]
     pub push: [f64; 3],
-    /// Foot impedance stiffness K (N/m, all axes).
+    /// Foot impedance stiffness K (N/m, all axes; at most 1e6).
     #[arg(long, default_value_t = 500.0)]
     pub stiffness: f64,
-    /// Workspace scaling alpha (m of foot per m of joystick).
+    /// Workspace scaling alpha (m of foot per m of joystick; at most 1000).
     #[arg(long, default_value_t = 8.0)]
     pub scaling: f64,
     /// Safety shrink of the FFP (the paper's 0.8).
     #[arg(long, default_value_t = 0.8)]
     pub shrink: f64,
-    /// Distance from the foot to the wall along the push (m); 0: touching.
+    /// Distance from the foot to the wall along the push (m, 0 to 10); 0: touching.
     #[arg(long, default_value_t = 0.0)]
     pub wall_distance: f64,
-    /// Operator hand speed (m/s of joystick).
+    /// Operator hand speed (m/s of joystick; at most 10).
     #[arg(long, default_value_t = 0.02)]
     pub hand_speed: f64,
-    /// Length of the run (s).
+    /// Length of the run (s; at most 600).
     #[arg(long, default_value_t = 8.0)]
     pub duration: f64,
     /// Both runs' samples as CSV (one row per 400 Hz control step).
@@ -191,7 +191,7 @@ pub struct CheckArgs {
     /// The spec the table was made from (its text must match the table's).
     #[arg(long, value_name = "SPEC.toml")]
     pub spec: PathBuf,
-    /// Random keys.
+    /// Random keys (1 to 10^7).
     #[arg(long, default_value_t = 1000)]
     pub samples: usize,
     /// One JSON object instead of text.
@@ -236,11 +236,11 @@ pub struct DumpArgs {
     /// grid point), written to --out.
     #[arg(long, value_name = "AXIS1,AXIS2", requires = "out")]
     pub map: Option<String>,
-    /// What the map shows: min_force (smallest infeasible force, N),
-    /// max_force (largest force along --dir, N), facets (count) or status.
+    /// What the map shows: min-force (smallest infeasible force, N),
+    /// max-force (largest force along --dir, N), facets (count) or status.
     #[arg(long, value_enum, default_value_t = MapValue::MinForce)]
     pub value: MapValue,
-    /// Direction of max_force, e.g. --dir 0,0,-1 (pushing down).
+    /// Direction of max-force, e.g. --dir 0,0,-1 (pushing down).
     #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true, default_value = "0,0,-1")]
     pub dir: [f64; 3],
     /// The map's picture (.svg or .png).
@@ -302,7 +302,7 @@ pub struct SolveArgs {
     #[arg(long, value_enum, default_value = "lifted")]
     pub method: MethodArg,
     /// Also report the largest force along this direction (N), e.g. --ray 0,-1,0.5.
-    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3)]
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
     pub ray: Vec<[f64; 3]>,
     /// Check each result against an independent LP (Clarabel): support
     /// values along every facet normal and 32 random directions, and
@@ -327,12 +327,12 @@ pub struct BenchArgs {
     /// One JSON line per case and method: {"case", "method", "median_us", "p99_us", "runs"}.
     #[arg(long)]
     pub json: bool,
-    /// Solves per case and method (at most).
+    /// Solves per case and method (at most; 1 to 10^7).
     #[arg(long, default_value_t = 1000)]
     pub runs: usize,
     /// Stop a case and method after this many seconds once 10 solves are
     /// done (the per-leg route takes milliseconds per solve); the JSON
-    /// `runs` field says how many were made.
+    /// `runs` field says how many were made (at most 3600).
     #[arg(long, default_value_t = 2.0)]
     pub max_seconds: f64,
     /// Methods to time (repeatable); default: all.

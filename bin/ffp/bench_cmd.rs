@@ -15,8 +15,14 @@ use crate::cases;
 use crate::solve_cmd::{method, method_name};
 
 pub fn run(args: &BenchArgs) -> Result<()> {
-    if args.runs == 0 {
-        anyhow::bail!("--runs must be at least 1");
+    if !(1..=10_000_000).contains(&args.runs) {
+        anyhow::bail!("--runs: must be in 1..=10000000, got {}", args.runs);
+    }
+    if !(args.max_seconds.is_finite() && args.max_seconds > 0.0 && args.max_seconds <= 3600.0) {
+        anyhow::bail!(
+            "--max-seconds: must be in (0, 3600], got {}",
+            args.max_seconds
+        );
     }
     let cases = cases::load_all(&args.cases)?;
     let methods: Vec<MethodArg> = if args.method.is_empty() {
@@ -73,7 +79,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
                     "{:<28} {:<8} {median:>11.1} {p99:>11.1} {:>7}",
                     case.name,
                     method_name(m),
-                    args.runs
+                    times.len()
                 )?;
             }
         }

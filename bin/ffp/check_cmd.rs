@@ -8,6 +8,9 @@ use ffp_lookup::Table;
 use crate::args::CheckArgs;
 
 pub fn run(args: &CheckArgs) -> Result<()> {
+    if !(1..=10_000_000).contains(&args.samples) {
+        anyhow::bail!("--samples: must be in 1..=10000000, got {}", args.samples);
+    }
     let bytes = std::fs::read(&args.table)
         .with_context(|| format!("{}: cannot read", args.table.display()))?;
     let t = Table::from_bytes(&bytes)

@@ -285,6 +285,7 @@ fn show_cell(args: &DumpArgs, t: &Table<'_>, idx: &[u32]) -> Result<()> {
                     mass: f64::NAN,
                     com: nalgebra::Vector3::from_element(f64::NAN),
                     tol,
+                    fallback: None,
                 };
                 report::ffp_json(&empty)
             }

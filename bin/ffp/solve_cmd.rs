@@ -120,7 +120,12 @@ fn write_text(
     ms: f64,
 ) -> Result<()> {
     writeln!(out, "case      {} ({})", case.name, case.path.display())?;
-    let note = format!("{} method, {ms:.2} ms", method_name(args.method));
+    let note = match &s.fallback {
+        None => format!("{} method, {ms:.2} ms", method_name(args.method)),
+        Some(why) => {
+            format!("lifted-dd method after the projection's checks failed ({why}), {ms:.2} ms")
+        }
+    };
     write_solution(out, s, &args.ray, &note)
 }
 

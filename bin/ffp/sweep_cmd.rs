@@ -90,7 +90,8 @@ pub fn run(args: &SweepArgs) -> Result<()> {
             count: n,
             cells,
         };
-        table::write_atomic(&args.out, &shard::encode(&part))
+        let bytes = shard::encode(&part).map_err(anyhow::Error::msg)?;
+        table::write_atomic(&args.out, &bytes)
             .with_context(|| format!("{}: cannot write", args.out.display()))?;
         if !args.quiet {
             summary(
@@ -165,7 +166,8 @@ fn checkpointed(
             count: n,
             cells,
         };
-        table::write_atomic(&path, &shard::encode(&p))
+        let bytes = shard::encode(&p).map_err(anyhow::Error::msg)?;
+        table::write_atomic(&path, &bytes)
             .with_context(|| format!("{}: cannot write", path.display()))?;
         parts.push((path, p));
         computed += 1;

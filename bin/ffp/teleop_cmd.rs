@@ -15,18 +15,24 @@ pub fn run(args: &TeleopArgs) -> Result<()> {
         .next()
         .context("no case")?;
     cases::warn(&case);
-    for (name, v) in [
-        ("--stiffness", args.stiffness),
-        ("--scaling", args.scaling),
-        ("--hand-speed", args.hand_speed),
-        ("--duration", args.duration),
+    // Upper bounds keep the replay's sample count and arithmetic finite
+    // (a 1e30 s run would allocate without end); each is far past a real
+    // device and documented in the option's help.
+    for (name, v, max) in [
+        ("--stiffness", args.stiffness, 1e6),
+        ("--scaling", args.scaling, 1e3),
+        ("--hand-speed", args.hand_speed, 10.0),
+        ("--duration", args.duration, 600.0),
     ] {
-        if !(v.is_finite() && v > 0.0) {
-            bail!("{name}: must be a positive number, got {v}");
+        if !(v.is_finite() && v > 0.0 && v <= max) {
+            bail!("{name}: must be a number in (0, {max}], got {v}");
         }
     }
-    if !(args.wall_distance.is_finite() && args.wall_distance >= 0.0) {
-        bail!("--wall-distance: must be >= 0, got {}", args.wall_distance);
+    if !(args.wall_distance.is_finite() && (0.0..=10.0).contains(&args.wall_distance)) {
+        bail!(
+            "--wall-distance: must be in [0, 10] m, got {}",
+            args.wall_distance
+        );
     }
     if !(args.shrink > 0.0 && args.shrink <= 1.0) {
         bail!("--shrink: must be in (0, 1], got {}", args.shrink);
