@@ -75,8 +75,9 @@ fn put_text(out: &mut Vec<u8>, s: &str) {
     out.extend_from_slice(s.as_bytes());
 }
 
-/// The bytes of a part file.
-pub fn encode(p: &Part) -> Vec<u8> {
+/// The bytes of a part file; `Err` for a cell with more equalities (255)
+/// or facets (65535) than the format's counts hold.
+pub fn encode(p: &Part) -> Result<Vec<u8>, String> {
     let mut out = Vec::new();
     out.extend_from_slice(MAGIC);
     out.extend_from_slice(&VERSION.to_le_bytes());
@@ -94,16 +95,19 @@ pub fn encode(p: &Part) -> Vec<u8> {
     out.extend_from_slice(&p.count.to_le_bytes());
     out.extend_from_slice(&p.range().start.to_le_bytes());
     out.extend_from_slice(&(p.cells.len() as u64).to_le_bytes());
-    for c in &p.cells {
+    for (i, c) in p.cells.iter().enumerate() {
+        if c.equalities.len() > u8::MAX as usize || c.facets.len() > u16::MAX as usize {
+            return Err(format!(
+                "cell {} has {} equalities and {} facets; a part file holds at most 255 and 65535",
+                p.range().start + i as u64,
+                c.equalities.len(),
+                c.facets.len()
+            ));
+        }
         out.push(c.status as u8);
-        out.push(c.equalities.len().min(255) as u8);
-        out.extend_from_slice(&(c.facets.len().min(65535) as u16).to_le_bytes());
-        for (a, b) in c
-            .equalities
-            .iter()
-            .take(255)
-            .chain(c.facets.iter().take(65535))
-        {
+        out.push(c.equalities.len() as u8);
+        out.extend_from_slice(&(c.facets.len() as u16).to_le_bytes());
+        for (a, b) in c.equalities.iter().chain(&c.facets) {
             for x in a.iter().chain([b]) {
                 out.extend_from_slice(&x.to_le_bytes());
             }
@@ -111,7 +115,7 @@ pub fn encode(p: &Part) -> Vec<u8> {
     }
     let crc = crc32fast::hash(&out);
     out.extend_from_slice(&crc.to_le_bytes());
-    out
+    Ok(out)
 }
 
 /// A cursor that fails instead of panicking.

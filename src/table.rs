@@ -256,5 +256,6 @@ pub fn cell_solution(
         mass: f64::NAN,
         com: nalgebra::Vector3::from_element(f64::NAN),
         tol: *tol,
+        fallback: None,
     }))
 }

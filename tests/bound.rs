@@ -409,3 +409,52 @@ fn bad_inputs_and_table_sources_give_statuses() {
         Status::KeyLength
     );
 }
+
+/// Issue #16: settings out of their documented ranges and finite but
+/// absurd inputs are refused (a 1e305 m joystick position once gave a NaN
+/// force marked Ok); valid ones at their range ends still work.
+#[test]
+fn out_of_range_settings_and_inputs_are_refused() {
+    let fp = b01_polytope();
+    let mut out = Output::default();
+    let bad: [fn(&mut Settings); 8] = [
+        |s| s.shrink = 1.5,
+        |s| s.shrink = 0.0,
+        |s| s.wall_margin = -0.001,
+        |s| s.force_limit = -1.0,
+        |s| s.stiffness[1] = 0.0,
+        |s| s.scaling = -8.0,
+        |s| s.device_to_world = [[2.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        // A reflection: orthonormal, determinant -1.
+        |s| s.device_to_world = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]],
+    ];
+    for (k, edit) in bad.iter().enumerate() {
+        let mut s = Settings::default();
+        edit(&mut s);
+        let mut b = Bound::new(s);
+        let st = b.update(&input(&fp, [0.001, 0.0, 0.0]), &mut out);
+        assert_eq!(st, Status::BadInput, "setting {k}");
+        assert_eq!(out, Output::default());
+    }
+    let mut b = Bound::default();
+    for pos in [[1e305, 0.0, 0.0], [0.0, -2e6, 0.0]] {
+        assert_eq!(
+            b.update(&input(&fp, pos), &mut out),
+            Status::BadInput,
+            "{pos:?}"
+        );
+        assert_eq!(out, Output::default());
+    }
+    // At the input bound: finite outputs, status Ok.
+    let st = b.update(&input(&fp, [1e6, 0.0, 0.0]), &mut out);
+    assert_eq!(st, Status::Ok);
+    assert!(out.device_force.iter().all(|x| x.is_finite()));
+    let mut b = Bound::new(Settings {
+        device_to_world: [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]],
+        ..Settings::default()
+    });
+    assert_eq!(
+        b.update(&input(&fp, [0.001, 0.0, 0.0]), &mut out),
+        Status::Ok
+    );
+}

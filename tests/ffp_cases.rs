@@ -99,6 +99,9 @@ fn check_method(method: Method) {
         let mut ws = Workspace::new(&case.model);
         let tol = Tolerances::default();
         let s = solver::solve(&case.model, &mut ws, &case.config, method, &tol).unwrap();
+        if let Some(why) = &s.fallback {
+            errors.push(format!("{}: {method:?} fell back: {why}", case.name));
+        }
         let got = report::ffp_json(&s);
         errors.extend(compare_ffp(
             &case.name,

@@ -43,6 +43,7 @@ fn lifted_and_per_leg_agree_on_1000_random_configurations() {
     let bases = [util::case("b01_nominal_LF"), util::case("c01_nominal_LF")];
     let mut statuses = [0usize; 3];
     let mut failures = Vec::new();
+    let mut fallbacks = Vec::new();
     for n in 0..1000 {
         let mut case = bases[n % 2].clone();
         random_config(&mut case, &mut rng);
@@ -61,6 +62,9 @@ fn lifted_and_per_leg_agree_on_1000_random_configurations() {
                 continue;
             }
         };
+        if let Some(why) = &a.fallback {
+            fallbacks.push(format!("config {n} ({}): {why}", case.name));
+        }
         statuses[match a.status {
             FfpStatus::Ok => 0,
             FfpStatus::Empty => 1,
@@ -88,6 +92,16 @@ fn lifted_and_per_leg_agree_on_1000_random_configurations() {
     );
     // The sample must exercise more than one kind of outcome.
     assert!(statuses[0] > 100, "{statuses:?}");
+    // The projection's own checks send a few of these to vertex
+    // enumeration (its start finds no tetrahedron of support points on
+    // thin polytopes; issue #16 item 5 keeps this open). The answer is
+    // right either way (checked above); the count may only go down.
+    assert!(
+        fallbacks.len() <= 7,
+        "{} fallbacks:\n{}",
+        fallbacks.len(),
+        fallbacks.join("\n")
+    );
 }
 
 /// Configuration `n` of the lift tests: a random configuration of one of

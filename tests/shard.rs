@@ -30,7 +30,7 @@ fn merged_shards_equal_the_single_run_for_1_2_7() {
                 cells: sweep::run_cells(&spec, &tol, range, &|_| {}),
             };
             // Through the file format and back.
-            let back = shard::decode(&shard::encode(&p)).unwrap();
+            let back = shard::decode(&shard::encode(&p).unwrap()).unwrap();
             assert_eq!(back, p);
             parts.push((format!("p{k}").into(), back));
         }
@@ -89,7 +89,7 @@ fn bad_part_sets_are_rejected_by_name() {
     );
     assert!(shard::merge(Vec::new()).is_err());
     // Damaged part files: every truncation and byte flip is an error.
-    let bytes = shard::encode(&b);
+    let bytes = shard::encode(&b).unwrap();
     for cut in [0, 7, 12, bytes.len() / 2, bytes.len() - 1] {
         assert!(shard::decode(&bytes[..cut]).is_err(), "truncated at {cut}");
     }
@@ -99,8 +99,8 @@ fn bad_part_sets_are_rejected_by_name() {
         assert!(shard::decode(&d).is_err(), "flip at {at}");
     }
     // Through the CLI: the error names the file, no table is written.
-    std::fs::write(dir.path().join("a.ffpp"), shard::encode(&a)).unwrap();
-    std::fs::write(dir.path().join("c.ffpp"), shard::encode(&c)).unwrap();
+    std::fs::write(dir.path().join("a.ffpp"), shard::encode(&a).unwrap()).unwrap();
+    std::fs::write(dir.path().join("c.ffpp"), shard::encode(&c).unwrap()).unwrap();
     let o = util::ffp(
         dir.path(),
         &["merge", "a.ffpp", "c.ffpp", "--out", "t.ffpt"],
@@ -108,7 +108,7 @@ fn bad_part_sets_are_rejected_by_name() {
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("missing shard(s) 1/3"));
     assert!(!dir.path().join("t.ffpt").exists());
-    let mut d = shard::encode(&b);
+    let mut d = shard::encode(&b).unwrap();
     d[40] ^= 1;
     std::fs::write(dir.path().join("b.ffpp"), d).unwrap();
     let o = util::ffp(

@@ -267,3 +267,38 @@ fn the_throughput_benchmark_spec_has_a_million_cells() {
     };
     assert_eq!(ranges(&big), ranges(&small));
 }
+
+/// Issue #16: the README's "no false-feasible answer" for the simplex
+/// query, as `ffp check` measures it on the bundled default table.
+#[test]
+fn check_finds_no_false_feasible_simplex_answer_on_the_default_table() {
+    let dir = tempfile::tempdir().unwrap();
+    let table = dir.path().join("t.ffpt");
+    let spec = util::root().join("data/sweeps/anymal_b_lf.toml");
+    let (spec, table) = (spec.to_str().unwrap(), table.to_str().unwrap());
+    let out = util::ffp(&util::root(), &["sweep", spec, "--out", table, "--quiet"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = util::ffp(
+        &util::root(),
+        &["check", table, "--spec", spec, "--samples", "300", "--json"],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(v["forces"].as_u64().unwrap() > 1000, "{v}");
+    let rates = v["rates"].as_array().unwrap();
+    for shrink in [1.0, 0.8] {
+        let r = rates
+            .iter()
+            .find(|r| r["mode"] == "simplex" && r["shrink"].as_f64() == Some(shrink))
+            .unwrap_or_else(|| panic!("no simplex rate at shrink {shrink}: {v}"));
+        assert_eq!(r["false_feasible"], 0, "shrink {shrink}: {r}");
+    }
+}

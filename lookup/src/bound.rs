@@ -31,6 +31,11 @@ pub const PROJECTION_SWEEPS: usize = 12;
 /// Gains, limits and maps of the bound, with their units. The defaults are
 /// the paper's where it gives them (shrink 0.8, dead band 5 N, the 500 N/m
 /// force-to-displacement scaling of its Fig. 2) and a Sigma.7's (20 N).
+///
+/// Valid settings (else every update returns [`Status::BadInput`]): every
+/// number finite; gains, margins, dampings and limits >= 0; `scaling` and
+/// the stiffnesses > 0; `shrink` in (0, 1]; `device_to_world` a rotation
+/// (orthonormal rows, determinant 1, within 1e-9).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Settings {
     /// Foot impedance stiffness `K`, diagonal (N/m, world axes). Default 500.
@@ -247,8 +252,10 @@ impl ForcePolytope {
 pub enum Status {
     /// The output is valid.
     Ok,
-    /// A NaN or infinite input (position, velocity, key, foot error, CoM,
-    /// feet, settings); the output is zero force and zero offset.
+    /// A NaN, infinite or out-of-range input (position, velocity, key,
+    /// foot error, CoM, feet: |value| above [`MAX_INPUT`]), settings out of
+    /// their ranges (see [`Settings`]), or an output that would not be
+    /// finite; the output is zero force and zero offset.
     BadInput,
     /// The table's cell has no polytope (empty or unreachable).
     NoPolytope(CellStatus),
@@ -366,6 +373,33 @@ fn finite3(v: &[f64; 3]) -> bool {
     v.iter().all(|x| x.is_finite())
 }
 
+/// Largest |value| of a measured input (m, m/s, rad): far past any device or
+/// robot, and small enough that products with gains and stiffnesses stay
+/// finite (a 1e305 m joystick position once gave a NaN force marked Ok).
+pub const MAX_INPUT: f64 = 1e6;
+
+/// Finite and within [`MAX_INPUT`].
+fn bounded3(v: &[f64; 3]) -> bool {
+    v.iter().all(|x| x.abs() <= MAX_INPUT)
+}
+
+/// A rotation matrix: `R R^T = I` and `det R = 1`, within 1e-9.
+fn is_rotation(r: &[[f64; 3]; 3]) -> bool {
+    let dot = |a: &[f64; 3], b: &[f64; 3]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+    let [r0, r1, r2] = r;
+    let orthonormal = [(r0, r0, 1.0), (r1, r1, 1.0), (r2, r2, 1.0)]
+        .iter()
+        .chain(&[(r0, r1, 0.0), (r0, r2, 0.0), (r1, r2, 0.0)])
+        .all(|(a, b, want)| (dot(a, b) - want).abs() <= 1e-9);
+    // det R = r0 . (r1 x r2).
+    let cross = [
+        r1[1] * r2[2] - r1[2] * r2[1],
+        r1[2] * r2[0] - r1[0] * r2[2],
+        r1[0] * r2[1] - r1[1] * r2[0],
+    ];
+    orthonormal && (dot(r0, &cross) - 1.0).abs() <= 1e-9
+}
+
 fn neg(v: [f64; 3]) -> [f64; 3] {
     [-v[0], -v[1], -v[2]]
 }
@@ -469,11 +503,17 @@ impl Bound {
             s.centering_stiffness,
             s.centering_damping,
             s.com_margin,
-            s.com_gain,
         ];
-        scalars.iter().all(|x| x.is_finite())
-            && finite3(&s.stiffness)
+        // Every scalar finite and >= 0 (gains, margins, limits); the
+        // scaling and the stiffnesses > 0; the shrink in (0, 1].
+        scalars.iter().all(|x| x.is_finite() && *x >= 0.0)
+            && s.com_gain.is_finite()
+            && s.scaling > 0.0
+            && s.shrink > 0.0
+            && s.shrink <= 1.0
+            && s.stiffness.iter().all(|k| k.is_finite() && *k > 0.0)
             && s.device_to_world.iter().all(finite3)
+            && is_rotation(&s.device_to_world)
             && s.com_map.is_none_or(|m| m.iter().all(finite3))
     }
 
@@ -486,11 +526,17 @@ impl Bound {
             .feet
             .iter()
             .take(input.n_feet.min(MAX_FEET))
-            .all(|f| f[0].is_finite() && f[1].is_finite());
+            .all(|f| f.iter().all(|x| x.is_finite() && x.abs() <= MAX_INPUT));
         if !(finite3(&input.position)
             && finite3(&input.velocity)
             && finite3(&input.foot_error)
-            && input.com.iter().all(|x| x.is_finite())
+            && bounded3(&input.position)
+            && bounded3(&input.velocity)
+            && bounded3(&input.foot_error)
+            && input
+                .com
+                .iter()
+                .all(|x| x.is_finite() && x.abs() <= MAX_INPUT)
             && feet_ok
             && self.settings_ok())
         {
@@ -668,6 +714,13 @@ impl Bound {
             for fi in force.iter_mut() {
                 *fi *= k;
             }
+        }
+        // Settings at their range ends (a huge stiffness times a large
+        // offset) can still overflow: never hand out a non-finite number.
+        // (The margin is +infinity when there are no rows.)
+        if !(finite3(&force) && finite3(&out.foot_offset) && !out.force_margin.is_nan()) {
+            *out = Output::default();
+            return Status::BadInput;
         }
         out.device_force = force;
         Status::Ok

@@ -67,6 +67,11 @@ pub struct Solution {
     pub com: Vector3<f64>,
     /// Tolerances used.
     pub tol: Tolerances,
+    /// Why the requested method's own checks failed, when its answer was
+    /// recomputed by another (the projection redone by vertex enumeration):
+    /// `None` when the requested method produced the answer. Reports show
+    /// it, and the tests require it to be `None` on every input they solve.
+    pub fallback: Option<String>,
 }
 
 impl Solution {
@@ -96,7 +101,7 @@ pub fn solve_problem(
     tol: &Tolerances,
     model: &Model,
 ) -> Result<Solution, PolytopeError> {
-    let done = |polytope: Polytope, reason: Option<String>| {
+    let done = |polytope: Polytope, reason: Option<String>, fallback: Option<String>| {
         let status = match polytope.status() {
             Status::Empty => FfpStatus::Empty,
             Status::Full => FfpStatus::Ok,
@@ -115,6 +120,7 @@ pub fn solve_problem(
             mass: problem.mass,
             com: problem.com,
             tol: *tol,
+            fallback,
         }
     };
     if let Some(l) = problem.unsupported_free_leg {
@@ -124,20 +130,22 @@ pub fn solve_problem(
                 "leg {} neither stands nor manipulates and cannot hold its own weight within its torque limits",
                 model.legs()[l].name
             )),
+            None,
         ));
     }
-    let p = match method {
+    let (p, fallback) = match method {
         Method::Lifted => match project::solve_projection(problem, tol) {
-            Ok(p) => p,
+            Ok(p) => (p, None),
             // A projection whose result fails its checks is redone by
-            // vertex enumeration (with its own checks and exact fallback).
-            Err(PolytopeError::Numerical(_)) => lifted::solve_dd(problem, tol)?,
+            // vertex enumeration (with its own checks and exact fallback),
+            // and the report says so.
+            Err(PolytopeError::Numerical(why)) => (lifted::solve_dd(problem, tol)?, Some(why)),
             Err(e) => return Err(e),
         },
-        Method::LiftedDd => lifted::solve_dd(problem, tol)?,
-        Method::PerLeg => per_leg::solve_per_leg(problem, tol)?,
+        Method::LiftedDd => (lifted::solve_dd(problem, tol)?, None),
+        Method::PerLeg => (per_leg::solve_per_leg(problem, tol)?, None),
     };
-    Ok(done(p, None))
+    Ok(done(p, None, fallback))
 }
 
 /// Whether two solutions describe the same polytope: same status, facet and

@@ -13,10 +13,11 @@
 //! after opening and may be shared by threads that only query them.
 
 use std::cell::RefCell;
-use std::ffi::{CStr, CString, c_char, c_int};
+use std::ffi::{CStr, c_char, c_int};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use ffp_lookup::bound::{self, MAX_FEET};
+use ffp_lookup::format::MAX_AXES;
 use ffp_lookup::{CellStatus, QueryError, Table};
 
 /// Result of every call.
@@ -45,13 +46,60 @@ pub enum FfpStatus {
     Panic = 9,
 }
 
+/// Longest message [`ffp_last_error`] keeps (bytes, without the NUL);
+/// longer ones are cut at a character boundary.
+const ERROR_CAPACITY: usize = 511;
+
+/// The last error's message, NUL-terminated, in a buffer made once per
+/// thread: a failing call (a key in an empty cell, every cycle at 400 Hz)
+/// writes into it and allocates nothing.
+struct ErrorBuffer {
+    bytes: [u8; ERROR_CAPACITY + 1],
+    len: usize,
+}
+
+impl ErrorBuffer {
+    fn clear(&mut self) {
+        self.len = 0;
+        self.bytes[0] = 0;
+    }
+}
+
+impl std::fmt::Write for ErrorBuffer {
+    fn write_str(&mut self, s: &str) -> std::fmt::Result {
+        for ch in s.chars() {
+            if ch.len_utf8() > ERROR_CAPACITY - self.len {
+                break;
+            }
+            let mut buf = [0u8; 4];
+            let enc = ch.encode_utf8(&mut buf).as_bytes();
+            // A NUL inside the message would cut it short in C.
+            let enc: &[u8] = if ch == '\0' { b" " } else { enc };
+            self.bytes[self.len..self.len + enc.len()].copy_from_slice(enc);
+            self.len += enc.len();
+        }
+        self.bytes[self.len] = 0;
+        Ok(())
+    }
+}
+
 thread_local! {
-    static LAST_ERROR: RefCell<CString> = RefCell::new(CString::default());
+    static LAST_ERROR: RefCell<ErrorBuffer> = const {
+        RefCell::new(ErrorBuffer { bytes: [0; ERROR_CAPACITY + 1], len: 0 })
+    };
 }
 
 fn fail(status: FfpStatus, msg: &str) -> FfpStatus {
+    fail_fmt(status, format_args!("{msg}"))
+}
+
+/// [`fail`] with a formatted message, written straight into the buffer.
+fn fail_fmt(status: FfpStatus, msg: std::fmt::Arguments<'_>) -> FfpStatus {
     LAST_ERROR.with(|e| {
-        *e.borrow_mut() = CString::new(msg.replace('\0', " ")).unwrap_or_default();
+        if let Ok(mut e) = e.try_borrow_mut() {
+            e.clear();
+            let _ = std::fmt::Write::write_fmt(&mut *e, msg);
+        }
     });
     status
 }
@@ -104,7 +152,11 @@ fn from_bound(s: bound::Status) -> FfpStatus {
 /// until the next call on this thread.
 #[unsafe(no_mangle)]
 pub extern "C" fn ffp_last_error() -> *const c_char {
-    LAST_ERROR.with(|e| e.borrow().as_ptr())
+    LAST_ERROR.with(|e| match e.try_borrow() {
+        // Points into this thread's buffer, which lives as long as the thread.
+        Ok(b) => b.bytes.as_ptr().cast(),
+        Err(_) => c"".as_ptr(),
+    })
 }
 
 /// An open table (opaque).
@@ -132,7 +184,7 @@ pub unsafe extern "C" fn ffp_table_open(path: *const c_char, out: *mut *mut FfpT
         };
         let bytes = match std::fs::read(p) {
             Ok(b) => b.into_boxed_slice(),
-            Err(e) => return fail(FfpStatus::Io, &format!("{p}: cannot read: {e}")),
+            Err(e) => return fail_fmt(FfpStatus::Io, format_args!("{p}: cannot read: {e}")),
         };
         let raw: *mut [u8] = Box::into_raw(bytes);
         // SAFETY: `raw` stays allocated until ffp_table_free drops the
@@ -148,9 +200,9 @@ pub unsafe extern "C" fn ffp_table_open(path: *const c_char, out: *mut *mut FfpT
             Err(e) => {
                 // SAFETY: nothing borrows `raw` any more.
                 drop(unsafe { Box::from_raw(raw) });
-                fail(
+                fail_fmt(
                     FfpStatus::InvalidTable,
-                    &format!("{p}: not a valid ffp table: {e}"),
+                    format_args!("{p}: not a valid ffp table: {e}"),
                 )
             }
         }
@@ -213,7 +265,10 @@ pub unsafe extern "C" fn ffp_table_axis(
             return fail(FfpStatus::NullPointer, "ffp_table_axis: NULL argument");
         };
         let Some(a) = t.table.axes().get(k) else {
-            return fail(FfpStatus::BadInput, &format!("ffp_table_axis: no axis {k}"));
+            return fail_fmt(
+                FfpStatus::BadInput,
+                format_args!("ffp_table_axis: no axis {k}"),
+            );
         };
         *lo = a.lo;
         *hi = a.hi;
@@ -222,13 +277,26 @@ pub unsafe extern "C" fn ffp_table_axis(
     })
 }
 
-/// Read `n` doubles from a C array.
+/// Read `n` doubles from a C array; `None` for NULL. Callers bound `n`
+/// first (a key has at most `MAX_AXES` values, a polytope at most
+/// `MAX_ROWS` rows), so that no length from C builds an absurd slice.
 ///
 /// # Safety
 /// `p` must point to `n` doubles (or be NULL).
 unsafe fn slice<'a>(p: *const f64, n: usize) -> Option<&'a [f64]> {
     // SAFETY: the caller's contract.
     (!p.is_null()).then(|| unsafe { std::slice::from_raw_parts(p, n) })
+}
+
+/// A key length past any table's axes is refused before a slice is built.
+fn key_len_ok(key_len: usize) -> Result<(), FfpStatus> {
+    if key_len > MAX_AXES {
+        return Err(fail_fmt(
+            FfpStatus::KeyLength,
+            format_args!("key_len {key_len}: a table has at most {MAX_AXES} axes"),
+        ));
+    }
+    Ok(())
 }
 
 /// Signed margin (N) of force `f` at `key`: positive inside the FFP. With
@@ -250,6 +318,9 @@ pub unsafe extern "C" fn ffp_table_margin(
     clamped: *mut c_int,
 ) -> FfpStatus {
     guard(|| {
+        if let Err(e) = key_len_ok(key_len) {
+            return e;
+        }
         // SAFETY: pointers checked for NULL; sizes are the caller's contract.
         let (Some(t), Some(key), Some(f), Some(margin)) = (
             unsafe { t.as_ref() },
@@ -294,6 +365,9 @@ pub unsafe extern "C" fn ffp_table_max_force(
     found: *mut c_int,
 ) -> FfpStatus {
     guard(|| {
+        if let Err(e) = key_len_ok(key_len) {
+            return e;
+        }
         // SAFETY: pointers checked for NULL; sizes are the caller's contract.
         let (Some(t), Some(key), Some(u), Some(force), Some(found)) = (
             unsafe { t.as_ref() },
@@ -482,6 +556,12 @@ pub unsafe extern "C" fn ffp_bound_update_polytope(
     output: *mut FfpBoundOutput,
 ) -> FfpStatus {
     guard(|| {
+        if n > bound::MAX_ROWS {
+            return fail_fmt(
+                FfpStatus::TooManyRows,
+                format_args!("n = {n}: the bound holds at most {} rows", bound::MAX_ROWS),
+            );
+        }
         // SAFETY: pointers checked for NULL; sizes are the caller's contract.
         let (Some(bd), Some(normals), Some(offsets), Some(i), Some(o)) = (
             unsafe { b.as_mut() },
@@ -622,6 +702,9 @@ pub unsafe extern "C" fn ffp_bound_update(
         ) else {
             return fail(FfpStatus::NullPointer, "ffp_bound_update: NULL argument");
         };
+        if let Err(e) = key_len_ok(i.key_len) {
+            return e;
+        }
         // SAFETY: the caller's contract on key/key_len.
         let Some(key) = (unsafe { slice(i.key, i.key_len) }) else {
             return fail(FfpStatus::NullPointer, "ffp_bound_update: NULL key");
