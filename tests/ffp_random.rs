@@ -73,15 +73,17 @@ fn lifted_and_per_leg_agree_on_1000_random_configurations() {
         if let Err(why) = solver::agree(&a, &b) {
             failures.push(format!("config {n} ({}): {why}", case.name));
         }
-        if n % 10 == 0 {
-            let c =
-                solver::solve(&case.model, &mut ws, &case.config, Method::LiftedDd, &tol).unwrap();
-            if let Err(why) = solver::agree(&a, &c) {
-                failures.push(format!(
-                    "config {n} ({}) lifted vs lifted-dd: {why}",
-                    case.name
-                ));
+        // Every configuration through the third method too (issue #16).
+        match solver::solve(&case.model, &mut ws, &case.config, Method::LiftedDd, &tol) {
+            Ok(c) => {
+                if let Err(why) = solver::agree(&a, &c) {
+                    failures.push(format!(
+                        "config {n} ({}) lifted vs lifted-dd: {why}",
+                        case.name
+                    ));
+                }
             }
+            Err(e) => failures.push(format!("config {n} ({}): lifted-dd failed: {e}", case.name)),
         }
     }
     assert!(
@@ -92,12 +94,10 @@ fn lifted_and_per_leg_agree_on_1000_random_configurations() {
     );
     // The sample must exercise more than one kind of outcome.
     assert!(statuses[0] > 100, "{statuses:?}");
-    // The projection's own checks send a few of these to vertex
-    // enumeration (its start finds no tetrahedron of support points on
-    // thin polytopes; issue #16 item 5 keeps this open). The answer is
-    // right either way (checked above); the count may only go down.
+    // The projection succeeds by itself: its checks sent none of these to
+    // vertex enumeration (7 went there before its start test was mended).
     assert!(
-        fallbacks.len() <= 7,
+        fallbacks.is_empty(),
         "{} fallbacks:\n{}",
         fallbacks.len(),
         fallbacks.join("\n")

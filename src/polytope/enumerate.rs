@@ -21,6 +21,12 @@ use crate::tolerance::Tolerances;
 
 /// The vertices (and irredundant facets, affine hull, incidence) of `h`.
 ///
+/// A floating-point result flatter than the equalities leave it is trusted
+/// only when the rows' offsets are of comparable size (largest within
+/// [`SWAMPED_SPREAD`] of the median): rows whose offsets are swamped by one
+/// huge one lose their geometry in the enumeration's scaling, and such a
+/// result is decided in exact arithmetic.
+///
 /// Errors: [`PolytopeError::Unbounded`] for an unbounded set,
 /// [`PolytopeError::NonFinite`] for NaN or infinite input. An empty set is
 /// not an error (`aff_dim == -1`).
@@ -308,7 +314,7 @@ fn float_enumeration(h: &HRep, tol: &Tolerances) -> Result<(Polytope, bool), Pol
 }
 
 /// Offsets whose largest is more than this times their median magnitude
-/// swamp the enumeration's scaling (see [`float_enumeration`]).
+/// swamp the enumeration's scaling (see [`h_to_v`]).
 pub const SWAMPED_SPREAD: f64 = 1e8;
 
 /// Whether `scale` (the largest |offset|) is more than [`SWAMPED_SPREAD`]

@@ -316,8 +316,11 @@ fn project(s: &mut Scratch, scale: f64, tol: &Tolerances) -> Result<Polytope, Po
     }
 }
 
-/// Whether four points are a well-shaped tetrahedron: volume over the
-/// product of the edge lengths from the first point above 1e-6.
+/// Whether four points are a well-shaped tetrahedron: volume over the cube
+/// of the longest edge from the first point above 1e-6. (Over the product
+/// of the three edges, a second point within rounding of the first, whose
+/// tiny edge points anywhere, passed; the hull then merged the two and had
+/// three points left.)
 fn well_spread(p: &[[f64; 3]]) -> bool {
     let e = [
         hull3::sub(p[1], p[0]),
@@ -325,8 +328,12 @@ fn well_spread(p: &[[f64; 3]]) -> bool {
         hull3::sub(p[3], p[0]),
     ];
     let vol = hull3::dot(hull3::cross(e[0], e[1]), e[2]).abs();
-    let lens: f64 = e.iter().map(|x| hull3::dot(*x, *x).sqrt()).product();
-    lens > 0.0 && vol > 1e-6 * lens
+    let longest = e
+        .iter()
+        .map(|x| hull3::dot(*x, *x))
+        .fold(0.0f64, f64::max)
+        .sqrt();
+    longest > 0.0 && vol > 1e-6 * longest * longest * longest
 }
 
 /// The full-dimensional case: grow a triangulated hull until every triangle
