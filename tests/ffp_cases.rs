@@ -1,6 +1,11 @@
 //! The reference cases' `expected.ffp` reproduced by every method: same
-//! status and facet count, facet normals within 1e-7, offsets and support
-//! values within 1e-6 relative (of max(1 N, value)), vertices within 1e-6 N.
+//! status and counts; support values (all 64), facet and equality offsets,
+//! ray maxima and the smallest offset within 1e-9 relative (of max(1 N,
+//! value)); normals (facets, equalities, the smallest offset's direction)
+//! within 1e-9; vertices within 1e-9 N, 1e-8 N for the per-leg route (its
+//! Minkowski-sum facets are planes through vertex differences, one rounding
+//! step more). The reference's own LP cross-check agrees to ~1e-13; 1e-9
+//! leaves room for the 12-D eliminations.
 
 use ffp::solver::{self, Method, report};
 use ffp::tolerance::Tolerances;
@@ -26,8 +31,24 @@ fn maxdiff(a: &[f64; 3], b: &[f64; 3]) -> f64 {
     (0..3).map(|i| (a[i] - b[i]).abs()).fold(0.0, f64::max)
 }
 
-/// Every difference between a computed `ffp` object and the expected one.
-pub fn compare_ffp(name: &str, got: &Value, want: &Value) -> Vec<String> {
+/// Tolerances of a comparison with the reference, relative to
+/// max(1 N, value) unless named absolute.
+#[derive(Debug, Clone, Copy)]
+pub struct Tol {
+    /// Support values, ray maxima, the smallest offset, facet and equality offsets.
+    pub value: f64,
+    /// Facet and equality normals (component-wise, absolute).
+    pub normal: f64,
+    /// Vertices (component-wise, N).
+    pub vertex: f64,
+}
+
+/// Every difference between a computed `ffp` object and the expected one:
+/// status, counts, the support values (one per direction, as many as the
+/// reference has), facets and equalities (normal and offset, as sets),
+/// vertices (as sets), ray maxima, and the smallest offset with its
+/// direction.
+pub fn compare_ffp(name: &str, got: &Value, want: &Value, tol: Tol) -> Vec<String> {
     let mut e = Vec::new();
     for k in ["status", "dim", "n_facets", "n_vertices", "zero_inside"] {
         if got[k] != want[k] {
@@ -36,45 +57,63 @@ pub fn compare_ffp(name: &str, got: &Value, want: &Value) -> Vec<String> {
     }
     // Support values first: they do not depend on facet merging.
     let (gs, ws) = (&got["support"]["values"], &want["support"]["values"]);
-    for (i, (g, w)) in gs
-        .as_array()
-        .unwrap()
-        .iter()
-        .zip(ws.as_array().unwrap())
-        .enumerate()
-    {
-        match (g.as_f64(), w.as_f64()) {
-            (Some(g), Some(w)) if rel(g, w) <= 1e-6 => {}
-            (None, None) => {}
-            (g, w) => e.push(format!("{name}: support[{i}] {g:?} vs {w:?}")),
+    match (gs.as_array(), ws.as_array()) {
+        (Some(gs), Some(ws)) => {
+            if gs.len() != ws.len() {
+                e.push(format!(
+                    "{name}: {} support values vs {}",
+                    gs.len(),
+                    ws.len()
+                ));
+            }
+            for (i, (g, w)) in gs.iter().zip(ws).enumerate() {
+                match (g.as_f64(), w.as_f64()) {
+                    (Some(g), Some(w)) if rel(g, w) <= tol.value => {}
+                    (None, None) => {}
+                    (g, w) => e.push(format!("{name}: support[{i}] {g:?} vs {w:?}")),
+                }
+            }
         }
+        (None, None) => {}
+        _ => e.push(format!("{name}: support {gs} vs {ws}")),
     }
-    let facets = |v: &Value| -> Vec<([f64; 3], f64)> {
+    let rows = |v: &Value| -> Vec<([f64; 3], f64)> {
         v.as_array()
-            .unwrap()
-            .iter()
-            .map(|f| (v3(&f["normal"]), f["offset"].as_f64().unwrap()))
-            .collect()
+            .map(|a| {
+                a.iter()
+                    .map(|f| (v3(&f["normal"]), f["offset"].as_f64().unwrap()))
+                    .collect()
+            })
+            .unwrap_or_default()
     };
-    let (gf, wf) = (facets(&got["facets"]), facets(&want["facets"]));
-    for (n, b) in &wf {
-        if !gf
-            .iter()
-            .any(|(m, c)| maxdiff(m, n) <= 1e-7 && rel(*c, *b) <= 1e-6)
-        {
-            e.push(format!("{name}: expected facet {n:?} {b} not found"));
+    for key in ["facets", "equalities"] {
+        let (gf, wf) = (rows(&got[key]), rows(&want[key]));
+        if gf.len() != wf.len() {
+            e.push(format!("{name}: {} {key} vs {}", gf.len(), wf.len()));
+        }
+        for (n, b) in &wf {
+            // An equality may be written with either sign.
+            let found = gf.iter().any(|(m, c)| {
+                (maxdiff(m, n) <= tol.normal && rel(*c, *b) <= tol.value)
+                    || (key == "equalities"
+                        && maxdiff(m, &[-n[0], -n[1], -n[2]]) <= tol.normal
+                        && rel(-*c, *b) <= tol.value)
+            });
+            if !found {
+                e.push(format!("{name}: expected {key} row {n:?} {b} not found"));
+            }
         }
     }
     let verts = |v: &Value| -> Vec<[f64; 3]> { v.as_array().unwrap().iter().map(v3).collect() };
     let (gv, wv) = (verts(&got["vertices"]), verts(&want["vertices"]));
     for w in &wv {
-        if !gv.iter().any(|g| maxdiff(g, w) <= 1e-6) {
+        if !gv.iter().any(|g| maxdiff(g, w) <= tol.vertex) {
             e.push(format!("{name}: expected vertex {w:?} not found"));
         }
     }
     for k in ["+x", "-x", "+y", "-y", "+z", "-z"] {
         match (got["ray_max"][k].as_f64(), want["ray_max"][k].as_f64()) {
-            (Some(g), Some(w)) if rel(g, w) <= 1e-6 => {}
+            (Some(g), Some(w)) if rel(g, w) <= tol.value => {}
             (None, None) => {}
             (g, w) => e.push(format!("{name}: ray_max {k} {g:?} vs {w:?}")),
         }
@@ -83,8 +122,17 @@ pub fn compare_ffp(name: &str, got: &Value, want: &Value) -> Vec<String> {
         (Value::Null, Value::Null) => {}
         (g, w) if !g.is_null() && !w.is_null() => {
             let (gv, wv) = (g["value"].as_f64().unwrap(), w["value"].as_f64().unwrap());
-            if rel(gv, wv) > 1e-6 {
+            if rel(gv, wv) > tol.value {
                 e.push(format!("{name}: min_offset {gv} vs {wv}"));
+            }
+            // Facets whose offsets tie the smallest (b28: two parallel
+            // sides of a sliver, 2e-15 N apart) may each be the one named.
+            let (gd, wd) = (v3(&g["direction"]), v3(&w["direction"]));
+            let tied = rows(&want["facets"])
+                .iter()
+                .any(|(n, b)| rel(*b, wv) <= tol.value && maxdiff(n, &gd) <= tol.normal);
+            if maxdiff(&gd, &wd) > tol.normal && !tied {
+                e.push(format!("{name}: min_offset direction {gd:?} vs {wd:?}"));
             }
         }
         (g, w) => e.push(format!("{name}: min_offset {g} vs {w}")),
@@ -92,7 +140,7 @@ pub fn compare_ffp(name: &str, got: &Value, want: &Value) -> Vec<String> {
     e
 }
 
-fn check_method(method: Method) {
+fn check_method(method: Method, want: Tol) {
     let mut errors = Vec::new();
     for p in util::case_paths() {
         let case = Case::load(&p).unwrap();
@@ -107,6 +155,7 @@ fn check_method(method: Method) {
             &case.name,
             &got,
             &case.expected.as_ref().unwrap()["ffp"],
+            want,
         ));
     }
     assert!(
@@ -119,17 +168,23 @@ fn check_method(method: Method) {
 
 #[test]
 fn lifted_dd_reproduces_every_case() {
-    check_method(Method::LiftedDd);
+    check_method(Method::LiftedDd, TIGHT);
 }
 
 #[test]
 fn lifted_projection_reproduces_every_case() {
-    check_method(Method::Lifted);
+    check_method(Method::Lifted, TIGHT);
 }
 
 #[test]
 fn per_leg_reproduces_every_case() {
-    check_method(Method::PerLeg);
+    check_method(
+        Method::PerLeg,
+        Tol {
+            vertex: 1e-8,
+            ..TIGHT
+        },
+    );
 }
 
 #[test]
@@ -161,3 +216,10 @@ fn the_lp_check_catches_a_wrong_polytope() {
     let v = solver::verify::verify(&problem, &s, 8);
     assert!(!v.failures.is_empty());
 }
+
+/// The lifted routes' tolerances (see the module doc).
+const TIGHT: Tol = Tol {
+    value: 1e-9,
+    normal: 1e-9,
+    vertex: 1e-9,
+};
