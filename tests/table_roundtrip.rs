@@ -220,3 +220,131 @@ fn dump_summarises_and_rejects_a_damaged_table() {
         "{err}"
     );
 }
+
+/// A valid three-cell table (b01's FFP, an empty cell, b28's flat FFP) and
+/// the offsets of its sections: (bytes, cells_at, rows_at).
+fn small_table() -> (Vec<u8>, usize, usize) {
+    let (a, _) = util::solve(&util::case("b01_nominal_LF"), Method::Lifted);
+    let (b, _) = util::solve(&util::case("b28_two_stance_flat"), Method::Lifted);
+    let cells = vec![
+        CellData::from_solution(&a),
+        CellData::without_polytope(CellStatus::Empty),
+        CellData::from_solution(&b),
+    ];
+    let n_rows: usize = cells
+        .iter()
+        .map(|c| c.equalities.len() + c.facets.len())
+        .sum();
+    let header = Header {
+        robot: "r".into(),
+        urdf_sha256: [7; 32],
+        spec: String::new(),
+        axes: vec![AxisSpec {
+            name: "x".into(),
+            lo: 0.0,
+            hi: 1.0,
+            count: 3,
+        }],
+    };
+    let bytes = encode(&header, &cells).unwrap();
+    let rows_at = bytes.len() - 4 - n_rows * 10;
+    (bytes, rows_at - 3 * 8, rows_at)
+}
+
+/// `bytes` with `edit` applied and a correct checksum again.
+fn crafted(bytes: &[u8], edit: impl FnOnce(&mut Vec<u8>)) -> Vec<u8> {
+    let mut b = bytes[..bytes.len() - 4].to_vec();
+    edit(&mut b);
+    let crc = crc32fast::hash(&b);
+    b.extend_from_slice(&crc.to_le_bytes());
+    b
+}
+
+/// Issue #16: a file with a valid checksum that lies elsewhere is refused
+/// by the check made for it, one crafted file per error variant.
+#[test]
+fn crafted_tables_with_valid_checksums_are_refused() {
+    let (good, cells_at, rows_at) = small_table();
+    assert!(Table::from_bytes(&good).is_ok());
+    // The axis count sits before its one axis (4 + 1 + 8 + 8 + 4 bytes) and
+    // the two u64 counts.
+    let axis_count_at = cells_at - 16 - 25 - 4;
+    let cell = |i: usize| cells_at + 8 * i;
+    let first_rows_of_cell2 =
+        u32::from_le_bytes(good[cell(2) + 4..cell(2) + 8].try_into().unwrap());
+    type Edit = fn(&mut Vec<u8>, usize, usize, usize, u32);
+    type Want = fn(&LoadError) -> bool;
+    let cases: [(&str, Edit, Want); 9] = [
+        (
+            "bad status code",
+            |b, _, c, _, _| b[c] = 9,
+            |e| matches!(e, LoadError::BadCell(0)),
+        ),
+        (
+            "more equalities than rows",
+            |b, _, c, _, _| b[c + 1] = 200,
+            |e| matches!(e, LoadError::BadCell(0)),
+        ),
+        (
+            "an empty cell with rows",
+            |b, _, c, _, _| b[c + 8 + 2] = 1,
+            |e| matches!(e, LoadError::BadCell(1)),
+        ),
+        (
+            "overlapping row ranges",
+            |b, _, c, _, _| b[c + 16 + 4..c + 16 + 8].copy_from_slice(&0u32.to_le_bytes()),
+            |e| matches!(e, LoadError::BadCell(2)),
+        ),
+        (
+            "a row range past the rows",
+            |b, _, c, _, f| b[c + 16 + 4..c + 16 + 8].copy_from_slice(&(f + 1000).to_le_bytes()),
+            |e| matches!(e, LoadError::BadCell(2)),
+        ),
+        (
+            "a non-unit normal",
+            |b, r, _, _, _| b[r..r + 6].copy_from_slice(&[0; 6]),
+            |e| matches!(e, LoadError::BadRow(0)),
+        ),
+        (
+            "a NaN offset",
+            |b, r, _, _, _| b[r + 6..r + 10].copy_from_slice(&f32::NAN.to_le_bytes()),
+            |e| matches!(e, LoadError::BadRow(0)),
+        ),
+        (
+            "zero axes",
+            |b, _, _, a, _| b[a..a + 4].copy_from_slice(&0u32.to_le_bytes()),
+            |e| matches!(e, LoadError::BadField(_)),
+        ),
+        (
+            "a robot name that is not UTF-8",
+            |b, _, _, _, _| b[20] = 0xff,
+            |e| matches!(e, LoadError::BadText(_)),
+        ),
+    ];
+    for (what, edit, want) in cases {
+        let bad = crafted(&good, |b| {
+            edit(b, rows_at, cells_at, axis_count_at, first_rows_of_cell2)
+        });
+        match Table::from_bytes(&bad) {
+            Ok(_) => panic!("{what}: accepted"),
+            Err(e) => assert!(want(&e), "{what}: {e:?}"),
+        }
+    }
+    // A byte more than the header says.
+    let longer = crafted(&good, |b| b.push(0));
+    assert!(
+        matches!(Table::from_bytes(&longer), Err(LoadError::BadLength { .. })),
+        "longer"
+    );
+    // A row count that leaves rows no cell owns (and a length to match).
+    let orphan = crafted(&good, |b| {
+        let at = cells_at - 8;
+        let n = u64::from_le_bytes(b[at..at + 8].try_into().unwrap());
+        b[at..at + 8].copy_from_slice(&(n + 1).to_le_bytes());
+        b.extend_from_slice(&good[rows_at..rows_at + 10]);
+    });
+    assert!(
+        matches!(Table::from_bytes(&orphan), Err(LoadError::BadField(_))),
+        "orphan rows"
+    );
+}

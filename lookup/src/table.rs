@@ -228,11 +228,16 @@ impl<'a> Table<'a> {
             cells_at,
             rows_at,
         };
+        // Cells own consecutive row ranges in index order, as the writer
+        // lays them out: a range that starts anywhere else overlaps another
+        // cell's or leaves rows no cell owns.
+        let mut next_row: u64 = 0;
         for i in 0..n_cells {
             let (status, n_eq, n, first) = t.cell_entry(i).ok_or(LoadError::BadCell(i))?;
             let status = CellStatus::from_code(status).ok_or(LoadError::BadCell(i))?;
             let end = u64::from(first) + u64::from(n);
             let bad = end > n_rows
+                || u64::from(first) != next_row
                 || n_eq as u16 > n
                 || match status {
                     CellStatus::Ok => n == 0 || n_eq != 0,
@@ -242,6 +247,10 @@ impl<'a> Table<'a> {
             if bad {
                 return Err(LoadError::BadCell(i));
             }
+            next_row = end;
+        }
+        if next_row != n_rows {
+            return Err(LoadError::BadField("row count (rows no cell owns)"));
         }
         for j in 0..n_rows {
             let row = t.row(j).ok_or(LoadError::BadRow(j))?;
