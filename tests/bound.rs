@@ -320,6 +320,15 @@ fn com_bound_stiffens_only_toward_the_edge() {
         last = -f[0];
     }
     assert!(out.outside && last > 0.0);
+    // The CoM wall is a force on the hand, not a limit on the command (the
+    // README says so, issue #16): pushed well past the edge, the commanded
+    // offset is alpha R p unclipped, the device force saturates at its limit.
+    inp.position = [0.5, 0.0, 0.0];
+    b.update(&inp, &mut out);
+    assert!(out.active_com_edges != 0 && out.outside);
+    assert_eq!(out.foot_offset, [0.5 * settings.scaling, 0.0, 0.0]);
+    let fl = out.device_force.iter().map(|x| x * x).sum::<f64>().sqrt();
+    assert!((fl - settings.force_limit).abs() < 1e-9, "{fl}");
     // Moving along the edge or away from it: no CoM force.
     for p in [[0.0, 0.1, 0.0], [-0.1, 0.0, 0.0], [0.0, 0.0, 0.3]] {
         inp.position = p;
