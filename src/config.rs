@@ -137,8 +137,8 @@ pub struct Case {
 // Raw file structure.
 
 /// A JSON object read in file order; duplicate keys are an error.
-#[derive(Debug, Clone)]
-struct Ordered<V>(Vec<(String, V)>);
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Ordered<V>(pub(crate) Vec<(String, V)>);
 
 impl<'de, V: Deserialize<'de>> Deserialize<'de> for Ordered<V> {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
@@ -181,41 +181,44 @@ struct RawCase {
 
 #[derive(Deserialize)]
 #[serde(untagged)]
-enum RawMu {
+pub(crate) enum RawMu {
     One(f64),
     PerLeg(Ordered<f64>),
 }
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RawHalfspace {
+pub(crate) struct RawHalfspace {
     normal: [f64; 3],
     offset: f64,
 }
 
+/// A case's `input`, as written. Sweep specs build one from their own
+/// fields (the robot description is the same), so both are checked by
+/// [`check_input`].
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RawInput {
-    urdf: String,
-    base_position: [f64; 3],
-    base_quat_xyzw: [f64; 4],
-    joint_angles: Ordered<f64>,
+pub(crate) struct RawInput {
+    pub(crate) urdf: String,
+    pub(crate) base_position: [f64; 3],
+    pub(crate) base_quat_xyzw: [f64; 4],
+    pub(crate) joint_angles: Ordered<f64>,
     #[serde(default)]
-    legs: Option<Ordered<String>>,
-    manip_leg: String,
-    stance_legs: Vec<String>,
-    mu: RawMu,
-    pyramid_faces: i64,
+    pub(crate) legs: Option<Ordered<String>>,
+    pub(crate) manip_leg: String,
+    pub(crate) stance_legs: Vec<String>,
+    pub(crate) mu: RawMu,
+    pub(crate) pyramid_faces: i64,
     #[serde(default)]
-    contact_normals: Option<Ordered<[f64; 3]>>,
+    pub(crate) contact_normals: Option<Ordered<[f64; 3]>>,
     #[serde(default)]
-    foot_radius: Option<f64>,
+    pub(crate) foot_radius: Option<f64>,
     #[serde(default)]
-    torque_limits: Option<Ordered<[f64; 2]>>,
+    pub(crate) torque_limits: Option<Ordered<[f64; 2]>>,
     #[serde(default)]
-    gravity: Option<[f64; 3]>,
+    pub(crate) gravity: Option<[f64; 3]>,
     #[serde(default)]
-    extra_force_halfspaces: Option<Vec<RawHalfspace>>,
+    pub(crate) extra_force_halfspaces: Option<Vec<RawHalfspace>>,
 }
 
 // ---------------------------------------------------------------------------
@@ -269,35 +272,13 @@ impl Case {
         let folder = path.parent().unwrap_or_else(|| Path::new("."));
         let urdf_path = folder.join(&input.urdf);
 
-        let spec = match &input.legs {
-            None => LegSpec::Anymal,
-            Some(map) => LegSpec::Named(map.0.clone()),
-        };
-        let text = std::fs::read_to_string(&urdf_path).map_err(|e| {
-            Error::case(
-                path,
-                "input.urdf",
-                format!("{:?}", input.urdf),
-                format!("cannot read {}: {e}", urdf_path.display()),
-            )
-        })?;
-        let (model, leg_error) = Model::from_urdf_str_unchecked_legs(&text, &urdf_path, &spec)?;
-        if let Some(e) = leg_error {
-            let field = if input.legs.is_some() {
-                format!("input.legs.{}", e.leg)
-            } else {
-                "input.legs".into()
-            };
-            return Err(Error::case(path, field, format!("{:?}", e.foot), e.problem));
-        }
-        let mut warnings = Vec::new();
-        if !model.massless_links().is_empty() {
-            warnings.push(format!(
-                "{} links carry no mass (no <inertial> in the URDF, read as mass 0): {}",
-                model.massless_links().len(),
-                model.massless_links().join(", ")
-            ));
-        }
+        let (model, mut warnings) = load_model(
+            path,
+            &urdf_path,
+            &text_of(path, &input.urdf, &urdf_path)?,
+            input.legs.as_ref(),
+            "input.",
+        )?;
         let config = check_input(&input, &model, path, &mut warnings)?;
         let name = raw.name.unwrap_or_else(|| {
             path.file_stem()
@@ -315,6 +296,52 @@ impl Case {
             warnings,
         })
     }
+}
+
+/// The URDF's text; an error names `urdf` (the field) of `path`.
+fn text_of(path: &Path, urdf: &str, urdf_path: &Path) -> Result<String> {
+    std::fs::read_to_string(urdf_path).map_err(|e| {
+        Error::case(
+            path,
+            "input.urdf",
+            format!("{urdf:?}"),
+            format!("cannot read {}: {e}", urdf_path.display()),
+        )
+    })
+}
+
+/// The model of `text` with the legs a file names (ANYmal's without a
+/// `legs` map), and the warnings it deserves; errors name `path` and the
+/// field `{prefix}legs...`. Shared by case files and sweep specs.
+pub(crate) fn load_model(
+    path: &Path,
+    urdf_path: &Path,
+    text: &str,
+    legs: Option<&Ordered<String>>,
+    prefix: &str,
+) -> Result<(Model, Vec<String>)> {
+    let spec = match legs {
+        None => LegSpec::Anymal,
+        Some(map) => LegSpec::Named(map.0.clone()),
+    };
+    let (model, leg_error) = Model::from_urdf_str_unchecked_legs(text, urdf_path, &spec)?;
+    if let Some(e) = leg_error {
+        let field = if legs.is_some() {
+            format!("{prefix}legs.{}", e.leg)
+        } else {
+            format!("{prefix}legs")
+        };
+        return Err(Error::case(path, field, format!("{:?}", e.foot), e.problem));
+    }
+    let mut warnings = Vec::new();
+    if !model.massless_links().is_empty() {
+        warnings.push(format!(
+            "{} links carry no mass (no <inertial> in the URDF, read as mass 0): {}",
+            model.massless_links().len(),
+            model.massless_links().join(", ")
+        ));
+    }
+    Ok((model, warnings))
 }
 
 fn check_finite(path: &Path, field: &str, v: &[f64]) -> Result<()> {
@@ -361,7 +388,7 @@ fn unit_vector(path: &Path, field: &str, v: [f64; 3]) -> Result<Vector3<f64>> {
     Ok(n / norm)
 }
 
-fn check_input(
+pub(crate) fn check_input(
     input: &RawInput,
     model: &Model,
     path: &Path,

@@ -24,7 +24,7 @@ use crate::table::{AxisSpec, CellData, Header};
 /// First bytes of a part file.
 pub const MAGIC: &[u8; 8] = b"FFPPART\0";
 /// Part format version.
-pub const VERSION: u32 = 1;
+pub const VERSION: u32 = 2;
 /// File extension of part files.
 pub const EXTENSION: &str = "ffpp";
 
@@ -111,6 +111,9 @@ pub fn encode(p: &Part) -> Result<Vec<u8>, String> {
             for x in a.iter().chain([b]) {
                 out.extend_from_slice(&x.to_le_bytes());
             }
+        }
+        if c.status == CellStatus::Failed {
+            put_text(&mut out, c.reason.as_deref().unwrap_or("no reason given"));
         }
     }
     let crc = crc32fast::hash(&out);
@@ -228,10 +231,16 @@ pub fn decode(bytes: &[u8]) -> Result<Part, String> {
         };
         let equalities = (0..n_eq).map(|_| row(&mut r)).collect::<Result<_, _>>()?;
         let facets = (0..n_f).map(|_| row(&mut r)).collect::<Result<_, _>>()?;
+        let reason = if status == CellStatus::Failed {
+            Some(r.text()?)
+        } else {
+            None
+        };
         part.cells.push(CellData {
             status,
             equalities,
             facets,
+            reason,
         });
     }
     if r.at != body.len() {

@@ -24,10 +24,10 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use rayon::prelude::*;
 use serde::Deserialize;
 
-use crate::config::Config;
+use crate::config::{self, Config};
 use crate::error::{Error, Result};
 use crate::kinematics::{self, Workspace};
-use crate::robot::{LegSpec, Model};
+use crate::robot::Model;
 use crate::solver::{self, Method};
 use crate::table::{AxisSpec, CellData, Header};
 use crate::tolerance::Tolerances;
@@ -36,25 +36,39 @@ use ffp_lookup::CellStatus;
 /// The axes a spec may use.
 pub const AXIS_NAMES: [&str; 6] = ["foot_x", "foot_y", "foot_z", "base_height", "roll", "pitch"];
 
-#[derive(Debug, Clone, Deserialize)]
+/// A spec as written: the robot description of a case file's `input`
+/// (legs, friction, pyramid, contact normals, foot radius, torque limits,
+/// gravity, extra force bounds; checked by the same code), a nominal pose
+/// and the axes.
+#[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawSpec {
     robot: String,
+    #[serde(default)]
+    legs: Option<config::Ordered<String>>,
     manip_leg: String,
     stance_legs: Vec<String>,
-    mu: f64,
+    mu: config::RawMu,
     pyramid_faces: i64,
     #[serde(default)]
-    torque_limits: std::collections::BTreeMap<String, [f64; 2]>,
+    contact_normals: Option<config::Ordered<[f64; 3]>>,
+    #[serde(default)]
+    foot_radius: Option<f64>,
+    #[serde(default)]
+    torque_limits: Option<config::Ordered<[f64; 2]>>,
+    #[serde(default)]
+    gravity: Option<[f64; 3]>,
+    #[serde(default)]
+    extra_force_halfspaces: Option<Vec<config::RawHalfspace>>,
     nominal: RawNominal,
     axis: Vec<RawAxis>,
 }
 
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawNominal {
     base_height: f64,
-    joint_angles: std::collections::BTreeMap<String, f64>,
+    joint_angles: config::Ordered<f64>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -83,10 +97,41 @@ pub struct Spec {
     pub nominal: Config,
     /// The grid axes.
     pub axes: Vec<AxisSpec>,
+    /// What the checks found worth telling but not wrong (mass-less links,
+    /// nominal joint angles beyond their URDF limits).
+    pub warnings: Vec<String>,
 }
 
 fn bad(path: &Path, field: &str, value: impl ToString, problem: &str) -> Error {
     Error::case(path, field, value.to_string(), problem)
+}
+
+/// A case-input error in a spec's words: `input.mu` is `mu`, the joint
+/// angles and base height are under `nominal`.
+fn spec_field(e: Error) -> Error {
+    match e {
+        Error::Case {
+            file,
+            field,
+            value,
+            problem,
+        } => {
+            let field = if let Some(rest) = field.strip_prefix("input.joint_angles") {
+                format!("nominal.joint_angles{rest}")
+            } else if field == "input.base_position" {
+                "nominal.base_height".to_string()
+            } else {
+                field.strip_prefix("input.").unwrap_or(&field).to_string()
+            };
+            Error::Case {
+                file,
+                field,
+                value,
+                problem,
+            }
+        }
+        other => other,
+    }
 }
 
 impl Spec {
@@ -96,11 +141,19 @@ impl Spec {
             file: path.to_path_buf(),
             source,
         })?;
+        Self::from_text(text, path, None)
+    }
+
+    /// A spec from its text (as a table stores it). `origin` names it in
+    /// errors and its folder anchors the `robot` path, unless `urdf` gives
+    /// the URDF's path outright.
+    pub fn from_text(text: String, origin: &Path, urdf: Option<&Path>) -> Result<Spec> {
+        let path = origin;
         let raw: RawSpec = toml::from_str(&text).map_err(|e| {
             Error::case(path, "(spec)", "", e.to_string().trim().replace('\n', " "))
         })?;
         let folder = path.parent().unwrap_or_else(|| Path::new("."));
-        let urdf_path = folder.join(&raw.robot);
+        let urdf_path = urdf.map_or_else(|| folder.join(&raw.robot), Path::to_path_buf);
         let urdf = std::fs::read(&urdf_path).map_err(|e| {
             bad(
                 path,
@@ -112,121 +165,36 @@ impl Spec {
         use sha2::Digest;
         let urdf_sha256: [u8; 32] = sha2::Sha256::digest(&urdf).into();
         let urdf_text = String::from_utf8_lossy(&urdf);
-        let model = Model::from_urdf_str(&urdf_text, &urdf_path, &LegSpec::Anymal)?;
-        let leg = |field: &str, name: &str| {
-            model
-                .leg_index(name)
-                .ok_or_else(|| bad(path, field, format!("{name:?}"), "unknown leg"))
+        let (model, mut warnings) =
+            config::load_model(path, &urdf_path, &urdf_text, raw.legs.as_ref(), "")?;
+        // The nominal pose as a case's input: level base at base_height.
+        let h = raw.nominal.base_height;
+        if !h.is_finite() {
+            return Err(bad(path, "nominal.base_height", h, "not finite"));
+        }
+        let input = config::RawInput {
+            urdf: raw.robot.clone(),
+            base_position: [0.0, 0.0, h],
+            base_quat_xyzw: [0.0, 0.0, 0.0, 1.0],
+            joint_angles: raw.nominal.joint_angles,
+            legs: raw.legs,
+            manip_leg: raw.manip_leg,
+            stance_legs: raw.stance_legs,
+            mu: raw.mu,
+            pyramid_faces: raw.pyramid_faces,
+            contact_normals: raw.contact_normals,
+            foot_radius: raw.foot_radius,
+            torque_limits: raw.torque_limits,
+            gravity: raw.gravity,
+            extra_force_halfspaces: raw.extra_force_halfspaces,
         };
-        let manip = leg("manip_leg", &raw.manip_leg)?;
-        let mut stance = Vec::new();
-        for (i, s) in raw.stance_legs.iter().enumerate() {
-            let l = leg(&format!("stance_legs[{i}]"), s)?;
-            if l == manip || stance.contains(&l) {
-                return Err(bad(
-                    path,
-                    &format!("stance_legs[{i}]"),
-                    format!("{s:?}"),
-                    "leg listed twice or also manipulating",
-                ));
-            }
-            stance.push(l);
-        }
-        if stance.is_empty() {
-            return Err(bad(
-                path,
-                "stance_legs",
-                "[]",
-                "at least one leg must stand",
-            ));
-        }
-        if !(raw.mu.is_finite() && raw.mu > 0.0) {
-            return Err(bad(path, "mu", raw.mu, "mu must be > 0"));
-        }
-        if raw.pyramid_faces < 3 {
-            return Err(bad(
-                path,
-                "pyramid_faces",
-                raw.pyramid_faces,
-                "at least 3 faces",
-            ));
-        }
-        if !(raw.nominal.base_height.is_finite()) {
-            return Err(bad(
-                path,
-                "nominal.base_height",
-                raw.nominal.base_height,
-                "not finite",
-            ));
-        }
-        let mut q = vec![f64::NAN; model.nq()];
-        for (name, v) in &raw.nominal.joint_angles {
-            let k = model.joint_index(name).ok_or_else(|| {
-                bad(
-                    path,
-                    &format!("nominal.joint_angles.{name}"),
-                    v,
-                    "unknown joint",
-                )
-            })?;
-            q[k] = *v;
-        }
-        if let Some(k) = q.iter().position(|v| !v.is_finite()) {
-            return Err(bad(
-                path,
-                &format!("nominal.joint_angles.{}", model.joints()[k].name),
-                "",
-                "missing or not finite",
-            ));
-        }
-        let nl = model.legs().len();
-        let mut mu = vec![0.0; nl];
-        for &l in &stance {
-            mu[l] = raw.mu;
-        }
-        let nominal = Config {
-            world_from_base: Isometry3::from_parts(
-                Translation3::new(0.0, 0.0, raw.nominal.base_height),
-                UnitQuaternion::identity(),
-            ),
-            q,
-            manip_leg: manip,
-            stance_legs: stance,
-            mu,
-            pyramid_faces: raw.pyramid_faces as usize,
-            contact_normals: vec![Vector3::z(); nl],
-            foot_radius: 0.0,
-            torque_limits: model
-                .joints()
-                .iter()
-                .map(|j| [-j.effort, j.effort])
-                .collect(),
-            gravity: Vector3::new(0.0, 0.0, -9.81),
-            extra_force_halfspaces: Vec::new(),
-        };
-        let mut nominal = nominal;
-        let leg_joints: Vec<usize> = model.legs().iter().flat_map(|l| l.joints).collect();
-        for (name, lim) in &raw.torque_limits {
-            let field = format!("torque_limits.{name}");
-            let k = model
-                .joint_index(name)
-                .filter(|k| leg_joints.contains(k))
-                .ok_or_else(|| bad(path, &field, format!("{lim:?}"), "not a leg joint"))?;
-            if !(lim[0].is_finite() && lim[1].is_finite() && lim[0] < lim[1]) {
-                return Err(bad(
-                    path,
-                    &field,
-                    format!("{lim:?}"),
-                    "need finite min < max (Nm)",
-                ));
-            }
-            nominal.torque_limits[k] = *lim;
-        }
+        let nominal =
+            config::check_input(&input, &model, path, &mut warnings).map_err(spec_field)?;
         if raw.axis.is_empty() || raw.axis.len() > ffp_lookup::format::MAX_AXES {
             return Err(bad(path, "axis", raw.axis.len(), "between 1 and 8 axes"));
         }
         let mut axes = Vec::new();
-        let manip_joints = model.legs()[manip].joints;
+        let manip_joints = model.legs()[nominal.manip_leg].joints;
         for (i, a) in raw.axis.iter().enumerate() {
             let field = format!("axis[{i}]");
             let joint = model.joint_index(&a.name);
@@ -297,6 +265,7 @@ impl Spec {
             model,
             nominal,
             axes,
+            warnings,
         })
     }
 
@@ -312,8 +281,9 @@ impl Spec {
             &self.nominal.world_from_base,
             &self.nominal.q,
         );
+        let n = &self.nominal;
         let ground: Vec<Vector3<f64>> = (0..model.legs().len())
-            .map(|l| kinematics::contact_point(model, &ws, l, &Vector3::z(), 0.0))
+            .map(|l| kinematics::contact_point(model, &ws, l, &n.contact_normals[l], n.foot_radius))
             .collect();
         let foot0 = self.nominal.world_from_base.inverse()
             * nalgebra::Point3::from(ground[self.nominal.manip_leg]);
@@ -490,8 +460,9 @@ pub fn run_cells(
                     None => CellData::without_polytope(CellStatus::Unreachable),
                     Some(cfg) => match solver::solve(model, ws, &cfg, Method::Lifted, tol) {
                         Ok(s) => CellData::from_solution(&s),
-                        // A solve that cannot finish is not a polytope.
-                        Err(_) => CellData::without_polytope(CellStatus::Unreachable),
+                        // A solve whose result fails its checks is not a
+                        // polytope: the cell says so, with the reason.
+                        Err(e) => CellData::failed(&e.to_string()),
                     },
                 };
                 let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;

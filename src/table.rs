@@ -12,7 +12,7 @@
 use std::io::Write;
 use std::path::Path;
 
-use ffp_lookup::format::{CONVENTIONS, CellStatus, MAX_AXES, NORMAL_SCALE, Preamble};
+use ffp_lookup::format::{CONVENTIONS, CellStatus, MAX_AXES, MAX_REASON, NORMAL_SCALE, Preamble};
 
 use crate::polytope::{Polytope, linalg};
 use crate::solver::{FfpStatus, Solution};
@@ -52,15 +52,19 @@ pub struct CellData {
     pub equalities: Vec<([f64; 3], f64)>,
     /// Facets, `(unit normal, offset)`.
     pub facets: Vec<([f64; 3], f64)>,
+    /// Why the solver refused the cell (status `Failed`), at most
+    /// [`MAX_REASON`] bytes.
+    pub reason: Option<String>,
 }
 
 impl CellData {
-    /// A cell without polytope (empty or unreachable).
+    /// A cell without polytope (empty or unreachable; see [`CellData::failed`]).
     pub fn without_polytope(status: CellStatus) -> CellData {
         CellData {
             status,
             equalities: Vec::new(),
             facets: Vec::new(),
+            reason: None,
         }
     }
 
@@ -91,6 +95,20 @@ impl CellData {
             status,
             equalities,
             facets,
+            reason: None,
+        }
+    }
+
+    /// A cell the solver refused, with its reason (cut to [`MAX_REASON`]
+    /// bytes at a character boundary).
+    pub fn failed(reason: &str) -> CellData {
+        let mut end = reason.len().min(MAX_REASON);
+        while !reason.is_char_boundary(end) {
+            end -= 1;
+        }
+        CellData {
+            reason: Some(reason[..end].to_string()),
+            ..CellData::without_polytope(CellStatus::Failed)
         }
     }
 }
@@ -187,6 +205,22 @@ pub fn encode(header: &Header, cells: &[CellData]) -> Result<Vec<u8>, String> {
             }
             out.extend_from_slice(&f32_up(*b).to_le_bytes());
         }
+    }
+    let failures: Vec<(usize, &str)> = cells
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| c.status == CellStatus::Failed)
+        .map(|(i, c)| (i, c.reason.as_deref().unwrap_or("no reason given")))
+        .collect();
+    out.extend_from_slice(&(failures.len() as u32).to_le_bytes());
+    for (i, why) in failures {
+        if why.len() > MAX_REASON {
+            return Err(format!(
+                "cell {i}: a failure reason holds at most {MAX_REASON} bytes"
+            ));
+        }
+        out.extend_from_slice(&(i as u64).to_le_bytes());
+        put_text(&mut out, why);
     }
     let crc = crc32fast::hash(&out);
     out.extend_from_slice(&crc.to_le_bytes());

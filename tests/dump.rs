@@ -10,7 +10,7 @@ use ffp_lookup::{CellStatus, Table};
 
 use crate::util;
 
-/// A 4-cell table on one axis holding one cell of each status.
+/// A 5-cell table on one axis holding one cell of each status.
 fn every_status_table(dir: &std::path::Path) {
     let ok = util::solve(&util::case("b01_nominal_LF"), Method::Lifted).0;
     let flat = util::solve(&util::case("b28_two_stance_flat"), Method::Lifted).0;
@@ -19,6 +19,7 @@ fn every_status_table(dir: &std::path::Path) {
         CellData::without_polytope(CellStatus::Empty),
         CellData::from_solution(&flat),
         CellData::without_polytope(CellStatus::Unreachable),
+        CellData::failed("numerical trouble: a made-up reason"),
     ];
     assert_eq!(cells[2].status, CellStatus::Degenerate);
     let header = Header {
@@ -28,8 +29,8 @@ fn every_status_table(dir: &std::path::Path) {
         axes: vec![AxisSpec {
             name: "foot_x".into(),
             lo: 0.0,
-            hi: 0.3,
-            count: 4,
+            hi: 0.4,
+            count: 5,
         }],
     };
     table::write_atomic(&dir.join("t.ffpt"), &encode(&header, &cells).unwrap()).unwrap();
@@ -46,15 +47,25 @@ fn dump_shows_every_status_kind() {
     let d = dir.path();
     every_status_table(d);
     let v = json_of(&util::ffp(d, &["dump", "t.ffpt", "--json"]));
-    for k in ["ok", "empty", "degenerate", "unreachable"] {
+    for k in ["ok", "empty", "degenerate", "unreachable", "failed"] {
         assert_eq!(v[k], 1, "{k}: {v}");
     }
+    // A failed cell keeps its reason (issue #16), in the summary too.
+    assert_eq!(v["failures"][0]["cell"], 4, "{v}");
+    assert_eq!(
+        v["failures"][0]["reason"],
+        "numerical trouble: a made-up reason"
+    );
     assert!(v["min_force_n"]["min"].as_f64().unwrap() > 0.0);
     assert!(v["spec"].as_str().unwrap().contains("mu = 0.6"));
     let text = util::ffp(d, &["dump", "t.ffpt"]);
     let text = String::from_utf8_lossy(&text.stdout);
     assert!(
-        text.contains("1 ok, 1 empty, 1 degenerate, 1 unreachable"),
+        text.contains("1 ok, 1 empty, 1 degenerate, 1 unreachable, 1 failed"),
+        "{text}"
+    );
+    assert!(
+        text.contains("failed cell 4: numerical trouble: a made-up reason"),
         "{text}"
     );
     assert!(text.contains("smallest infeasible force"), "{text}");
@@ -63,6 +74,7 @@ fn dump_shows_every_status_kind() {
         ("empty", -1),
         ("degenerate", 2),
         ("unreachable", -1),
+        ("failed", -1),
     ];
     for (i, (status, dim)) in want.iter().enumerate() {
         let v = json_of(&util::ffp(
@@ -90,6 +102,14 @@ fn dump_shows_every_status_kind() {
     let o = util::ffp(d, &["dump", "t.ffpt", "--cell", "3", "--format", "ine"]);
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("unreachable"));
+    let v = json_of(&util::ffp(d, &["dump", "t.ffpt", "--cell", "4", "--json"]));
+    assert_eq!(v["reason"], "numerical trouble: a made-up reason");
+    let o = util::ffp(d, &["dump", "t.ffpt", "--cell", "4"]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("status    failed: numerical trouble"),
+        "{text}"
+    );
 }
 
 #[test]
@@ -256,6 +276,43 @@ fn maps_and_cell_plots_are_drawn_and_bad_requests_named() {
             .unwrap()
             .contains("side view")
     );
+    // The table alone suffices (issue #16): the stored spec names the
+    // URDF, checked by its sha256; another robot's URDF is refused.
+    let o = util::ffp(
+        d,
+        &[
+            "dump",
+            "t.ffpt",
+            "--cell",
+            "1,0,1,1,1",
+            "--case",
+            "alone.json",
+        ],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let alone = ffp::Case::load(&d.join("alone.json")).unwrap();
+    assert_eq!(alone.model.name(), "anymal");
+    let other = util::root().join("data/robots/anymal_c/anymal_c.urdf");
+    let o = util::ffp(
+        d,
+        &[
+            "dump",
+            "t.ffpt",
+            "--cell",
+            "1,0,1,1,1",
+            "--case",
+            "x.json",
+            "--robot",
+            other.to_str().unwrap(),
+        ],
+    );
+    assert!(!o.status.success());
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("sha256"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(!d.join("x.json").exists());
     // Bad requests: each names what is wrong, exits non-zero, writes nothing.
     std::fs::write(d.join("bad.ffpt"), b"not a table").unwrap();
     for (args, want) in [
@@ -268,8 +325,15 @@ fn maps_and_cell_plots_are_drawn_and_bad_requests_named() {
         ),
         (vec!["--cell", "9,0,0,0,0"], "outside the axis foot_x"),
         (
-            vec!["--cell", "0,0,0,0,0", "--case", "x.json"],
-            "needs --spec",
+            vec![
+                "--cell",
+                "0,0,0,0,0",
+                "--case",
+                "x.json",
+                "--robot",
+                "../nowhere.urdf",
+            ],
+            "the robot of the spec stored in the table",
         ),
         (
             vec!["--map", "foot_x,nope", "--out", "x.svg"],

@@ -302,3 +302,71 @@ fn check_finds_no_false_feasible_simplex_answer_on_the_default_table() {
         assert_eq!(r["false_feasible"], 0, "shrink {shrink}: {r}");
     }
 }
+
+/// Issue #16: a spec takes the robot description a case file takes (legs,
+/// foot radius, contact normals, gravity), checked by the same code, so a
+/// robot without ANYmal's leg names can be swept.
+#[test]
+fn a_unitree_style_robot_sweeps_with_named_legs() {
+    let dir = tempfile::tempdir().unwrap();
+    let urdf = util::root().join("tests/robots/quad_unitree_style.urdf");
+    let mut joints = String::new();
+    for leg in ["FR", "FL", "RR", "RL"] {
+        joints +=
+            &format!("{leg}_hip_joint = 0.0, {leg}_thigh_joint = 0.8, {leg}_calf_joint = -1.6, ");
+    }
+    let text = format!(
+        r#"robot = {urdf:?}
+legs = {{ FR = "FR_foot", FL = "FL_foot", RR = "RR_foot", RL = "RL_foot" }}
+manip_leg = "RL"
+stance_legs = ["FR", "FL", "RR"]
+mu = 0.8
+pyramid_faces = 4
+foot_radius = 0.02
+gravity = [0.0, 0.0, -9.81]
+
+[nominal]
+base_height = 0.31677
+joint_angles = {{ {} }}
+
+[[axis]]
+name = "foot_x"
+lo = -0.25
+hi = -0.15
+count = 3
+
+[[axis]]
+name = "foot_z"
+lo = -0.30
+hi = -0.25
+count = 2
+"#,
+        joints.trim_end_matches(", ")
+    );
+    let p = dir.path().join("quad.toml");
+    std::fs::write(&p, &text).unwrap();
+    let spec = Spec::load(&p).unwrap();
+    assert_eq!(spec.model.leg_index("RL"), Some(spec.nominal.manip_leg));
+    assert_eq!(spec.nominal.foot_radius, 0.02);
+    // The stance feet stand on the ground: contact points (radius below
+    // the foot origin) at z = 0 within the nominal height's rounding.
+    let (ground, _) = spec.nominal_points();
+    for &l in &spec.nominal.stance_legs {
+        assert!(ground[l].z.abs() < 1e-4, "leg {l}: {:?}", ground[l]);
+    }
+    let r = sweep::run(&spec, &Tolerances::default(), &|_| {});
+    let ok = r
+        .cells
+        .iter()
+        .filter(|c| c.status == ffp_lookup::CellStatus::Ok)
+        .count();
+    assert!(ok >= 4, "{ok} ok cells of {}", r.cells.len());
+    // A bad foot link is named as a spec field.
+    std::fs::write(&p, text.replace("RL = \"RL_foot\"", "RL = \"RL_toe\"")).unwrap();
+    let e = Spec::load(&p).unwrap_err().to_string();
+    assert!(e.contains("legs.RL") && e.contains("quad.toml"), "{e}");
+    // And a bad radius as the case's check words it.
+    std::fs::write(&p, text.replace("foot_radius = 0.02", "foot_radius = -1.0")).unwrap();
+    let e = Spec::load(&p).unwrap_err().to_string();
+    assert!(e.contains("`foot_radius`") && e.contains(">= 0"), "{e}");
+}

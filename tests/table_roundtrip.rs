@@ -57,7 +57,7 @@ fn written_table_reopens_and_every_cell_matches_a_direct_solve() {
             }
             CellStatus::Ok => assert_eq!(p.aff_dim, 3),
             CellStatus::Degenerate => assert_eq!(p.aff_dim, 2),
-            CellStatus::Unreachable => unreachable!(),
+            CellStatus::Unreachable | CellStatus::Failed => unreachable!(),
         }
         assert_eq!(cell.facets().count(), p.n_facets());
         let scale = p.scale();
@@ -247,7 +247,8 @@ fn small_table() -> (Vec<u8>, usize, usize) {
         }],
     };
     let bytes = encode(&header, &cells).unwrap();
-    let rows_at = bytes.len() - 4 - n_rows * 10;
+    // Rows, then an empty failures section (its u32 count) and the checksum.
+    let rows_at = bytes.len() - 4 - 4 - n_rows * 10;
     (bytes, rows_at - 3 * 8, rows_at)
 }
 
@@ -341,10 +342,33 @@ fn crafted_tables_with_valid_checksums_are_refused() {
         let at = cells_at - 8;
         let n = u64::from_le_bytes(b[at..at + 8].try_into().unwrap());
         b[at..at + 8].copy_from_slice(&(n + 1).to_le_bytes());
-        b.extend_from_slice(&good[rows_at..rows_at + 10]);
+        let failures_at = b.len() - 4;
+        b.splice(
+            failures_at..failures_at,
+            good[rows_at..rows_at + 10].iter().copied(),
+        );
     });
     assert!(
         matches!(Table::from_bytes(&orphan), Err(LoadError::BadField(_))),
         "orphan rows"
+    );
+    // A reason for a cell that did not fail, and a failed cell without one.
+    let mut reason = Vec::new();
+    reason.extend_from_slice(&1u32.to_le_bytes());
+    reason.extend_from_slice(&0u64.to_le_bytes());
+    reason.extend_from_slice(&2u32.to_le_bytes());
+    reason.extend_from_slice(b"no");
+    let stray = crafted(&good, |b| {
+        let at = b.len() - 4;
+        b.splice(at.., reason.iter().copied());
+    });
+    assert!(
+        matches!(Table::from_bytes(&stray), Err(LoadError::BadField(_))),
+        "stray reason"
+    );
+    let silent = crafted(&good, |b| b[cells_at + 8] = 4);
+    assert!(
+        matches!(Table::from_bytes(&silent), Err(LoadError::BadField(_))),
+        "failed without reason"
     );
 }

@@ -229,9 +229,15 @@ pub struct DumpArgs {
     #[arg(long, value_name = "FILE.json")]
     pub case: Option<PathBuf>,
     /// The spec the table was made from (its text and URDF must match the
-    /// table's): the robot model for --plot and --case.
+    /// table's). Not needed: --plot and --case rebuild the robot from the
+    /// spec the table stores, its URDF found relative to the table (or at
+    /// --robot) and checked against the stored sha256.
     #[arg(long, value_name = "SPEC.toml")]
     pub spec: Option<PathBuf>,
+    /// The URDF the table was made from, where the stored spec's relative
+    /// `robot` path does not reach it from the table's folder.
+    #[arg(long, value_name = "URDF")]
+    pub robot: Option<PathBuf>,
     /// A heat map over two axes (the others held at --at or their middle
     /// grid point), written to --out.
     #[arg(long, value_name = "AXIS1,AXIS2", requires = "out")]

@@ -26,6 +26,7 @@ pub fn status_name(s: CellStatus) -> &'static str {
         CellStatus::Empty => "empty",
         CellStatus::Degenerate => "degenerate",
         CellStatus::Unreachable => "unreachable",
+        CellStatus::Failed => "failed",
     }
 }
 
@@ -175,12 +176,22 @@ fn fmt_num(v: f64) -> String {
     s.to_string()
 }
 
-/// The spec the table was made from, for what needs the robot model.
+/// The spec the table was made from, for what needs the robot model: from
+/// --spec, or from the text the table stores (its URDF relative to the
+/// table's folder, or --robot), the URDF checked against the stored sha256.
 fn load_spec(args: &DumpArgs, t: &Table<'_>, what: &str) -> Result<Spec> {
     let Some(path) = &args.spec else {
-        bail!(
-            "{what} needs --spec SPEC.toml (the sweep spec the table was made from), for the robot model"
-        );
+        let spec = Spec::from_text(t.spec().to_string(), &args.table, args.robot.as_deref())
+            .map_err(|e| {
+                anyhow!("{what}: the robot of the spec stored in the table: {e} (give --robot URDF or --spec SPEC.toml)")
+            })?;
+        if spec.urdf_sha256[..] != *t.urdf_sha256() {
+            bail!(
+                "{what}: {} is not the URDF the table was made from (its sha256 differs); give --robot URDF",
+                spec.urdf_path.display()
+            );
+        }
+        return Ok(spec);
     };
     let spec = Spec::load(path)?;
     if spec.text != t.spec() || spec.urdf_sha256[..] != *t.urdf_sha256() {
@@ -291,6 +302,9 @@ fn show_cell(args: &DumpArgs, t: &Table<'_>, idx: &[u32]) -> Result<()> {
             }
         };
         v["status"] = json!(status_name(cell.status));
+        if let Some(why) = t.failure(i) {
+            v["reason"] = json!(why);
+        }
         v["cell"] = json!(i);
         v["grid_index"] = json!(idx);
         let key: serde_json::Map<String, serde_json::Value> = t
@@ -318,6 +332,7 @@ fn show_cell(args: &DumpArgs, t: &Table<'_>, idx: &[u32]) -> Result<()> {
             match cell.status {
                 CellStatus::Empty =>
                     "no stance forces balance the robot within the torque limits and friction cones",
+                CellStatus::Failed => t.failure(i).unwrap_or("the solver refused the cell"),
                 _ => "inverse kinematics finds no configuration within the joint limits",
             }
         )?,
@@ -351,7 +366,7 @@ fn relative_to(path: &Path, dir: &Path) -> String {
 }
 
 fn summary(args: &DumpArgs, t: &Table<'_>) -> Result<()> {
-    let mut counts = [0u64; 4];
+    let mut counts = [0u64; 5];
     let mut facets: Vec<usize> = Vec::new();
     let mut min_force: Vec<f64> = Vec::new();
     let mut zero_outside = 0u64;
@@ -407,7 +422,8 @@ fn summary(args: &DumpArgs, t: &Table<'_>) -> Result<()> {
             "cells": t.n_cells(),
             "bytes": t.len(),
             "bytes_per_cell": per_cell,
-            "ok": counts[0], "empty": counts[1], "degenerate": counts[2], "unreachable": counts[3],
+            "ok": counts[0], "empty": counts[1], "degenerate": counts[2], "unreachable": counts[3], "failed": counts[4],
+            "failures": t.failures().map(|(i, why)| json!({"cell": i, "reason": why})).collect::<Vec<_>>(),
             "facets": {"min": fmin, "median": fmed, "max": fmax},
             "min_force_n": {"min": mmin, "median": mmed, "max": mmax, "cells_zero_outside": zero_outside},
         });
@@ -445,13 +461,24 @@ fn summary(args: &DumpArgs, t: &Table<'_>) -> Result<()> {
     }
     writeln!(
         out,
-        "cells        {}: {} ok, {} empty, {} degenerate, {} unreachable",
+        "cells        {}: {} ok, {} empty, {} degenerate, {} unreachable, {} failed",
         t.n_cells(),
         counts[0],
         counts[1],
         counts[2],
-        counts[3]
+        counts[3],
+        counts[4]
     )?;
+    for (i, why) in t.failures().take(10) {
+        writeln!(out, "  failed cell {i}: {why}")?;
+    }
+    if counts[4] > 10 {
+        writeln!(
+            out,
+            "  ... and {} more failed cells (--json lists all)",
+            counts[4] - 10
+        )?;
+    }
     writeln!(out, "facets       min {fmin}, median {fmed}, max {fmax}")?;
     match (mmin, mmed, mmax) {
         (Some(a), Some(b), Some(c)) => writeln!(
@@ -503,6 +530,7 @@ fn draw_map(args: &DumpArgs, t: &Table<'_>, map: &str, at: &[(usize, f64)]) -> R
         CellStatus::Empty,
         CellStatus::Degenerate,
         CellStatus::Unreachable,
+        CellStatus::Failed,
     ];
     let mut values = Vec::new();
     for iy in 0..ay.count {
@@ -561,7 +589,7 @@ fn draw_map(args: &DumpArgs, t: &Table<'_>, map: &str, at: &[(usize, f64)]) -> R
         MapValue::Status => ("cell status".to_string(), String::new()),
     };
     let categories = if args.value == MapValue::Status {
-        let colours = ["#3a9d5d", "#d64541", "#f0a202", "#9e9e9e"];
+        let colours = ["#3a9d5d", "#d64541", "#f0a202", "#9e9e9e", "#7b3fa0"];
         statuses
             .iter()
             .zip(colours)

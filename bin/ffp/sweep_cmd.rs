@@ -209,7 +209,7 @@ pub fn merge(args: &MergeArgs) -> Result<()> {
 
 /// One line on stderr: cells per status, facets, time, rate, bytes.
 fn summary(out: &Path, cells: &[CellData], secs: Option<f64>, bytes: Option<usize>) {
-    let mut counts = [0usize; 4];
+    let mut counts = [0usize; 5];
     let mut facets = Vec::new();
     for c in cells {
         counts[c.status as usize] += 1;
@@ -232,12 +232,13 @@ fn summary(out: &Path, cells: &[CellData], secs: Option<f64>, bytes: Option<usiz
         })
         .unwrap_or_default();
     eprintln!(
-        "{}: {n} cells{time}: {} ok, {} empty, {} degenerate, {} unreachable; facets median {}{size}",
+        "{}: {n} cells{time}: {} ok, {} empty, {} degenerate, {} unreachable, {} failed; facets median {}{size}",
         out.display(),
         counts[0],
         counts[1],
         counts[2],
         counts[3],
+        counts[4],
         facets.get(facets.len() / 2).copied().unwrap_or(0),
     );
 }

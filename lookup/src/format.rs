@@ -13,7 +13,7 @@
 //! endianness tag (was it written by a writer that honours the byte order?),
 //! then the version (can this reader understand the rest?).
 //!
-//! After the preamble (version 1):
+//! After the preamble (version 2):
 //!
 //! | field | encoding |
 //! |---|---|
@@ -26,16 +26,24 @@
 //! | rows | `u64` count |
 //! | cell table | per cell [`CELL_LEN`] bytes: `u8` status ([`CellStatus`]), `u8` equalities, `u16` rows, `u32` first row |
 //! | rows | per row [`ROW_LEN`] bytes: unit normal as three `i16` (times [`NORMAL_SCALE`]), `f32` offset (N) |
+//! | failures | `u32` count; each: `u64` cell index (ascending, a [`CellStatus::Failed`] cell), `u32` length + UTF-8 reason (at most [`MAX_REASON`] bytes) |
 //! | checksum | `u32` CRC-32 (IEEE) of every byte before it |
 //!
 //! A cell's rows are its equalities first (`normal . f = offset`), then its
 //! facets (`normal . f <= offset`), in the FFP conventions of `ffp-model.md`.
+//! Cells own consecutive row ranges in index order. Every failed cell has
+//! exactly one reason, and every reason names a failed cell.
+//!
+//! Version 2 added the `Failed` status and the failures section.
 
 /// First eight bytes of every table.
 pub const MAGIC: [u8; 8] = *b"FFPTABLE";
 
 /// Version of the layout after the preamble. A reader accepts exactly this.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
+
+/// Longest stored failure reason (bytes of UTF-8).
+pub const MAX_REASON: usize = 1024;
 
 /// Written as a little-endian `u32`; read back as anything else, the file's
 /// byte order is wrong.
@@ -76,6 +84,9 @@ pub enum CellStatus {
     /// The configuration cannot be reached (inverse kinematics failed or
     /// joint limits exceeded).
     Unreachable = 3,
+    /// The solver refused the configuration (its result failed its
+    /// checks); the table stores why.
+    Failed = 4,
 }
 
 impl CellStatus {
@@ -86,6 +97,7 @@ impl CellStatus {
             1 => Some(CellStatus::Empty),
             2 => Some(CellStatus::Degenerate),
             3 => Some(CellStatus::Unreachable),
+            4 => Some(CellStatus::Failed),
             _ => None,
         }
     }

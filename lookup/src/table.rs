@@ -3,8 +3,8 @@
 //! can trust the layout; queries then never allocate and never panic.
 
 use crate::format::{
-    CELL_LEN, CONVENTIONS, CellStatus, LoadError, MAX_AXES, NORMAL_SCALE, NORMAL_TOLERANCE,
-    PREAMBLE_LEN, Preamble, ROW_LEN, le_u32,
+    CELL_LEN, CONVENTIONS, CellStatus, LoadError, MAX_AXES, MAX_REASON, NORMAL_SCALE,
+    NORMAL_TOLERANCE, PREAMBLE_LEN, Preamble, ROW_LEN, le_u32,
 };
 
 /// One grid axis: `count` points from `lo` to `hi` (inclusive).
@@ -45,6 +45,8 @@ pub struct Table<'a> {
     n_rows: u64,
     cells_at: usize,
     rows_at: usize,
+    failures_at: usize,
+    n_failures: u32,
 }
 
 /// A cursor that reads little-endian fields and fails instead of panicking.
@@ -205,16 +207,36 @@ impl<'a> Table<'a> {
                     .ok_or(LoadError::BadField("cell count"))?,
             )
             .and_then(|x| x.checked_add(n_rows.checked_mul(ROW_LEN as u64)?))
-            .and_then(|x| x.checked_add(4))
             .ok_or(LoadError::BadField("row count"))?;
-        if expected != bytes.len() as u64 {
+        // Cells and rows, then at least the failure count and the checksum.
+        if expected + 8 > bytes.len() as u64 {
             return Err(LoadError::BadLength {
-                expected,
+                expected: expected + 8,
                 present: bytes.len(),
             });
         }
         // Fits: the total length was checked against the file's.
         let rows_at = cells_at.saturating_add((n_cells as usize).saturating_mul(CELL_LEN));
+        let failures_at = expected as usize;
+        r.at = failures_at;
+        let n_failures = r.u32()?;
+        let mut last: Option<u64> = None;
+        for _ in 0..n_failures {
+            let i = r.u64()?;
+            let reason = r.text("failure reason")?;
+            if i >= n_cells || last.is_some_and(|l| i <= l) || reason.len() > MAX_REASON {
+                return Err(LoadError::BadField(
+                    "failures (index order, range or length)",
+                ));
+            }
+            last = Some(i);
+        }
+        if r.at != body_len {
+            return Err(LoadError::BadLength {
+                expected: r.at as u64 + 4,
+                present: bytes.len(),
+            });
+        }
         let t = Table {
             bytes,
             robot,
@@ -227,6 +249,8 @@ impl<'a> Table<'a> {
             n_rows,
             cells_at,
             rows_at,
+            failures_at,
+            n_failures,
         };
         // Cells own consecutive row ranges in index order, as the writer
         // lays them out: a range that starts anywhere else overlaps another
@@ -242,7 +266,7 @@ impl<'a> Table<'a> {
                 || match status {
                     CellStatus::Ok => n == 0 || n_eq != 0,
                     CellStatus::Degenerate => n_eq == 0,
-                    CellStatus::Empty | CellStatus::Unreachable => n != 0,
+                    CellStatus::Empty | CellStatus::Unreachable | CellStatus::Failed => n != 0,
                 };
             if bad {
                 return Err(LoadError::BadCell(i));
@@ -251,6 +275,23 @@ impl<'a> Table<'a> {
         }
         if next_row != n_rows {
             return Err(LoadError::BadField("row count (rows no cell owns)"));
+        }
+        // Every failed cell has its reason, every reason a failed cell: the
+        // (distinct) listed cells all failed, and as many failed as listed.
+        let failed = (0..n_cells)
+            .filter(|&i| t.cell_entry(i).map(|e| e.0) == Some(CellStatus::Failed as u8))
+            .count() as u64;
+        for (i, _) in t.failures() {
+            if t.cell_entry(i).map(|e| e.0) != Some(CellStatus::Failed as u8) {
+                return Err(LoadError::BadField(
+                    "failures (a reason for a cell that did not fail)",
+                ));
+            }
+        }
+        if failed != u64::from(n_failures) {
+            return Err(LoadError::BadField(
+                "failures (a failed cell without its reason)",
+            ));
         }
         for j in 0..n_rows {
             let row = t.row(j).ok_or(LoadError::BadRow(j))?;
@@ -286,6 +327,23 @@ impl<'a> Table<'a> {
             .rows_at
             .checked_add(usize::try_from(j).ok()?.checked_mul(ROW_LEN)?)?;
         Some(read_row(self.bytes.get(at..at.checked_add(ROW_LEN)?)?))
+    }
+
+    /// Why the solver refused cell `i` (a [`CellStatus::Failed`] cell);
+    /// `None` for other cells. A scan of the failures section, not meant
+    /// for a control loop.
+    pub fn failure(&self, i: u64) -> Option<&'a str> {
+        self.failures().find(|&(j, _)| j == i).map(|(_, why)| why)
+    }
+
+    /// Every failed cell's index and reason, in index order.
+    pub fn failures(&self) -> impl Iterator<Item = (u64, &'a str)> + '_ {
+        let mut r = Reader {
+            b: self.bytes,
+            at: self.failures_at.saturating_add(4),
+        };
+        (0..self.n_failures)
+            .map_while(move |_| Some((r.u64().ok()?, r.text("failure reason").ok()?)))
     }
 
     /// The robot's name.

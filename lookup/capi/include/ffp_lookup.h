@@ -31,6 +31,8 @@ typedef enum FfpStatus {
   FFP_STATUS_TOO_MANY_ROWS = 8,
   // A Rust panic was caught (a bug; please report it).
   FFP_STATUS_PANIC = 9,
+  // The cell has no polytope: the solver refused it (`ffp dump` shows why).
+  FFP_STATUS_FAILED_CELL = 10,
 } FfpStatus;
 
 // A haptic bound (opaque).

@@ -44,6 +44,8 @@ pub enum FfpStatus {
     TooManyRows = 8,
     /// A Rust panic was caught (a bug; please report it).
     Panic = 9,
+    /// The cell has no polytope: the solver refused it (`ffp dump` shows why).
+    FailedCell = 10,
 }
 
 /// Longest message [`ffp_last_error`] keeps (bytes, without the NUL);
@@ -125,6 +127,10 @@ fn from_query(e: QueryError) -> FfpStatus {
 fn no_polytope(s: CellStatus) -> FfpStatus {
     match s {
         CellStatus::Empty => fail(FfpStatus::EmptyCell, "the cell is empty: no feasible force"),
+        CellStatus::Failed => fail(
+            FfpStatus::FailedCell,
+            "the solver refused this cell when the table was made (ffp dump says why)",
+        ),
         _ => fail(
             FfpStatus::UnreachableCell,
             "the cell is unreachable: no configuration",
