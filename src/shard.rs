@@ -10,7 +10,8 @@
 //! quantises. Layout (little-endian): magic `FFPPART\0`, `u32` version,
 //! header (texts as `u32` length + UTF-8), `u32 K`, `u32 N`, `u64` first
 //! cell, `u64` cell count, then per cell `u8` status, `u8` equalities,
-//! `u16` facets and the rows as four `f64` (normal, offset), and a CRC32 of
+//! `u16` facets and the rows as four `f64` (normal, offset) (a failed cell
+//! then its reason as `u32` length + UTF-8), and a CRC32 of
 //! everything before it. Parts are an exchange between ffp runs of one
 //! version, not an archive format: the table is.
 

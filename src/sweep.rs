@@ -11,6 +11,11 @@
 //! placed by its angles, and foot axes are an error). Stance feet stay at
 //! their ground points of the nominal pose. `torque_limits = { JOINT =
 //! [min, max] }` (Nm) overrides the URDF's effort limits of leg joints.
+//! A spec takes every robot description a case file's `input` takes, with
+//! the same meaning and the same checks (`docs/case-format.md`): `legs = {
+//! FR = "FR_foot", ... }` for robots without ANYmal's leg names, `mu` (one
+//! number or one per stance leg), `contact_normals`, `foot_radius`,
+//! `gravity`, `extra_force_halfspaces`.
 //!
 //! Inverse kinematics: Newton on each leg's 3x3 contact Jacobian, started
 //! from the nominal joint angles, so it stays on the nominal knee branch; a
