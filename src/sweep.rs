@@ -24,6 +24,7 @@
 //! cell `unreachable`.
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use rayon::prelude::*;
@@ -433,28 +434,37 @@ pub struct SweepResult {
     pub header: Header,
     /// Every cell, in index order.
     pub cells: Vec<CellData>,
+    /// Cells whose projection failed its checks and was redone by vertex
+    /// enumeration (right either way; counted so a broken fast path shows).
+    pub fallbacks: usize,
 }
 
 /// Sweep every cell (in parallel on rayon's pool; the order of the result
 /// does not depend on it). `progress` is called with the number of cells
 /// done, from worker threads.
 pub fn run(spec: &Spec, tol: &Tolerances, progress: &(dyn Fn(usize) + Sync)) -> SweepResult {
+    let fallbacks = AtomicUsize::new(0);
+    let cells = run_cells(spec, tol, 0..spec.n_cells() as u64, progress, &fallbacks);
     SweepResult {
         header: spec.header(),
-        cells: run_cells(spec, tol, 0..spec.n_cells() as u64, progress),
+        cells,
+        fallbacks: fallbacks.into_inner(),
     }
 }
 
-/// Sweep the cells `range` (index order, first axis slowest), in parallel.
+/// Sweep the cells `range` (index order, first axis slowest), in parallel;
+/// `fallbacks` counts the solves whose projection fell back (see
+/// [`SweepResult::fallbacks`]).
 pub fn run_cells(
     spec: &Spec,
     tol: &Tolerances,
     range: std::ops::Range<u64>,
     progress: &(dyn Fn(usize) + Sync),
+    fallbacks: &AtomicUsize,
 ) -> Vec<CellData> {
     let model = &spec.model;
     let (ground, foot0) = spec.nominal_points();
-    let done = std::sync::atomic::AtomicUsize::new(0);
+    let done = AtomicUsize::new(0);
     range
         .into_par_iter()
         .map_init(
@@ -464,13 +474,18 @@ pub fn run_cells(
                 let cell = match cell_config(spec, ws, &key, &ground, &foot0) {
                     None => CellData::without_polytope(CellStatus::Unreachable),
                     Some(cfg) => match solver::solve(model, ws, &cfg, Method::Lifted, tol) {
-                        Ok(s) => CellData::from_solution(&s),
+                        Ok(s) => {
+                            if s.fallback.is_some() {
+                                fallbacks.fetch_add(1, Ordering::Relaxed);
+                            }
+                            CellData::from_solution(&s)
+                        }
                         // A solve whose result fails its checks is not a
                         // polytope: the cell says so, with the reason.
                         Err(e) => CellData::failed(&e.to_string()),
                     },
                 };
-                let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+                let n = done.fetch_add(1, Ordering::Relaxed) + 1;
                 progress(n);
                 cell
             },

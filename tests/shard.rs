@@ -27,7 +27,7 @@ fn merged_shards_equal_the_single_run_for_1_2_7() {
                 header: spec.header(),
                 index: k,
                 count: n,
-                cells: sweep::run_cells(&spec, &tol, range, &|_| {}),
+                cells: sweep::run_cells(&spec, &tol, range, &|_| {}, &Default::default()),
             };
             // Through the file format and back.
             let back = shard::decode(&shard::encode(&p).unwrap()).unwrap();
@@ -50,7 +50,13 @@ fn bad_part_sets_are_rejected_by_name() {
         header: spec.header(),
         index: k,
         count: n,
-        cells: sweep::run_cells(spec, &tol, shard::cell_range(n_cells, k, n), &|_| {}),
+        cells: sweep::run_cells(
+            spec,
+            &tol,
+            shard::cell_range(n_cells, k, n),
+            &|_| {},
+            &Default::default(),
+        ),
     };
     let (a, b, c) = (part(&spec, 0, 3), part(&spec, 1, 3), part(&spec, 2, 3));
     let named = |v: Vec<(&str, &Part)>| -> Vec<(std::path::PathBuf, Part)> {

@@ -86,6 +86,8 @@ fn interpolated_margin_is_the_worst_corner_and_check_reports_rates() {
     let dir = tempfile::tempdir().unwrap();
     let spec = Spec::load(&util::small_spec(dir.path())).unwrap();
     let r = sweep::run(&spec, &Tolerances::default(), &|_| {});
+    // Every cell solved by the projection itself (issue #16).
+    assert_eq!(r.fallbacks, 0);
     let bytes = encode(&r.header, &r.cells).unwrap();
     let t = Table::from_bytes(&bytes).unwrap();
     let f = [5.0, -3.0, -40.0];

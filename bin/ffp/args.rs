@@ -330,7 +330,8 @@ pub struct BenchArgs {
     /// Case files, or folders of case files.
     #[arg(required = true, value_name = "CASE.json|DIR")]
     pub cases: Vec<PathBuf>,
-    /// One JSON line per case and method: {"case", "method", "median_us", "p99_us", "runs"}.
+    /// One JSON line per case and method: {"case", "method", "median_us", "p99_us", "runs", "fallbacks"}
+    /// (fallbacks: solves whose projection failed its checks and was redone by vertex enumeration).
     #[arg(long)]
     pub json: bool,
     /// Solves per case and method (at most; 1 to 10^7).

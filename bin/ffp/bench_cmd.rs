@@ -41,8 +41,8 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     if !args.json {
         writeln!(
             out,
-            "{:<28} {:<8} {:>11} {:>11} {:>7}",
-            "case", "method", "median us", "p99 us", "runs"
+            "{:<28} {:<8} {:>11} {:>11} {:>7} {:>9}",
+            "case", "method", "median us", "p99 us", "runs", "fallbacks"
         )?;
     }
     for case in &cases {
@@ -52,6 +52,9 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             // One warm-up solve, then the timed ones.
             solver::solve(&case.model, &mut ws, &case.config, method(m), &tol)?;
             let start = Instant::now();
+            // Solves whose projection failed its checks and was redone by
+            // vertex enumeration: timed as they ran, and counted.
+            let mut fallbacks = 0usize;
             for _ in 0..args.runs {
                 if times.len() >= 10 && start.elapsed().as_secs_f64() > args.max_seconds {
                     break;
@@ -59,6 +62,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
                 let t = Instant::now();
                 let s = solver::solve(&case.model, &mut ws, &case.config, method(m), &tol)?;
                 times.push(t.elapsed().as_secs_f64() * 1e6);
+                fallbacks += usize::from(s.fallback.is_some());
                 std::hint::black_box(s);
             }
             times.sort_by(f64::total_cmp);
@@ -71,12 +75,13 @@ pub fn run(args: &BenchArgs) -> Result<()> {
                     "median_us": median,
                     "p99_us": p99,
                     "runs": times.len(),
+                    "fallbacks": fallbacks,
                 });
                 writeln!(out, "{v}")?;
             } else {
                 writeln!(
                     out,
-                    "{:<28} {:<8} {median:>11.1} {p99:>11.1} {:>7}",
+                    "{:<28} {:<8} {median:>11.1} {p99:>11.1} {:>7} {fallbacks:>9}",
                     case.name,
                     method_name(m),
                     times.len()

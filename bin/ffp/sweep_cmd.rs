@@ -3,6 +3,7 @@
 //! and `ffp merge` (parts into the table).
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicUsize;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
@@ -82,7 +83,8 @@ pub fn run(args: &SweepArgs) -> Result<()> {
     if let Some((k, n)) = shard {
         let range = shard::cell_range(spec.n_cells() as u64, k, n);
         let bar = progress_bar(args.quiet, range.end - range.start);
-        let cells = sweep::run_cells(&spec, &tol, range, &|_| bar.inc(1));
+        let fallbacks = AtomicUsize::new(0);
+        let cells = sweep::run_cells(&spec, &tol, range, &|_| bar.inc(1), &fallbacks);
         bar.finish_and_clear();
         let part = Part {
             header: spec.header(),
@@ -99,18 +101,20 @@ pub fn run(args: &SweepArgs) -> Result<()> {
                 &part.cells,
                 Some(t.elapsed().as_secs_f64()),
                 None,
+                Some(fallbacks.into_inner()),
             );
         }
         return Ok(());
     }
-    let cells = match &args.checkpoint {
+    let (cells, fallbacks) = match &args.checkpoint {
         None => {
             let bar = progress_bar(args.quiet, spec.n_cells() as u64);
             let r = sweep::run(&spec, &tol, &|_| bar.inc(1));
             bar.finish_and_clear();
-            r.cells
+            (r.cells, Some(r.fallbacks))
         }
-        Some(dir) => checkpointed(&spec, &tol, dir, args)?,
+        // Parts read from an earlier run do not say how they were solved.
+        Some(dir) => (checkpointed(&spec, &tol, dir, args)?, None),
     };
     let bytes = table::encode(&spec.header(), &cells)
         .map_err(|e| anyhow::anyhow!("{}: {e}", args.spec.display()))?;
@@ -122,6 +126,7 @@ pub fn run(args: &SweepArgs) -> Result<()> {
             &cells,
             Some(t.elapsed().as_secs_f64()),
             Some(bytes.len()),
+            fallbacks,
         );
     }
     Ok(())
@@ -159,7 +164,7 @@ fn checkpointed(
             return Err(Stopped.into());
         }
         let range = shard::cell_range(spec.n_cells() as u64, k, n);
-        let cells = sweep::run_cells(spec, tol, range, &|_| bar.inc(1));
+        let cells = sweep::run_cells(spec, tol, range, &|_| bar.inc(1), &AtomicUsize::new(0));
         let p = Part {
             header: header.clone(),
             index: k,
@@ -202,13 +207,20 @@ pub fn merge(args: &MergeArgs) -> Result<()> {
             "merged {n_parts} parts in {:.2} s",
             t.elapsed().as_secs_f64()
         );
-        summary(&args.out, &cells, None, Some(bytes.len()));
+        summary(&args.out, &cells, None, Some(bytes.len()), None);
     }
     Ok(())
 }
 
-/// One line on stderr: cells per status, facets, time, rate, bytes.
-fn summary(out: &Path, cells: &[CellData], secs: Option<f64>, bytes: Option<usize>) {
+/// One line on stderr: cells per status, facets, projection fallbacks
+/// (when known), time, rate, bytes.
+fn summary(
+    out: &Path,
+    cells: &[CellData],
+    secs: Option<f64>,
+    bytes: Option<usize>,
+    fallbacks: Option<usize>,
+) {
     let mut counts = [0usize; 5];
     let mut facets = Vec::new();
     for c in cells {
@@ -219,6 +231,9 @@ fn summary(out: &Path, cells: &[CellData], secs: Option<f64>, bytes: Option<usiz
     }
     facets.sort_unstable();
     let n = cells.len();
+    let fell = fallbacks
+        .map(|f| format!("; {f} projection fallbacks"))
+        .unwrap_or_default();
     let size = bytes
         .map(|b| format!("; {b} bytes ({:.0} per cell)", b as f64 / n.max(1) as f64))
         .unwrap_or_default();
@@ -232,7 +247,7 @@ fn summary(out: &Path, cells: &[CellData], secs: Option<f64>, bytes: Option<usiz
         })
         .unwrap_or_default();
     eprintln!(
-        "{}: {n} cells{time}: {} ok, {} empty, {} degenerate, {} unreachable, {} failed; facets median {}{size}",
+        "{}: {n} cells{time}: {} ok, {} empty, {} degenerate, {} unreachable, {} failed; facets median {}{fell}{size}",
         out.display(),
         counts[0],
         counts[1],
