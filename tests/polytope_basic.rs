@@ -566,3 +566,44 @@ fn a_noise_row_does_not_flatten_the_polytope() {
         Err(e) => assert!(matches!(e, PolytopeError::Numerical(_)), "{e}"),
     }
 }
+
+/// Points on the moment curve (t, t^2, ..., t^d), t = 1..n: the cyclic
+/// polytope, n vertices, n / (n - m) * C(n - m, m) facets for d = 2m
+/// (Gale's evenness condition). Its coordinates span ten orders of
+/// magnitude in 10-D, where a flatness test on raw coordinates once called
+/// it flat (issue #16).
+fn moment_curve(d: usize, n: usize) -> VRep {
+    let pts: Vec<Vec<f64>> = (1..=n)
+        .map(|t| (1..=d as i32).map(|k| (t as f64).powi(k)).collect())
+        .collect();
+    VRep::from_points(d, pts)
+}
+
+fn binomial(n: usize, k: usize) -> usize {
+    (0..k).fold(1, |acc, i| acc * (n - i) / (i + 1))
+}
+
+#[test]
+fn cyclic_polytopes_in_even_dimensions() {
+    let mut right = 0;
+    for (d, n) in [(4, 8), (6, 10), (8, 11), (8, 12), (10, 12), (10, 13)] {
+        let m = d / 2;
+        let facets = n * binomial(n - m, m) / (n - m);
+        let v = moment_curve(d, n);
+        // Right, or (past what the floating-point rank tests resolve,
+        // 8-D and up here) refused: never another polytope.
+        match v_to_h(&v, &tol()) {
+            Ok(p) => {
+                assert_eq!(p.aff_dim, d as i32, "C({n}, {d})");
+                assert_eq!(p.n_vertices(), n, "C({n}, {d})");
+                assert_eq!(p.n_facets(), facets, "C({n}, {d})");
+                right += 1;
+            }
+            Err(e) => {
+                assert!(d >= 8, "C({n}, {d}) refused: {e}");
+                assert!(matches!(e, PolytopeError::Numerical(_)), "C({n}, {d}): {e}");
+            }
+        }
+    }
+    assert!(right >= 2, "{right}");
+}

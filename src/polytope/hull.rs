@@ -29,7 +29,7 @@ pub fn v_to_h(v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
     if v.is_empty() {
         return Ok(Polytope::empty(v.dim()));
     }
-    let hull = linalg::affine_hull(v.flat(), v.dim(), tol);
+    let hull = linalg::affine_hull_any_scale(v.flat(), v.dim(), tol);
     if hull.dim() == 3 && v.dim() == 3 {
         return hull3::hull(v, tol);
     }
@@ -42,12 +42,71 @@ pub fn v_to_h_dd(v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> 
     if v.is_empty() {
         return Ok(Polytope::empty(v.dim()));
     }
+    let checked = |p: &Polytope| {
+        assemble::verify(p, None, tol)
+            .and_then(|()| contains_all(p, v, tol))
+            .and_then(|()| complete(p, tol))
+    };
     let p = v_to_h_dd_float(v, tol)?;
-    match assemble::verify(&p, None, tol).and_then(|()| contains_all(&p, v, tol)) {
+    match checked(&p) {
         Ok(()) => Ok(p),
-        Err(_) if tol.exact_fallback => v_to_h_dd_exact(v, tol),
+        Err(_) if tol.exact_fallback => {
+            // The exact hull's facets are exact, but which points are
+            // vertices and the facet ranks are still decided in floating
+            // point: a result that fails the checks is refused.
+            let q = v_to_h_dd_exact(v, tol)?;
+            checked(&q).map_err(|why| {
+                PolytopeError::Numerical(format!("the exact hull fails its checks too: {why}"))
+            })?;
+            Ok(q)
+        }
         Err(why) => Err(PolytopeError::Numerical(why)),
     }
+}
+
+/// The completeness check of a hull: [`assemble::verify`] and
+/// [`contains_all`] show that the facets are valid and hold every point,
+/// not that none is missing (a missing facet leaves a larger polytope, with
+/// a vertex that is no input point). So: at least `aff_dim + 1` vertices,
+/// and above three dimensions (where [`super::hull3`] is not the hull) the
+/// vertices of the facets' H-polytope are the hull's vertices.
+fn complete(p: &Polytope, tol: &Tolerances) -> Result<(), String> {
+    if p.is_empty() {
+        return Ok(());
+    }
+    let r = p.aff_dim.max(0) as usize;
+    if p.n_vertices() < r + 1 {
+        return Err(format!(
+            "{} vertices for a {r}-dimensional hull",
+            p.n_vertices()
+        ));
+    }
+    if r <= 3 {
+        return Ok(());
+    }
+    // The floating-point enumeration alone: its own checks would hull the
+    // result again, and that hull would come back here.
+    let back = super::enumerate::h_to_v_float(&p.h, tol)
+        .map_err(|e| format!("the facets' own vertices: {e}"))?;
+    if back.n_vertices() != p.n_vertices() {
+        return Err(format!(
+            "the facets have {} vertices, the hull {}: a facet is missing",
+            back.n_vertices(),
+            p.n_vertices()
+        ));
+    }
+    let eps = 1e-6 * p.scale();
+    for x in back.v.points() {
+        let near =
+            p.v.points()
+                .any(|y| x.iter().zip(y).all(|(a, b)| (a - b).abs() <= eps));
+        if !near {
+            return Err(format!(
+                "the facets have a vertex {x:?} that is no hull vertex"
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Every input point satisfies every facet (the hull is not too small).
@@ -62,16 +121,20 @@ fn contains_all(p: &Polytope, v: &VRep, tol: &Tolerances) -> Result<(), String> 
     Ok(())
 }
 
-/// Points brought into their affine hull's coordinates, scaled to size 1.
+/// Points brought into their affine hull's coordinates, each coordinate
+/// scaled by its own spread to [-1, 1] (an affine map, so the hull's
+/// combinatorics are those of the input; per coordinate, because one global
+/// scale leaves a 1e-5 coordinate next to a 1 one and the double
+/// description's sign tests then lose it).
 struct Local {
     dim: usize,
     coords: Vec<f64>,
-    scale: f64,
+    scales: Vec<f64>,
     hull: linalg::AffineHull,
 }
 
 fn localise(v: &VRep, tol: &Tolerances) -> Local {
-    let hull = linalg::affine_hull(v.flat(), v.dim(), tol);
+    let hull = linalg::affine_hull_any_scale(v.flat(), v.dim(), tol);
     let r = hull.dim();
     let mut coords = Vec::with_capacity(v.len() * r);
     for p in v.points() {
@@ -81,28 +144,47 @@ fn localise(v: &VRep, tol: &Tolerances) -> Local {
         );
         coords.extend((hull.basis.transpose() * c).iter().copied());
     }
-    let scale = coords.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-    let scale = if scale > 0.0 { scale } else { 1.0 };
-    for c in coords.iter_mut() {
-        *c /= scale;
+    let mut scales = vec![0.0f64; r];
+    for z in coords
+        .chunks_exact(r.max(1))
+        .take(if r == 0 { 0 } else { v.len() })
+    {
+        for (s, x) in scales.iter_mut().zip(z) {
+            *s = s.max(x.abs());
+        }
+    }
+    // Floored at 1e-12 of the largest, so rounding noise is not blown up.
+    let top = scales.iter().fold(0.0f64, |m, s| m.max(*s));
+    for s in scales.iter_mut() {
+        *s = s.max(1e-12 * top);
+        if *s == 0.0 {
+            *s = 1.0;
+        }
+    }
+    if r > 0 {
+        for z in coords.chunks_exact_mut(r) {
+            for (x, s) in z.iter_mut().zip(&scales) {
+                *x /= s;
+            }
+        }
     }
     Local {
         dim: r,
         coords,
-        scale,
+        scales,
         hull,
     }
 }
 
-/// A facet `a . z <= b` in local coordinates, back in the ambient space.
+/// A facet `a . y <= b` in scaled local coordinates, back in the ambient
+/// space: `y = S^-1 U^T (x - o)`, so `n = U S^-1 a` and `n . x <= b + n . o`.
 fn facet_to_ambient(a: &[f64], b: f64, loc: &Local) -> Row {
-    let av = nalgebra::DVector::from_column_slice(a);
+    let av =
+        nalgebra::DVector::from_iterator(a.len(), a.iter().zip(&loc.scales).map(|(x, s)| x / s));
     let n = &loc.hull.basis * av;
     let norm = n.norm();
     let normal: Vec<f64> = n.iter().map(|x| x / norm).collect();
-    // a . (U^T (x - o)) / s <= b  <=>  n . x <= b s + n . o.
-    let offset =
-        (b * loc.scale + n.dot(&nalgebra::DVector::from_column_slice(&loc.hull.origin))) / norm;
+    let offset = (b + n.dot(&nalgebra::DVector::from_column_slice(&loc.hull.origin))) / norm;
     Row { normal, offset }
 }
 
@@ -134,7 +216,9 @@ fn v_to_h_dd_float(v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeError
     let order = extreme_first_order(&loc.coords, r);
     let rays = dd::extreme_rays(&hom, n, &order, tol)
         .map_err(|e| PolytopeError::Numerical(format!("{e:?}")))?;
-    finish(v, &rays, tol, |y| facet_to_ambient(&y[..r], y[r], &loc))
+    finish(v, &rays, loc.hull.clone(), tol, |y| {
+        facet_to_ambient(&y[..r], y[r], &loc)
+    })
 }
 
 /// The polytope of the facet rays of the cone of valid inequalities: each
@@ -144,6 +228,7 @@ fn v_to_h_dd_float(v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeError
 fn finish<F: Field>(
     v: &VRep,
     rays: &dd::Rays<F>,
+    hull: linalg::AffineHull,
     tol: &Tolerances,
     row_of: impl Fn(&[f64]) -> Row,
 ) -> Result<Polytope, PolytopeError> {
@@ -164,7 +249,7 @@ fn finish<F: Field>(
         rows: false,
         full: false,
     };
-    assemble::assemble(v, &rows, &inc, prune, tol).map_err(PolytopeError::Numerical)
+    assemble::assemble_in(v, None, &rows, &inc, prune, hull, tol).map_err(PolytopeError::Numerical)
 }
 
 /// Process extreme points first (by coordinate extremes), then the rest:
@@ -217,7 +302,7 @@ pub fn v_to_h_dd_exact(v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeE
     let order = extreme_first_order(&src, r);
     let rays = dd::extreme_rays(&hom, n, &order, tol)
         .map_err(|e| PolytopeError::Numerical(format!("exact: {e:?}")))?;
-    let mut p = finish(v, &rays, tol, |y| {
+    let mut p = finish(v, &rays, loc.hull.clone(), tol, |y| {
         if full {
             let norm = y[..r].iter().map(|x| x * x).sum::<f64>().sqrt();
             Row {

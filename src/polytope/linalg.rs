@@ -160,6 +160,7 @@ pub fn solve<F: Field>(a: &[F], rhs: &[F], n: usize) -> Option<Vec<F>> {
 /// orthonormal basis of its direction space (`dim x r`, columns), and an
 /// orthonormal basis of the complement (`dim x (dim - r)`). Rank decisions
 /// are relative to the largest singular value and to `scale`.
+#[derive(Debug, Clone)]
 pub struct AffineHull {
     /// A point of the hull (the centroid).
     pub origin: Vec<f64>,
@@ -176,8 +177,119 @@ impl AffineHull {
     }
 }
 
-/// Affine hull of a non-empty point set.
+/// Affine hull of a non-empty point set, the rank decided on the points
+/// scaled by their largest coordinate (singular values below `tol.rank` of
+/// the largest are dropped): the thinness that counts for a polytope whose
+/// coordinates share one unit (forces in N).
 pub fn affine_hull(pts: &[f64], dim: usize, tol: &Tolerances) -> AffineHull {
+    affine_hull_raw(pts, dim, tol)
+}
+
+/// [`affine_hull`] for points whose coordinates need not share a scale (a
+/// V-representation from anywhere, cddlib's files): when one scale calls
+/// the set flat, the decision is made again with each coordinate scaled by
+/// its own spread (at least 1e-6 of its magnitude, so that a coordinate
+/// constant up to rounding stays constant), and taken where it finds more
+/// dimensions. The moment curve in 10-D spans 1 to 1e10, and its small
+/// coordinates vanished next to the large ones.
+pub fn affine_hull_any_scale(pts: &[f64], dim: usize, tol: &Tolerances) -> AffineHull {
+    let raw = affine_hull_raw(pts, dim, tol);
+    if raw.dim() == dim {
+        return raw;
+    }
+    match affine_hull_scaled(pts, dim, &raw.origin, tol) {
+        Some(h) if h.dim() > raw.dim() => h,
+        _ => raw,
+    }
+}
+
+/// [`affine_hull_any_scale`]'s second test: ranks on per-coordinate
+/// scaled points; `None` when every direction is dropped.
+fn affine_hull_scaled(
+    pts: &[f64],
+    dim: usize,
+    origin: &[f64],
+    tol: &Tolerances,
+) -> Option<AffineHull> {
+    let n = pts.len() / dim;
+    let mut spread = vec![0.0f64; dim];
+    let mut size = vec![0.0f64; dim];
+    for p in pts.chunks_exact(dim) {
+        for (((s, m), x), o) in spread.iter_mut().zip(size.iter_mut()).zip(p).zip(origin) {
+            *s = s.max((x - o).abs());
+            *m = m.max(x.abs());
+        }
+    }
+    let spread: Vec<f64> = spread
+        .iter()
+        .zip(&size)
+        .map(|(&s, &m)| {
+            let s = s.max(1e-6 * m);
+            if s > 0.0 && s.is_finite() { s } else { 1.0 }
+        })
+        .collect();
+    let m = DMatrix::from_fn(n.max(1), dim, |i, j| {
+        if i < n {
+            (pts[i * dim + j] - origin[j]) / spread[j]
+        } else {
+            0.0
+        }
+    });
+    let (big, small) = split_by_singular_values(&m, dim, tol.rank.max(1e-12));
+    if small.ncols() == 0 {
+        return Some(AffineHull {
+            origin: origin.to_vec(),
+            basis: DMatrix::identity(dim, dim),
+            normals: DMatrix::zeros(dim, 0),
+        });
+    }
+    if big.ncols() == 0 {
+        return None;
+    }
+    // A null direction nu of the scaled points is the normal nu / spread.
+    let mut normals: Vec<Vec<f64>> = Vec::with_capacity(small.ncols());
+    for c in 0..small.ncols() {
+        let mut v: Vec<f64> = (0..dim).map(|j| small[(j, c)] / spread[j]).collect();
+        for _ in 0..2 {
+            for q in &normals {
+                let d = dot(&v, q);
+                v.iter_mut().zip(q).for_each(|(x, y)| *x -= d * y);
+            }
+        }
+        let len = dot(&v, &v).sqrt();
+        v.iter_mut().for_each(|x| *x /= len);
+        normals.push(v);
+    }
+    let mut basis: Vec<Vec<f64>> = Vec::with_capacity(dim - normals.len());
+    for j in 0..dim {
+        if basis.len() + normals.len() == dim {
+            break;
+        }
+        let mut v = vec![0.0; dim];
+        v[j] = 1.0;
+        for _ in 0..2 {
+            for q in normals.iter().chain(&basis) {
+                let d = dot(&v, q);
+                v.iter_mut().zip(q).for_each(|(x, y)| *x -= d * y);
+            }
+        }
+        let len = dot(&v, &v).sqrt();
+        if len > 1e-6 {
+            v.iter_mut().for_each(|x| *x /= len);
+            basis.push(v);
+        }
+    }
+    let cols = |vs: &[Vec<f64>]| DMatrix::from_fn(dim, vs.len(), |r, c| vs[c][r]);
+    Some(AffineHull {
+        origin: origin.to_vec(),
+        basis: cols(&basis),
+        normals: cols(&normals),
+    })
+}
+
+/// The affine hull with the rank decided on the points scaled by their
+/// largest coordinate (one scale for all).
+fn affine_hull_raw(pts: &[f64], dim: usize, tol: &Tolerances) -> AffineHull {
     let n = pts.len() / dim;
     let mut origin = vec![0.0; dim];
     for p in pts.chunks_exact(dim) {

@@ -86,7 +86,8 @@ fn vec3(v: &[f64]) -> Value {
     json!([v[0] + 0.0, v[1] + 0.0, v[2] + 0.0])
 }
 
-/// The `expected.ffp` object of a solution.
+/// The `expected.ffp` object of a solution, with a `fallback` field (why
+/// the projection was redone by vertex enumeration) when that happened.
 pub fn ffp_json(s: &Solution) -> Value {
     let p = &s.polytope;
     let slack = s.slack();
@@ -120,7 +121,7 @@ pub fn ffp_json(s: &Solution) -> Value {
             }
         })
         .collect();
-    json!({
+    let mut v = json!({
         "status": status,
         "dim": p.aff_dim,
         "facets": facets,
@@ -132,5 +133,11 @@ pub fn ffp_json(s: &Solution) -> Value {
         "min_offset": min_off,
         "ray_max": ray,
         "support": {"directions": dirs, "values": values},
-    })
+    });
+    // Present only when the requested method's checks failed and another
+    // method produced the answer (the schema's fields stay as they are).
+    if let Some(why) = &s.fallback {
+        v["fallback"] = json!(why);
+    }
+    v
 }
