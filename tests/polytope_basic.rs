@@ -607,3 +607,27 @@ fn cyclic_polytopes_in_even_dimensions() {
     }
     assert!(right >= 2, "{right}");
 }
+
+/// Issue #16: cddlib's format is free: a row may wrap over lines, and text
+/// before `begin` that is no option (cddlib's own output report) is
+/// skipped. An integer beyond 2^53 cannot be a double exactly: refused.
+#[test]
+fn cdd_files_as_cddlib_reads_them() {
+    let text = "* cddlib output report\nThe number of rows is 6\n\
+                H-representation\nbegin\n 6 4 integer\n\
+                1 -1 0\n 0\n1 1 0 0 1 0\n -1 0\n1 0 1 0 1 0\n 0 -1\n1 0 0 1\nend\n";
+    let h = cdd::read_ine(text).unwrap();
+    assert_eq!((h.dim(), h.len()), (3, 6));
+    let p = h_to_v(&h, &tol()).unwrap();
+    assert_eq!((p.n_vertices(), p.n_facets()), (8, 6));
+    // A row short of numbers at the end is an error naming the count.
+    let short = text.replace("1 0 0 1\nend", "1 0 0\nend");
+    let e = cdd::read_ine(&short).unwrap_err();
+    assert!(e.to_string().contains("23 numbers"), "{e}");
+    let big = text.replace("1 -1 0\n 0", "9007199254740993 -1 0\n 0");
+    let e = cdd::read_ine(&big).unwrap_err();
+    assert!(e.to_string().contains("2^53"), "{e}");
+    // 2^53 itself is exact.
+    let ok = text.replace("1 -1 0\n 0", "9007199254740992 -1 0\n 0");
+    assert!(cdd::read_ine(&ok).is_ok());
+}

@@ -59,12 +59,33 @@ pub fn write_ext(v: &VRep) -> String {
     s
 }
 
+/// One number: a decimal, or a rational `p/q`. An integer (or a rational's
+/// part) beyond 2^53 in magnitude cannot be read exactly into a double and
+/// is refused, not rounded.
 fn parse_number(t: &str, line: usize) -> Result<f64, CddError> {
     let bad = || CddError {
         line,
         message: format!("not a number: {t:?}"),
     };
+    let exact_int = |s: &str| -> Result<(), CddError> {
+        let digits = s.strip_prefix(['-', '+']).unwrap_or(s);
+        if !digits.is_empty() && digits.bytes().all(|b| b.is_ascii_digit()) {
+            let big = digits.trim_start_matches('0').len() > 16
+                || digits.parse::<u64>().map_or(true, |v| v > 1 << 53);
+            if big {
+                return Err(CddError {
+                    line,
+                    message: format!(
+                        "{t:?}: an integer beyond 2^53 cannot be read exactly (ffp reads doubles)"
+                    ),
+                });
+            }
+        }
+        Ok(())
+    };
     if let Some((p, q)) = t.split_once('/') {
+        exact_int(p)?;
+        exact_int(q)?;
         let p: f64 = p.parse().map_err(|_| bad())?;
         let q: f64 = q.parse().map_err(|_| bad())?;
         if q == 0.0 {
@@ -72,6 +93,7 @@ fn parse_number(t: &str, line: usize) -> Result<f64, CddError> {
         }
         Ok(p / q)
     } else {
+        exact_int(t)?;
         t.parse().map_err(|_| bad())
     }
 }
@@ -149,32 +171,43 @@ fn parse_block(text: &str, kind: &str) -> Result<Block, CddError> {
             message: "zero columns".into(),
         });
     }
-    let mut rows = Vec::with_capacity(m);
+    // The numbers are free format, as cddlib reads them: a row may wrap
+    // over lines (the kkd examples do), so they are read as one stream and
+    // cut into rows of n.
+    let mut numbers: Vec<(usize, f64)> = Vec::new();
+    let mut ended = false;
     for (no, l) in lines.by_ref() {
         if l == "end" {
+            ended = true;
             break;
         }
         if l.is_empty() || l.starts_with('*') {
             continue;
         }
-        let r: Vec<f64> = l
-            .split_whitespace()
-            .map(|t| parse_number(t, no))
-            .collect::<Result<_, _>>()?;
-        if r.len() != n {
-            return Err(CddError {
-                line: no,
-                message: format!("{} numbers, expected {n}", r.len()),
-            });
+        for t in l.split_whitespace() {
+            numbers.push((no, parse_number(t, no)?));
         }
-        rows.push(r);
     }
-    if rows.len() != m {
+    if !ended {
         return Err(CddError {
             line: header_line,
-            message: format!("{} rows, header says {m}", rows.len()),
+            message: "no `end` line after the numbers".into(),
         });
     }
+    if m.checked_mul(n) != Some(numbers.len()) {
+        let at = numbers.last().map_or(header_line, |&(no, _)| no);
+        return Err(CddError {
+            line: at,
+            message: format!(
+                "{} numbers, the size line says {m} rows of {n}",
+                numbers.len()
+            ),
+        });
+    }
+    let rows: Vec<Vec<f64>> = numbers
+        .chunks_exact(n)
+        .map(|r| r.iter().map(|&(_, x)| x).collect())
+        .collect();
     if let Some(&i) = lin.iter().find(|&&i| i >= m) {
         return Err(CddError {
             line: 0,
