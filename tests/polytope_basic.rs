@@ -631,3 +631,31 @@ fn cdd_files_as_cddlib_reads_them() {
     let ok = text.replace("1 -1 0\n 0", "9007199254740992 -1 0\n 0");
     assert!(cdd::read_ine(&ok).is_ok());
 }
+
+/// Issue #16: a thin product (triangle x [0, eps]) through the exact path.
+/// The exact vertices decide the dimension; where the rounded ones do not
+/// show it (eps below the reports' 1e-9 rank threshold) the result is
+/// refused, never returned flat and marked exact.
+#[test]
+fn thin_products_through_the_exact_path() {
+    let thin = |eps: f64| {
+        let mut h = HRep::new(3);
+        h.push(&[-1.0, 0.0, 0.0], 0.0);
+        h.push(&[0.0, -1.0, 0.0], 0.0);
+        h.push(&[1.0, 1.0, 0.0], 1.0);
+        h.push(&[0.0, 0.0, -1.0], 0.0);
+        h.push(&[0.0, 0.0, 1.0], eps);
+        h
+    };
+    let p = h_to_v_exact(&thin(1e-6), &tol()).unwrap();
+    assert_eq!((p.aff_dim, p.n_vertices()), (3, 6));
+    assert!(p.exact);
+    match h_to_v_exact(&thin(1e-12), &tol()) {
+        Ok(p) => panic!(
+            "dimension {} with {} vertices marked exact",
+            p.aff_dim,
+            p.n_vertices()
+        ),
+        Err(e) => assert!(e.to_string().contains("span 3 dimensions"), "{e}"),
+    }
+}

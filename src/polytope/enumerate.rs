@@ -424,15 +424,16 @@ pub fn h_to_v_exact(h: &HRep, tol: &Tolerances) -> Result<Polytope, PolytopeErro
     let rays = dd::extreme_rays(&hom, n, &order, tol).map_err(|_| PolytopeError::Unbounded)?;
     let mut pts = VRep::new(d);
     let mut inc = Vec::new();
+    // The vertices exactly, for the dimension.
+    let mut exact_pts: Vec<BigRational> = Vec::with_capacity(rays.len() * d);
     for r in 0..rays.len() {
         let y = rays.ray(r);
         if y[d].signum_raw() <= 0 {
             return Err(PolytopeError::Unbounded);
         }
-        let x: Vec<f64> = y[..d]
-            .iter()
-            .map(|v| Field::to_f64(&v.div(&y[d])))
-            .collect();
+        let xq: Vec<BigRational> = y[..d].iter().map(|v| v.div(&y[d])).collect();
+        let x: Vec<f64> = xq.iter().map(Field::to_f64).collect();
+        exact_pts.extend(xq);
         pts.push(&x);
         let zs = rays.zero_set(r);
         let mut b: Vec<usize> = origin
@@ -443,7 +444,29 @@ pub fn h_to_v_exact(h: &HRep, tol: &Tolerances) -> Result<Polytope, PolytopeErro
         b.sort_unstable();
         inc.push(b);
     }
+    // The dimension exactly: the rank of the vertices' differences in
+    // rationals. The floating-point affine hull of the rounded vertices
+    // (the assembly's) must agree, else the result is refused: a polytope
+    // that thin is past what the reports resolve.
+    let n_pts = pts.len();
+    let mut diffs: Vec<BigRational> = Vec::with_capacity(n_pts.saturating_sub(1) * d);
+    for i in 1..n_pts {
+        for j in 0..d {
+            diffs.push(exact_pts[i * d + j].sub(&exact_pts[j]));
+        }
+    }
+    let rank = if n_pts == 0 {
+        0
+    } else {
+        linalg::independent_rows(&diffs, d, 0..n_pts - 1, d, tol).len()
+    };
     let mut p = finish(h, &pts, &inc, tol)?;
+    if n_pts > 0 && p.aff_dim != rank as i32 {
+        return Err(PolytopeError::Numerical(format!(
+            "the exact vertices span {rank} dimensions, their rounded values {}",
+            p.aff_dim
+        )));
+    }
     p.exact = true;
     Ok(p)
 }
