@@ -110,3 +110,25 @@ fn free_leg_that_cannot_hold_itself_is_empty() {
     assert_eq!(s.status, FfpStatus::Empty);
     assert!(s.reason.unwrap().contains("RH"));
 }
+
+/// Issue #16: the cross-check methods refuse pyramids past 16 faces (they
+/// took 13 s and over 100 s at 32 on ANYmal B) with a message that names
+/// the bound and the method to use; the default method takes them.
+#[test]
+fn cross_check_methods_refuse_large_pyramids() {
+    let mut case = util::case("b01_nominal_LF");
+    case.config.pyramid_faces = 32;
+    let mut ws = Workspace::new(&case.model);
+    let tol = ffp::tolerance::Tolerances::default();
+    for m in [Method::LiftedDd, Method::PerLeg] {
+        match solver::solve(&case.model, &mut ws, &case.config, m, &tol) {
+            Err(ffp::polytope::PolytopeError::TooLarge(why)) => {
+                assert!(why.contains("at most 16"), "{why}")
+            }
+            other => panic!("{m:?}: {:?}", other.map(|s| s.status)),
+        }
+    }
+    let s = solver::solve(&case.model, &mut ws, &case.config, Method::Lifted, &tol).unwrap();
+    assert_eq!(s.status, FfpStatus::Ok);
+    assert!(s.fallback.is_none());
+}

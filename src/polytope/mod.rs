@@ -53,10 +53,15 @@ pub enum PolytopeError {
     /// A V-representation with no points.
     #[error("no points")]
     NoPoints,
-    /// Internal: the floating-point result failed its checks and exact
-    /// recomputation was disabled. A bug report with the input is welcome.
-    #[error("numerical trouble: {0} (exact fallback disabled)")]
+    /// The result failed its checks: in floating point with the exact
+    /// recomputation disabled, or past what the checks resolve (then the
+    /// message says which). A bug report with the input is welcome.
+    #[error("numerical trouble: {0}")]
     Numerical(String),
+    /// The input is past what this method computes in reasonable time
+    /// (the message says the bound and what to use instead).
+    #[error("too large: {0}")]
+    TooLarge(String),
 }
 
 /// H-representation `{x : a_i . x <= b_i, e_j . x = f_j}` in dimension `dim`.

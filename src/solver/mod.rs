@@ -24,6 +24,10 @@ use crate::robot::Model;
 use crate::statics;
 use crate::tolerance::Tolerances;
 
+/// Most pyramid faces the cross-check methods ([`Method::LiftedDd`],
+/// [`Method::PerLeg`]) take.
+pub const CROSS_CHECK_MAX_FACES: usize = 16;
+
 /// How to compute the FFP.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Method {
@@ -132,6 +136,22 @@ pub fn solve_problem(
             )),
             None,
         ));
+    }
+    // The cross-check routes enumerate every vertex of the lift (or every
+    // face tuple of the sum): past 16 pyramid faces that takes seconds to
+    // minutes (32 faces: 13 s and > 100 s on ANYmal B), where the default
+    // route takes milliseconds.
+    if method != Method::Lifted && problem.pyramid_faces > CROSS_CHECK_MAX_FACES {
+        return Err(PolytopeError::TooLarge(format!(
+            "{} pyramid faces: the {} method takes at most {CROSS_CHECK_MAX_FACES} (the default method takes up to {})",
+            problem.pyramid_faces,
+            if method == Method::PerLeg {
+                "per-leg"
+            } else {
+                "lifted-dd"
+            },
+            crate::config::limits::MAX_PYRAMID_FACES
+        )));
     }
     let (p, fallback) = match method {
         Method::Lifted => match project::solve_projection(problem, tol) {
