@@ -223,3 +223,41 @@ const TIGHT: Tol = Tol {
     normal: 1e-9,
     vertex: 1e-9,
 };
+
+/// Issue #16: the per-leg route checks its own result by an LP over the
+/// lift: a polytope that lost a facet (as a missed Minkowski-sum facet
+/// would make it) has a vertex that is no feasible force, and one facet
+/// pushed out by 1 N has the wrong support value.
+#[test]
+fn the_per_leg_certificate_catches_a_lost_or_moved_facet() {
+    let case = util::case("b01_nominal_LF");
+    let (_, ws) = util::solve(&case, Method::PerLeg);
+    let problem = solver::Problem::new(&case.model, &ws, &case.config);
+    let tol = Tolerances::default();
+    let p = solver::per_leg::solve_per_leg(&problem, &tol).unwrap();
+    solver::per_leg::certify(&problem, &p).unwrap();
+    let without = |drop: usize, push: f64| {
+        let mut h = ffp::polytope::HRep::new(3);
+        for (k, (a, b)) in p.h.rows().enumerate() {
+            if k != drop {
+                h.push(a, b);
+            } else if push > 0.0 {
+                h.push(a, b + push);
+            }
+        }
+        ffp::polytope::enumerate::h_to_v(&h, &tol)
+    };
+    // A facet whose loss leaves a bounded polytope, and one facet moved.
+    let lost = (0..p.n_facets())
+        .find_map(|k| without(k, 0.0).ok())
+        .expect("some facet can go");
+    assert!(
+        solver::per_leg::certify(&problem, &lost).is_err(),
+        "lost facet"
+    );
+    let moved = without(0, 1.0).unwrap();
+    assert!(
+        solver::per_leg::certify(&problem, &moved).is_err(),
+        "moved facet"
+    );
+}

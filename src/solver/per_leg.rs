@@ -90,6 +90,61 @@ pub fn solve_per_leg(problem: &Problem, tol: &Tolerances) -> Result<Polytope, Po
         }
         h.push_eq(a.as_slice(), c + shift);
     }
-    let p = enumerate::h_to_v(&h, tol)?;
-    Ok(clean::merge_close(p, tol))
+    let p = clean::merge_close(enumerate::h_to_v(&h, tol)?, tol);
+    certify(problem, &p)?;
+    Ok(p)
+}
+
+/// The route's own check, by an LP over the lift that shares no code with
+/// it (Clarabel, see [`super::verify`]): the 3-D H -> V is checked by the
+/// engine, but a facet the Minkowski-sum enumeration missed would leave a
+/// polytope too large with every one of those checks passed. So every
+/// vertex (pulled 1e-6 of the way to the centre) must be a feasible force,
+/// and every facet's offset the LP's support value along its normal
+/// (1e-6 relative of max(1 N, value)). An LP that gives up certifies
+/// nothing and refuses nothing.
+pub fn certify(problem: &Problem, p: &Polytope) -> Result<(), PolytopeError> {
+    use super::verify::{LpAnswer, lp_support};
+    let lift = problem.lifted_hrep();
+    let d = lift.dim();
+    if p.is_empty() {
+        return match lp_support(&lift, &vec![0.0; d]) {
+            Some(LpAnswer::Optimal(_)) => Err(PolytopeError::Numerical(
+                "per-leg: empty, but the LP over the lift finds a feasible force".into(),
+            )),
+            _ => Ok(()),
+        };
+    }
+    for (a, b) in p.h.rows() {
+        let mut c = vec![0.0; d];
+        c[..3].copy_from_slice(a);
+        if let Some(LpAnswer::Optimal(v)) = lp_support(&lift, &c) {
+            if (v - b).abs() > 1e-6 * v.abs().max(1.0) {
+                return Err(PolytopeError::Numerical(format!(
+                    "per-leg: facet {a:?} . f <= {b}, the LP over the lift says {v}"
+                )));
+            }
+        }
+    }
+    let n = p.n_vertices() as f64;
+    let mut centre = [0.0; 3];
+    for x in p.v.points() {
+        for k in 0..3 {
+            centre[k] += x[k] / n;
+        }
+    }
+    for x in p.v.points() {
+        let mut h = lift.clone();
+        for k in 0..3 {
+            let mut e = vec![0.0; d];
+            e[k] = 1.0;
+            h.push_eq(&e, x[k] + 1e-6 * (centre[k] - x[k]));
+        }
+        if let Some(LpAnswer::Infeasible) = lp_support(&h, &vec![0.0; d]) {
+            return Err(PolytopeError::Numerical(format!(
+                "per-leg: the vertex {x:?} is no feasible force by the LP over the lift"
+            )));
+        }
+    }
+    Ok(())
 }
