@@ -118,12 +118,12 @@ pub fn certify(problem: &Problem, p: &Polytope) -> Result<(), PolytopeError> {
     for (a, b) in p.h.rows() {
         let mut c = vec![0.0; d];
         c[..3].copy_from_slice(a);
-        if let Some(LpAnswer::Optimal(v)) = lp_support(&lift, &c) {
-            if (v - b).abs() > 1e-6 * v.abs().max(1.0) {
-                return Err(PolytopeError::Numerical(format!(
-                    "per-leg: facet {a:?} . f <= {b}, the LP over the lift says {v}"
-                )));
-            }
+        if let Some(LpAnswer::Optimal(v)) = lp_support(&lift, &c)
+            && (v - b).abs() > 1e-6 * v.abs().max(1.0)
+        {
+            return Err(PolytopeError::Numerical(format!(
+                "per-leg: facet {a:?} . f <= {b}, the LP over the lift says {v}"
+            )));
         }
     }
     let n = p.n_vertices() as f64;
