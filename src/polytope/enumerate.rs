@@ -291,17 +291,12 @@ fn float_enumeration(h: &HRep, tol: &Tolerances) -> Result<(Polytope, bool), Pol
         )
         .map_err(PolytopeError::Numerical)?
     };
-    // A result flatter than the equalities leave it is not trusted: the
-    // soundness checks pass for any subset of the vertices (a single vertex
-    // among them), so they cannot tell a thin polytope from an enumeration
-    // that lost its rays. It is decided again in exact arithmetic, where
-    // implicit equalities are exact.
     // A result flatter than the equalities leave it, from rows whose
     // largest offset swamps the others (a row with a rounding-noise normal
     // has a normalised offset ~1e16 times the rest; scaled by it, every
     // other row passes through the origin and the enumeration found a
-    // single vertex, which the soundness checks accept), is decided again
-    // exactly. A flat result from rows of comparable offsets (a pinched
+    // single vertex, which the soundness checks accept: they pass for any
+    // subset of the vertices), is decided again exactly. A flat result from rows of comparable offsets (a pinched
     // torque box, a friction cone with mu = 0) is what the rows say.
     if p.aff_dim >= 0 && (p.aff_dim as usize) < k && swamped(&red.offsets, scale) {
         return Err(PolytopeError::Numerical(format!(
