@@ -173,11 +173,9 @@ impl Spec {
         let urdf_text = String::from_utf8_lossy(&urdf);
         let (model, mut warnings) =
             config::load_model(path, &urdf_path, &urdf_text, raw.legs.as_ref(), "")?;
-        // The nominal pose as a case's input: level base at base_height.
+        // The nominal pose as a case's input: level base at base_height
+        // (checked there, as `input.base_position`, named back below).
         let h = raw.nominal.base_height;
-        if !h.is_finite() {
-            return Err(bad(path, "nominal.base_height", h, "not finite"));
-        }
         let input = config::RawInput {
             urdf: raw.robot.clone(),
             base_position: [0.0, 0.0, h],

@@ -99,7 +99,7 @@ fn bound_update_does_not_allocate() {
     // A real table (the 8 reference cases on one axis), simplex
     // interpolation, CoM bound and feedback on: 10^4 updates, no allocation.
     use ffp::solver::Method;
-    use ffp::table::{AxisSpec, CellData, Header, encode};
+    use ffp::table::{CellData, encode};
     use ffp_lookup::bound::{Bound, Input, MAX_FEET, Output, Source, Status};
     let mut cells = Vec::new();
     for stem in [
@@ -110,17 +110,7 @@ fn bound_update_does_not_allocate() {
         let (s, _) = util::solve(&util::case(stem), Method::Lifted);
         cells.push(CellData::from_solution(&s));
     }
-    let header = Header {
-        robot: "anymal".into(),
-        urdf_sha256: [0; 32],
-        spec: String::new(),
-        axes: vec![AxisSpec {
-            name: "foot_x".into(),
-            lo: 0.0,
-            hi: 1.0,
-            count: 3,
-        }],
-    };
+    let header = util::one_axis_header("foot_x", 1.0, 3);
     let bytes = encode(&header, &cells).unwrap();
     let t = ffp_lookup::Table::from_bytes(&bytes).unwrap();
     let mut b = Bound::default();

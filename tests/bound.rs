@@ -4,7 +4,7 @@
 //! stiffening only toward an edge; bad inputs give a status.
 
 use ffp::solver::Method;
-use ffp::table::{AxisSpec, CellData, Header, encode};
+use ffp::table::{CellData, encode};
 use ffp_lookup::bound::{Bound, ForcePolytope, Input, MAX_FEET, Output, Settings, Source, Status};
 use ffp_lookup::{CellStatus, Table};
 
@@ -371,17 +371,7 @@ fn bad_inputs_and_table_sources_give_statuses() {
         CellData::without_polytope(CellStatus::Empty),
         CellData::without_polytope(CellStatus::Unreachable),
     ];
-    let header = Header {
-        robot: "anymal".into(),
-        urdf_sha256: [1; 32],
-        spec: String::new(),
-        axes: vec![AxisSpec {
-            name: "foot_x".into(),
-            lo: 0.0,
-            hi: 2.0,
-            count: 3,
-        }],
-    };
+    let header = util::one_axis_header("foot_x", 2.0, 3);
     let bytes = encode(&header, &cells).unwrap();
     let t = Table::from_bytes(&bytes).unwrap();
     let with_key = |key: &'static [f64], interpolate: bool| Input {

@@ -235,17 +235,7 @@ fn small_table() -> (Vec<u8>, usize, usize) {
         .iter()
         .map(|c| c.equalities.len() + c.facets.len())
         .sum();
-    let header = Header {
-        robot: "r".into(),
-        urdf_sha256: [7; 32],
-        spec: String::new(),
-        axes: vec![AxisSpec {
-            name: "x".into(),
-            lo: 0.0,
-            hi: 1.0,
-            count: 3,
-        }],
-    };
+    let header = util::one_axis_header("x", 1.0, 3);
     let bytes = encode(&header, &cells).unwrap();
     // Rows, then an empty failures section (its u32 count) and the checksum.
     let rows_at = bytes.len() - 4 - 4 - n_rows * 10;

@@ -106,3 +106,20 @@ pub fn small_full_table(dir: &Path) -> Vec<u8> {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     std::fs::read(dir.join("full.ffpt")).unwrap()
 }
+
+/// A table header with one axis `axis` over `0..=hi` in `count` points
+/// (robot "anymal", no spec, a zero sha256): the tables the tests build
+/// from solved cells.
+pub fn one_axis_header(axis: &str, hi: f64, count: u32) -> ffp::table::Header {
+    ffp::table::Header {
+        robot: "anymal".into(),
+        urdf_sha256: [0; 32],
+        spec: String::new(),
+        axes: vec![ffp::table::AxisSpec {
+            name: axis.into(),
+            lo: 0.0,
+            hi,
+            count,
+        }],
+    }
+}

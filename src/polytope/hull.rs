@@ -145,10 +145,8 @@ fn localise(v: &VRep, tol: &Tolerances) -> Local {
         coords.extend((hull.basis.transpose() * c).iter().copied());
     }
     let mut scales = vec![0.0f64; r];
-    for z in coords
-        .chunks_exact(r.max(1))
-        .take(if r == 0 { 0 } else { v.len() })
-    {
+    // (No coordinates when r = 0: the loops below do nothing.)
+    for z in coords.chunks_exact(r.max(1)) {
         for (s, x) in scales.iter_mut().zip(z) {
             *s = s.max(x.abs());
         }
@@ -161,11 +159,9 @@ fn localise(v: &VRep, tol: &Tolerances) -> Local {
             *s = 1.0;
         }
     }
-    if r > 0 {
-        for z in coords.chunks_exact_mut(r) {
-            for (x, s) in z.iter_mut().zip(&scales) {
-                *x /= s;
-            }
+    for z in coords.chunks_exact_mut(r.max(1)) {
+        for (x, s) in z.iter_mut().zip(&scales) {
+            *x /= s;
         }
     }
     Local {
