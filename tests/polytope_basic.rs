@@ -632,10 +632,8 @@ fn cdd_files_as_cddlib_reads_them() {
     assert!(cdd::read_ine(&ok).is_ok());
 }
 
-/// Issue #16: a thin product (triangle x [0, eps]) through the exact path.
-/// The exact vertices decide the dimension; where the rounded ones do not
-/// show it (eps below the reports' 1e-9 rank threshold) the result is
-/// refused, never returned flat and marked exact.
+/// Issue #16: a thin product (triangle x [0, eps]) through the exact path:
+/// the exact vertices decide the dimension and the facets, however thin.
 #[test]
 fn thin_products_through_the_exact_path() {
     let thin = |eps: f64| {
@@ -647,15 +645,274 @@ fn thin_products_through_the_exact_path() {
         h.push(&[0.0, 0.0, 1.0], eps);
         h
     };
-    let p = h_to_v_exact(&thin(1e-6), &tol()).unwrap();
-    assert_eq!((p.aff_dim, p.n_vertices()), (3, 6));
-    assert!(p.exact);
-    match h_to_v_exact(&thin(1e-12), &tol()) {
-        Ok(p) => panic!(
-            "dimension {} with {} vertices marked exact",
-            p.aff_dim,
-            p.n_vertices()
-        ),
-        Err(e) => assert!(e.to_string().contains("span 3 dimensions"), "{e}"),
+    for eps in [1e-6, 1e-12, 1e-15] {
+        let p = h_to_v_exact(&thin(eps), &tol()).unwrap();
+        assert_eq!(
+            (p.aff_dim, p.n_vertices(), p.n_facets()),
+            (3, 6, 5),
+            "{eps}"
+        );
+        assert!(p.exact);
+    }
+}
+
+/// Issue #16, cddlib's kkd family: a slab `0 <= a . x <= 1` with integer
+/// `a` of size ~1e13 (so 1e-13 of the cube thick) through the 4-cube. The
+/// floating-point path sees a flat section; the exact path must return the
+/// full-dimensional slab with both sections' vertices. Expected counts
+/// come from integer arithmetic: the plane `a . x = c` meets the cube edge
+/// along `x_i` (the other coordinates at signs `s_j`) inside iff
+/// `|c - sum_{j != i} a_j s_j| < |a_i|`; the cube facet `x_i = s` is a facet
+/// of the slab iff the slab meets its interior.
+#[test]
+fn a_thin_slab_is_full_dimensional_with_both_sections() {
+    let ints: [[i64; 4]; 3] = [
+        [
+            3_976_210_973_720,
+            -5_964_591_245_895,
+            3_380_250_847_550,
+            1_611_103_228_286,
+        ],
+        [
+            7_000_000_000_001,
+            2_999_999_999_999,
+            -4_000_000_000_003,
+            1_000_000_000_007,
+        ],
+        [
+            1_234_567_890_123,
+            2_345_678_901_234,
+            3_456_789_012_345,
+            -4_567_890_123_456,
+        ],
+    ];
+    let mut exact_route = 0;
+    for a in ints {
+        let af: Vec<f64> = a.iter().map(|&x| x as f64).collect();
+        let mut h = cube_h(4, 1.0);
+        h.push(&af, 1.0);
+        h.push(&af.iter().map(|x| -x).collect::<Vec<_>>(), 0.0);
+        let mut vertices = 0;
+        for c in [0i128, 1] {
+            for i in 0..4 {
+                for signs in 0..8u32 {
+                    let mut rest = 0i128;
+                    let mut bit = 0;
+                    for (j, &aj) in a.iter().enumerate() {
+                        if j != i {
+                            let s = if signs >> bit & 1 == 1 { 1 } else { -1 };
+                            rest += s * aj as i128;
+                            bit += 1;
+                        }
+                    }
+                    if (c - rest).abs() < (a[i] as i128).abs() {
+                        vertices += 1;
+                    }
+                }
+            }
+        }
+        let mut facets = 2;
+        for i in 0..4 {
+            let others: i128 = (0..4)
+                .filter(|&j| j != i)
+                .map(|j| (a[j] as i128).abs())
+                .sum();
+            for s in [1i128, -1] {
+                let at = s * a[i] as i128;
+                if at - others < 1 && at + others > 0 {
+                    facets += 1;
+                }
+            }
+        }
+        let p = h_to_v_exact(&h, &tol()).unwrap();
+        assert_eq!(
+            (p.aff_dim, p.n_vertices(), p.n_facets()),
+            (4, vertices, facets),
+            "{a:?}"
+        );
+        // Both sections: every vertex on one of the slab's planes.
+        for x in p.v.points() {
+            let ax: f64 = x.iter().zip(&af).map(|(x, a)| x * a).sum();
+            assert!(ax.abs() < 1e-2 || (ax - 1.0).abs() < 1e-2, "{a:?}: {ax}");
+        }
+        // With the floating-point path first: the exact slab (its flat
+        // section failed a row, as kkd18_4's does), or (the documented
+        // thinness rule) the flat section itself when it satisfies every
+        // row, as close to the slab as rounding: never another polytope.
+        let q = h_to_v(&h, &tol()).unwrap();
+        if q.aff_dim == 4 {
+            assert_eq!((q.n_vertices(), q.n_facets()), (vertices, facets), "{a:?}");
+            assert!(q.exact, "{a:?}");
+            exact_route += 1;
+        } else {
+            assert_eq!(q.aff_dim, 3, "{a:?}");
+            for x in q.v.points() {
+                assert!(h.violation(x) <= 1e-9, "{a:?}");
+            }
+            let mut rng = Rng::new(7);
+            for _ in 0..100 {
+                let u: Vec<f64> = (0..4).map(|_| rng.range(-1.0, 1.0)).collect();
+                assert!((q.support(&u) - p.support(&u)).abs() < 1e-9, "{a:?}");
+            }
+        }
+    }
+    // The first is kkd18_4's slab direction; its flat section fails a row.
+    assert!(exact_route >= 1);
+}
+
+/// The 600-cell's 120 vertices (unit length): the 8 permutations of
+/// (+-1, 0, 0, 0), the 16 of (+-1/2, ...) and the 96 even permutations of
+/// (+-phi, +-1, +-1/phi, 0) / 2.
+fn six_hundred_cell() -> Vec<[f64; 4]> {
+    let phi = (1.0 + 5f64.sqrt()) / 2.0;
+    let mut v = Vec::new();
+    for i in 0..4 {
+        for s in [1.0, -1.0] {
+            let mut x = [0.0; 4];
+            x[i] = s;
+            v.push(x);
+        }
+    }
+    for m in 0..16 {
+        v.push(std::array::from_fn(|i| {
+            if m >> i & 1 == 1 { 0.5 } else { -0.5 }
+        }));
+    }
+    let base = [phi / 2.0, 0.5, 0.5 / phi, 0.0];
+    let mut perm = [0usize, 1, 2, 3];
+    let mut even = Vec::new();
+    // Heap's algorithm over the 24 permutations, keeping the even ones.
+    fn heap(k: usize, p: &mut [usize; 4], out: &mut Vec<[usize; 4]>) {
+        if k == 1 {
+            let inversions = (0..4)
+                .flat_map(|i| (i + 1..4).map(move |j| (i, j)))
+                .filter(|&(i, j)| p[i] > p[j])
+                .count();
+            if inversions.is_multiple_of(2) {
+                out.push(*p);
+            }
+            return;
+        }
+        for i in 0..k {
+            heap(k - 1, p, out);
+            let j = if k.is_multiple_of(2) { i } else { 0 };
+            p.swap(j, k - 1);
+        }
+    }
+    heap(4, &mut perm, &mut even);
+    assert_eq!(even.len(), 12);
+    for p in &even {
+        for m in 0..8 {
+            let signed = [
+                if m & 1 == 1 { -base[0] } else { base[0] },
+                if m & 2 == 2 { -base[1] } else { base[1] },
+                if m & 4 == 4 { -base[2] } else { base[2] },
+                0.0,
+            ];
+            v.push(std::array::from_fn(|i| signed[p[i]]));
+        }
+    }
+    v
+}
+
+/// Issue #16, regular 4-polytopes: the 600-cell (120 vertices, 600
+/// tetrahedra) and its polar the 120-cell (600 vertices, 120 dodecahedra,
+/// cddlib's degenerate 600-vertex example). Cross-check between the two
+/// directions: the 120-cell's vertices are the 600-cell's facets `a . x <=
+/// b` as points `a / b`.
+#[test]
+fn the_600_cell_and_its_polar_the_120_cell() {
+    let v = six_hundred_cell();
+    assert_eq!(v.len(), 120);
+    let cell600 = v_to_h(&VRep::from_points(4, v.iter()), &tol()).unwrap();
+    assert_eq!(
+        (cell600.aff_dim, cell600.n_vertices(), cell600.n_facets()),
+        (4, 120, 600)
+    );
+    let mut h = HRep::new(4);
+    for x in &v {
+        h.push(x, 1.0);
+    }
+    let cell120 = h_to_v(&h, &tol()).unwrap();
+    assert_eq!(
+        (cell120.aff_dim, cell120.n_vertices(), cell120.n_facets()),
+        (4, 600, 120)
+    );
+    for f in 0..cell600.n_facets() {
+        let (a, b) = (cell600.h.normal(f), cell600.h.offset(f));
+        let w: Vec<f64> = a.iter().map(|x| x / b).collect();
+        let near = cell120
+            .v
+            .points()
+            .any(|y| y.iter().zip(&w).all(|(p, q)| (p - q).abs() < 1e-9));
+        assert!(
+            near,
+            "facet {f} of the 600-cell: {w:?} is no 120-cell vertex"
+        );
+    }
+    // The 24-cell is self-dual: 24 vertices, 24 facets.
+    let mut c24 = Vec::new();
+    for i in 0..4 {
+        for j in i + 1..4 {
+            for (si, sj) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
+                let mut x = [0.0; 4];
+                x[i] = si;
+                x[j] = sj;
+                c24.push(x);
+            }
+        }
+    }
+    let p = v_to_h(&VRep::from_points(4, c24.iter()), &tol()).unwrap();
+    assert_eq!((p.n_vertices(), p.n_facets()), (24, 24));
+}
+
+/// Issue #16: an unbounded 9-D set of 10^4 rows (every normal has a_0 <= 0,
+/// so +e_0 recedes) is refused as unbounded by the LPs before the double
+/// description (whose intermediate cone would grow past any budget); a
+/// bounded set and an empty one in the same dimensions are unaffected.
+#[test]
+fn unbounded_high_dimensional_sets_are_refused_before_the_enumeration() {
+    let mut rng = Rng::new(916);
+    let mut h = HRep::new(9);
+    for _ in 0..10_000 {
+        let mut a: Vec<f64> = (0..9).map(|_| rng.range(-1.0, 1.0)).collect();
+        a[0] = -a[0].abs();
+        h.push(&a, rng.range(1.0, 2.0));
+    }
+    assert_eq!(h_to_v(&h, &tol()).unwrap_err(), PolytopeError::Unbounded);
+    let p = h_to_v(&cube_h(9, 1.0), &tol()).unwrap();
+    assert_eq!((p.n_vertices(), p.n_facets()), (512, 18));
+    let p = h_to_v(&cross_polytope_h(8), &tol()).unwrap();
+    assert_eq!((p.n_vertices(), p.n_facets()), (16, 256));
+    // Empty although it recedes: x_0 >= 1 and x_0 <= -1, nothing on x_1..
+    let mut e = HRep::new(9);
+    e.push(&[-1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], -1.0);
+    e.push(&[1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], -1.0);
+    for i in 1..9 {
+        let mut a = vec![0.0; 9];
+        a[i] = 1.0;
+        e.push(&a, 1.0);
+        a[i] = -1.0;
+        e.push(&a, 1.0);
+    }
+    assert!(h_to_v(&e, &tol()).unwrap().is_empty());
+}
+
+/// Issue #16: a hull whose double description passes `dd::MAX_RAYS`
+/// intermediate rays (2000 random points on the 24-D sphere, as cddlib's
+/// 24-D example with 3461 points) is refused as too large, within seconds,
+/// instead of running for hours.
+#[test]
+fn a_hull_too_large_is_refused_early() {
+    let mut rng = Rng::new(24);
+    let mut v = VRep::new(24);
+    for _ in 0..2000 {
+        let x: Vec<f64> = (0..24).map(|_| rng.range(-1.0, 1.0)).collect();
+        let n = x.iter().map(|a| a * a).sum::<f64>().sqrt();
+        v.push(&x.iter().map(|a| a / n).collect::<Vec<_>>());
+    }
+    match v_to_h(&v, &tol()) {
+        Err(PolytopeError::TooLarge(why)) => assert!(why.contains("intermediate rays"), "{why}"),
+        other => panic!("{:?}", other.map(|p| p.n_facets())),
     }
 }

@@ -112,7 +112,13 @@ impl Csr {
 
 /// Affine rank (dimension of the affine hull) of the selected points,
 /// counted up to `limit` (the search stops there).
-fn affine_rank(pts: &VRep, sel: &[usize], scale: f64, limit: usize, tol: &Tolerances) -> usize {
+pub(crate) fn affine_rank(
+    pts: &VRep,
+    sel: &[usize],
+    scale: f64,
+    limit: usize,
+    tol: &Tolerances,
+) -> usize {
     if sel.len() <= 1 {
         return 0;
     }

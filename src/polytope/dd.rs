@@ -62,7 +62,43 @@ pub enum DdError {
         /// Rank of the rows.
         rank: usize,
     },
+    /// The intermediate cone passed [`MAX_RAYS`] extreme rays: the
+    /// computation is refused before it exhausts time or memory.
+    TooLarge {
+        /// Rays when it stopped.
+        rays: usize,
+        /// Rows added by then, of all.
+        rows_done: usize,
+        /// Rows in all.
+        rows: usize,
+    },
 }
+
+impl std::fmt::Display for DdError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            DdError::NotPointed { rank } => write!(f, "the cone is not pointed (rank {rank})"),
+            DdError::TooLarge {
+                rays,
+                rows_done,
+                rows,
+            } => write!(
+                f,
+                "the double description passed {MAX_RAYS} intermediate rays \
+                 ({rays} after {rows_done} of {rows} rows)"
+            ),
+        }
+    }
+}
+
+/// Largest intermediate cone the method carries on with. Every
+/// intermediate cone is the cone of a subset of the rows, so its rays are
+/// the vertices (or facets) of a polytope the input implies; cddlib's hard
+/// examples (a 24-D hull of 3461 points; the H -> V check of a 15-D cut
+/// polytope's 368 facets) pass it within seconds, where the pair tests of
+/// the rows after would take minutes or more. The
+/// FFP lifts stay below 200 rays.
+pub const MAX_RAYS: usize = 50_000;
 
 /// Extreme rays of `{y in R^n : rows_i . y <= 0}` (rows row-major, `n` each).
 /// Rows are taken in the order `order` (initial cone from its first
@@ -145,10 +181,12 @@ pub fn extreme_rays<F: Field>(
     };
     rays.coords.reserve(cap * n);
     rays.zero_sets.reserve(cap * words);
+    let mut done = n;
     for &i in order {
         if is_initial[i] {
             continue;
         }
+        done += 1;
         add_row(
             &mut rays,
             &mut next,
@@ -159,6 +197,13 @@ pub fn extreme_rays<F: Field>(
         );
         if rays.is_empty() {
             break;
+        }
+        if rays.len() > MAX_RAYS {
+            return Err(DdError::TooLarge {
+                rays: rays.len(),
+                rows_done: done,
+                rows: order.len(),
+            });
         }
     }
     Ok(rays)

@@ -27,7 +27,17 @@ use crate::tolerance::Tolerances;
 /// huge one lose their geometry in the enumeration's scaling, and such a
 /// result is decided in exact arithmetic.
 ///
-/// Errors: [`PolytopeError::Unbounded`] for an unbounded set,
+/// Thin polytopes: the floating-point path calls a polytope flat when its
+/// vertices' spread across some direction is below `tol.rank` (1e-9) of
+/// their coordinates' magnitude; a flat result that fails the input's rows
+/// goes to the exact path, where the dimension and the facets are decided
+/// in rationals (a slab 1e-15 of its size thick, as cddlib's `kkd18_4`, is
+/// returned full-dimensional, its vertices a rounding error apart). A flat
+/// result that satisfies every row is returned flat.
+///
+/// Errors: [`PolytopeError::Unbounded`] for an unbounded set (checked by
+/// LPs first in 7-D and up or from 100 rows), [`PolytopeError::TooLarge`]
+/// past [`dd::MAX_RAYS`] intermediate rays,
 /// [`PolytopeError::NonFinite`] for NaN or infinite input. An empty set is
 /// not an error (`aff_dim == -1`).
 pub fn h_to_v(h: &HRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
@@ -38,8 +48,18 @@ pub fn h_to_v(h: &HRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
     // the facets of a simplicial hull, 40 through each vertex) has a
     // cluster of vertices a rounding error apart where the data meant one:
     // after the exact fallback they are merged as a report merges them
-    // (within `tol.facet_offset` of the scale, see [`super::clean`]).
-    let exact = |h: &HRep| h_to_v_exact(h, tol).map(|p| super::clean::merge_close(p, tol));
+    // (within `tol.facet_offset` of the scale, see [`super::clean`]). A
+    // merge that would leave vertices of a lower dimension than the exact
+    // one is no clean-up but a different polytope (a thin one the data
+    // mean, as cddlib's kkd slabs): then the exact result stands.
+    let exact = |h: &HRep| {
+        h_to_v_exact(h, tol).map(|p| {
+            let merged = super::clean::merge_close(p.clone(), tol);
+            let flattened = merged.n_vertices() < p.n_vertices()
+                && linalg::affine_hull(merged.v.flat(), p.dim, tol).dim() as i32 != p.aff_dim;
+            if flattened { p } else { merged }
+        })
+    };
     match float_enumeration(h, tol) {
         // Assembled with row pruning (the facet rank test is made there).
         Ok((p, doubtful)) => match assemble::verify_assembled(&p, Some(h), tol)
@@ -134,6 +154,66 @@ pub fn complete(p: &Polytope, tol: &Tolerances) -> Result<(), String> {
     Ok(())
 }
 
+/// Dimension from which [`float_enumeration`] checks boundedness by LPs
+/// before the double description.
+pub const RECESSION_CHECK_DIM: usize = 7;
+
+/// Row count from which it does so in any dimension.
+pub const RECESSION_CHECK_ROWS: usize = 100;
+
+/// Whether the reduced set is non-empty and recedes: some `z` with
+/// `|z|_inf = 1` and every row `a . z <= 0` (an LP per coordinate
+/// direction over that cone in a unit box, `2k` in all, warm-started), and a
+/// first point found by phase 1. The double description of an unbounded
+/// set finds its recession rays only at the end, after an intermediate
+/// cone that can grow without limit (cddlib's 9-D example with 10^4 rows);
+/// these LPs take milliseconds. A direction counts when it reaches 1e-6 of
+/// the box (rounding cannot make a bounded set's recession cone that
+/// wide); anything less is left to the enumeration, which decides it too.
+fn recedes(red: &reduce::Reduced, k: usize, scale: f64) -> bool {
+    let m = red.len();
+    let mut a: Vec<f64> = Vec::with_capacity((m + 2 * k) * k);
+    a.extend_from_slice(&red.normals[..m * k]);
+    let mut b = vec![0.0; m + 2 * k];
+    for j in 0..k {
+        for sign in [1.0, -1.0] {
+            a.extend((0..k).map(|c| if c == j { sign } else { 0.0 }));
+        }
+        b[m + 2 * j] = 1.0;
+        b[m + 2 * j + 1] = 1.0;
+    }
+    let mut lp = super::lp::Simplex::default();
+    if lp.start(k, &a, &b, 2.0).is_err() {
+        return false;
+    }
+    let mut c = vec![0.0; k];
+    let mut found = false;
+    'dirs: for j in 0..k {
+        for sign in [1.0, -1.0] {
+            c.fill(0.0);
+            c[j] = sign;
+            match lp.maximize(&c) {
+                Ok(v) if v > 1e-6 => {
+                    found = true;
+                    break 'dirs;
+                }
+                Ok(_) => {}
+                Err(_) => return false,
+            }
+        }
+    }
+    if !found {
+        return false;
+    }
+    // Non-empty: phase 1 on the rows themselves, in a box far beyond the
+    // offsets (a feasible set meeting the box's wall still recedes).
+    let mut first = super::lp::Simplex::default();
+    matches!(
+        first.start(k, &red.normals[..m * k], &red.offsets, 1e6 * scale),
+        Ok(()) | Err(super::lp::LpError::Unbounded)
+    )
+}
+
 /// The floating-point path alone, without checks or fallback (for tests and
 /// for callers that verify by other means).
 pub fn h_to_v_float(h: &HRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
@@ -177,6 +257,9 @@ fn float_enumeration(h: &HRep, tol: &Tolerances) -> Result<(Polytope, bool), Pol
     }
     let scale = red.offsets.iter().fold(0.0f64, |m, r| m.max(r.abs()));
     let scale = if scale > 0.0 { scale } else { 1.0 };
+    if (k >= RECESSION_CHECK_DIM || red.len() >= RECESSION_CHECK_ROWS) && recedes(&red, k, scale) {
+        return Err(PolytopeError::Unbounded);
+    }
 
     // 3. Homogeneous rows (a, -b/scale), unit length; last row: -t <= 0.
     let n = k + 1;
@@ -214,6 +297,7 @@ fn float_enumeration(h: &HRep, tol: &Tolerances) -> Result<(Polytope, bool), Pol
             // The rows do not span: the set is empty or contains a line.
             return lineality_case(&red, k, d, tol).map(|p| (p, true));
         }
+        Err(e @ DdError::TooLarge { .. }) => return Err(PolytopeError::TooLarge(e.to_string())),
     };
 
     // 4. Vertices from rays with t > 0; t = 0 means a recession direction.
@@ -340,6 +424,84 @@ fn finish<L: AsRef<[usize]>>(
         .map_err(PolytopeError::Numerical)
 }
 
+/// The affine rank of the exact points `verts` (`d` coordinates each in
+/// `exact_pts`): the rank of their differences to the first.
+fn exact_affine_rank(
+    exact_pts: &[BigRational],
+    d: usize,
+    verts: &[usize],
+    tol: &Tolerances,
+) -> usize {
+    let Some((&first, rest)) = verts.split_first() else {
+        return 0;
+    };
+    let base = &exact_pts[first * d..(first + 1) * d];
+    let mut diffs: Vec<BigRational> = Vec::with_capacity(rest.len() * d);
+    for &v in rest {
+        diffs.extend(
+            exact_pts[v * d..(v + 1) * d]
+                .iter()
+                .zip(base)
+                .map(|(x, y)| x.sub(y)),
+        );
+    }
+    linalg::independent_rows(&diffs, d, 0..rest.len(), d, tol).len()
+}
+
+/// [`finish`] for exact vertices spanning `R^d`: each distinct row whose
+/// vertices span a hyperplane exactly is a facet, and the assembly keeps
+/// exactly those (no floating-point rank test, no affine hull).
+fn full_exact(
+    h: &HRep,
+    pts: &VRep,
+    exact_pts: &[BigRational],
+    inc: &[Vec<usize>],
+    tol: &Tolerances,
+) -> Result<Polytope, PolytopeError> {
+    let d = h.dim();
+    let mut on_row: Vec<Vec<usize>> = vec![Vec::new(); h.len()];
+    for (v, rows) in inc.iter().enumerate() {
+        for &i in rows {
+            on_row[i].push(v);
+        }
+    }
+    let unit = input_rows(h);
+    let scale = pts.flat().iter().fold(1.0f64, |m, x| m.max(x.abs()));
+    let mut facets = HRep::with_capacity(d, h.len(), 0);
+    let mut index = vec![usize::MAX; h.len()];
+    let mut seen: std::collections::HashSet<&[usize]> = std::collections::HashSet::new();
+    for (i, verts) in on_row.iter().enumerate() {
+        if verts.len() < d || !seen.insert(verts) {
+            continue;
+        }
+        // A float rank test that finds the hyperplane is right (rounding
+        // cannot spread points by the test's threshold); one that does not
+        // is decided again exactly.
+        if assemble::affine_rank(pts, verts, scale, d - 1, tol) + 1 < d
+            && exact_affine_rank(exact_pts, d, verts, tol) + 1 < d
+        {
+            continue;
+        }
+        index[i] = facets.len();
+        facets.push(unit.normal(i), unit.offset(i));
+    }
+    let facet_inc: Vec<Vec<usize>> = inc
+        .iter()
+        .map(|rows| {
+            rows.iter()
+                .map(|&i| index[i])
+                .filter(|&f| f != usize::MAX)
+                .collect()
+        })
+        .collect();
+    let prune = Prune {
+        points: false,
+        rows: false,
+        full: true,
+    };
+    assemble::assemble(pts, &facets, &facet_inc, prune, tol).map_err(PolytopeError::Numerical)
+}
+
 /// Enumerated vertices are all vertices; rows are pruned to the facets.
 fn finish_prune() -> Prune {
     Prune {
@@ -415,8 +577,16 @@ pub fn h_to_v_exact(h: &HRep, tol: &Tolerances) -> Result<Polytope, PolytopeErro
     let m = origin.len();
     hom.extend(std::iter::repeat_n(q(0.0), d));
     hom.push(q(-1.0));
+    // Rows as primitive integer vectors (a positive scaling each): the
+    // method's arithmetic is then on integers (see `Field` for BigRational).
+    for row in hom.chunks_exact_mut(n) {
+        <BigRational as Field>::normalize_ray(row);
+    }
     let order: Vec<usize> = std::iter::once(m).chain(0..m).collect();
-    let rays = dd::extreme_rays(&hom, n, &order, tol).map_err(|_| PolytopeError::Unbounded)?;
+    let rays = dd::extreme_rays(&hom, n, &order, tol).map_err(|e| match e {
+        DdError::TooLarge { .. } => PolytopeError::TooLarge(e.to_string()),
+        DdError::NotPointed { .. } => PolytopeError::Unbounded,
+    })?;
     let mut pts = VRep::new(d);
     let mut inc = Vec::new();
     // The vertices exactly, for the dimension.
@@ -440,28 +610,31 @@ pub fn h_to_v_exact(h: &HRep, tol: &Tolerances) -> Result<Polytope, PolytopeErro
         inc.push(b);
     }
     // The dimension exactly: the rank of the vertices' differences in
-    // rationals. The floating-point affine hull of the rounded vertices
-    // (the assembly's) must agree, else the result is refused: a polytope
-    // that thin is past what the reports resolve.
+    // rationals.
     let n_pts = pts.len();
-    let mut diffs: Vec<BigRational> = Vec::with_capacity(n_pts.saturating_sub(1) * d);
-    for i in 1..n_pts {
-        for j in 0..d {
-            diffs.push(exact_pts[i * d + j].sub(&exact_pts[j]));
-        }
-    }
-    let rank = if n_pts == 0 {
-        0
+    let all: Vec<usize> = (0..n_pts).collect();
+    let rank = exact_affine_rank(&exact_pts, d, &all, tol);
+    let mut p = if n_pts > 0 && rank == d {
+        // Full-dimensional: no equalities, and the facets are decided
+        // exactly too (a row is a facet when its vertices span a
+        // hyperplane), since a polytope thinner than the float rank tests
+        // resolve (cddlib's kkd family: a slab 1e-15 of its size thick)
+        // would lose its side facets to them.
+        full_exact(h, &pts, &exact_pts, &inc, tol)?
     } else {
-        linalg::independent_rows(&diffs, d, 0..n_pts - 1, d, tol).len()
+        // Flat: the equalities come from the floating-point affine hull of
+        // the rounded vertices, which must agree with the exact rank, else
+        // the result is refused (a polytope that thin in some direction
+        // while flat in another is past what the reports resolve).
+        let p = finish(h, &pts, &inc, tol)?;
+        if n_pts > 0 && p.aff_dim != rank as i32 {
+            return Err(PolytopeError::Numerical(format!(
+                "the exact vertices span {rank} dimensions, their rounded values {}",
+                p.aff_dim
+            )));
+        }
+        p
     };
-    let mut p = finish(h, &pts, &inc, tol)?;
-    if n_pts > 0 && p.aff_dim != rank as i32 {
-        return Err(PolytopeError::Numerical(format!(
-            "the exact vertices span {rank} dimensions, their rounded values {}",
-            p.aff_dim
-        )));
-    }
     p.exact = true;
     Ok(p)
 }

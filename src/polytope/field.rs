@@ -142,13 +142,26 @@ impl Field for BigRational {
     fn to_f64(&self) -> f64 {
         ToPrimitive::to_f64(self).unwrap_or(f64::NAN)
     }
+    // The exact paths keep rays and rows as primitive integer vectors (see
+    // `normalize_ray`), so most operands are integers: those skip the gcds
+    // that a rational operation reduces by (most of an exact enumeration's
+    // time went into them).
     fn add(&self, o: &Self) -> Self {
+        if self.is_integer() && o.is_integer() {
+            return BigRational::from_integer(self.numer() + o.numer());
+        }
         self + o
     }
     fn sub(&self, o: &Self) -> Self {
+        if self.is_integer() && o.is_integer() {
+            return BigRational::from_integer(self.numer() - o.numer());
+        }
         self - o
     }
     fn mul(&self, o: &Self) -> Self {
+        if self.is_integer() && o.is_integer() {
+            return BigRational::from_integer(self.numer() * o.numer());
+        }
         self * o
     }
     fn div(&self, o: &Self) -> Self {

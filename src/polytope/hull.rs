@@ -45,22 +45,28 @@ pub fn v_to_h_dd(v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> 
     let checked = |p: &Polytope| {
         assemble::verify(p, None, tol)
             .and_then(|()| contains_all(p, v, tol))
+            .map_err(PolytopeError::Numerical)
             .and_then(|()| complete(p, tol))
     };
     let p = v_to_h_dd_float(v, tol)?;
     match checked(&p) {
         Ok(()) => Ok(p),
+        // A check too large to run is as large for the exact hull.
+        Err(e @ PolytopeError::TooLarge(_)) => Err(e),
         Err(_) if tol.exact_fallback => {
             // The exact hull's facets are exact, but which points are
             // vertices and the facet ranks are still decided in floating
             // point: a result that fails the checks is refused.
             let q = v_to_h_dd_exact(v, tol)?;
-            checked(&q).map_err(|why| {
-                PolytopeError::Numerical(format!("the exact hull fails its checks too: {why}"))
+            checked(&q).map_err(|e| match e {
+                PolytopeError::Numerical(why) => {
+                    PolytopeError::Numerical(format!("the exact hull fails its checks too: {why}"))
+                }
+                e => e,
             })?;
             Ok(q)
         }
-        Err(why) => Err(PolytopeError::Numerical(why)),
+        Err(e) => Err(e),
     }
 }
 
@@ -69,14 +75,18 @@ pub fn v_to_h_dd(v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> 
 /// not that none is missing (a missing facet leaves a larger polytope, with
 /// a vertex that is no input point). So: at least `aff_dim + 1` vertices,
 /// and above three dimensions (where [`super::hull3`] is not the hull) the
-/// vertices of the facets' H-polytope are the hull's vertices.
-fn complete(p: &Polytope, tol: &Tolerances) -> Result<(), String> {
+/// vertices of the facets' H-polytope are the hull's vertices. A check
+/// whose enumeration is too large (some hulls of few points in 15-D have
+/// facet sets whose double description passes [`dd::MAX_RAYS`]) refuses
+/// the hull as [`PolytopeError::TooLarge`]: unchecked is not returned.
+fn complete(p: &Polytope, tol: &Tolerances) -> Result<(), PolytopeError> {
     if p.is_empty() {
         return Ok(());
     }
     let r = p.aff_dim.max(0) as usize;
+    let fail = |why: String| Err(PolytopeError::Numerical(why));
     if p.n_vertices() < r + 1 {
-        return Err(format!(
+        return fail(format!(
             "{} vertices for a {r}-dimensional hull",
             p.n_vertices()
         ));
@@ -86,10 +96,15 @@ fn complete(p: &Polytope, tol: &Tolerances) -> Result<(), String> {
     }
     // The floating-point enumeration alone: its own checks would hull the
     // result again, and that hull would come back here.
-    let back = super::enumerate::h_to_v_float(&p.h, tol)
-        .map_err(|e| format!("the facets' own vertices: {e}"))?;
+    let back = super::enumerate::h_to_v_float(&p.h, tol).map_err(|e| match e {
+        PolytopeError::TooLarge(why) => PolytopeError::TooLarge(format!(
+            "the completeness check of a hull of {} facets in {r}-D: {why}",
+            p.n_facets()
+        )),
+        e => PolytopeError::Numerical(format!("the facets' own vertices: {e}")),
+    })?;
     if back.n_vertices() != p.n_vertices() {
-        return Err(format!(
+        return fail(format!(
             "the facets have {} vertices, the hull {}: a facet is missing",
             back.n_vertices(),
             p.n_vertices()
@@ -101,7 +116,7 @@ fn complete(p: &Polytope, tol: &Tolerances) -> Result<(), String> {
             p.v.points()
                 .any(|y| x.iter().zip(y).all(|(a, b)| (a - b).abs() <= eps));
         if !near {
-            return Err(format!(
+            return fail(format!(
                 "the facets have a vertex {x:?} that is no hull vertex"
             ));
         }
@@ -210,11 +225,20 @@ fn v_to_h_dd_float(v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeError
         hom.push(-1.0 / norm);
     }
     let order = extreme_first_order(&loc.coords, r);
-    let rays = dd::extreme_rays(&hom, n, &order, tol)
-        .map_err(|e| PolytopeError::Numerical(format!("{e:?}")))?;
+    let rays = dd::extreme_rays(&hom, n, &order, tol).map_err(dd_error)?;
     finish(v, &rays, loc.hull.clone(), tol, |y| {
         facet_to_ambient(&y[..r], y[r], &loc)
     })
+}
+
+/// A failed double description of the cone of valid inequalities: too
+/// large is refused as such; a cone that is not pointed (the points' hull
+/// was localised, so it is) is numerical trouble.
+fn dd_error(e: dd::DdError) -> PolytopeError {
+    match e {
+        dd::DdError::TooLarge { .. } => PolytopeError::TooLarge(e.to_string()),
+        dd::DdError::NotPointed { .. } => PolytopeError::Numerical(e.to_string()),
+    }
 }
 
 /// The polytope of the facet rays of the cone of valid inequalities: each
@@ -295,9 +319,13 @@ pub fn v_to_h_dd_exact(v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeE
         hom.extend(z.iter().map(|&x| q(x)));
         hom.push(q(-1.0));
     }
+    // Rows as primitive integer vectors (a positive scaling each): the
+    // method's arithmetic is then on integers (see `Field` for BigRational).
+    for row in hom.chunks_exact_mut(n) {
+        <BigRational as Field>::normalize_ray(row);
+    }
     let order = extreme_first_order(&src, r);
-    let rays = dd::extreme_rays(&hom, n, &order, tol)
-        .map_err(|e| PolytopeError::Numerical(format!("exact: {e:?}")))?;
+    let rays = dd::extreme_rays(&hom, n, &order, tol).map_err(dd_error)?;
     let mut p = finish(v, &rays, loc.hull.clone(), tol, |y| {
         if full {
             let norm = y[..r].iter().map(|x| x * x).sum::<f64>().sqrt();

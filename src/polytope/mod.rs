@@ -30,6 +30,7 @@ pub mod field;
 pub mod hull;
 pub mod hull3;
 pub mod linalg;
+pub mod lp;
 pub mod minkowski_h;
 pub mod ops;
 pub mod predicates;

@@ -6,7 +6,6 @@
 //! rather than `ffp` so that paths read `ffp::solver::solve`.
 
 pub mod lifted;
-pub mod lp;
 pub mod per_leg;
 pub mod problem;
 pub mod project;

@@ -5,13 +5,13 @@
 //! `z` of the solutions of its equalities (6-D for three stance legs: in
 //! closed form, [`Problem::force_coordinate_rows`]; else an orthonormal
 //! null space) and handed to a warm-started simplex
-//! ([`super::lp::Simplex`]). An inner approximation of
+//! ([`crate::polytope::lp::Simplex`]). An inner approximation of
 //! the FFP, a triangulated hull ([`crate::polytope::hull3::Mesh`]), grows from
 //! support points: for each unconfirmed triangle the LP maximises its outward
 //! normal; if nothing lies beyond the triangle's plane the plane is a facet
 //! plane (confirmed), else the maximiser is added to the hull. When every
 //! triangle is confirmed, the hull is the FFP. Every optimum is saved (its
-//! basis and inverse, [`super::lp::Bank`]): a triangle whose corner's saved
+//! basis and inverse, [`crate::polytope::lp::Bank`]): a triangle whose corner's saved
 //! basis is already optimal along its normal is confirmed without a solve,
 //! and a solve starts at a corner's basis, a few pivots from the answer. So
 //! about one LP per vertex, three pivots each on the ANYmal cases.
@@ -23,10 +23,10 @@
 
 use nalgebra::DMatrix;
 
-use super::lp::{Bank, LpError, Simplex};
 use super::problem::Problem;
 use crate::polytope::assemble::{self, Prune, Row};
 use crate::polytope::hull3::{self, Mesh};
+use crate::polytope::lp::{Bank, LpError, Simplex};
 use crate::polytope::predicates::{self, Sign};
 use crate::polytope::{Polytope, PolytopeError, VRep, clean, linalg, reduce};
 use crate::tolerance::Tolerances;
