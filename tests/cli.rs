@@ -390,3 +390,54 @@ fn negative_rays_and_absurd_options() {
         assert!(err.contains(needle), "{args:?}: {err}");
     }
 }
+
+/// `ffp convert`: a cddlib `.ine` cube to its vertices and back, the
+/// written `.ext` read by the same reader; an unbounded input and a
+/// missing file fail naming the file, and leave an existing output intact.
+#[test]
+fn convert_between_cddlib_representations() {
+    let dir = tempfile::tempdir().unwrap();
+    let ine = dir.path().join("cube.ine");
+    std::fs::write(
+        &ine,
+        "* the unit cube\nH-representation\nbegin\n 6 4 integer\n\
+         1 -1 0 0\n1 1 0 0\n1 0 -1 0\n1 0 1 0\n1 0 0 -1\n1 0 0 1\nend\n",
+    )
+    .unwrap();
+    let o = util::ffp(dir.path(), &["convert", "cube.ine", "--out", "cube.ext"]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        text.contains("H -> V: full, dimension 3, 8 vertices, 6 facets"),
+        "{text}"
+    );
+    let o = util::ffp(dir.path(), &["convert", "cube.ext"]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("V -> H: full, dimension 3, 8 vertices, 6 facets"),
+        "{text}"
+    );
+    let ext = ffp::polytope::cdd::read_ext(
+        &std::fs::read_to_string(dir.path().join("cube.ext")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(ext.len(), 8);
+
+    std::fs::write(
+        dir.path().join("half.ine"),
+        "H-representation\nbegin\n 1 3 integer\n0 1 0\nend\n",
+    )
+    .unwrap();
+    let before = std::fs::read(dir.path().join("cube.ext")).unwrap();
+    let o = util::ffp(dir.path(), &["convert", "half.ine", "--out", "cube.ext"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(
+        err.contains("half.ine") && err.contains("unbounded"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read(dir.path().join("cube.ext")).unwrap(), before);
+    let o = util::ffp(dir.path(), &["convert", "missing.ine"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("missing.ine"));
+}

@@ -91,6 +91,27 @@ pub enum Command {
     ///
     /// Example: ffp teleop data/cases/anymal_b_nominal_LF.json --csv run.csv --plot run.png
     Teleop(TeleopArgs),
+    /// Convert polytopes between cddlib's H- and V-representations: an
+    /// `.ine` file's vertices, or an `.ext` file's facets, with ffp's
+    /// polytope engine (exact where rounding could decide otherwise;
+    /// bounded polytopes only). Prints one summary line per file (status,
+    /// dimension, counts, whether the exact path decided it, time); --out
+    /// writes the other representation in cddlib's format.
+    ///
+    /// Example: ffp convert cube.ine --out cube.ext
+    Convert(ConvertArgs),
+}
+
+/// Arguments of `ffp convert`.
+#[derive(Debug, Args)]
+pub struct ConvertArgs {
+    /// cddlib files: `.ine` (H-representation) or `.ext` (V-representation).
+    #[arg(required = true, value_name = "FILE")]
+    pub files: Vec<PathBuf>,
+    /// Write the converted representation here (one input file only;
+    /// through a temporary file and a rename).
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
 }
 
 /// Arguments of `ffp teleop`.

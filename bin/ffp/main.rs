@@ -8,6 +8,7 @@ mod args;
 mod bench_cmd;
 mod cases;
 mod check_cmd;
+mod convert_cmd;
 mod dump_cmd;
 mod model_cmd;
 mod solve_cmd;
@@ -35,6 +36,7 @@ fn main() -> ExitCode {
         args::Command::Sweep(a) => sweep_cmd::run(a),
         args::Command::Merge(a) => sweep_cmd::merge(a),
         args::Command::Teleop(a) => teleop_cmd::run(a),
+        args::Command::Convert(a) => convert_cmd::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -609,16 +609,16 @@ fn verify_checks(
     Ok(())
 }
 
-/// Check that every vertex has at least `r` edge neighbours. Two vertices
-/// are joined by an edge (decided combinatorially) when they share at least
-/// `r - 1` facets and no third vertex lies on all of those. Candidates come
-/// from the facets through each vertex (not from all pairs), and the count
-/// stops at `r`.
 /// Up to this many vertices, [`vertex_degrees`] tests every pair of
 /// vertices by facet bit sets instead of gathering neighbours.
 const PAIRWISE_MAX_VERTICES: usize = 256;
 
-/// `on` is the transpose of `facets_of` (the vertices on each facet).
+/// Check that every vertex has at least `r` edge neighbours. Two vertices
+/// are joined by an edge (decided combinatorially) when they share at least
+/// `r - 1` facets and no third vertex lies on all of those. Candidates come
+/// from the facets through each vertex (not from all pairs), and the count
+/// stops at `r`. `on` is the transpose of `facets_of` (the vertices on each
+/// facet).
 fn vertex_degrees(
     p: &Polytope,
     facets_of: &[Vec<usize>],

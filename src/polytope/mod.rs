@@ -497,7 +497,6 @@ impl Polytope {
     }
 }
 
-/// SplitMix64 in [-0.5, 0.5), for repeatable random points in unit tests.
 /// `x` as an integer with the order of [`f64::total_cmp`]: sorting
 /// `(total_key(x), index)` pairs compares integers (about half the cost of
 /// a comparison closure on the small sorts of the result assembly).
@@ -506,6 +505,7 @@ pub(crate) fn total_key(x: f64) -> i64 {
     bits ^ (((bits >> 63) as u64) >> 1) as i64
 }
 
+/// SplitMix64 in [-0.5, 0.5), for repeatable random points in unit tests.
 #[cfg(test)]
 pub(crate) fn test_rng(seed: &mut u64) -> f64 {
     *seed = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);

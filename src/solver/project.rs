@@ -336,12 +336,13 @@ fn well_spread(p: &[[f64; 3]]) -> bool {
     longest > 0.0 && vol > 1e-6 * longest * longest * longest
 }
 
-/// The full-dimensional case: grow a triangulated hull until every triangle
-/// lies on a confirmed facet plane.
+/// Whether `a` and `b` agree within `eps` in every coordinate.
 fn close(a: &[f64; 3], b: &[f64; 3], eps: f64) -> bool {
     (0..3).all(|i| (a[i] - b[i]).abs() <= eps)
 }
 
+/// The full-dimensional case: grow a triangulated hull until every triangle
+/// lies on a confirmed facet plane.
 fn project_3d(
     s: &mut Scratch,
     found: Vec<[f64; 3]>,
