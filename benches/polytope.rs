@@ -6,8 +6,7 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use ffp::polytope::enumerate::h_to_v;
-use ffp::polytope::hull::{v_to_h, v_to_h_dd};
+use ffp::polytope::convert::{h_to_v, v_to_h, v_to_h_dd};
 use ffp::polytope::{HRep, VRep};
 use ffp::tolerance::Tolerances;
 

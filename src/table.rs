@@ -255,7 +255,7 @@ pub fn cell_solution(
     cell: &ffp_lookup::Cell<'_>,
     tol: &crate::tolerance::Tolerances,
 ) -> Result<Option<Solution>, crate::polytope::PolytopeError> {
-    use crate::polytope::{HRep, Status, clean, enumerate};
+    use crate::polytope::{HRep, Status, clean, convert};
     let status = match cell.status {
         CellStatus::Ok => FfpStatus::Ok,
         CellStatus::Degenerate => FfpStatus::Degenerate,
@@ -268,7 +268,7 @@ pub fn cell_solution(
     for r in cell.facets() {
         h.push(&r.normal, r.offset);
     }
-    let p = clean::merge_close(enumerate::h_to_v(&h, tol)?, tol);
+    let p = clean::merge_close(convert::h_to_v(&h, tol)?, tol);
     // Quantisation may flatten or thicken a cell by a rounding error; the
     // status follows the polytope now at hand.
     let status = match p.status() {

@@ -1,7 +1,7 @@
 //! `ffp dump` (issue #6): the summary, every status kind of cell, the
 //! `.ine` export read back, exported cases re-solved, maps, and errors.
 
-use ffp::polytope::{cdd, enumerate};
+use ffp::polytope::{cdd, convert};
 use ffp::solver::{Method, report};
 use ffp::sweep::{self, Spec};
 use ffp::table::{self, AxisSpec, CellData, Header, encode};
@@ -134,7 +134,7 @@ fn ine_export_reads_back_as_the_same_polytope() {
         );
         assert!(o.status.success());
         let h = cdd::read_ine(&String::from_utf8(o.stdout).unwrap()).unwrap();
-        let back = enumerate::h_to_v(&h, &tol).unwrap();
+        let back = convert::h_to_v(&h, &tol).unwrap();
         let stored = table::cell_solution(&t.cell(i).unwrap(), &tol)
             .unwrap()
             .unwrap();

@@ -245,7 +245,7 @@ fn the_per_leg_certificate_catches_a_lost_or_moved_facet() {
                 h.push(a, b + push);
             }
         }
-        ffp::polytope::enumerate::h_to_v(&h, &tol)
+        ffp::polytope::convert::h_to_v(&h, &tol)
     };
     // A facet whose loss leaves a bounded polytope, and one facet moved.
     let lost = (0..p.n_facets())

@@ -140,8 +140,8 @@ fn pruned_lift_has_the_full_lifts_vertices() {
                 "config {n}: foreign row"
             );
         }
-        let vf = ffp::polytope::enumerate::h_to_v(&full, &tol).unwrap();
-        let vp = ffp::polytope::enumerate::h_to_v(&pruned, &tol).unwrap();
+        let vf = ffp::polytope::convert::h_to_v(&full, &tol).unwrap();
+        let vp = ffp::polytope::convert::h_to_v(&pruned, &tol).unwrap();
         assert_eq!(vf.aff_dim, vp.aff_dim, "config {n} (mu {mu})");
         assert_eq!(vf.n_vertices(), vp.n_vertices(), "config {n} (mu {mu})");
         let scale = vf.scale();
@@ -184,7 +184,7 @@ fn force_coordinates_give_the_lifts_vertices() {
             continue;
         };
         used += 1;
-        let lift = ffp::polytope::enumerate::h_to_v(&problem.lifted_hrep_pruned(), &tol).unwrap();
+        let lift = ffp::polytope::convert::h_to_v(&problem.lifted_hrep_pruned(), &tol).unwrap();
         if !nonempty {
             assert!(lift.is_empty(), "config {n}: a constant row said empty");
             continue;
@@ -193,7 +193,7 @@ fn force_coordinates_give_the_lifts_vertices() {
         for (a, b) in normals.chunks_exact(6).zip(&offsets) {
             h.push(a, *b);
         }
-        let z = ffp::polytope::enumerate::h_to_v(&h, &tol).unwrap();
+        let z = ffp::polytope::convert::h_to_v(&h, &tol).unwrap();
         assert_eq!(z.aff_dim, lift.aff_dim, "config {n} (mu {mu})");
         assert_eq!(z.n_vertices(), lift.n_vertices(), "config {n} (mu {mu})");
         let scale = lift.scale();

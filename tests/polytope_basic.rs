@@ -2,8 +2,8 @@
 //! issue #3 (cube and cross-polytope in 6-D, duplicates, coplanar and
 //! cospherical points, flat and empty sets, nearly parallel planes, tiny rows).
 
-use ffp::polytope::enumerate::{h_to_v, h_to_v_exact, h_to_v_float};
-use ffp::polytope::hull::{v_to_h, v_to_h_dd};
+use ffp::polytope::convert::{h_to_v, v_to_h, v_to_h_dd};
+use ffp::polytope::enumerate::{h_to_v_exact, h_to_v_float};
 use ffp::polytope::{HRep, PolytopeError, Status, VRep, cdd, ops};
 use ffp::tolerance::Tolerances;
 
@@ -432,7 +432,7 @@ fn hull3_agrees_with_parry_on_points_in_general_position() {
 
 #[test]
 fn completeness_check_catches_missing_and_extra_vertices() {
-    use ffp::polytope::enumerate::complete;
+    use ffp::polytope::convert::enumeration_complete as complete;
     // Cross-polytopes: every vertex lies on 2^(d-1) > d facets (degenerate),
     // where the vertex-degree check is weak and this one runs.
     for d in [3, 4, 5] {

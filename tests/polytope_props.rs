@@ -2,8 +2,7 @@
 //! support functions against brute force and an independent LP, Minkowski
 //! sums and projections. `PROPTEST_CASES` raises the case count.
 
-use ffp::polytope::enumerate::h_to_v;
-use ffp::polytope::hull::{v_to_h, v_to_h_dd};
+use ffp::polytope::convert::{h_to_v, v_to_h, v_to_h_dd};
 use ffp::polytope::linalg;
 use ffp::polytope::{HRep, Polytope, VRep, ops};
 use ffp::tolerance::Tolerances;

@@ -6,7 +6,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use ffp::polytope::{Polytope, Status, cdd, enumerate, hull};
+use ffp::polytope::{Polytope, Status, cdd, convert};
 use ffp::table;
 use ffp::tolerance::Tolerances;
 
@@ -81,10 +81,10 @@ fn convert(path: &Path, tol: &Tolerances) -> Result<(Polytope, bool, f64)> {
     let start = Instant::now();
     let p = if h_input {
         let h = cdd::read_ine(&text).map_err(|e| fail(&e))?;
-        enumerate::h_to_v(&h, tol).map_err(|e| fail(&e))?
+        convert::h_to_v(&h, tol).map_err(|e| fail(&e))?
     } else {
         let v = cdd::read_ext(&text).map_err(|e| fail(&e))?;
-        hull::v_to_h(&v, tol).map_err(|e| fail(&e))?
+        convert::v_to_h(&v, tol).map_err(|e| fail(&e))?
     };
     Ok((p, h_input, start.elapsed().as_secs_f64()))
 }

@@ -195,7 +195,7 @@ fn affine_rank_small(pts: &VRep, sel: &[usize], inv: f64, limit: usize, t: &Tole
     found
 }
 fn affine_rank_3d(pts: &VRep, sel: &[usize], scale: f64, limit: usize, t: f64) -> usize {
-    use super::hull3::{cross, dot};
+    use super::linalg::{cross3, dot3};
     let flat = pts.flat();
     let at = |i: usize| -> [f64; 3] {
         let p = &flat[3 * i..3 * i + 3];
@@ -217,7 +217,7 @@ fn affine_rank_3d(pts: &VRep, sel: &[usize], scale: f64, limit: usize, t: f64) -
     let (mut d1, mut l1) = ([0.0; 3], 0.0f64);
     for &i in &sel[1..] {
         let x = diff(i);
-        let l = dot(x, x);
+        let l = dot3(x, x);
         if l > l1 {
             (d1, l1) = (x, l);
         }
@@ -229,8 +229,8 @@ fn affine_rank_3d(pts: &VRep, sel: &[usize], scale: f64, limit: usize, t: f64) -
     // The largest triangle with that edge.
     let (mut n, mut area) = ([0.0; 3], 0.0f64);
     for &i in &sel[1..] {
-        let c = cross(d1, diff(i));
-        let a = dot(c, c);
+        let c = cross3(d1, diff(i));
+        let a = dot3(c, c);
         if a > area {
             (n, area) = (c, a);
         }
@@ -244,7 +244,7 @@ fn affine_rank_3d(pts: &VRep, sel: &[usize], scale: f64, limit: usize, t: f64) -
     }
     let vol = sel[1..]
         .iter()
-        .map(|&i| dot(n, diff(i)).abs())
+        .map(|&i| dot3(n, diff(i)).abs())
         .fold(0.0f64, f64::max);
     if vol <= t * area { 2 } else { 3 }
 }

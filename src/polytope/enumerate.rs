@@ -5,8 +5,8 @@
 //! their null space, so 12-D with 6 equalities is a 6-D problem), rows are
 //! normalised, the polytope is scaled to size 1, and the cone
 //! `{(x, t) : a.x - b t <= 0, t >= 0}` is enumerated. Its rays with `t > 0`
-//! are the vertices. The result is checked ([`super::assemble::verify`]); if
-//! it fails, the whole computation is redone in exact rationals.
+//! are the vertices. [`h_to_v_exact`] is the same in exact rationals; the
+//! checked conversion that picks between them is [`super::convert::h_to_v`].
 
 use num_rational::BigRational;
 
@@ -18,141 +18,6 @@ use super::predicates::{self, Sign};
 use super::reduce;
 use super::{HRep, Polytope, PolytopeError, VRep};
 use crate::tolerance::Tolerances;
-
-/// The vertices (and irredundant facets, affine hull, incidence) of `h`.
-///
-/// A floating-point result flatter than the equalities leave it is trusted
-/// only when the rows' offsets are of comparable size (largest within
-/// [`SWAMPED_SPREAD`] of the median): rows whose offsets are swamped by one
-/// huge one lose their geometry in the enumeration's scaling, and such a
-/// result is decided in exact arithmetic.
-///
-/// Thin polytopes: the floating-point path calls a polytope flat when its
-/// vertices' spread across some direction is below `tol.rank` (1e-9) of
-/// their coordinates' magnitude; a flat result that fails the input's rows
-/// goes to the exact path, where the dimension and the facets are decided
-/// in rationals (a slab 1e-15 of its size thick, as cddlib's `kkd18_4`, is
-/// returned full-dimensional, its vertices a rounding error apart). A flat
-/// result that satisfies every row is returned flat.
-///
-/// Errors: [`PolytopeError::Unbounded`] for an unbounded set (checked by
-/// LPs first in 7-D and up or from 100 rows), [`PolytopeError::TooLarge`]
-/// past [`dd::MAX_RAYS`] intermediate rays,
-/// [`PolytopeError::NonFinite`] for NaN or infinite input. An empty set is
-/// not an error (`aff_dim == -1`).
-pub fn h_to_v(h: &HRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
-    if h.has_non_finite() {
-        return Err(PolytopeError::NonFinite);
-    }
-    // The exact polytope of rounded rows through a degenerate vertex (say
-    // the facets of a simplicial hull, 40 through each vertex) has a
-    // cluster of vertices a rounding error apart where the data meant one:
-    // after the exact fallback they are merged as a report merges them
-    // (within `tol.facet_offset` of the scale, see [`super::clean`]). A
-    // merge that would leave vertices of a lower dimension than the exact
-    // one is no clean-up but a different polytope (a thin one the data
-    // mean, as cddlib's kkd slabs): then the exact result stands.
-    let exact = |h: &HRep| {
-        h_to_v_exact(h, tol).map(|p| {
-            let merged = super::clean::merge_close(p.clone(), tol);
-            let flattened = merged.n_vertices() < p.n_vertices()
-                && linalg::affine_hull(merged.v.flat(), p.dim, tol).dim() as i32 != p.aff_dim;
-            if flattened { p } else { merged }
-        })
-    };
-    match float_enumeration(h, tol) {
-        // Assembled with row pruning (the facet rank test is made there).
-        Ok((p, doubtful)) => match assemble::verify_assembled(&p, Some(h), tol)
-            .and_then(|()| if doubtful { complete(&p, tol) } else { Ok(()) })
-        {
-            Ok(()) => Ok(p),
-            Err(why) if tol.exact_fallback => exact(h).map_err(|e| {
-                if e == PolytopeError::Unbounded {
-                    e
-                } else {
-                    PolytopeError::Numerical(why)
-                }
-            }),
-            Err(why) => Err(PolytopeError::Numerical(why)),
-        },
-        Err(PolytopeError::Numerical(why)) if tol.exact_fallback => {
-            exact(h).map_err(|_| PolytopeError::Numerical(why))
-        }
-        Err(e) => Err(e),
-    }
-}
-
-/// Largest vertex count for which [`complete`] runs (the hull of the
-/// result is then cheap next to the enumeration).
-pub const COMPLETENESS_MAX_VERTICES: usize = 64;
-
-/// The completeness check of an enumeration: [`assemble::verify`] shows that
-/// what was found is sound, not that nothing is missing or extra. A missed
-/// vertex leaves the hull of the found ones with a facet that is no facet of
-/// the result (it cuts the missing corner off); a point that is not a vertex
-/// is not a vertex of that hull. So the hull of the result's vertices must
-/// have the result's vertices and, plane for plane (within the report
-/// tolerances), its facets. Run up to [`COMPLETENESS_MAX_VERTICES`] vertices
-/// and only when some vertex is degenerate (on more than `aff_dim` facets):
-/// an edge from a simple vertex is checked already (the vertex-degree and
-/// edge-closure checks find exactly one other vertex on it, which must then
-/// be its far end), so a missed vertex whose neighbours are all simple is
-/// caught there; degenerate neighbours are where those checks are weak.
-/// [`h_to_v`] runs it when some sign decision of the enumeration was a close
-/// call (within a factor 1000 of the zero threshold): with every decision
-/// clear, rounding cannot have changed the combinatorics.
-pub fn complete(p: &Polytope, tol: &Tolerances) -> Result<(), String> {
-    if p.aff_dim < 1 || p.n_vertices() > COMPLETENESS_MAX_VERTICES {
-        return Ok(());
-    }
-    let r = p.aff_dim as usize;
-    if p.incidence.iter().all(|f| f.len() <= r) {
-        return Ok(());
-    }
-    let hull = super::hull::v_to_h(&p.v, tol).map_err(|e| format!("hull of the vertices: {e}"))?;
-    if hull.n_vertices() != p.n_vertices() {
-        return Err(format!(
-            "only {} of the {} vertices are vertices of their hull",
-            hull.n_vertices(),
-            p.n_vertices()
-        ));
-    }
-    if hull.aff_dim != p.aff_dim {
-        return Err(format!(
-            "the vertices span {} dimensions, the result {}",
-            hull.aff_dim, p.aff_dim
-        ));
-    }
-    // Planes compared as report facets are: unit normals within
-    // facet_normal (x10 for the hull's rounding), offsets within
-    // facet_offset of the scale; near-duplicate planes count once.
-    let scale = p.scale();
-    let (ne, oe) = (tol.facet_normal * 10.0, tol.facet_offset * 10.0 * scale);
-    let same = |a: &Polytope, f: usize, b: &Polytope, g: usize| {
-        a.h.normal(f)
-            .iter()
-            .zip(b.h.normal(g))
-            .all(|(x, y)| (x - y).abs() <= ne)
-            && (a.h.offset(f) - b.h.offset(g)).abs() <= oe
-    };
-    for g in 0..hull.n_facets() {
-        if !(0..p.n_facets()).any(|f| same(&hull, g, p, f)) {
-            return Err(format!(
-                "the hull of the vertices has a facet ({:?} . x <= {:e}) that the result lacks",
-                hull.h.normal(g),
-                hull.h.offset(g)
-            ));
-        }
-    }
-    for f in 0..p.n_facets() {
-        if !(0..hull.n_facets()).any(|g| same(p, f, &hull, g)) {
-            return Err(format!(
-                "facet {f} of the result is no facet of the hull of its vertices"
-            ));
-        }
-    }
-    Ok(())
-}
 
 /// Dimension from which [`float_enumeration`] checks boundedness by LPs
 /// before the double description.
@@ -217,13 +82,25 @@ fn recedes(red: &reduce::Reduced, k: usize, scale: f64) -> bool {
 /// The floating-point path alone, without checks or fallback (for tests and
 /// for callers that verify by other means).
 pub fn h_to_v_float(h: &HRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
-    float_enumeration(h, tol).map(|(p, _)| p)
+    float_enumeration(h, tol, h_to_v_float).map(|(p, _)| p)
 }
+
+/// An H -> V conversion, for the lower-dimensional problem of a set whose
+/// rows do not span (see [`float_enumeration`]).
+pub type Recurse = fn(&HRep, &Tolerances) -> Result<Polytope, PolytopeError>;
 
 /// [`h_to_v_float`], and whether any of its sign decisions was a close call
 /// (see [`dd::Rays::close_calls`]): only then can rounding have made it
 /// miss or invent a vertex.
-fn float_enumeration(h: &HRep, tol: &Tolerances) -> Result<(Polytope, bool), PolytopeError> {
+///
+/// A set whose rows do not span its space is empty or unbounded; which one
+/// is decided by `recurse` on the rows restricted to their span (the
+/// checked conversion passes itself, the float-only one itself).
+pub fn float_enumeration(
+    h: &HRep,
+    tol: &Tolerances,
+    recurse: Recurse,
+) -> Result<(Polytope, bool), PolytopeError> {
     let d = h.dim();
     // 1-2. Equalities eliminated (x = x0 + N z), rows in z normalised,
     // constant rows decided.
@@ -295,7 +172,7 @@ fn float_enumeration(h: &HRep, tol: &Tolerances) -> Result<(Polytope, bool), Pol
         Ok(r) => r,
         Err(DdError::NotPointed { .. }) => {
             // The rows do not span: the set is empty or contains a line.
-            return lineality_case(&red, k, d, tol).map(|p| (p, true));
+            return lineality_case(&red, k, d, tol, recurse).map(|p| (p, true));
         }
         Err(e @ DdError::TooLarge { .. }) => return Err(PolytopeError::TooLarge(e.to_string())),
     };
@@ -393,7 +270,7 @@ fn float_enumeration(h: &HRep, tol: &Tolerances) -> Result<(Polytope, bool), Pol
 }
 
 /// Offsets whose largest is more than this times their median magnitude
-/// swamp the enumeration's scaling (see [`h_to_v`]).
+/// swamp the enumeration's scaling (see [`super::convert::h_to_v`]).
 pub const SWAMPED_SPREAD: f64 = 1e8;
 
 /// Whether `scale` (the largest |offset|) is more than [`SWAMPED_SPREAD`]
@@ -538,6 +415,7 @@ fn lineality_case(
     k: usize,
     d: usize,
     tol: &Tolerances,
+    recurse: Recurse,
 ) -> Result<Polytope, PolytopeError> {
     let (span, _) = linalg::row_and_null_space(&red.normals, red.len(), k, tol);
     let mut reduced = HRep::new(span.ncols());
@@ -546,7 +424,7 @@ fn lineality_case(
         let ar: Vec<f64> = (span.transpose() * av).iter().copied().collect();
         reduced.push(&ar, b);
     }
-    let p = h_to_v(&reduced, tol)?;
+    let p = recurse(&reduced, tol)?;
     if p.is_empty() {
         Ok(Polytope::empty(d))
     } else {

@@ -117,7 +117,7 @@ impl Field for f64 {
     #[inline]
     fn dot(a: &[f64], b: &[f64]) -> f64 {
         if a.len() >= 8 {
-            return super::linalg::dot(a, b);
+            return dot_slices(a, b);
         }
         let mut s = [0.0f64; 2];
         for (j, (x, y)) in a.iter().zip(b).enumerate() {
@@ -202,4 +202,30 @@ impl Field for BigRational {
             *x = BigRational::from_integer(i / &g);
         }
     }
+}
+
+/// `a . b` in `f64`: the kernel of [`super::linalg::dot`] and of `f64`'s
+/// [`Field::dot`], here so that the field depends on no other module.
+#[inline]
+pub fn dot_slices(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    if n < 8 {
+        return a.iter().zip(b).map(|(x, y)| x * y).sum();
+    }
+    // Four partial sums: one running sum is a chain of dependent adds
+    // (the latency of each), which made the 12-D Gram-Schmidt loops slow.
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut s = [0.0f64; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for j in 0..4 {
+            s[j] += x[j] * y[j];
+        }
+    }
+    let mut t = (s[0] + s[1]) + (s[2] + s[3]);
+    for (x, y) in ra.iter().zip(rb) {
+        t += x * y;
+    }
+    t
 }

@@ -4,137 +4,18 @@
 //! `{(a, b) : a . z_i - b <= 0}`, whose extreme rays are exactly the facets;
 //! the double description method ([`super::dd`]) enumerates them. A
 //! lower-dimensional point set is first brought into its affine hull (whose
-//! equalities are reported), so the cone is pointed. In 3-D the dedicated
-//! exact hull of [`super::hull3`] is faster; [`v_to_h`] picks it.
+//! equalities are reported), so the cone is pointed. The checked
+//! conversion, which takes the dedicated exact 3-D hull of
+//! [`super::hull3`] where it decides, is [`super::convert::v_to_h`].
 
 use num_rational::BigRational;
 
 use super::assemble::{self, Prune, Row};
 use super::dd;
 use super::field::Field;
-use super::hull3;
 use super::linalg;
 use super::{Polytope, PolytopeError, VRep};
 use crate::tolerance::Tolerances;
-
-/// Facets, vertices, incidence and affine hull of `conv(v)`.
-///
-/// Duplicate points, points inside and points in the relative interior of a
-/// face are dropped from the vertices; coplanar points give one facet per
-/// plane. Errors: [`PolytopeError::NonFinite`]. No points give the empty set.
-pub fn v_to_h(v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
-    if v.has_non_finite() {
-        return Err(PolytopeError::NonFinite);
-    }
-    if v.is_empty() {
-        return Ok(Polytope::empty(v.dim()));
-    }
-    let hull = linalg::affine_hull_any_scale(v.flat(), v.dim(), tol);
-    if hull.dim() == 3 && v.dim() == 3 {
-        return hull3::hull(v, tol);
-    }
-    v_to_h_dd(v, tol)
-}
-
-/// The double-description hull, in any dimension (also used to cross-check
-/// the 3-D hull in tests).
-pub fn v_to_h_dd(v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
-    if v.is_empty() {
-        return Ok(Polytope::empty(v.dim()));
-    }
-    let checked = |p: &Polytope| {
-        assemble::verify(p, None, tol)
-            .and_then(|()| contains_all(p, v, tol))
-            .map_err(PolytopeError::Numerical)
-            .and_then(|()| complete(p, tol))
-    };
-    let p = v_to_h_dd_float(v, tol)?;
-    match checked(&p) {
-        Ok(()) => Ok(p),
-        // A check too large to run is as large for the exact hull.
-        Err(e @ PolytopeError::TooLarge(_)) => Err(e),
-        Err(_) if tol.exact_fallback => {
-            // The exact hull's facets are exact, but which points are
-            // vertices and the facet ranks are still decided in floating
-            // point: a result that fails the checks is refused.
-            let q = v_to_h_dd_exact(v, tol)?;
-            checked(&q).map_err(|e| match e {
-                PolytopeError::Numerical(why) => {
-                    PolytopeError::Numerical(format!("the exact hull fails its checks too: {why}"))
-                }
-                e => e,
-            })?;
-            Ok(q)
-        }
-        Err(e) => Err(e),
-    }
-}
-
-/// The completeness check of a hull: [`assemble::verify`] and
-/// [`contains_all`] show that the facets are valid and hold every point,
-/// not that none is missing (a missing facet leaves a larger polytope, with
-/// a vertex that is no input point). So: at least `aff_dim + 1` vertices,
-/// and above three dimensions (where [`super::hull3`] is not the hull) the
-/// vertices of the facets' H-polytope are the hull's vertices. A check
-/// whose enumeration is too large (some hulls of few points in 15-D have
-/// facet sets whose double description passes [`dd::MAX_RAYS`]) refuses
-/// the hull as [`PolytopeError::TooLarge`]: unchecked is not returned.
-fn complete(p: &Polytope, tol: &Tolerances) -> Result<(), PolytopeError> {
-    if p.is_empty() {
-        return Ok(());
-    }
-    let r = p.aff_dim.max(0) as usize;
-    let fail = |why: String| Err(PolytopeError::Numerical(why));
-    if p.n_vertices() < r + 1 {
-        return fail(format!(
-            "{} vertices for a {r}-dimensional hull",
-            p.n_vertices()
-        ));
-    }
-    if r <= 3 {
-        return Ok(());
-    }
-    // The floating-point enumeration alone: its own checks would hull the
-    // result again, and that hull would come back here.
-    let back = super::enumerate::h_to_v_float(&p.h, tol).map_err(|e| match e {
-        PolytopeError::TooLarge(why) => PolytopeError::TooLarge(format!(
-            "the completeness check of a hull of {} facets in {r}-D: {why}",
-            p.n_facets()
-        )),
-        e => PolytopeError::Numerical(format!("the facets' own vertices: {e}")),
-    })?;
-    if back.n_vertices() != p.n_vertices() {
-        return fail(format!(
-            "the facets have {} vertices, the hull {}: a facet is missing",
-            back.n_vertices(),
-            p.n_vertices()
-        ));
-    }
-    let eps = 1e-6 * p.scale();
-    for x in back.v.points() {
-        let near =
-            p.v.points()
-                .any(|y| x.iter().zip(y).all(|(a, b)| (a - b).abs() <= eps));
-        if !near {
-            return fail(format!(
-                "the facets have a vertex {x:?} that is no hull vertex"
-            ));
-        }
-    }
-    Ok(())
-}
-
-/// Every input point satisfies every facet (the hull is not too small).
-fn contains_all(p: &Polytope, v: &VRep, tol: &Tolerances) -> Result<(), String> {
-    let scale = p.scale();
-    for (k, x) in v.points().enumerate() {
-        let viol = p.h.violation(x);
-        if super::predicates::violates(viol, scale, tol) {
-            return Err(format!("input point {k} is outside the hull by {viol:e}"));
-        }
-    }
-    Ok(())
-}
 
 /// Points brought into their affine hull's coordinates, each coordinate
 /// scaled by its own spread to [-1, 1] (an affine map, so the hull's
@@ -199,7 +80,9 @@ fn facet_to_ambient(a: &[f64], b: f64, loc: &Local) -> Row {
     Row { normal, offset }
 }
 
-fn v_to_h_dd_float(v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
+/// The double-description hull in floating point, without checks or
+/// fallback (the checked one is [`super::convert::v_to_h_dd`]).
+pub fn v_to_h_dd_float(v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
     let loc = localise(v, tol);
     let r = loc.dim;
     let np = v.len();
@@ -299,7 +182,7 @@ fn extreme_first_order(coords: &[f64], r: usize) -> Vec<usize> {
     first
 }
 
-/// The hull in exact rational arithmetic (the fallback of [`v_to_h_dd`]):
+/// The hull in exact rational arithmetic (the fallback of [`super::convert::v_to_h_dd`]):
 /// for a full-dimensional set the original
 /// coordinates, exactly; for a flat one, its (rounded) local coordinates.
 pub fn v_to_h_dd_exact(v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {

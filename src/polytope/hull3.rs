@@ -17,6 +17,7 @@
 //! expensive stages on nearly coplanar points.
 
 use super::assemble;
+use super::linalg::{cross3, dot3, sub3};
 use super::predicates::{self, Sign};
 use super::{Polytope, PolytopeError, VRep};
 use crate::tolerance::Tolerances;
@@ -70,20 +71,6 @@ pub struct Mesh {
     /// point: an orientation test that the float filter leaves open reads
     /// them instead of converting twelve coordinates.
     gi: Vec<Option<[i64; 3]>>,
-}
-
-pub(crate) fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-pub(crate) fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-pub(crate) fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
 impl Mesh {
@@ -181,7 +168,7 @@ impl Mesh {
         let [a, b, c] = self.faces[f].v;
         let p = self.predicate_points();
         let (pa, pb, pc) = (p[a], p[b], p[c]);
-        let n = cross(sub(pb, pa), sub(pc, pa));
+        let n = cross3(sub3(pb, pa), sub3(pc, pa));
         // Drop the axis of the largest normal component: an exact projection
         // that keeps the triangle non-degenerate.
         let ax = (0..3)
@@ -211,7 +198,7 @@ impl Mesh {
 
     /// Height of `q` above face `f`'s float plane (times twice the area).
     pub fn height(&self, f: usize, q: usize) -> f64 {
-        dot(self.faces[f].n, self.p[q]) - self.faces[f].off
+        dot3(self.faces[f].n, self.p[q]) - self.faces[f].off
     }
 
     // Inlined: called by value from `insert`, the corner and neighbour
@@ -220,8 +207,8 @@ impl Mesh {
     #[inline(always)]
     fn new_face(&mut self, v: [usize; 3], nb: [usize; 3]) -> usize {
         let [a, b, c] = v;
-        let n = cross(sub(self.p[b], self.p[a]), sub(self.p[c], self.p[a]));
-        let off = dot(n, self.p[a]);
+        let n = cross3(sub3(self.p[b], self.p[a]), sub3(self.p[c], self.p[a]));
+        let off = dot3(n, self.p[a]);
         self.faces.push(Face {
             v,
             nb,
@@ -324,7 +311,7 @@ impl Mesh {
         let mut by_area: Vec<u128> = (0..nf)
             .filter(|&f| self.faces[f].alive)
             .map(|f| {
-                let area = dot(self.faces[f].n, self.faces[f].n);
+                let area = dot3(self.faces[f].n, self.faces[f].n);
                 (u128::from(!super::total_key(area) as u64) << 64) | f as u128
             })
             .collect();
@@ -338,9 +325,9 @@ impl Mesh {
                 continue;
             }
             let n = self.faces[seed].n;
-            let len = dot(n, n).sqrt();
+            let len = dot3(n, n).sqrt();
             let un = [n[0] / len, n[1] / len, n[2] / len];
-            let off = dot(un, self.p[self.faces[seed].v[0]]);
+            let off = dot3(un, self.p[self.faces[seed].v[0]]);
             group[seed] = ngroups;
             stack.push(seed);
             while let Some(f) = stack.pop() {
@@ -359,7 +346,7 @@ impl Mesh {
                     // with the neighbour would chain through slivers (a
                     // sliver on the crease of two planes is exactly coplanar
                     // with faces of the other plane).
-                    if (dot(un, self.p[other]) - off).abs() <= thresh {
+                    if (dot3(un, self.p[other]) - off).abs() <= thresh {
                         group[g] = ngroups;
                         stack.push(g);
                     }
@@ -385,7 +372,7 @@ impl Mesh {
                 continue;
             }
             let gi = group[f];
-            let area = dot(face.n, face.n);
+            let area = dot3(face.n, face.n);
             if area > best_area[gi] {
                 best_area[gi] = area;
                 normals[gi] = face.n;
@@ -417,12 +404,12 @@ impl Mesh {
         let mut on_groups = vec![0u32; np];
         let mut last = vec![NONE; np];
         for (gi, n) in normals.iter().enumerate() {
-            let len = dot(*n, *n).sqrt();
+            let len = dot3(*n, *n).sqrt();
             let un = [n[0] / len, n[1] / len, n[2] / len];
             let mut off = f64::NEG_INFINITY;
             for &f in &members[start[gi]..start[gi + 1]] {
                 for &x in &self.faces[f].v {
-                    off = off.max(dot(un, self.p[x]));
+                    off = off.max(dot3(un, self.p[x]));
                     if last[x] != gi {
                         last[x] = gi;
                         on_groups[x] += 1;
@@ -482,21 +469,21 @@ pub fn initial_tetrahedron(p: &[[f64; 3]]) -> Option<[usize; 4]> {
     let n = p.len();
     let i0 = (0..n).min_by(|&a, &b| p[a][0].total_cmp(&p[b][0]))?;
     let i1 = (0..n).max_by(|&a, &b| {
-        let da = sub(p[a], p[i0]);
-        let db = sub(p[b], p[i0]);
-        dot(da, da).total_cmp(&dot(db, db))
+        let da = sub3(p[a], p[i0]);
+        let db = sub3(p[b], p[i0]);
+        dot3(da, da).total_cmp(&dot3(db, db))
     })?;
-    let line = sub(p[i1], p[i0]);
+    let line = sub3(p[i1], p[i0]);
     let i2 = (0..n).max_by(|&a, &b| {
-        let ca = cross(line, sub(p[a], p[i0]));
-        let cb = cross(line, sub(p[b], p[i0]));
-        dot(ca, ca).total_cmp(&dot(cb, cb))
+        let ca = cross3(line, sub3(p[a], p[i0]));
+        let cb = cross3(line, sub3(p[b], p[i0]));
+        dot3(ca, ca).total_cmp(&dot3(cb, cb))
     })?;
-    let nrm = cross(line, sub(p[i2], p[i0]));
+    let nrm = cross3(line, sub3(p[i2], p[i0]));
     let i3 = (0..n).max_by(|&a, &b| {
-        dot(nrm, sub(p[a], p[i0]))
+        dot3(nrm, sub3(p[a], p[i0]))
             .abs()
-            .total_cmp(&dot(nrm, sub(p[b], p[i0])).abs())
+            .total_cmp(&dot3(nrm, sub3(p[b], p[i0])).abs())
     })?;
     if predicates::orient3(&p[i0], &p[i1], &p[i2], &p[i3]) == Sign::Zero {
         // The float choice may have missed an exact non-coplanar point.
@@ -507,13 +494,15 @@ pub fn initial_tetrahedron(p: &[[f64; 3]]) -> Option<[usize; 4]> {
     Some([i0, i1, i2, i3])
 }
 
-/// The hull of a 3-D point set with one facet per plane. Falls back to the
-/// double-description hull when the set is (exactly) flat.
-pub fn hull(v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
+/// The hull of a 3-D point set with one facet per plane; `None` when this
+/// hull cannot give it: the set is (exactly) flat, or grouping the
+/// triangles into planes met numerical trouble (the caller,
+/// [`super::convert::v_to_h`], then takes the double-description hull).
+pub fn hull(v: &VRep, tol: &Tolerances) -> Result<Option<Polytope>, PolytopeError> {
     assert_eq!(v.dim(), 3);
     let pts: Vec<[f64; 3]> = v.points().map(|q| [q[0], q[1], q[2]]).collect();
     let Some(t) = initial_tetrahedron(&pts) else {
-        return super::hull::v_to_h_dd(v, tol);
+        return Ok(None);
     };
     let n = pts.len();
     let mut h = Mesh {
@@ -578,10 +567,8 @@ pub fn hull(v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
             .flat_map(|q| q.iter())
             .fold(f64::MIN_POSITIVE, |m, x| m.max(x.abs()));
     match h.polytope(tol.zero * scale, tol) {
-        Ok(p) => Ok(p),
-        // Grouping trouble: the double-description hull (with its exact
-        // fallback) decides.
-        Err(PolytopeError::Numerical(_)) => super::hull::v_to_h_dd(v, tol),
+        Ok(p) => Ok(Some(p)),
+        Err(PolytopeError::Numerical(_)) => Ok(None),
         Err(e) => Err(e),
     }
 }

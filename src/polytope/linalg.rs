@@ -11,26 +11,30 @@ use crate::tolerance::Tolerances;
 /// `a . b` in `f64`.
 #[inline]
 pub fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let n = a.len().min(b.len());
-    if n < 8 {
-        return a.iter().zip(b).map(|(x, y)| x * y).sum();
-    }
-    // Four partial sums: one running sum is a chain of dependent adds
-    // (the latency of each), which made the 12-D Gram-Schmidt loops slow.
-    let (a, b) = (&a[..n], &b[..n]);
-    let mut s = [0.0f64; 4];
-    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
-    let (ra, rb) = (ca.remainder(), cb.remainder());
-    for (x, y) in ca.zip(cb) {
-        for j in 0..4 {
-            s[j] += x[j] * y[j];
-        }
-    }
-    let mut t = (s[0] + s[1]) + (s[2] + s[3]);
-    for (x, y) in ra.iter().zip(rb) {
-        t += x * y;
-    }
-    t
+    super::field::dot_slices(a, b)
+}
+
+/// `a - b` for 3-vectors.
+#[inline]
+pub fn sub3(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+/// `a x b` for 3-vectors.
+#[inline]
+pub fn cross3(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+/// `a . b` for 3-vectors (left to right, as the 3-D hull's predicates
+/// filter expects).
+#[inline]
+pub fn dot3(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
 /// `a . b` for vectors of a length known at compile time: unrolled, two

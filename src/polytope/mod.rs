@@ -24,6 +24,7 @@ pub mod assemble;
 pub mod bitset;
 pub mod cdd;
 pub mod clean;
+pub mod convert;
 pub mod dd;
 pub mod enumerate;
 pub mod field;

@@ -3,8 +3,7 @@
 
 use nalgebra::DMatrix;
 
-use super::enumerate::h_to_v;
-use super::hull::v_to_h;
+use super::convert::{h_to_v, v_to_h};
 use super::linalg;
 use super::{HRep, Polytope, PolytopeError, VRep};
 use crate::tolerance::Tolerances;

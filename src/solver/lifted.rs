@@ -7,12 +7,12 @@
 //! checks and exact fallback) but enumerates every vertex of the lift.
 
 use super::problem::Problem;
-use crate::polytope::{Polytope, PolytopeError, clean, enumerate, ops};
+use crate::polytope::{Polytope, PolytopeError, clean, convert, ops};
 use crate::tolerance::Tolerances;
 
 /// The FFP by vertex enumeration of the lift, merged for reporting.
 pub fn solve_dd(problem: &Problem, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
-    let lift = enumerate::h_to_v(&problem.lifted_hrep(), tol)?;
+    let lift = convert::h_to_v(&problem.lifted_hrep(), tol)?;
     if lift.is_empty() {
         return Ok(Polytope::empty(3));
     }

@@ -14,7 +14,7 @@ use nalgebra::{DMatrix, Vector3};
 
 use super::problem::Problem;
 use crate::polytope::minkowski_h::minkowski_images_h;
-use crate::polytope::{HRep, Polytope, PolytopeError, clean, enumerate};
+use crate::polytope::{HRep, Polytope, PolytopeError, clean, convert};
 use crate::tolerance::Tolerances;
 
 /// `G = [I; [p]x]` (6 x 3): the wrench of a force applied at `p`.
@@ -38,7 +38,7 @@ pub fn solve_per_leg(problem: &Problem, tol: &Tolerances) -> Result<Polytope, Po
         for (a, b) in s.fcp_rows(problem.pyramid_faces) {
             h.push(a.as_slice(), b);
         }
-        let p = enumerate::h_to_v(&h, tol)?;
+        let p = convert::h_to_v(&h, tol)?;
         if p.is_empty() {
             return Ok(Polytope::empty(3));
         }
@@ -90,7 +90,7 @@ pub fn solve_per_leg(problem: &Problem, tol: &Tolerances) -> Result<Polytope, Po
         }
         h.push_eq(a.as_slice(), c + shift);
     }
-    let p = clean::merge_close(enumerate::h_to_v(&h, tol)?, tol);
+    let p = clean::merge_close(convert::h_to_v(&h, tol)?, tol);
     certify(problem, &p)?;
     Ok(p)
 }

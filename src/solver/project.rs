@@ -72,7 +72,7 @@ impl Oracle {
                 .sum::<f64>();
         }
         let id = self.lp.save(&mut self.bank);
-        Ok((hull3::dot(u, f), f, id))
+        Ok((linalg::dot3(u, f), f, id))
     }
 
     /// The support value along `u` if one of the saved optima `known` (with
@@ -86,7 +86,7 @@ impl Oracle {
         for &(id, x) in known {
             let (count, least) = self.lp.negative_multipliers(&self.bank, id, &self.c);
             if count == 0 {
-                return Ok(hull3::dot(u, x));
+                return Ok(linalg::dot3(u, x));
             }
             if count < best.0 || (count == best.0 && least > best.1) {
                 (best, from) = ((count, least), id);
@@ -282,7 +282,7 @@ fn project(s: &mut Scratch, scale: f64, tol: &Tolerances) -> Result<Polytope, Po
                 hull.normals[(1, c)],
                 hull.normals[(2, c)],
             ];
-            let base = hull3::dot(w, [hull.origin[0], hull.origin[1], hull.origin[2]]);
+            let base = linalg::dot3(w, [hull.origin[0], hull.origin[1], hull.origin[2]]);
             for s in [1.0, -1.0] {
                 let u = [s * w[0], s * w[1], s * w[2]];
                 let (v, x, id) = o.support(u)?;
@@ -311,7 +311,7 @@ fn project(s: &mut Scratch, scale: f64, tol: &Tolerances) -> Result<Polytope, Po
                 ends.push(pts[0]);
             }
             let v = VRep::from_points(3, ends.iter().map(|p| &p[..]));
-            crate::polytope::hull::v_to_h(&v, tol)
+            crate::polytope::convert::v_to_h(&v, tol)
         }
     }
 }
@@ -323,14 +323,14 @@ fn project(s: &mut Scratch, scale: f64, tol: &Tolerances) -> Result<Polytope, Po
 /// three points left.)
 fn well_spread(p: &[[f64; 3]]) -> bool {
     let e = [
-        hull3::sub(p[1], p[0]),
-        hull3::sub(p[2], p[0]),
-        hull3::sub(p[3], p[0]),
+        linalg::sub3(p[1], p[0]),
+        linalg::sub3(p[2], p[0]),
+        linalg::sub3(p[3], p[0]),
     ];
-    let vol = hull3::dot(hull3::cross(e[0], e[1]), e[2]).abs();
+    let vol = linalg::dot3(linalg::cross3(e[0], e[1]), e[2]).abs();
     let longest = e
         .iter()
-        .map(|x| hull3::dot(*x, *x))
+        .map(|x| linalg::dot3(*x, *x))
         .fold(0.0f64, f64::max)
         .sqrt();
     longest > 0.0 && vol > 1e-6 * longest * longest * longest
@@ -424,7 +424,7 @@ fn project_3d(
             let (n, b) = confirmed[c];
             face.v
                 .iter()
-                .all(|&x| (hull3::dot(n, mesh.p[x]) - b).abs() <= conf)
+                .all(|&x| (linalg::dot3(n, mesh.p[x]) - b).abs() <= conf)
         };
         let (of_apex, later) = match apex[f] {
             hull3::NONE => (&plane_list[0..0], 0),
@@ -436,7 +436,7 @@ fn project_3d(
         }
         // The unit plane, only now (its square root and division were a
         // sixth of this loop's own time).
-        let inv = 1.0 / hull3::dot(face.n, face.n).sqrt();
+        let inv = 1.0 / linalg::dot3(face.n, face.n).sqrt();
         let un = face.n.map(|x| x * inv);
         let off = face.off * inv;
         // A corner's optimum that stays optimal along the normal gives the
@@ -496,7 +496,7 @@ fn project_3d(
         let from = plane_list.len();
         plane_list.extend((0..confirmed.len()).filter(|&c| {
             let (n, b) = confirmed[c];
-            (hull3::dot(n, x) - b).abs() <= conf
+            (linalg::dot3(n, x) - b).abs() <= conf
         }));
         planes_of.push((from, plane_list.len()));
         let new = mesh.insert(q, seed);
@@ -522,8 +522,8 @@ fn project_2d(
     let e2 = [basis[(0, 1)], basis[(1, 1)], basis[(2, 1)]];
     let org = [origin[0], origin[1], origin[2]];
     let to2 = |p: &[f64; 3]| {
-        let d = hull3::sub(*p, org);
-        [hull3::dot(d, e1), hull3::dot(d, e2)]
+        let d = linalg::sub3(*p, org);
+        [linalg::dot3(d, e1), linalg::dot3(d, e2)]
     };
     // Outward in-plane unit normal of the ring edge from point i to point j.
     let edge_normal = |i: usize, j: usize, all: &[[f64; 3]]| {
@@ -548,7 +548,7 @@ fn project_2d(
                 continue;
             }
             let u = edge_normal(i, j, &all);
-            let off = hull3::dot(u, all[i]);
+            let off = linalg::dot3(u, all[i]);
             let (value, x, _) = o.support(u)?;
             if value <= off + conf {
                 confirmed.push((i, j));
@@ -565,7 +565,7 @@ fn project_2d(
             for w in 0..ring.len() {
                 let (i, j) = (ring[w], ring[(w + 1) % ring.len()]);
                 let u = edge_normal(i, j, &all);
-                let off = hull3::dot(u, all[i]).max(hull3::dot(u, all[j]));
+                let off = linalg::dot3(u, all[i]).max(linalg::dot3(u, all[j]));
                 rows.push(Row {
                     normal: u.to_vec(),
                     offset: off,
