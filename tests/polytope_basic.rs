@@ -462,12 +462,12 @@ fn completeness_check_catches_missing_and_extra_vertices() {
     let mut missing = cube.clone();
     missing.v = VRep::from_points(4, (1..16).map(|k| cube.v.point(k)));
     missing.incidence.remove(0);
-    assert!(ffp::polytope::assemble::verify(&missing, None, &tol()).is_err());
+    assert!(ffp::polytope::checks::verify(&missing, None, &tol()).is_err());
 }
 
 #[test]
 fn edge_closure_check_catches_a_dropped_3d_vertex() {
-    use ffp::polytope::assemble::verify;
+    use ffp::polytope::checks::verify;
     // A cube and an octahedron (one-word facet sets; an octahedron's facets
     // also meet three others in a vertex only, which must not count) and a
     // prism over a 70-gon (72 facets: the counting path). Without one

@@ -1,13 +1,13 @@
 //! The checked conversions: H -> V ([`h_to_v`]) and V -> H ([`v_to_h`]),
 //! each a floating-point computation ([`enumerate`], [`hull`], [`hull3`])
 //! checked by the other direction and by the cheap checks of
-//! [`assemble`], and redone in exact arithmetic when a check fails.
+//! [`checks`], and redone in exact arithmetic when a check fails.
 //!
 //! They live here, above both directions, because each one's completeness
 //! check runs the other: the vertices found by an enumeration are hulled
 //! again, the facets of a hull enumerated again.
 
-use super::assemble;
+use super::checks;
 use super::clean;
 use super::enumerate;
 use super::hull;
@@ -59,7 +59,7 @@ pub fn h_to_v(h: &HRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
     };
     match enumerate::float_enumeration(h, tol, h_to_v) {
         // Assembled with row pruning (the facet rank test is made there).
-        Ok((p, doubtful)) => match assemble::verify_assembled(&p, Some(h), tol).and_then(|()| {
+        Ok((p, doubtful)) => match checks::verify_assembled(&p, Some(h), tol).and_then(|()| {
             if doubtful {
                 enumeration_complete(&p, tol)
             } else {
@@ -87,7 +87,7 @@ pub fn h_to_v(h: &HRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
 /// result is then cheap next to the enumeration).
 pub const COMPLETENESS_MAX_VERTICES: usize = 64;
 
-/// The completeness check of an enumeration: [`assemble::verify`] shows that
+/// The completeness check of an enumeration: [`checks::verify`] shows that
 /// what was found is sound, not that nothing is missing or extra. A missed
 /// vertex leaves the hull of the found ones with a facet that is no facet of
 /// the result (it cuts the missing corner off); a point that is not a vertex
@@ -187,7 +187,7 @@ pub fn v_to_h_dd(v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> 
         return Ok(Polytope::empty(v.dim()));
     }
     let checked = |p: &Polytope| {
-        assemble::verify(p, None, tol)
+        checks::verify(p, None, tol)
             .and_then(|()| contains_all(p, v, tol))
             .map_err(PolytopeError::Numerical)
             .and_then(|()| hull_complete(p, tol))
@@ -214,7 +214,7 @@ pub fn v_to_h_dd(v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> 
     }
 }
 
-/// The completeness check of a hull: [`assemble::verify`] and
+/// The completeness check of a hull: [`checks::verify`] and
 /// [`contains_all`] show that the facets are valid and hold every point,
 /// not that none is missing (a missing facet leaves a larger polytope, with
 /// a vertex that is no input point). So: at least `aff_dim + 1` vertices,

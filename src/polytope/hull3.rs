@@ -16,7 +16,7 @@
 //! integer determinant, both exact, instead of the adaptive predicate's
 //! expensive stages on nearly coplanar points.
 
-use super::assemble;
+use super::checks;
 use super::linalg::{cross3, dot3, sub3};
 use super::predicates::{self, Sign};
 use super::{Polytope, PolytopeError, VRep};
@@ -452,7 +452,7 @@ impl Mesh {
         // tolerance: check the result where that is cheap (all pairs up to
         // 10^6 vertex-facet tests).
         if poly.n_vertices() * poly.n_facets() <= 1 << 20 {
-            assemble::verify(&poly, None, tol).map_err(PolytopeError::Numerical)?;
+            checks::verify(&poly, None, tol).map_err(PolytopeError::Numerical)?;
         }
         Ok(poly)
     }

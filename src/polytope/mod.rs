@@ -23,6 +23,7 @@
 pub mod assemble;
 pub mod bitset;
 pub mod cdd;
+pub mod checks;
 pub mod clean;
 pub mod convert;
 pub mod dd;
