@@ -13,15 +13,20 @@
 //!
 //! Everything here is allocation-free and panic-free, in fixed-capacity
 //! arrays, in time linear in the number of rows ([`MAX_ROWS`] at most).
+//! The walls and the device map are in [`crate::wall`], the CoM bound in
+//! [`crate::com`].
 
+use crate::com;
+pub use crate::com::MAX_FEET;
 use crate::format::{CellStatus, MAX_AXES};
 use crate::table::{Cell, QueryError, Table};
+use crate::vec3::{dot, finite3, neg, norm, rt, rv, scale, unit};
+pub use crate::wall::wall_force;
+use crate::wall::{Device, Wall};
 
 /// Most force rows a bound holds (facets, both sides of equalities, and
 /// the rows of every corner cell in simplex interpolation).
 pub const MAX_ROWS: usize = 256;
-/// Most stance feet for the CoM bound.
-pub const MAX_FEET: usize = 8;
 /// Most violated facets the command's projection considers (the rest are
 /// left to the radial pull-back).
 pub const MAX_PROJECTED: usize = 16;
@@ -369,10 +374,6 @@ pub struct Bound {
     rows: ForcePolytope,
 }
 
-fn finite3(v: &[f64; 3]) -> bool {
-    v.iter().all(|x| x.is_finite())
-}
-
 /// Largest |value| of a measured input (m, m/s, rad): far past any device or
 /// robot, and small enough that products with gains and stiffnesses stay
 /// finite (a 1e305 m joystick position once gave a NaN force marked Ok).
@@ -380,7 +381,7 @@ pub const MAX_INPUT: f64 = 1e6;
 
 /// Finite and within [`MAX_INPUT`].
 fn bounded3(v: &[f64; 3]) -> bool {
-    v.iter().all(|x| x.abs() <= MAX_INPUT)
+    finite3(v) && v.iter().all(|x| x.abs() <= MAX_INPUT)
 }
 
 /// A rotation matrix: `R R^T = I` and `det R = 1`, within 1e-9.
@@ -400,57 +401,115 @@ fn is_rotation(r: &[[f64; 3]; 3]) -> bool {
     orthonormal && (dot(r0, &cross) - 1.0).abs() <= 1e-9
 }
 
-fn neg(v: [f64; 3]) -> [f64; 3] {
-    [-v[0], -v[1], -v[2]]
-}
-
-fn dot(a: &[f64; 3], b: &[f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-fn norm(a: &[f64; 3]) -> f64 {
-    libm::sqrt(dot(a, a))
-}
-
-/// `R^T v`.
-fn rt(r: &[[f64; 3]; 3], v: &[f64; 3]) -> [f64; 3] {
-    [
-        r[0][0] * v[0] + r[1][0] * v[1] + r[2][0] * v[2],
-        r[0][1] * v[0] + r[1][1] * v[1] + r[2][1] * v[2],
-        r[0][2] * v[0] + r[1][2] * v[1] + r[2][2] * v[2],
-    ]
-}
-
-/// `R v`.
-fn rv(r: &[[f64; 3]; 3], v: &[f64; 3]) -> [f64; 3] {
-    [dot(&r[0], v), dot(&r[1], v), dot(&r[2], v)]
-}
-
-/// The wall's force magnitude at depth `x` (m) past the start of its
-/// margin: the stiffness ramps from 0 to `k` over the margin and stays at
-/// `k` beyond, so the force `k x min(x / margin, 1)` is zero at the start,
-/// continuous, and grows monotonically.
-pub fn wall_force(x: f64, margin: f64, k: f64) -> f64 {
-    if x <= 0.0 {
-        return 0.0;
+impl Settings {
+    /// The device's map to the world.
+    fn device(&self) -> Device {
+        Device {
+            to_world: self.device_to_world,
+            scaling: self.scaling,
+        }
     }
-    let ramp = if margin > 0.0 {
-        (x / margin).min(1.0)
-    } else {
-        1.0
-    };
-    k * x * ramp
+
+    /// The walls' rendering.
+    fn wall(&self) -> Wall {
+        Wall {
+            margin: self.wall_margin,
+            stiffness: self.wall_stiffness,
+            damping: self.wall_damping,
+        }
+    }
+
+    /// `K a`.
+    fn stiff(&self, a: &[f64; 3]) -> [f64; 3] {
+        [
+            self.stiffness[0] * a[0],
+            self.stiffness[1] * a[1],
+            self.stiffness[2] * a[2],
+        ]
+    }
+
+    /// `alpha R^T K a`: the joystick-space normal of force row `a`.
+    fn joystick_normal(&self, a: &[f64; 3]) -> [f64; 3] {
+        self.device().normal(&self.stiff(a))
+    }
+
+    /// What the joystick at `p` commands: the foot offset `e = alpha R p`
+    /// and the force `f = K e`.
+    fn command(&self, p: &[f64; 3]) -> Command {
+        let offset = scale(self.scaling, rv(&self.device_to_world, p));
+        Command {
+            offset,
+            force: self.stiff(&offset),
+        }
+    }
+
+    /// Every number in its range (see the type's doc).
+    fn valid(&self) -> bool {
+        let s = self;
+        let scalars = [
+            s.scaling,
+            s.shrink,
+            s.wall_margin,
+            s.wall_stiffness,
+            s.wall_damping,
+            s.force_limit,
+            s.dead_band,
+            s.feedback_gain,
+            s.centering_stiffness,
+            s.centering_damping,
+            s.com_margin,
+        ];
+        // Every scalar finite and >= 0 (gains, margins, limits); the
+        // scaling and the stiffnesses > 0; the shrink in (0, 1].
+        scalars.iter().all(|x| x.is_finite() && *x >= 0.0)
+            && s.com_gain.is_finite()
+            && s.scaling > 0.0
+            && s.shrink > 0.0
+            && s.shrink <= 1.0
+            && s.stiffness.iter().all(|k| k.is_finite() && *k > 0.0)
+            && s.device_to_world.iter().all(finite3)
+            && is_rotation(&s.device_to_world)
+            && s.com_map.is_none_or(|m| m.iter().all(finite3))
+    }
 }
 
-/// `alpha R^T K a`: the joystick-space normal of force row `a`.
-fn joystick_normal(s: &Settings, a: &[f64; 3]) -> [f64; 3] {
-    let ka = [
-        s.stiffness[0] * a[0],
-        s.stiffness[1] * a[1],
-        s.stiffness[2] * a[2],
-    ];
-    let g = rt(&s.device_to_world, &ka);
-    [s.scaling * g[0], s.scaling * g[1], s.scaling * g[2]]
+/// A joystick position's command: foot offset (m, world) and force (N).
+#[derive(Debug, Clone, Copy)]
+struct Command {
+    offset: [f64; 3],
+    force: [f64; 3],
+}
+
+/// The facets the command violates, as joystick half-spaces `n . p <= d`
+/// (unit `n`), for the projection of the command onto the bound.
+struct Violated {
+    rows: [([f64; 3], f64); MAX_PROJECTED],
+    n: usize,
+}
+
+impl Violated {
+    fn rows(&self) -> &[([f64; 3], f64)] {
+        self.rows.get(..self.n).unwrap_or(&[])
+    }
+}
+
+impl Input<'_> {
+    /// Every measured input finite and within [`MAX_INPUT`].
+    fn valid(&self) -> bool {
+        let feet_ok = self
+            .feet
+            .iter()
+            .take(self.n_feet.min(MAX_FEET))
+            .all(|f| f.iter().all(|x| x.is_finite() && x.abs() <= MAX_INPUT));
+        bounded3(&self.position)
+            && bounded3(&self.velocity)
+            && bounded3(&self.foot_error)
+            && self
+                .com
+                .iter()
+                .all(|x| x.is_finite() && x.abs() <= MAX_INPUT)
+            && feet_ok
+    }
 }
 
 impl Default for Bound {
@@ -479,71 +538,78 @@ impl Bound {
     /// along (zero stiffness or scaling).
     pub fn joystick_facet(&self, k: usize) -> Option<([f64; 3], f64)> {
         let (a, b) = self.rows.row(k)?;
-        let g = joystick_normal(&self.settings, &a);
-        let len = norm(&g);
-        (len > 0.0 && len.is_finite()).then(|| {
-            (
-                [g[0] / len, g[1] / len, g[2] / len],
-                self.settings.shrink * b / len,
-            )
-        })
-    }
-
-    fn settings_ok(&self) -> bool {
-        let s = &self.settings;
-        let scalars = [
-            s.scaling,
-            s.shrink,
-            s.wall_margin,
-            s.wall_stiffness,
-            s.wall_damping,
-            s.force_limit,
-            s.dead_band,
-            s.feedback_gain,
-            s.centering_stiffness,
-            s.centering_damping,
-            s.com_margin,
-        ];
-        // Every scalar finite and >= 0 (gains, margins, limits); the
-        // scaling and the stiffnesses > 0; the shrink in (0, 1].
-        scalars.iter().all(|x| x.is_finite() && *x >= 0.0)
-            && s.com_gain.is_finite()
-            && s.scaling > 0.0
-            && s.shrink > 0.0
-            && s.shrink <= 1.0
-            && s.stiffness.iter().all(|k| k.is_finite() && *k > 0.0)
-            && s.device_to_world.iter().all(finite3)
-            && is_rotation(&s.device_to_world)
-            && s.com_map.is_none_or(|m| m.iter().all(finite3))
+        let (n, len) = unit(&self.settings.joystick_normal(&a))?;
+        Some((n, self.settings.shrink * b / len))
     }
 
     /// One cycle: read `input`, write `out`. Bounded time, no allocation,
     /// no panic. On a status other than `Ok`, `out` holds zero force and
     /// zero offset (the safe output) with the flags cleared.
+    ///
+    /// The stages: check the inputs; load the force rows; the command of
+    /// the joystick position; the force walls (the most restrictive group
+    /// of facets) and the facets the command violates; the commanded foot
+    /// offset, projected into the bound; the CoM walls; contact-force
+    /// feedback or the centring spring; saturation to the device's limit.
     pub fn update(&mut self, input: &Input<'_>, out: &mut Output) -> Status {
         *out = Output::default();
-        let feet_ok = input
-            .feet
-            .iter()
-            .take(input.n_feet.min(MAX_FEET))
-            .all(|f| f.iter().all(|x| x.is_finite() && x.abs() <= MAX_INPUT));
-        if !(finite3(&input.position)
-            && finite3(&input.velocity)
-            && finite3(&input.foot_error)
-            && bounded3(&input.position)
-            && bounded3(&input.velocity)
-            && bounded3(&input.foot_error)
-            && input
-                .com
-                .iter()
-                .all(|x| x.is_finite() && x.abs() <= MAX_INPUT)
-            && feet_ok
-            && self.settings_ok())
-        {
+        if !(input.valid() && self.settings.valid()) {
             return Status::BadInput;
         }
-        // The force rows.
-        match input.source {
+        if let Err(e) = self.load_rows(&input.source, out) {
+            return e;
+        }
+        let s = self.settings;
+        let cmd = s.command(&input.position);
+        let mut violated = Violated {
+            rows: [([0.0f64; 3], 0.0f64); MAX_PROJECTED],
+            n: 0,
+        };
+        let walls = self.force_walls(&cmd, &input.velocity, &mut violated, out);
+        let mut force = [0.0f64; 3];
+        for (fi, w) in force.iter_mut().zip(walls) {
+            *fi += w;
+        }
+        out.foot_offset = if out.origin_outside {
+            [0.0; 3]
+        } else {
+            self.bounded_offset(&input.position, &cmd, &violated)
+        };
+        let support = com::Support {
+            feet: input.feet.get(..input.n_feet.min(MAX_FEET)).unwrap_or(&[]),
+            com: input.com,
+            map: s
+                .com_map
+                .unwrap_or([[s.com_gain, 0.0, 0.0], [0.0, s.com_gain, 0.0]]),
+            margin: s.com_margin,
+        };
+        let com_walls = com::walls(
+            &support,
+            &s.device(),
+            &s.wall(),
+            (&input.position, &input.velocity),
+            &mut force,
+        );
+        out.outside |= com_walls.outside;
+        out.near |= com_walls.near;
+        out.active_com_edges = com_walls.edges;
+        feedback(&s, input, &mut force);
+        saturate(s.force_limit, &mut force);
+        // Settings at their range ends (a huge stiffness times a large
+        // offset) can still overflow: never hand out a non-finite number.
+        // (The margin is +infinity when there are no rows.)
+        if !(finite3(&force) && finite3(&out.foot_offset) && !out.force_margin.is_nan()) {
+            *out = Output::default();
+            return Status::BadInput;
+        }
+        out.device_force = force;
+        Status::Ok
+    }
+
+    /// The force rows of this cycle: a table query's, or a copy of the
+    /// caller's polytope.
+    fn load_rows(&mut self, source: &Source<'_>, out: &mut Output) -> Result<(), Status> {
+        match *source {
             Source::Table {
                 table,
                 key,
@@ -552,7 +618,7 @@ impl Bound {
                 Ok(clamped) => out.extrapolated = clamped,
                 Err(e) => {
                     self.rows.clear();
-                    return e;
+                    return Err(e);
                 }
             },
             Source::Polytope(p) => {
@@ -567,36 +633,37 @@ impl Bound {
                 }
             }
         }
-        let s = self.settings;
-        let (p, v) = (input.position, input.velocity);
-        let mut force = [0.0f64; 3];
-        // The force the joystick position commands, f = K alpha R p: a
-        // row's joystick distance is (a . f - s b) / |alpha R^T K a|, and
+        Ok(())
+    }
+
+    /// The force walls for the command `cmd` with the joystick moving at
+    /// `v`: each group's walls summed, the strongest group rendered. Sets
+    /// the margin and the flags of `out` and the facets the command
+    /// violates (in place: the list is 16 rows); returns the wall force.
+    fn force_walls(
+        &self,
+        cmd: &Command,
+        v: &[f64; 3],
+        violated: &mut Violated,
+        out: &mut Output,
+    ) -> [f64; 3] {
+        let s = &self.settings;
+        let wall = s.wall();
+        // A row's joystick distance is (a . f - s b) / |alpha R^T K a|, and
         // |alpha R^T K a| <= alpha max(K), so rows with a . f - s b below
         // -margin alpha max(K) are farther than the margin without a sqrt.
-        let e = rv(&s.device_to_world, &p);
-        let e = [s.scaling * e[0], s.scaling * e[1], s.scaling * e[2]];
-        let f = [
-            s.stiffness[0] * e[0],
-            s.stiffness[1] * e[1],
-            s.stiffness[2] * e[2],
-        ];
         let kmax = s.stiffness.iter().fold(0.0f64, |m, k| m.max(k.abs()));
         let far = -s.wall_margin * s.scaling.abs() * kmax;
-        // Violated rows (joystick normal, offset) for the projection below.
-        let mut violated = [([0.0f64; 3], 0.0f64); MAX_PROJECTED];
-        let mut n_violated = 0usize;
         let mut best_wall = [0.0f64; 3];
         let mut best_norm = 0.0f64;
         for g in 0..self.rows.n_groups {
-            let mut wall = [0.0f64; 3];
+            let mut group_wall = [0.0f64; 3];
             for k in self.rows.group(g) {
                 let (Some(a), Some(b)) = (self.rows.normal.get(k), self.rows.offset.get(k)) else {
                     break;
                 };
                 let sb = s.shrink * b;
-                let af = dot(a, &f);
-                let raw = af - sb;
+                let raw = dot(a, &cmd.force) - sb;
                 out.force_margin = out.force_margin.min(-raw);
                 if sb < 0.0 {
                     out.origin_outside = true;
@@ -607,16 +674,14 @@ impl Bound {
                 if raw <= far {
                     continue;
                 }
-                let gv = joystick_normal(&s, a);
-                let len = norm(&gv);
-                if len <= 0.0 || !len.is_finite() {
+                let Some((n, len)) = unit(&s.joystick_normal(a)) else {
                     continue;
-                }
+                };
                 if raw > 0.0
-                    && let Some(slot) = violated.get_mut(n_violated)
+                    && let Some(slot) = violated.rows.get_mut(violated.n)
                 {
-                    *slot = ([gv[0] / len, gv[1] / len, gv[2] / len], sb / len);
-                    n_violated += 1;
+                    *slot = (n, sb / len);
+                    violated.n += 1;
                 }
                 let x = raw / len + s.wall_margin;
                 if x > 0.0 {
@@ -625,215 +690,89 @@ impl Bound {
                         out.active_facets |= 1u64 << k;
                     }
                     out.active_count += 1;
-                    let n = [gv[0] / len, gv[1] / len, gv[2] / len];
-                    push_wall(&mut wall, &n, x, &v, &s);
+                    wall.push(&mut group_wall, &n, x, v);
                 }
             }
-            let wn = norm(&wall);
+            let wn = norm(&group_wall);
             if wn > best_norm {
                 best_norm = wn;
-                best_wall = wall;
+                best_wall = group_wall;
             }
         }
-        for (fi, w) in force.iter_mut().zip(best_wall) {
-            *fi += w;
-        }
-        // The commanded offset: the joystick point projected onto the bound
-        // (Dykstra's alternating projections over the violated facets, a
-        // fixed number of sweeps), then pulled back along the ray to the
-        // centre until every facet holds, so the command is inside even if
-        // the projection has not converged. Zero when even the centre is
-        // outside.
-        out.foot_offset = if out.origin_outside {
-            [0.0; 3]
-        } else {
-            let mut q = p;
-            if n_violated > 0 {
-                let mut incr = [[0.0f64; 3]; MAX_PROJECTED];
-                for _ in 0..PROJECTION_SWEEPS {
-                    for ((n, d), y) in violated.iter().zip(incr.iter_mut()).take(n_violated) {
-                        let z = [q[0] + y[0], q[1] + y[1], q[2] + y[2]];
-                        let over = (dot(n, &z) - d).max(0.0);
-                        q = [z[0] - over * n[0], z[1] - over * n[1], z[2] - over * n[2]];
-                        *y = [z[0] - q[0], z[1] - q[1], z[2] - q[2]];
-                    }
-                }
-            }
-            let eq = rv(&s.device_to_world, &q);
-            let eq = [s.scaling * eq[0], s.scaling * eq[1], s.scaling * eq[2]];
-            let fq = [
-                s.stiffness[0] * eq[0],
-                s.stiffness[1] * eq[1],
-                s.stiffness[2] * eq[2],
-            ];
-            let mut t = 1.0f64;
-            for (a, b) in self
-                .rows
-                .normal
-                .iter()
-                .zip(&self.rows.offset)
-                .take(self.rows.n)
-            {
-                let (sb, af) = (s.shrink * b, dot(a, &fq));
-                if af > sb && af > 0.0 {
-                    t = t.min(sb / af);
-                }
-            }
-            let t = t.clamp(0.0, 1.0);
-            [t * eq[0], t * eq[1], t * eq[2]]
-        };
-        self.com_walls(input, &mut force, out);
-        // Contact-force feedback, or the centring spring.
-        if input.gripper {
-            let es = input.foot_error;
-            let mut fc = [
-                s.stiffness[0] * es[0],
-                s.stiffness[1] * es[1],
-                s.stiffness[2] * es[2],
-            ];
-            for c in fc.iter_mut() {
-                if c.abs() < s.dead_band {
-                    *c = 0.0;
-                }
-            }
-            // The operator feels the environment's reaction, -f, in the
-            // device frame.
-            let fd = rt(&s.device_to_world, &fc);
-            for (fi, x) in force.iter_mut().zip(fd) {
-                *fi -= s.feedback_gain * x;
-            }
-        } else {
-            for ((fi, x), vx) in force.iter_mut().zip(p).zip(v) {
-                *fi -= s.centering_stiffness * x + s.centering_damping * vx;
-            }
-        }
-        let fl = norm(&force);
-        let limit = s.force_limit.max(0.0);
-        if fl > limit && fl > 0.0 {
-            let k = limit / fl;
-            for fi in force.iter_mut() {
-                *fi *= k;
-            }
-        }
-        // Settings at their range ends (a huge stiffness times a large
-        // offset) can still overflow: never hand out a non-finite number.
-        // (The margin is +infinity when there are no rows.)
-        if !(finite3(&force) && finite3(&out.foot_offset) && !out.force_margin.is_nan()) {
-            *out = Output::default();
-            return Status::BadInput;
-        }
-        out.device_force = force;
-        Status::Ok
+        best_wall
     }
 
-    /// The CoM walls: the support polygon shrunk by the margin bounds the
-    /// CoM ground point `c = c0 + M e`, `e = alpha R p`.
-    fn com_walls(&self, input: &Input<'_>, force: &mut [f64; 3], out: &mut Output) {
+    /// The commanded foot offset: the joystick point `p` projected onto the
+    /// bound (Dykstra's alternating projections over the violated facets,
+    /// a fixed number of sweeps), then pulled back along the ray to the
+    /// centre until every facet holds, so the command is inside even if
+    /// the projection has not converged. `cmd` is `p`'s command (reused
+    /// when nothing is violated).
+    fn bounded_offset(&self, p: &[f64; 3], cmd: &Command, violated: &Violated) -> [f64; 3] {
         let s = &self.settings;
-        if input.n_feet < 3 {
-            return;
+        let projected = if violated.n > 0 {
+            let mut q = *p;
+            let mut incr = [[0.0f64; 3]; MAX_PROJECTED];
+            for _ in 0..PROJECTION_SWEEPS {
+                for ((n, d), y) in violated.rows().iter().zip(incr.iter_mut()) {
+                    let z = [q[0] + y[0], q[1] + y[1], q[2] + y[2]];
+                    let over = (dot(n, &z) - d).max(0.0);
+                    q = [z[0] - over * n[0], z[1] - over * n[1], z[2] - over * n[2]];
+                    *y = [z[0] - q[0], z[1] - q[1], z[2] - q[2]];
+                }
+            }
+            s.command(&q)
+        } else {
+            *cmd
+        };
+        let mut t = 1.0f64;
+        for (a, b) in self
+            .rows
+            .normal
+            .iter()
+            .zip(&self.rows.offset)
+            .take(self.rows.n)
+        {
+            let (sb, af) = (s.shrink * b, dot(a, &projected.force));
+            if af > sb && af > 0.0 {
+                t = t.min(sb / af);
+            }
         }
-        let (p, v) = (input.position, input.velocity);
-        let mut hull = [[0.0f64; 2]; MAX_FEET];
-        let nh = convex_hull(
-            input.feet.get(..input.n_feet.min(MAX_FEET)).unwrap_or(&[]),
-            &mut hull,
-        );
-        let m = s
-            .com_map
-            .unwrap_or([[s.com_gain, 0.0, 0.0], [0.0, s.com_gain, 0.0]]);
-        for j in 0..nh {
-            let (Some(a), Some(b)) = (hull.get(j), hull.get((j + 1) % nh)) else {
-                break;
-            };
-            // Counter-clockwise hull: the outward normal is (dy, -dx).
-            let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-            let len = libm::sqrt(dx * dx + dy * dy);
-            if len <= 0.0 {
-                continue;
+        let t = t.clamp(0.0, 1.0);
+        scale(t, projected.offset)
+    }
+}
+
+/// Contact-force feedback while the gripper is pressed (the operator feels
+/// the environment's reaction, `-K e_s`, in the device frame, without the
+/// dead band), else the spring and damper to the device's centre.
+fn feedback(s: &Settings, input: &Input<'_>, force: &mut [f64; 3]) {
+    if input.gripper {
+        let mut fc = s.stiff(&input.foot_error);
+        for c in fc.iter_mut() {
+            if c.abs() < s.dead_band {
+                *c = 0.0;
             }
-            let w = [dy / len, -dx / len];
-            let h = w[0] * a[0] + w[1] * a[1] - s.com_margin;
-            // w . (c0 + M alpha R p) <= h  ->  g . p <= h - w . c0.
-            let mw = [
-                m[0][0] * w[0] + m[1][0] * w[1],
-                m[0][1] * w[0] + m[1][1] * w[1],
-                m[0][2] * w[0] + m[1][2] * w[1],
-            ];
-            let g = rt(&s.device_to_world, &mw);
-            let g = [s.scaling * g[0], s.scaling * g[1], s.scaling * g[2]];
-            let gl = norm(&g);
-            let rhs = h - (w[0] * input.com[0] + w[1] * input.com[1]);
-            if gl <= 1e-12 {
-                // The joystick does not move the CoM: nothing to render.
-                if rhs < 0.0 {
-                    out.outside = true;
-                }
-                continue;
-            }
-            let n = [g[0] / gl, g[1] / gl, g[2] / gl];
-            let dist = dot(&n, &p) - rhs / gl;
-            if dist > 0.0 {
-                out.outside = true;
-            }
-            let x = dist + s.wall_margin;
-            if x > 0.0 {
-                out.near = true;
-                if j < 64 {
-                    out.active_com_edges |= 1u64 << j;
-                }
-                push_wall(force, &n, x, &v, s);
-            }
+        }
+        let fd = rt(&s.device_to_world, &fc);
+        for (fi, x) in force.iter_mut().zip(fd) {
+            *fi -= s.feedback_gain * x;
+        }
+    } else {
+        for ((fi, x), vx) in force.iter_mut().zip(input.position).zip(input.velocity) {
+            *fi -= s.centering_stiffness * x + s.centering_damping * vx;
         }
     }
 }
 
-/// Add one wall's force to `force`: depth `x` (m) past the start of its
-/// margin, unit joystick normal `n`, plus damping on the velocity `v` into
-/// it; the force pushes back along `-n`. Shared by force facets and CoM edges.
-fn push_wall(force: &mut [f64; 3], n: &[f64; 3], x: f64, v: &[f64; 3], s: &Settings) {
-    let vin = dot(n, v).max(0.0);
-    let mag = wall_force(x, s.wall_margin, s.wall_stiffness) + s.wall_damping * vin;
-    for (f, nj) in force.iter_mut().zip(n) {
-        *f -= mag * nj;
-    }
-}
-
-/// Counter-clockwise convex hull of up to [`MAX_FEET`] points (gift
-/// wrapping: tiny inputs, no allocation); returns its size.
-fn convex_hull(pts: &[[f64; 2]], out: &mut [[f64; 2]; MAX_FEET]) -> usize {
-    let n = pts.len().min(MAX_FEET);
-    if n == 0 {
-        return 0;
-    }
-    // Start at the lowest-leftmost point.
-    let mut start = 0;
-    for (i, p) in pts.iter().enumerate().take(n) {
-        let s = pts.get(start).copied().unwrap_or([0.0; 2]);
-        if p[0] < s[0] || (p[0] == s[0] && p[1] < s[1]) {
-            start = i;
+/// Scale `force` down to at most `limit` (N) in norm.
+fn saturate(limit: f64, force: &mut [f64; 3]) {
+    let fl = norm(force);
+    let limit = limit.max(0.0);
+    if fl > limit && fl > 0.0 {
+        let k = limit / fl;
+        for fi in force.iter_mut() {
+            *fi *= k;
         }
     }
-    let mut len = 0;
-    let mut cur = start;
-    while let Some(c) = pts.get(cur).copied() {
-        if let Some(o) = out.get_mut(len) {
-            *o = c;
-        }
-        len += 1;
-        // The next point: every other point is to its left.
-        let mut next = (cur + 1) % n;
-        for (i, q) in pts.iter().enumerate().take(n) {
-            let nx = pts.get(next).copied().unwrap_or(c);
-            let cross = (nx[0] - c[0]) * (q[1] - c[1]) - (nx[1] - c[1]) * (q[0] - c[0]);
-            if cross < 0.0 {
-                next = i;
-            }
-        }
-        cur = next;
-        if cur == start || len >= n {
-            break;
-        }
-    }
-    len
 }

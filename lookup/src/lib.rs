@@ -29,8 +29,11 @@
 )]
 
 pub mod bound;
+pub mod com;
 pub mod format;
 pub mod table;
+mod vec3;
+pub mod wall;
 
 pub use bound::{Bound, ForcePolytope, Input, Output, Settings, Source, Status};
 pub use format::{CellStatus, LoadError, Preamble};
