@@ -310,17 +310,16 @@ impl Spec {
     }
 
     /// The key (axis values) of cell `i`, first axis slowest.
-    pub fn key(&self, mut i: usize) -> Vec<f64> {
-        let mut key = vec![0.0; self.axes.len()];
-        for (k, a) in self.axes.iter().enumerate().rev() {
-            let j = i % a.count as usize;
-            i /= a.count as usize;
-            key[k] = if a.count <= 1 {
-                a.lo
-            } else {
-                a.lo + (a.hi - a.lo) * j as f64 / f64::from(a.count - 1)
-            };
-        }
+    ///
+    /// # Panics
+    /// If `i >= self.n_cells()` (as indexing would).
+    pub fn key(&self, i: usize) -> Vec<f64> {
+        let axes: Vec<ffp_lookup::Axis<'_>> = self.axes.iter().map(AxisSpec::as_axis).collect();
+        let mut key = vec![0.0; axes.len()];
+        // The spec's checks bound the axes and the cell count (a table
+        // holds at most MAX_AXES axes), and `i` is one of its cells.
+        ffp_lookup::grid::key_of_cell(&axes, i as u64, &mut key)
+            .expect("a checked spec's cell index is in its grid");
         key
     }
 }

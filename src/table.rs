@@ -30,6 +30,18 @@ pub struct AxisSpec {
     pub count: u32,
 }
 
+impl AxisSpec {
+    /// The axis as the runtime crate's grid maths take it.
+    pub fn as_axis(&self) -> ffp_lookup::Axis<'_> {
+        ffp_lookup::Axis {
+            name: &self.name,
+            lo: self.lo,
+            hi: self.hi,
+            count: self.count,
+        }
+    }
+}
+
 /// What the header of a table says.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Header {

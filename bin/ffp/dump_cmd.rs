@@ -13,6 +13,8 @@ use ffp::sweep::{self, Spec};
 use ffp::table;
 use ffp::tolerance::Tolerances;
 use ffp::{Workspace, statics};
+use ffp_lookup::format::MAX_AXES;
+use ffp_lookup::grid::{self, GridError};
 use ffp_lookup::{Cell, CellStatus, Table};
 use serde_json::json;
 
@@ -116,45 +118,44 @@ fn parse_cell(s: &str, t: &Table<'_>) -> Result<Vec<u32>> {
                 .join(", ")
         );
     }
-    parts
+    let idx = parts
         .iter()
         .zip(t.axes())
         .map(|(p, a)| {
-            let i: u32 = p
-                .parse()
-                .map_err(|_| anyhow!("--cell: {p:?} is not an index (axis {})", a.name))?;
-            if i >= a.count {
-                bail!(
-                    "--cell: index {i} is outside the axis {} (0 .. {})",
-                    a.name,
-                    a.count - 1
-                );
-            }
-            Ok(i)
+            p.parse()
+                .map_err(|_| anyhow!("--cell: {p:?} is not an index (axis {})", a.name))
         })
-        .collect()
+        .collect::<Result<Vec<u32>>>()?;
+    if let Err(GridError::IndexOutOfRange { axis, index }) = grid::check_index(t.axes(), &idx) {
+        let a = &t.axes()[axis];
+        bail!(
+            "--cell: index {index} is outside the axis {} (0 .. {})",
+            a.name,
+            a.count - 1
+        );
+    }
+    Ok(idx)
 }
 
-/// Grid index nearest the given axis values; other axes at their middle.
+/// Grid index nearest the given axis values (the runtime's nearest-cell
+/// rule, [`grid::nearest_index`]); other axes at their middle.
 fn grid_index_at(t: &Table<'_>, at: &[(usize, f64)]) -> Vec<u32> {
-    t.axes()
+    let key: Vec<f64> = t
+        .axes()
         .iter()
         .enumerate()
         .map(|(k, a)| match at.iter().find(|(j, _)| *j == k) {
-            Some((_, v)) if a.count > 1 => {
-                let u = (v - a.lo) / (a.hi - a.lo) * f64::from(a.count - 1);
-                (u.round().max(0.0) as u32).min(a.count - 1)
-            }
-            _ => (a.count - 1) / 2,
+            Some((_, v)) => *v,
+            None => a.point((a.count - 1) / 2),
         })
-        .collect()
+        .collect();
+    // `parse_at` checked the values (finite) and the table its axes.
+    let (idx, _) = grid::nearest_index(t.axes(), &key).unwrap_or(([0; MAX_AXES], false));
+    idx[..t.axes().len()].to_vec()
 }
 
 fn flat_index(t: &Table<'_>, idx: &[u32]) -> u64 {
-    t.axes()
-        .iter()
-        .zip(idx)
-        .fold(0u64, |acc, (a, &i)| acc * u64::from(a.count) + u64::from(i))
+    grid::index_of(t.axes(), idx)
 }
 
 fn key_of(t: &Table<'_>, idx: &[u32]) -> Vec<f64> {

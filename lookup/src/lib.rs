@@ -31,6 +31,7 @@
 pub mod bound;
 pub mod com;
 pub mod format;
+pub mod grid;
 pub mod table;
 mod vec3;
 pub mod wall;

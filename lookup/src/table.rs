@@ -6,30 +6,8 @@ use crate::format::{
     CELL_LEN, CONVENTIONS, CellStatus, LoadError, MAX_AXES, MAX_REASON, NORMAL_SCALE,
     NORMAL_TOLERANCE, PREAMBLE_LEN, Preamble, ROW_LEN, le_u32,
 };
-
-/// One grid axis: `count` points from `lo` to `hi` (inclusive).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Axis<'a> {
-    /// What it measures (e.g. `foot_x`), as the sweep spec names it.
-    pub name: &'a str,
-    /// First grid point.
-    pub lo: f64,
-    /// Last grid point.
-    pub hi: f64,
-    /// Number of grid points (>= 1).
-    pub count: u32,
-}
-
-impl Axis<'_> {
-    /// Grid point `i`.
-    pub fn point(&self, i: u32) -> f64 {
-        if self.count <= 1 {
-            self.lo
-        } else {
-            self.lo + (self.hi - self.lo) * f64::from(i) / f64::from(self.count - 1)
-        }
-    }
-}
+use crate::grid::{self, GridError};
+pub use crate::grid::{Axis, SimplexCells};
 
 /// A checked table.
 #[derive(Debug, Clone, Copy)]
@@ -406,53 +384,9 @@ impl<'a> Table<'a> {
         })
     }
 
-    /// Where `key` falls in the grid: per axis the grid point below it and
-    /// the fraction towards the next one (0 on a grid point), and whether
-    /// the key had to be clamped into the grid.
-    fn locate(&self, key: &[f64]) -> Result<GridPosition, QueryError> {
-        if key.len() != self.n_axes {
-            return Err(QueryError::KeyLength);
-        }
-        let mut p = GridPosition {
-            lower: [0; MAX_AXES],
-            frac: [0.0; MAX_AXES],
-            clamped: false,
-        };
-        for (k, (axis, &x)) in self.axes().iter().zip(key).enumerate() {
-            if x.is_nan() {
-                return Err(QueryError::NanKey);
-            }
-            if axis.count <= 1 {
-                p.clamped |= x != axis.lo;
-                continue;
-            }
-            let step = (axis.hi - axis.lo) / f64::from(axis.count - 1);
-            let last = f64::from(axis.count - 1);
-            let u = (x - axis.lo) / step;
-            if !(0.0..=last).contains(&u) {
-                p.clamped = true;
-            }
-            let mut u = u.clamp(0.0, last);
-            // A key on a grid point up to rounding is on it.
-            let near = f64::from((u + 0.5) as u32);
-            if (u - near).abs() < 1e-9 {
-                u = near;
-            }
-            // Saturating float-to-int conversion: no panic on any input.
-            let lo = (u as u32).min(axis.count - 1);
-            if let (Some(l), Some(t)) = (p.lower.get_mut(k), p.frac.get_mut(k)) {
-                *l = lo;
-                *t = u - f64::from(lo);
-            }
-        }
-        Ok(p)
-    }
-
     /// Row-major cell index of grid point `idx`.
     fn index_of(&self, idx: &[u32; MAX_AXES]) -> u64 {
-        self.axes().iter().zip(idx).fold(0u64, |acc, (axis, &i)| {
-            acc * u64::from(axis.count) + u64::from(i)
-        })
+        grid::index_of(self.axes(), idx)
     }
 
     fn corner_margin(&self, idx: &[u32; MAX_AXES], f: &[f64; 3]) -> Result<f64, QueryError> {
@@ -464,12 +398,7 @@ impl<'a> Table<'a> {
     /// The cell nearest to `key` (one value per axis, in axis order).
     /// A key outside the grid is clamped to it, and `clamped` says so.
     pub fn nearest(&self, key: &[f64]) -> Result<(u64, bool), QueryError> {
-        let p = self.locate(key)?;
-        let mut idx = p.lower;
-        for (i, t) in idx.iter_mut().zip(&p.frac) {
-            *i += u32::from(*t >= 0.5);
-        }
-        Ok((self.index_of(&idx), p.clamped))
+        Ok(grid::nearest(self.axes(), key)?)
     }
 
     /// Conservative margin between grid points: the smallest margin of `f`
@@ -480,7 +409,7 @@ impl<'a> Table<'a> {
     /// Cost grows as `2^axes`; [`Table::margin_simplex`] visits `axes + 1`.
     pub fn margin_interpolated(&self, key: &[f64], f: &[f64; 3]) -> Result<Answer, QueryError> {
         check_force(f)?;
-        let p = self.locate(key)?;
+        let p = grid::locate(self.axes(), key)?;
         let mut best = f64::INFINITY;
         for corner in 0u32..(1u32 << self.n_axes) {
             let mut idx = p.lower;
@@ -530,45 +459,7 @@ impl<'a> Table<'a> {
     /// [`Table::margin_simplex`]), lower corner first; one cell on a grid
     /// point.
     pub fn simplex_cells(&self, key: &[f64]) -> Result<SimplexCells, QueryError> {
-        let p = self.locate(key)?;
-        // Axes by decreasing fraction (insertion sort: at most MAX_AXES).
-        let mut order = [0usize; MAX_AXES];
-        for (k, o) in order.iter_mut().enumerate() {
-            *o = k;
-        }
-        let n = self.n_axes.min(MAX_AXES);
-        let frac = |k: usize| p.frac.get(k).copied().unwrap_or(0.0);
-        for i in 1..n {
-            let mut j = i;
-            while let (Some(&a), Some(&b)) = (order.get(j.wrapping_sub(1)), order.get(j)) {
-                if frac(a) >= frac(b) {
-                    break;
-                }
-                order.swap(j - 1, j);
-                j -= 1;
-            }
-        }
-        let mut idx = p.lower;
-        let lower = self.index_of(&idx);
-        let mut out = SimplexCells {
-            index: [lower; MAX_AXES + 1],
-            len: 1,
-            lower,
-            clamped: p.clamped,
-        };
-        for &k in order.iter().take(n) {
-            if frac(k) == 0.0 {
-                break;
-            }
-            if let Some(i) = idx.get_mut(k) {
-                *i += 1;
-            }
-            if let Some(slot) = out.index.get_mut(out.len) {
-                *slot = self.index_of(&idx);
-                out.len += 1;
-            }
-        }
-        Ok(out)
+        Ok(grid::simplex(self.axes(), key)?)
     }
 
     /// Signed margin of force `f` (N) at the cell nearest `key`.
@@ -583,29 +474,18 @@ impl<'a> Table<'a> {
     }
 }
 
-/// The cells of a grid simplex ([`Table::simplex_cells`]).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct SimplexCells {
-    index: [u64; MAX_AXES + 1],
-    len: usize,
-    /// The lower corner's cell.
-    pub lower: u64,
-    /// Whether the key was outside the grid (and clamped to it).
-    pub clamped: bool,
-}
-
-impl SimplexCells {
-    /// The corner cells, lower corner first.
-    pub fn cells(&self) -> &[u64] {
-        self.index.get(..self.len).unwrap_or(&[])
+impl From<GridError> for QueryError {
+    fn from(e: GridError) -> QueryError {
+        match e {
+            GridError::NanKey { .. } => QueryError::NanKey,
+            GridError::Length { .. } => QueryError::KeyLength,
+            // A checked table's grid has valid counts and at most
+            // MAX_AXES axes; keys give no indices.
+            GridError::IndexOutOfRange { .. }
+            | GridError::CellOutOfRange { .. }
+            | GridError::TooLarge => QueryError::Corrupt,
+        }
     }
-}
-
-/// Where a key falls in the grid (see `Table::locate`).
-struct GridPosition {
-    lower: [u32; MAX_AXES],
-    frac: [f64; MAX_AXES],
-    clamped: bool,
 }
 
 /// The answer of a keyed query.
