@@ -28,16 +28,17 @@ pub fn run(args: &CheckArgs) -> Result<()> {
         let rates: Vec<_> = r
             .rates
             .iter()
-            .map(|(m, s, ff, fi)| {
-                serde_json::json!({"mode": m, "shrink": s, "false_feasible": ff, "false_infeasible": fi,
-                    "false_feasible_rate": *ff as f64 / r.forces.max(1) as f64,
-                    "false_infeasible_rate": *fi as f64 / r.forces.max(1) as f64})
+            .map(|x| {
+                serde_json::json!({"mode": x.mode, "shrink": x.shrink,
+                    "false_feasible": x.false_feasible, "false_infeasible": x.false_infeasible,
+                    "false_feasible_rate": x.false_feasible as f64 / r.forces.max(1) as f64,
+                    "false_infeasible_rate": x.false_infeasible as f64 / r.forces.max(1) as f64})
             })
             .collect();
         let errors: Vec<_> = r
             .margin_errors
             .iter()
-            .map(|(m, abs, opt)| serde_json::json!({"mode": m, "worst_abs_n": abs, "worst_optimism_n": opt}))
+            .map(|e| serde_json::json!({"mode": e.mode, "worst_abs_n": e.worst, "worst_optimism_n": e.optimism}))
             .collect();
         println!(
             "{}",
@@ -49,16 +50,20 @@ pub fn run(args: &CheckArgs) -> Result<()> {
         "{} keys, {} forces (0.5-1.5x the exact largest force along random directions)",
         r.keys, r.forces
     );
-    for (m, s, ff, fi) in &r.rates {
+    for x in &r.rates {
+        let (m, s, ff, fi) = (&x.mode, x.shrink, x.false_feasible, x.false_infeasible);
         let n = r.forces.max(1) as f64;
         println!(
             "  {m:<12} shrink {s:.1}: false feasible {ff} ({:.2}%), false infeasible {fi} ({:.2}%)",
-            100.0 * *ff as f64 / n,
-            100.0 * *fi as f64 / n
+            100.0 * ff as f64 / n,
+            100.0 * fi as f64 / n
         );
     }
-    for (m, abs, opt) in &r.margin_errors {
-        println!("  {m:<12} worst margin error {abs:.3} N, worst overstatement {opt:+.3} N");
+    for e in &r.margin_errors {
+        println!(
+            "  {:<12} worst margin error {:.3} N, worst overstatement {:+.3} N",
+            e.mode, e.worst, e.optimism
+        );
     }
     Ok(())
 }
