@@ -696,7 +696,7 @@ pub fn case_json(
         .map(|h| json!({"normal": [h.normal.x, h.normal.y, h.normal.z], "offset": h.offset}))
         .collect();
     json!({
-        "format": "ffp-case/1",
+        "format": CASE_FORMAT,
         "name": name,
         "description": description,
         "input": {

@@ -38,7 +38,8 @@ pub fn pyramid_rows(n: &Vector3<f64>, mu: f64, m: usize) -> impl Iterator<Item =
 
 /// `(cos, sin)` of `2 pi k / m` for `k < m`, and `cos(pi / m)`: the same
 /// values the formulas give, computed once per thread and `m` (a solve
-/// builds three pyramids, and their 50 sines and cosines were ~0.3% of it).
+/// builds three pyramids, and their sines and cosines showed in its
+/// profile; figures in BENCHMARKS.md).
 fn unit_circle(m: usize) -> (std::rc::Rc<[[f64; 2]]>, f64) {
     type Table = Option<(usize, std::rc::Rc<[[f64; 2]]>, f64)>;
     thread_local! {

@@ -10,7 +10,7 @@ use std::path::Path;
 use nalgebra::Vector3;
 
 use crate::polytope::Polytope;
-use crate::solver::{FfpStatus, Problem, Solution};
+use crate::solver::{Problem, Solution, SolveStatus};
 
 const PANEL: f64 = 300.0;
 const MARGIN: f64 = 58.0;
@@ -33,34 +33,12 @@ pub(crate) fn tick_step(range: f64) -> f64 {
     }
 }
 
-/// 2-D convex hull (monotone chain, counter-clockwise).
-fn hull2(mut p: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
-    p.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
-    p.dedup();
-    if p.len() < 3 {
-        return p;
-    }
-    let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| {
-        (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-    };
-    let mut lower: Vec<[f64; 2]> = Vec::new();
-    for &q in &p {
-        while lower.len() >= 2 && cross(lower[lower.len() - 2], lower[lower.len() - 1], q) <= 0.0 {
-            lower.pop();
-        }
-        lower.push(q);
-    }
-    let mut upper: Vec<[f64; 2]> = Vec::new();
-    for &q in p.iter().rev() {
-        while upper.len() >= 2 && cross(upper[upper.len() - 2], upper[upper.len() - 1], q) <= 0.0 {
-            upper.pop();
-        }
-        upper.push(q);
-    }
-    lower.pop();
-    upper.pop();
-    lower.extend(upper);
-    lower
+/// The points of the 2-D convex hull of `p`, counter-clockwise.
+fn hull2(p: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
+    crate::polytope::hull2::hull2(&p)
+        .into_iter()
+        .map(|i| p[i])
+        .collect()
 }
 
 /// One panel: data bounds, a map to pixels, axes with ticks and labels.
@@ -239,17 +217,17 @@ pub fn svg(name: &str, s: &Solution, problem: &Problem) -> String {
     );
     let _ = writeln!(out, r##"<rect width="100%" height="100%" fill="white"/>"##);
     let status = match s.status {
-        FfpStatus::Ok => format!(
+        SolveStatus::Ok => format!(
             "{} facets, {} vertices",
             s.polytope.n_facets(),
             s.polytope.n_vertices()
         ),
-        FfpStatus::Degenerate => format!(
+        SolveStatus::Degenerate => format!(
             "flat ({}-D), {} vertices",
             s.polytope.aff_dim,
             s.polytope.n_vertices()
         ),
-        FfpStatus::Empty => "empty: no feasible force".to_string(),
+        SolveStatus::Empty => "empty: no feasible force".to_string(),
     };
     let _ = writeln!(
         out,

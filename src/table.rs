@@ -15,7 +15,7 @@ use std::path::Path;
 use ffp_lookup::format::{CONVENTIONS, CellStatus, MAX_AXES, MAX_REASON, NORMAL_SCALE, Preamble};
 
 use crate::polytope::{Polytope, linalg};
-use crate::solver::{FfpStatus, Solution};
+use crate::solver::{Solution, SolveStatus};
 
 /// One grid axis of a table.
 #[derive(Debug, Clone, PartialEq)]
@@ -83,9 +83,9 @@ impl CellData {
     /// The cell of a solution.
     pub fn from_solution(s: &Solution) -> CellData {
         let status = match s.status {
-            FfpStatus::Ok => CellStatus::Ok,
-            FfpStatus::Empty => return CellData::without_polytope(CellStatus::Empty),
-            FfpStatus::Degenerate => CellStatus::Degenerate,
+            SolveStatus::Ok => CellStatus::Ok,
+            SolveStatus::Empty => return CellData::without_polytope(CellStatus::Empty),
+            SolveStatus::Degenerate => CellStatus::Degenerate,
         };
         let p = &s.polytope;
         // Each facet's vertices, from one pass over the incidence lists.
@@ -269,8 +269,8 @@ pub fn cell_solution(
 ) -> Result<Option<Solution>, crate::polytope::PolytopeError> {
     use crate::polytope::{HRep, Status, clean, convert};
     let status = match cell.status {
-        CellStatus::Ok => FfpStatus::Ok,
-        CellStatus::Degenerate => FfpStatus::Degenerate,
+        CellStatus::Ok => SolveStatus::Ok,
+        CellStatus::Degenerate => SolveStatus::Degenerate,
         _ => return Ok(None),
     };
     let mut h = HRep::new(3);
@@ -284,15 +284,15 @@ pub fn cell_solution(
     // Quantisation may flatten or thicken a cell by a rounding error; the
     // status follows the polytope now at hand.
     let status = match p.status() {
-        Status::Full => FfpStatus::Ok,
-        Status::Flat(_) => FfpStatus::Degenerate,
+        Status::Full => SolveStatus::Ok,
+        Status::Flat(_) => SolveStatus::Degenerate,
         Status::Empty => {
-            if status == FfpStatus::Ok {
+            if status == SolveStatus::Ok {
                 return Err(crate::polytope::PolytopeError::Numerical(
                     "a stored full-dimensional cell enumerates to nothing".into(),
                 ));
             }
-            FfpStatus::Empty
+            SolveStatus::Empty
         }
     };
     Ok(Some(Solution {

@@ -193,9 +193,9 @@ fn every_case_passes_the_independent_lp_check() {
         let case = Case::load(&p).unwrap();
         let (s, ws) = util::solve(&case, Method::Lifted);
         let problem = solver::Problem::new(&case.model, &ws, &case.config);
-        let v = solver::verify::verify(&problem, &s, 16);
+        let v = solver::verify::against_lp(&problem, &s, 16);
         assert!(v.failures.is_empty(), "{}: {:?}", case.name, v.failures);
-        assert!(v.supports >= 16 || s.status == ffp::solver::FfpStatus::Empty);
+        assert!(v.supports >= 16 || s.status == ffp::solver::SolveStatus::Empty);
     }
 }
 
@@ -213,7 +213,7 @@ fn the_lp_check_catches_a_wrong_polytope() {
         .collect();
     s.polytope.v = ffp::polytope::VRep::from_points(3, pts);
     let problem = solver::Problem::new(&case.model, &ws, &case.config);
-    let v = solver::verify::verify(&problem, &s, 8);
+    let v = solver::verify::against_lp(&problem, &s, 8);
     assert!(!v.failures.is_empty());
 }
 

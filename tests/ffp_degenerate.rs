@@ -1,7 +1,7 @@
 //! Degenerate and adversarial configurations (issue #4): every method gives
 //! the same answer, with the status the physics implies.
 
-use ffp::solver::{self, FfpStatus, Method, Solution, report};
+use ffp::solver::{self, Method, Solution, SolveStatus, report};
 use ffp::tolerance::Tolerances;
 use ffp::{Case, Workspace};
 use nalgebra::Vector3;
@@ -28,7 +28,7 @@ fn com_outside_the_support_triangle() {
     let mut case = util::case("b01_nominal_LF");
     case.config.gravity = Vector3::new(3.0, 3.0, -9.81);
     let s = solve_all(&case);
-    assert_eq!(s.status, FfpStatus::Ok);
+    assert_eq!(s.status, SolveStatus::Ok);
     assert!(!report::zero_inside(&s.polytope, s.slack()));
     assert!(report::min_offset(&s.polytope).unwrap().0 < 0.0);
 }
@@ -42,10 +42,10 @@ fn two_stance_legs_give_a_polygon() {
         let s = solve_all(&case);
         assert_ne!(
             s.status,
-            FfpStatus::Ok,
+            SolveStatus::Ok,
             "two stance feet cannot give a 3-D polytope"
         );
-        if s.status == FfpStatus::Degenerate {
+        if s.status == SolveStatus::Degenerate {
             assert_eq!(s.polytope.aff_dim, 2);
             assert_eq!(s.polytope.h.n_eq(), 1);
         }
@@ -64,7 +64,7 @@ fn zero_torque_limit_joint() {
     // The leg still carries forces whose line passes through the knee axis
     // (its force polytope is a polygon), so the FFP keeps its volume, but
     // it can only shrink.
-    assert_eq!(s.status, FfpStatus::Ok);
+    assert_eq!(s.status, SolveStatus::Ok);
     let nominal = solve_all(&util::case("b01_nominal_LF"));
     for u in report::fibonacci_directions() {
         assert!(s.polytope.support(&u) <= nominal.polytope.support(&u) + 1e-6);
@@ -76,7 +76,7 @@ fn zero_torque_limit_joint() {
     let g = ws.gravity_torques[knee];
     case.config.torque_limits[knee] = [g, g];
     let s = solve_all(&case);
-    assert_eq!(s.status, FfpStatus::Degenerate);
+    assert_eq!(s.status, SolveStatus::Degenerate);
     assert_eq!(s.polytope.aff_dim, 2);
 }
 
@@ -96,7 +96,7 @@ fn tiny_and_huge_friction() {
         }
         assert!(nominal.polytope.support(&u) <= huge.polytope.support(&u) + 1e-6);
     }
-    assert_eq!(huge.status, FfpStatus::Ok);
+    assert_eq!(huge.status, SolveStatus::Ok);
 }
 
 #[test]
@@ -107,7 +107,7 @@ fn free_leg_that_cannot_hold_itself_is_empty() {
     let hfe = case.model.joint_index("RH_HFE").unwrap();
     case.config.torque_limits[hfe] = [-1e-3, 1e-3];
     let s = solve_all(&case);
-    assert_eq!(s.status, FfpStatus::Empty);
+    assert_eq!(s.status, SolveStatus::Empty);
     assert!(s.reason.unwrap().contains("RH"));
 }
 
@@ -129,6 +129,6 @@ fn cross_check_methods_refuse_large_pyramids() {
         }
     }
     let s = solver::solve(&case.model, &mut ws, &case.config, Method::Lifted, &tol).unwrap();
-    assert_eq!(s.status, FfpStatus::Ok);
+    assert_eq!(s.status, SolveStatus::Ok);
     assert!(s.fallback.is_none());
 }

@@ -7,7 +7,7 @@
 //! tilted ground under the same robot), which needs no inverse kinematics
 //! and reaches every edge of every stance triangle.
 
-use ffp::solver::{self, FfpStatus, Method};
+use ffp::solver::{self, Method, SolveStatus};
 use ffp::tolerance::Tolerances;
 use ffp::{Case, Workspace};
 use nalgebra::Vector3;
@@ -153,5 +153,5 @@ fn every_method_is_right_or_refuses_on_1000_nominal_like_stances() {
     // The fast routes must not refuse what they can do: refusals are for
     // inputs past their numerics, and these are not.
     assert_eq!(refused, [0, 0, 0], "refusals (lifted, lifted-dd, per-leg)");
-    assert!(statuses[FfpStatus::Ok as usize] > 300, "{statuses:?}");
+    assert!(statuses[SolveStatus::Ok as usize] > 300, "{statuses:?}");
 }

@@ -4,7 +4,8 @@
 //! manipulating, both robots. Agreement: same status, facet and vertex
 //! counts, support values within 1e-6 relative on 64 directions.
 
-use ffp::solver::{self, FfpStatus, Method};
+use ffp::solver::problem::ForceRows;
+use ffp::solver::{self, Method, SolveStatus};
 use ffp::tolerance::Tolerances;
 use ffp::{Case, Workspace};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
@@ -66,9 +67,9 @@ fn lifted_and_per_leg_agree_on_1000_random_configurations() {
             fallbacks.push(format!("config {n} ({}): {why}", case.name));
         }
         statuses[match a.status {
-            FfpStatus::Ok => 0,
-            FfpStatus::Empty => 1,
-            FfpStatus::Degenerate => 2,
+            SolveStatus::Ok => 0,
+            SolveStatus::Empty => 1,
+            SolveStatus::Degenerate => 2,
         }] += 1;
         if let Err(why) = solver::agree(&a, &b) {
             failures.push(format!("config {n} ({}): {why}", case.name));
@@ -178,10 +179,15 @@ fn force_coordinates_give_the_lifts_vertices() {
         let (mu, problem) = varied_problem(&bases, &mut rng, n);
         let (mut normals, mut offsets) = (Vec::new(), Vec::new());
         let mut fmap = [0.0; 18];
-        let Some(nonempty) =
-            problem.force_coordinate_rows(&mut normals, &mut offsets, &mut fmap, tol.feasibility)
-        else {
-            continue;
+        let nonempty = match problem.force_coordinate_rows(
+            &mut normals,
+            &mut offsets,
+            &mut fmap,
+            tol.feasibility,
+        ) {
+            ForceRows::NotServed => continue,
+            ForceRows::Empty => false,
+            ForceRows::Written => true,
         };
         used += 1;
         let lift = ffp::polytope::convert::h_to_v(&problem.lifted_hrep_pruned(), &tol).unwrap();

@@ -70,7 +70,11 @@ fn spec_errors_name_the_field() {
         ("mu = 0.6", "mu = 0.6\nfriction = 1", "friction"),
         // 3 x 2 x 2 x 3 x 3 cells become 3e9 x 2 x 2 x 3 x 3: past the
         // grid's bound of 1e9 cells.
-        ("count = 3", "count = 3000000000", "at most 1000000000 cells"),
+        (
+            "count = 3",
+            "count = 3000000000",
+            "at most 1000000000 cells",
+        ),
     ] {
         std::fs::write(&p, text.replacen(from, to, 1)).unwrap();
         let e = Spec::load(&p).unwrap_err().to_string();

@@ -8,7 +8,7 @@ use std::path::Path;
 use anyhow::{Context, Result, anyhow, bail};
 use ffp::heatmap::{self, CellValue, HeatMap};
 use ffp::polytope::{HRep, cdd};
-use ffp::solver::{self, FfpStatus, Solution, report};
+use ffp::solver::{self, Solution, SolveStatus, report};
 use ffp::sweep::{self, Spec};
 use ffp::table;
 use ffp::tolerance::Tolerances;
@@ -291,7 +291,7 @@ fn show_cell(args: &DumpArgs, t: &Table<'_>, idx: &[u32]) -> Result<()> {
             Some(s) => report::ffp_json(s),
             None => {
                 let empty = Solution {
-                    status: FfpStatus::Empty,
+                    status: SolveStatus::Empty,
                     polytope: ffp::polytope::Polytope::empty(3),
                     reason: None,
                     mass: f64::NAN,

@@ -4,7 +4,7 @@ use std::io::Write;
 use std::time::Instant;
 
 use anyhow::Result;
-use ffp::solver::{self, FfpStatus, Method, Solution, report};
+use ffp::solver::{self, Method, Solution, SolveStatus, report};
 use ffp::tolerance::Tolerances;
 use ffp::{Case, Workspace};
 
@@ -65,7 +65,7 @@ pub fn run(args: &SolveArgs) -> Result<()> {
         }
         if args.verify {
             let problem = solver::Problem::new(&case.model, &ws, &case.config);
-            let v = solver::verify::verify(&problem, &s, 32);
+            let v = solver::verify::against_lp(&problem, &s, 32);
             if !v.failures.is_empty() {
                 anyhow::bail!(
                     "{}: verification failed:\n  {}",
@@ -140,9 +140,9 @@ pub fn write_solution(
 ) -> Result<()> {
     let p = &s.polytope;
     let status = match s.status {
-        FfpStatus::Ok => "ok",
-        FfpStatus::Empty => "empty",
-        FfpStatus::Degenerate => "degenerate",
+        SolveStatus::Ok => "ok",
+        SolveStatus::Empty => "empty",
+        SolveStatus::Degenerate => "degenerate",
     };
     writeln!(
         out,
@@ -158,7 +158,7 @@ pub fn write_solution(
             s.mass, s.com.x, s.com.y, s.com.z
         )?;
     }
-    if s.status == FfpStatus::Empty {
+    if s.status == SolveStatus::Empty {
         writeln!(out, "why       {}", s.reason.as_deref().unwrap_or("empty"))?;
         return Ok(());
     }

@@ -23,8 +23,8 @@ pub fn verify(p: &Polytope, input: Option<&HRep>, tol: &Tolerances) -> Result<()
 /// [`super::assemble::assemble_in`] built
 /// with row pruning: those kept only rows whose vertices have the full
 /// affine rank, by the same test on the same vertex sets at the same
-/// scale, so that check is not made twice (it was ~6% of a 12-D
-/// enumeration).
+/// scale, so that check is not made twice (it showed in a 12-D
+/// enumeration's profile).
 pub fn verify_assembled(
     p: &Polytope,
     input: Option<&HRep>,

@@ -35,7 +35,7 @@ pub const RECESSION_CHECK_ROWS: usize = 100;
 /// these LPs take milliseconds. A direction counts when it reaches 1e-6 of
 /// the box (rounding cannot make a bounded set's recession cone that
 /// wide); anything less is left to the enumeration, which decides it too.
-fn recedes(red: &reduce::Reduced, k: usize, scale: f64) -> bool {
+fn recedes(red: &reduce::Reduced, k: usize, scale: f64, tol: &Tolerances) -> bool {
     let m = red.len();
     let mut a: Vec<f64> = Vec::with_capacity((m + 2 * k) * k);
     a.extend_from_slice(&red.normals[..m * k]);
@@ -47,7 +47,7 @@ fn recedes(red: &reduce::Reduced, k: usize, scale: f64) -> bool {
         b[m + 2 * j] = 1.0;
         b[m + 2 * j + 1] = 1.0;
     }
-    let mut lp = super::lp::Simplex::default();
+    let mut lp = super::lp::Simplex::new(tol);
     if lp.start(k, &a, &b, 2.0).is_err() {
         return false;
     }
@@ -72,7 +72,7 @@ fn recedes(red: &reduce::Reduced, k: usize, scale: f64) -> bool {
     }
     // Non-empty: phase 1 on the rows themselves, in a box far beyond the
     // offsets (a feasible set meeting the box's wall still recedes).
-    let mut first = super::lp::Simplex::default();
+    let mut first = super::lp::Simplex::new(tol);
     matches!(
         first.start(k, &red.normals[..m * k], &red.offsets, 1e6 * scale),
         Ok(()) | Err(super::lp::LpError::Unbounded)
@@ -134,7 +134,9 @@ pub fn float_enumeration(
     }
     let scale = red.offsets.iter().fold(0.0f64, |m, r| m.max(r.abs()));
     let scale = if scale > 0.0 { scale } else { 1.0 };
-    if (k >= RECESSION_CHECK_DIM || red.len() >= RECESSION_CHECK_ROWS) && recedes(&red, k, scale) {
+    if (k >= RECESSION_CHECK_DIM || red.len() >= RECESSION_CHECK_ROWS)
+        && recedes(&red, k, scale, tol)
+    {
         return Err(PolytopeError::Unbounded);
     }
 
@@ -155,8 +157,8 @@ pub fn float_enumeration(
     // first), ties in lexicographic order of the normalised coefficients
     // (cddlib's default, "lexmin"). Near rows cut the initial cone where
     // the polytope is; on the FFP lifts the double description then makes
-    // 20-40% fewer intermediate rays than lexmin alone, which in turn kept
-    // the cones 2-6x smaller than the input order.
+    // fewer intermediate rays than lexmin alone, which in turn keeps the
+    // cones several times smaller than the input order (BENCHMARKS.md).
     let mut order: Vec<usize> = std::iter::once(m).chain(0..m).collect();
     order[1..].sort_by(|&a, &b| {
         hom[b * n + k].total_cmp(&hom[a * n + k]).then_with(|| {

@@ -19,8 +19,33 @@
 //! times per configuration from a warm start; general LP crates (interior
 //! point or sparse simplex) cost more per solve than the whole projection.
 
+use crate::tolerance::Tolerances;
+
 /// Pivots between refactorisations of the basis inverse.
 pub const REFACTOR_EVERY: usize = 48;
+
+// Internal thresholds of the pivot loop, relative to the data they compare
+// (machine epsilon is 2.2e-16). They are constants, not settings: they
+// guard the arithmetic, not the answer, which the callers check.
+
+/// Multipliers below this times the objective's size count as zero
+/// (~4500 eps: the updated multipliers' rounding over a few dozen pivots).
+const MULTIPLIER_ZERO: f64 = 1e-12;
+/// Rows whose `a . d` is below this times `|d|` do not block a move (~45000
+/// eps: the direction's rounding after a Sherman-Morrison update).
+const RATIO_ZERO: f64 = 1e-11;
+/// Ratios within this relative amount are ties (~5 eps), broken by the
+/// larger `|a . d|` or by Bland's rule.
+const TIE: f64 = 1e-15;
+/// A step shorter than this (the polytope's size is ~1) is degenerate.
+const DEGENERATE_STEP: f64 = 1e-13;
+/// Pivots and Sherman-Morrison denominators below this are singular.
+const SINGULAR: f64 = 1e-14;
+/// The crash start moves up the objective when its part off the chosen
+/// normals exceeds this relative amount, else along a coordinate axis.
+const CRASH_OFF_NORMALS: f64 = 1e-6;
+/// Rows whose `a . d` (unit `d`) is below this do not block a crash move.
+const CRASH_RATIO_ZERO: f64 = 1e-9;
 
 /// Why an LP could not be solved.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -79,9 +104,21 @@ pub struct Simplex {
     since_refactor: usize,
     /// Pivots made so far (for tuning and tests).
     pub pivots: usize,
+    /// The caller's tolerances: `zero` for phase 1's infeasibility and a
+    /// start's feasibility (relative to the offsets), `rank` for a start's
+    /// independent rows.
+    pub tol: Tolerances,
 }
 
 impl Simplex {
+    /// An empty simplex with these tolerances (see [`Simplex::tol`]).
+    pub fn new(tol: &Tolerances) -> Simplex {
+        Simplex {
+            tol: *tol,
+            ..Simplex::default()
+        }
+    }
+
     /// Dimension of `z`.
     pub fn dim(&self) -> usize {
         self.k
@@ -138,7 +175,7 @@ impl Simplex {
         let k = if K > 0 { K } else { self.k };
         let c = &c[..k];
         let cscale = c.iter().fold(0.0f64, |x, v| x.max(v.abs())).max(1e-300);
-        let eps_y = 1e-12 * cscale;
+        let eps_y = MULTIPLIER_ZERO * cscale;
         let binv = &bank.binv[id * k * k..(id + 1) * k * k];
         // y = A_B^{-T} c, row by row of the inverse (the inner loop runs
         // along a row and vectorises; column order would stride).
@@ -245,7 +282,7 @@ impl Simplex {
         c[k] = -1.0;
         let s = -self.maximize(&c)?;
         let scale = b.iter().fold(1.0f64, |x, v| x.max(v.abs()));
-        if s > 1e-9 * scale {
+        if s > self.tol.zero * scale {
             return Err(LpError::Infeasible);
         }
         // A vertex of the original polytope: k independent original rows of
@@ -258,8 +295,7 @@ impl Simplex {
             .iter()
             .flat_map(|&i| a[i * k..(i + 1) * k].iter().copied())
             .collect();
-        let tol = crate::tolerance::Tolerances::default();
-        let pick = crate::polytope::linalg::independent_rows(&rows, k, 0..cand.len(), k, &tol);
+        let pick = crate::polytope::linalg::independent_rows(&rows, k, 0..cand.len(), k, &self.tol);
         if pick.len() < k {
             return Err(LpError::Stalled);
         }
@@ -326,7 +362,7 @@ impl Simplex {
                 d.copy_from_slice(&c[..k]);
                 orthogonalise(d, q);
                 let dn = d.iter().map(|x| x * x).sum::<f64>().sqrt();
-                up = cn > 0.0 && dn > 1e-6 * cn;
+                up = cn > 0.0 && dn > CRASH_OFF_NORMALS * cn;
             }
             if !up {
                 let mut best = (0usize, -1.0f64);
@@ -361,13 +397,13 @@ impl Simplex {
                 let mut bt = f64::INFINITY;
                 for i in 0..m {
                     let adi = sign * ad[i];
-                    if adi <= 1e-9 || in_basis[i] {
+                    if adi <= CRASH_RATIO_ZERO || in_basis[i] {
                         continue;
                     }
                     // A product rules out most rows without the division
                     // (its factor covers both roundings; see `maximize`).
                     let s = slack[i].max(0.0);
-                    if s > bt * adi * (1.0 + 1e-15) {
+                    if s > bt * adi * (1.0 + TIE) {
                         continue;
                     }
                     let t = s / adi;
@@ -395,7 +431,7 @@ impl Simplex {
             r.copy_from_slice(&a[i * k..(i + 1) * k]);
             orthogonalise(r, q);
             let n = r.iter().map(|x| x * x).sum::<f64>().sqrt();
-            if n < 1e-9 {
+            if n < self.tol.rank {
                 return Err(LpError::Stalled);
             }
             for (w, x) in work[step * k..(step + 1) * k].iter_mut().zip(r.iter()) {
@@ -406,7 +442,7 @@ impl Simplex {
         // The basis's vertex must be feasible (it is, up to rounding, the
         // point the moves reached).
         let scale = self.b.iter().fold(1.0f64, |x, v| x.max(v.abs()));
-        if self.slack.iter().any(|&s| s < -1e-9 * scale) {
+        if self.slack.iter().any(|&s| s < -self.tol.zero * scale) {
             return Err(LpError::Stalled);
         }
         Ok(())
@@ -504,7 +540,7 @@ impl Simplex {
                 }
             }
             let piv = work[p * w + c];
-            if piv.abs() < 1e-14 {
+            if piv.abs() < SINGULAR {
                 return Err(LpError::Stalled);
             }
             if p != c {
@@ -573,7 +609,7 @@ impl Simplex {
         let m = self.m;
         let c = &c[..k];
         let cscale = c.iter().fold(0.0f64, |x, v| x.max(v.abs())).max(1e-300);
-        let eps_y = 1e-12 * cscale;
+        let eps_y = MULTIPLIER_ZERO * cscale;
         let mut degenerate_streak = 0usize;
         // Whether `y` holds the multipliers of the current basis (a pivot
         // updates them in k operations; a refactorisation makes them anew).
@@ -591,8 +627,9 @@ impl Simplex {
             }
             // The leaving row: steepest edge, the most negative multiplier
             // per unit length of its edge direction (column j of the
-            // inverse; ~10% fewer pivots than the plain most negative
-            // multiplier on the FFP lifts), the first of equals; or the
+            // inverse; fewer pivots than the plain most negative
+            // multiplier on the FFP lifts, see BENCHMARKS.md), the first
+            // of equals; or the
             // lowest row index under Bland's rule.
             let bland = degenerate_streak > 8;
             let mut leave = usize::MAX;
@@ -645,7 +682,7 @@ impl Simplex {
                 *dr = -row[j];
             }
             let dnorm = d.iter().fold(0.0f64, |x, v| x.max(v.abs()));
-            let eps_p = 1e-11 * dnorm;
+            let eps_p = RATIO_ZERO * dnorm;
             // a_i . d for every row at once, from the column-major copy
             // (the row loop vectorises; with K known the column loop unrolls).
             let ad = &mut self.ad[..m];
@@ -687,17 +724,17 @@ impl Simplex {
                 if t > reach {
                     continue;
                 }
-                let tie = 1e-15 * (1.0 + bt);
+                let tie = TIE * (1.0 + bt);
                 if ie == usize::MAX || t < bt - tie || (!bland && adi > bad) {
                     (ie, bt, bad) = (i, t, adi);
-                    reach = bt + 1e-15 * (1.0 + bt);
-                    reach_pre = reach * (1.0 + 1e-15);
+                    reach = bt + TIE * (1.0 + bt);
+                    reach_pre = reach * (1.0 + TIE);
                 }
             }
             if ie == usize::MAX {
                 return Err(LpError::Unbounded);
             }
-            degenerate_streak = if bt <= 1e-13 {
+            degenerate_streak = if bt <= DEGENERATE_STEP {
                 degenerate_streak + 1
             } else {
                 0
@@ -753,7 +790,7 @@ impl Simplex {
         // Binv' = Binv - u v^T / den, u = Binv e_j = -d, v^T = w^T Binv - e_j^T,
         // den = w . u = -ad.
         let den = -ad;
-        if den.abs() < 1e-14 {
+        if den.abs() < SINGULAR {
             return self.refactor().map(|()| None);
         }
         let w = &self.a[ie * k..(ie + 1) * k];

@@ -30,6 +30,7 @@ pub mod dd;
 pub mod enumerate;
 pub mod field;
 pub mod hull;
+pub mod hull2;
 pub mod hull3;
 pub mod linalg;
 pub mod lp;

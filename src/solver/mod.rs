@@ -43,7 +43,7 @@ pub enum Method {
 
 /// The three outcomes of a solve.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum FfpStatus {
+pub enum SolveStatus {
     /// A full-dimensional polytope.
     Ok,
     /// No feasible force: the robot cannot stand on the stance set, or a
@@ -58,7 +58,7 @@ pub enum FfpStatus {
 #[derive(Debug, Clone)]
 pub struct Solution {
     /// Ok, empty or degenerate.
-    pub status: FfpStatus,
+    pub status: SolveStatus,
     /// The polytope (forces `f` the foot applies to the environment, N),
     /// near-coplanar facets merged as `docs/case-format.md` defines.
     pub polytope: Polytope,
@@ -106,12 +106,12 @@ pub fn solve_problem(
 ) -> Result<Solution, PolytopeError> {
     let done = |polytope: Polytope, reason: Option<String>, fallback: Option<String>| {
         let status = match polytope.status() {
-            Status::Empty => FfpStatus::Empty,
-            Status::Full => FfpStatus::Ok,
-            Status::Flat(_) => FfpStatus::Degenerate,
+            Status::Empty => SolveStatus::Empty,
+            Status::Full => SolveStatus::Ok,
+            Status::Flat(_) => SolveStatus::Degenerate,
         };
         let reason = reason.or_else(|| {
-            (status == FfpStatus::Empty).then(|| {
+            (status == SolveStatus::Empty).then(|| {
                 "no stance forces balance the robot within the torque limits and friction cones"
                     .to_string()
             })

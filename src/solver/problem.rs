@@ -124,6 +124,18 @@ fn cross_matrix(p: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::new(0.0, -p.z, p.y, p.z, 0.0, -p.x, -p.y, p.x, 0.0)
 }
 
+/// What [`Problem::force_coordinate_rows`] did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ForceRows {
+    /// The rows and the map are written.
+    Written,
+    /// A row constant in the coordinates is violated: the set is empty.
+    Empty,
+    /// Not three stance legs spanning a triangle: the general elimination
+    /// serves this problem.
+    NotServed,
+}
+
 impl Problem {
     /// Build from a workspace on which [`crate::statics::evaluate`] ran for `config`.
     pub fn new(model: &Model, ws: &Workspace, config: &Config) -> Problem {
@@ -204,16 +216,18 @@ impl Problem {
     /// written in `z = R y`, `R` the Cholesky factor of the metric `y` has
     /// in `(f, lambda)`, so that `z` is orthonormal there as the general
     /// elimination's coordinates are (the LP's steepest-edge pricing
-    /// measures edges in them: in `y`, ~7% more pivots).
+    /// measures edges in them: in `y` it makes more pivots, see
+    /// BENCHMARKS.md).
     ///
     /// Writes the rows `n . z <= b` (unit `n`, 6 each) and `fmap`
-    /// (`f = fmap z`, 3 x 6 row-major) and
-    /// returns `Some(true)`; `Some(false)` when a row constant in `z` is
-    /// violated (the set is empty, `feasibility` relative slack); `None`
-    /// for other stance sets, which the general elimination serves.
+    /// (`f = fmap z`, 3 x 6 row-major) and returns [`ForceRows::Written`];
+    /// [`ForceRows::Empty`] when a row constant in `z` is violated
+    /// (`feasibility` relative slack); [`ForceRows::NotServed`] for other
+    /// stance sets, which the general elimination serves.
     ///
     /// Why: the general elimination (an orthonormal null space of the
-    /// equalities, each 12-D row projected on it) cost a tenth of a solve;
+    /// equalities, each 12-D row projected on it) was a sizeable part of a
+    /// solve (BENCHMARKS.md);
     /// here each row is a few 3 x 3 and one 6 x 6 triangular product.
     pub fn force_coordinate_rows(
         &self,
@@ -221,11 +235,11 @@ impl Problem {
         offsets: &mut Vec<f64>,
         fmap: &mut [f64; 18],
         feasibility: f64,
-    ) -> Option<bool> {
+    ) -> ForceRows {
         normals.clear();
         offsets.clear();
         let [s1, s2, s3] = self.stance.as_slice() else {
-            return None;
+            return ForceRows::NotServed;
         };
         let (p1, p2, p3) = (s1.p, s2.p, s3.p);
         let (e12, e23, e31) = (p2 - p1, p3 - p2, p1 - p3);
@@ -234,7 +248,7 @@ impl Problem {
         // rounding: the general path decides those.
         let area = e12.cross(&e23).norm();
         if area.partial_cmp(&(1e-6 * longest * longest)) != Some(std::cmp::Ordering::Greater) {
-            return None;
+            return ForceRows::NotServed;
         }
         let (u12, u23, u31) = (e12.normalize(), e23.normalize(), e31.normalize());
         // Moments about the feet's centroid: then the forces' part of the
@@ -244,7 +258,9 @@ impl Problem {
         let b = q.iter().fold(Matrix3::zeros(), |m, qi| {
             m + Matrix3::identity() * qi.norm_squared() - qi * qi.transpose()
         });
-        let binv = b.try_inverse()?;
+        let Some(binv) = b.try_inverse() else {
+            return ForceRows::NotServed;
+        };
         let w = self.weight();
         let q0x = cross_matrix(&(self.manip.p - c));
         let yw = binv * (self.com - c).cross(&w);
@@ -273,7 +289,9 @@ impl Problem {
         }
         // g = C C^T; z = C^T y, so a row n . y is (C^-1 n) . z and
         // f = y[0..3] = (C^-T z)[0..3].
-        let cinv = g.cholesky()?.l().try_inverse()?;
+        let Some(cinv) = g.cholesky().and_then(|c| c.l().try_inverse()) else {
+            return ForceRows::NotServed;
+        };
         for r in 0..3 {
             for j in 0..6 {
                 fmap[r * 6 + j] = cinv[(j, r)];
@@ -295,7 +313,7 @@ impl Problem {
         for (a, bound) in self.manip_rows() {
             let n = Vector6::new(a[0], a[1], a[2], 0.0, 0.0, 0.0);
             if !push(n, bound, a.norm(), 0.0) {
-                return Some(false);
+                return ForceRows::Empty;
             }
         }
         for ((s, (l, lambda0)), nmat) in self.stance.iter().zip(&maps).zip(&internal) {
@@ -304,11 +322,11 @@ impl Problem {
                 let n = Vector6::new(nf[0], nf[1], nf[2], nt[0], nt[1], nt[2]);
                 let off = bound - a.dot(lambda0);
                 if !push(n, off, a.norm(), lambda0.norm()) {
-                    return Some(false);
+                    return ForceRows::Empty;
                 }
             }
         }
-        Some(true)
+        ForceRows::Written
     }
 
     fn lift(&self, pruned: bool) -> HRep {

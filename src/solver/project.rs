@@ -23,12 +23,12 @@
 
 use nalgebra::DMatrix;
 
-use super::problem::Problem;
+use super::problem::{ForceRows, Problem};
 use crate::polytope::assemble::{self, Prune, Row};
 use crate::polytope::hull3::{self, Mesh};
 use crate::polytope::lp::{Bank, LpError, Simplex};
-use crate::polytope::predicates::{self, Sign};
-use crate::polytope::{Polytope, PolytopeError, VRep, clean, linalg, reduce};
+use crate::polytope::predicates::Sign;
+use crate::polytope::{Polytope, PolytopeError, VRep, clean, hull2, linalg, reduce};
 use crate::tolerance::Tolerances;
 
 /// Support queries on the lift, answered in `f` space.
@@ -78,8 +78,8 @@ impl Oracle {
     /// The support value along `u` if one of the saved optima `known` (with
     /// their points) is optimal for it: the solve a warm start there would
     /// make, without making it. Otherwise the saved optimum with the fewest
-    /// negative multipliers, to start the solve from (about 10% fewer
-    /// pivots than the first corner on the shared cases).
+    /// negative multipliers, to start the solve from (fewer pivots than
+    /// the first corner; figures in BENCHMARKS.md).
     fn known_support(&mut self, u: [f64; 3], known: &[(usize, [f64; 3])]) -> Result<f64, usize> {
         self.objective(u);
         let (mut best, mut from) = ((usize::MAX, f64::NEG_INFINITY), known[0].0);
@@ -159,14 +159,15 @@ fn solve_lift(
     let (normals, offsets) = (&mut s.lp_rows, &mut s.lp_offsets);
     let mut fmap = [0.0; 18];
     match problem.force_coordinate_rows(normals, offsets, &mut fmap, tol.feasibility) {
-        Some(false) => return Ok(Polytope::empty(3)),
-        Some(true) => {
+        ForceRows::Empty => return Ok(Polytope::empty(3)),
+        ForceRows::Written => {
             // No duplicate-row pass here: rows of different feet differ in
             // their internal-force parts (they could coincide only on a
             // measure-zero set of configurations), one foot's rows only at
             // an exact singularity (two parallel Jacobian columns); the
             // LP's tie rules take a repeated row as a degenerate vertex.
-            // The general path's pass cost 1.3% of a solve.
+            // The general path's pass shows in a solve's profile
+            // (BENCHMARKS.md).
             let o = &mut s.oracle;
             o.fmap.clear();
             o.fmap.extend_from_slice(&fmap);
@@ -177,7 +178,7 @@ fn solve_lift(
             (s.lp_rows, s.lp_offsets) = (normals, offsets);
             return result;
         }
-        None => {}
+        ForceRows::NotServed => {}
     }
     let h = problem.lifted_hrep_pruned();
     let Some(red) = reduce::reduce(&h, tol)? else {
@@ -209,6 +210,7 @@ fn solve_rows(
     s: &mut Scratch,
 ) -> Result<Polytope, PolytopeError> {
     let o = &mut s.oracle;
+    o.lp.tol = *tol;
     o.c.clear();
     o.c.resize(k, 0.0);
     o.bank.clear();
@@ -240,7 +242,8 @@ fn no_prune() -> Prune {
 }
 
 /// Four directions of a regular tetrahedron: four support points are
-/// enough to start a 3-D hull (six axis queries cost ~30% more pivots).
+/// enough to start a 3-D hull (six axis queries cost more pivots;
+/// BENCHMARKS.md).
 const FIRST_QUERIES: [[f64; 3]; 4] = {
     const S3: f64 = 0.577_350_269_189_625_8;
     [[S3, S3, S3], [S3, -S3, -S3], [-S3, S3, -S3], [-S3, -S3, S3]]
@@ -540,7 +543,7 @@ fn project_2d(
     let mut all: Vec<[f64; 3]> = pts;
     let mut confirmed: Vec<(usize, usize)> = Vec::new();
     loop {
-        let ring = hull2(&all.iter().map(to2).collect::<Vec<_>>());
+        let ring = hull2::hull2(&all.iter().map(to2).collect::<Vec<_>>());
         let mut grew = false;
         for w in 0..ring.len() {
             let (i, j) = (ring[w], ring[(w + 1) % ring.len()]);
@@ -586,43 +589,4 @@ fn project_2d(
             ));
         }
     }
-}
-
-/// Convex hull of 2-D points (indices, counter-clockwise), exact orientation;
-/// collinear points dropped.
-fn hull2(p: &[[f64; 2]]) -> Vec<usize> {
-    let mut idx: Vec<usize> = (0..p.len()).collect();
-    idx.sort_by(|&a, &b| {
-        p[a][0]
-            .total_cmp(&p[b][0])
-            .then(p[a][1].total_cmp(&p[b][1]))
-    });
-    idx.dedup_by(|a, b| p[*a] == p[*b]);
-    if idx.len() < 3 {
-        return idx;
-    }
-    let mut lower: Vec<usize> = Vec::new();
-    for &i in &idx {
-        while lower.len() >= 2
-            && predicates::orient2(p[lower[lower.len() - 2]], p[lower[lower.len() - 1]], p[i])
-                != Sign::Positive
-        {
-            lower.pop();
-        }
-        lower.push(i);
-    }
-    let mut upper: Vec<usize> = Vec::new();
-    for &i in idx.iter().rev() {
-        while upper.len() >= 2
-            && predicates::orient2(p[upper[upper.len() - 2]], p[upper[upper.len() - 1]], p[i])
-                != Sign::Positive
-        {
-            upper.pop();
-        }
-        upper.push(i);
-    }
-    lower.pop();
-    upper.pop();
-    lower.extend(upper);
-    lower
 }

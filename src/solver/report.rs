@@ -5,7 +5,7 @@
 use nalgebra::Vector3;
 use serde_json::{Value, json};
 
-use super::{FfpStatus, Solution};
+use super::{Solution, SolveStatus};
 use crate::polytope::{Polytope, linalg};
 
 /// The 64 fixed Fibonacci-sphere directions of the report:
@@ -92,9 +92,9 @@ pub fn ffp_json(s: &Solution) -> Value {
     let p = &s.polytope;
     let slack = s.slack();
     let status = match s.status {
-        FfpStatus::Ok => "ok",
-        FfpStatus::Empty => "empty",
-        FfpStatus::Degenerate => "degenerate",
+        SolveStatus::Ok => "ok",
+        SolveStatus::Empty => "empty",
+        SolveStatus::Degenerate => "degenerate",
     };
     let facets: Vec<Value> =
         p.h.rows()

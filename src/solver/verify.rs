@@ -8,7 +8,7 @@ use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
 
-use super::{FfpStatus, Problem, Solution};
+use super::{Problem, Solution, SolveStatus};
 use crate::polytope::HRep;
 
 /// What an LP says about `max u . x` over an H-polytope.
@@ -72,7 +72,7 @@ pub struct Verification {
 
 /// Check `s` against LPs over the lifted polytope of `problem`, with
 /// `random` extra directions (seeded, repeatable).
-pub fn verify(problem: &Problem, s: &Solution, random: usize) -> Verification {
+pub fn against_lp(problem: &Problem, s: &Solution, random: usize) -> Verification {
     let lift = problem.lifted_hrep();
     let d = lift.dim();
     let mut out = Verification::default();
@@ -81,7 +81,7 @@ pub fn verify(problem: &Problem, s: &Solution, random: usize) -> Verification {
         c[..3].copy_from_slice(u);
         c
     };
-    if s.status == FfpStatus::Empty {
+    if s.status == SolveStatus::Empty {
         match lp_support(&lift, &lifted(&[0.0, 0.0, 1.0])) {
             Some(LpAnswer::Infeasible) => {}
             other => out

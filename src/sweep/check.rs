@@ -83,7 +83,7 @@ pub fn check(
         let Ok(s) = solver::solve(model, &mut ws, &cfg, Method::Lifted, tol) else {
             continue;
         };
-        if s.status != solver::FfpStatus::Ok {
+        if s.status != solver::SolveStatus::Ok {
             continue;
         }
         report.keys += 1;
