@@ -388,12 +388,41 @@ fn unit_vector(path: &Path, field: &str, v: [f64; 3]) -> Result<Vector3<f64>> {
     Ok(n / norm)
 }
 
+/// A case's (or a sweep spec's) `input`, checked against the robot: each
+/// field by its own check below, each error naming file, field and value.
 pub(crate) fn check_input(
     input: &RawInput,
     model: &Model,
     path: &Path,
     warnings: &mut Vec<String>,
 ) -> Result<Config> {
+    let world_from_base = check_base_pose(input, path)?;
+    let q = check_joint_angles(input, model, path, warnings)?;
+    let (manip_leg, stance_legs) = check_roles(input, model, path)?;
+    let mu = check_mu(input, model, path, &stance_legs)?;
+    let pyramid_faces = check_pyramid(input, path)?;
+    let (contact_normals, foot_radius) = check_contacts(input, model, path)?;
+    let torque_limits = check_torque_limits(input, model, path)?;
+    let gravity = check_gravity(input, path)?;
+    let extra_force_halfspaces = check_extra_halfspaces(input, path)?;
+    Ok(Config {
+        world_from_base,
+        q,
+        manip_leg,
+        stance_legs,
+        mu,
+        pyramid_faces,
+        contact_normals,
+        foot_radius,
+        torque_limits,
+        gravity,
+        extra_force_halfspaces,
+    })
+}
+
+/// `input.base_position` and `input.base_quat_xyzw` (a unit quaternion
+/// within [`QUATERNION_NORM_TOLERANCE`], normalised).
+fn check_base_pose(input: &RawInput, path: &Path) -> Result<Isometry3<f64>> {
     // Base pose.
     check_bounded(
         path,
@@ -419,7 +448,17 @@ pub(crate) fn check_input(
         Translation3::from(Vector3::from(input.base_position)),
         UnitQuaternion::from_quaternion(quat),
     );
+    Ok(world_from_base)
+}
 
+/// `input.joint_angles`: every moving joint, no unknown names, within
+/// the bound; angles past the URDF limits are warnings.
+fn check_joint_angles(
+    input: &RawInput,
+    model: &Model,
+    path: &Path,
+    warnings: &mut Vec<String>,
+) -> Result<Vec<f64>> {
     // Joint angles: every moving joint, no unknown names.
     let mut q = vec![f64::NAN; model.nq()];
     for (name, value) in &input.joint_angles.0 {
@@ -450,7 +489,12 @@ pub(crate) fn check_input(
             "missing joint: every moving joint of the robot needs an angle",
         ));
     }
+    Ok(q)
+}
 
+/// `input.manip_leg` and `input.stance_legs`: known legs, at least one
+/// standing, none twice, the manipulating leg not among them.
+fn check_roles(input: &RawInput, model: &Model, path: &Path) -> Result<(usize, Vec<usize>)> {
     // Leg roles.
     let manip_leg = leg_of(model, path, "input.manip_leg", &input.manip_leg)?;
     if input.stance_legs.is_empty() {
@@ -483,11 +527,19 @@ pub(crate) fn check_input(
         }
         stance_legs.push(leg);
     }
+    Ok((manip_leg, stance_legs))
+}
 
-    // Friction.
+/// `input.mu`: one coefficient for every stance leg, or one per leg.
+fn check_mu(
+    input: &RawInput,
+    model: &Model,
+    path: &Path,
+    stance_legs: &[usize],
+) -> Result<Vec<f64>> {
     let nl = model.legs().len();
     let mut mu = vec![0.0; nl];
-    let check_mu = |field: &str, v: f64| -> Result<f64> {
+    let one_mu = |field: &str, v: f64| -> Result<f64> {
         check_bounded(path, field, &[v], limits::MAX_MU)?;
         if v <= 0.0 {
             return Err(Error::case(path, field, format!("{v}"), "mu must be > 0"));
@@ -496,8 +548,8 @@ pub(crate) fn check_input(
     };
     match &input.mu {
         RawMu::One(v) => {
-            let v = check_mu("input.mu", *v)?;
-            for &l in &stance_legs {
+            let v = one_mu("input.mu", *v)?;
+            for &l in stance_legs {
                 mu[l] = v;
             }
         }
@@ -506,7 +558,7 @@ pub(crate) fn check_input(
             for (name, v) in &map.0 {
                 let field = format!("input.mu.{name}");
                 let l = leg_of(model, path, &field, name)?;
-                let v = check_mu(&field, *v)?;
+                let v = one_mu(&field, *v)?;
                 if stance_legs.contains(&l) {
                     mu[l] = v;
                 }
@@ -522,6 +574,11 @@ pub(crate) fn check_input(
             }
         }
     }
+    Ok(mu)
+}
+
+/// `input.pyramid_faces`: 3 to [`limits::MAX_PYRAMID_FACES`].
+fn check_pyramid(input: &RawInput, path: &Path) -> Result<usize> {
     if input.pyramid_faces < 3 {
         return Err(Error::case(
             path,
@@ -539,7 +596,17 @@ pub(crate) fn check_input(
         ));
     }
     let pyramid_faces = input.pyramid_faces as usize;
+    Ok(pyramid_faces)
+}
 
+/// `input.contact_normals` (unit, per leg; default `+z`) and
+/// `input.foot_radius` (>= 0).
+fn check_contacts(
+    input: &RawInput,
+    model: &Model,
+    path: &Path,
+) -> Result<(Vec<Vector3<f64>>, f64)> {
+    let nl = model.legs().len();
     let mut contact_normals = vec![Vector3::z(); nl];
     if let Some(map) = &input.contact_normals {
         for (name, v) in &map.0 {
@@ -563,7 +630,12 @@ pub(crate) fn check_input(
             "must be >= 0",
         ));
     }
+    Ok((contact_normals, foot_radius))
+}
 
+/// `input.torque_limits`: the URDF's effort unless overridden for a leg
+/// joint, `min < max`, within the bound.
+fn check_torque_limits(input: &RawInput, model: &Model, path: &Path) -> Result<Vec<[f64; 2]>> {
     // Torque limits: URDF effort unless overridden for a leg joint.
     let mut torque_limits: Vec<[f64; 2]> = model
         .joints()
@@ -599,7 +671,11 @@ pub(crate) fn check_input(
             ));
         }
     }
+    Ok(torque_limits)
+}
 
+/// `input.gravity`: non-zero, within the bound (default [`DEFAULT_GRAVITY`]).
+fn check_gravity(input: &RawInput, path: &Path) -> Result<Vector3<f64>> {
     let gravity = input.gravity.unwrap_or(DEFAULT_GRAVITY);
     check_bounded(path, "input.gravity", &gravity, limits::MAX_GRAVITY)?;
     if Vector3::from(gravity).norm() == 0.0 {
@@ -610,6 +686,11 @@ pub(crate) fn check_input(
             "gravity must be non-zero",
         ));
     }
+    Ok(Vector3::from(gravity))
+}
+
+/// `input.extra_force_halfspaces`: non-zero normals, within the bound.
+fn check_extra_halfspaces(input: &RawInput, path: &Path) -> Result<Vec<Halfspace>> {
     let mut extra_force_halfspaces = Vec::new();
     for (i, h) in input.extra_force_halfspaces.iter().flatten().enumerate() {
         let field = format!("input.extra_force_halfspaces[{i}]");
@@ -629,20 +710,7 @@ pub(crate) fn check_input(
             offset: h.offset,
         });
     }
-
-    Ok(Config {
-        world_from_base,
-        q,
-        manip_leg,
-        stance_legs,
-        mu,
-        pyramid_faces,
-        contact_normals,
-        foot_radius,
-        torque_limits,
-        gravity: Vector3::from(gravity),
-        extra_force_halfspaces,
-    })
+    Ok(extra_force_halfspaces)
 }
 
 /// A configuration as a case file (`ffp-case/1`, `docs/case-format.md`):

@@ -249,28 +249,7 @@ fn add_row<F: Field>(
     let n = rays.n;
     let w = rays.words;
     let nr = rays.len();
-    values.clear();
-    signs.clear();
-    plus.clear();
-    minus.clear();
-    let (lo, hi) = (tol.zero * 1e-3, tol.zero * 1e3);
-    for r in 0..nr {
-        let v = linalg::dot_f(row, rays.ray(r));
-        let s = predicates::sign(&v, tol);
-        if !F::EXACT {
-            let a = v.to_f64().abs();
-            if a > lo && a < hi {
-                rays.close_calls += 1;
-            }
-        }
-        match s {
-            Sign::Positive => plus.push(r),
-            Sign::Negative => minus.push(r),
-            Sign::Zero => {}
-        }
-        values.push(v);
-        signs.push(s);
-    }
+    classify(rays, row, tol, values, signs, plus, minus);
     if plus.is_empty() {
         for r in 0..nr {
             if signs[r] == Sign::Zero {
@@ -289,20 +268,7 @@ fn add_row<F: Field>(
     // whose zero sets contain Z(p) & Z(q) are the AND of the rows of Z, which
     // is much cheaper than scanning every ray's zero set.
     let rw = nr.div_ceil(64);
-    let nrows_total = w * 64;
-    by_row.clear();
-    by_row.resize(nrows_total * rw, 0);
-    for r in 0..nr {
-        let z = &rays.zero_sets[r * w..(r + 1) * w];
-        for (wi, &word) in z.iter().enumerate() {
-            let mut bits = word;
-            while bits != 0 {
-                let j = wi * 64 + bits.trailing_zeros() as usize;
-                bits &= bits - 1;
-                by_row[j * rw + r / 64] |= 1 << (r % 64);
-            }
-        }
-    }
+    inverted_index(rays, by_row);
     // The (positive, negative) pair loop is the innermost loop of the whole
     // method: gather the negative rays' zero sets contiguously, and filter
     // pairs by the cardinality bound first (one popcount per word).
@@ -372,11 +338,53 @@ fn add_row<F: Field>(
             push_combination(rays, next, values, p, q, zp, zq, i, common);
         }
     }
-    // Survivors: negative and zero rays (zero ones now also lie on row i),
-    // in order, then the new rays.
+    keep_survivors(rays, next, signs, i);
+}
+
+/// Each ray's value `row . ray` and its sign, the positive and the
+/// negative rays by index, and the close calls counted (see
+/// [`Rays::close_calls`]).
+fn classify<F: Field>(
+    rays: &mut Rays<F>,
+    row: &[F],
+    tol: &Tolerances,
+    values: &mut Vec<F>,
+    signs: &mut Vec<Sign>,
+    plus: &mut Vec<usize>,
+    minus: &mut Vec<usize>,
+) {
+    values.clear();
+    signs.clear();
+    plus.clear();
+    minus.clear();
+    let (lo, hi) = (tol.zero * 1e-3, tol.zero * 1e3);
+    for r in 0..rays.len() {
+        let v = linalg::dot_f(row, rays.ray(r));
+        let s = predicates::sign(&v, tol);
+        if !F::EXACT {
+            let a = v.to_f64().abs();
+            if a > lo && a < hi {
+                rays.close_calls += 1;
+            }
+        }
+        match s {
+            Sign::Positive => plus.push(r),
+            Sign::Negative => minus.push(r),
+            Sign::Zero => {}
+        }
+        values.push(v);
+        signs.push(s);
+    }
+}
+
+/// The cone after row `i`: its negative and zero rays (zero ones now also
+/// lie on row `i`), in order, compacted in place, then the new rays of
+/// `next`.
+fn keep_survivors<F: Field>(rays: &mut Rays<F>, next: &Rays<F>, signs: &[Sign], i: usize) {
+    let (n, w) = (rays.n, rays.words);
     let mut kept = 0;
-    for r in 0..nr {
-        if signs[r] == Sign::Positive {
+    for (r, &sign) in signs.iter().enumerate() {
+        if sign == Sign::Positive {
             continue;
         }
         if kept != r {
@@ -385,7 +393,7 @@ fn add_row<F: Field>(
             head[kept * n..(kept + 1) * n].clone_from_slice(&tail[..n]);
             rays.zero_sets.copy_within(r * w..(r + 1) * w, kept * w);
         }
-        if signs[r] == Sign::Zero {
+        if sign == Sign::Zero {
             words::set(&mut rays.zero_sets[kept * w..(kept + 1) * w], i);
         }
         kept += 1;
@@ -394,6 +402,27 @@ fn add_row<F: Field>(
     rays.zero_sets.truncate(kept * w);
     rays.coords.extend_from_slice(&next.coords);
     rays.zero_sets.extend_from_slice(&next.zero_sets);
+}
+
+/// The inverted index of the rays' zero sets into `by_row`: for each row
+/// (of `64 * words`), a bit set of `ceil(rays / 64)` words of the rays
+/// lying on it.
+fn inverted_index<F: Field>(rays: &Rays<F>, by_row: &mut Vec<u64>) {
+    let (nr, w) = (rays.len(), rays.words);
+    let rw = nr.div_ceil(64);
+    by_row.clear();
+    by_row.resize(w * 64 * rw, 0);
+    for r in 0..nr {
+        let z = &rays.zero_sets[r * w..(r + 1) * w];
+        for (wi, &word) in z.iter().enumerate() {
+            let mut bits = word;
+            while bits != 0 {
+                let j = wi * 64 + bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                by_row[j * rw + r / 64] |= 1 << (r % 64);
+            }
+        }
+    }
 }
 
 /// Prefix-AND buffer length of the one-word path of [`simple_neighbours`].

@@ -344,28 +344,17 @@ fn close(a: &[f64; 3], b: &[f64; 3], eps: f64) -> bool {
     (0..3).all(|i| (a[i] - b[i]).abs() <= eps)
 }
 
-/// The full-dimensional case: grow a triangulated hull until every triangle
-/// lies on a confirmed facet plane.
-fn project_3d(
-    s: &mut Scratch,
+/// The mesh of the first support points (`found`, their bank indices
+/// `found_ids`; points within `conf` of an earlier one dropped): the exact
+/// predicates' grid set, a first tetrahedron, the other points inserted
+/// where they are outside.
+fn start_mesh(
+    mesh: &mut Mesh,
+    ids: &mut Vec<usize>,
     found: Vec<[f64; 3]>,
     found_ids: Vec<usize>,
     conf: f64,
-    tol: &Tolerances,
-) -> Result<Polytope, PolytopeError> {
-    let Scratch {
-        oracle: o,
-        mesh,
-        confirmed,
-        stack,
-        done,
-        ids,
-        born,
-        apex,
-        planes_of,
-        plane_list,
-        ..
-    } = s;
+) -> Result<(), PolytopeError> {
     mesh.clear();
     // The bank index of each mesh point's optimum.
     ids.clear();
@@ -402,6 +391,32 @@ fn project_3d(
             mesh.insert(q, f);
         }
     }
+    Ok(())
+}
+
+/// The full-dimensional case: grow a triangulated hull until every triangle
+/// lies on a confirmed facet plane.
+fn project_3d(
+    s: &mut Scratch,
+    found: Vec<[f64; 3]>,
+    found_ids: Vec<usize>,
+    conf: f64,
+    tol: &Tolerances,
+) -> Result<Polytope, PolytopeError> {
+    let Scratch {
+        oracle: o,
+        mesh,
+        confirmed,
+        stack,
+        done,
+        ids,
+        born,
+        apex,
+        planes_of,
+        plane_list,
+        ..
+    } = s;
+    start_mesh(mesh, ids, found, found_ids, conf)?;
     confirmed.clear();
     stack.clear();
     stack.extend((0..mesh.faces.len()).filter(|&f| mesh.faces[f].alive));
