@@ -490,7 +490,7 @@ fn edge_closure_check_catches_a_dropped_3d_vertex() {
         missing.v = VRep::from_points(3, (1..p.n_vertices()).map(|k| p.v.point(k)));
         missing.incidence.remove(0);
         let err = verify(&missing, None, &tol()).unwrap_err();
-        assert!(err.contains("in an edge"), "{err}");
+        assert!(err.0.contains("in an edge"), "{err}");
     }
 }
 

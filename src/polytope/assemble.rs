@@ -288,10 +288,10 @@ pub fn assemble<R: Rows + ?Sized, L: AsRef<[usize]>>(
     inc: &[L],
     prune: Prune,
     tol: &Tolerances,
-) -> Result<Polytope, String> {
+) -> Polytope {
     let d = pts.dim();
     if pts.is_empty() {
-        return Ok(Polytope::empty(d));
+        return Polytope::empty(d);
     }
     let hull = if prune.full {
         linalg::AffineHull {
@@ -320,10 +320,10 @@ pub fn assemble_in<R: Rows + ?Sized, L: AsRef<[usize]>>(
     prune: Prune,
     hull: AffineHull,
     tol: &Tolerances,
-) -> Result<Polytope, String> {
+) -> Polytope {
     let d = pts.dim();
     if pts.is_empty() {
-        return Ok(Polytope::empty(d));
+        return Polytope::empty(d);
     }
     let scale = pts.flat().iter().fold(1.0f64, |m, x| m.max(x.abs()));
     let r = hull.dim();
@@ -429,15 +429,14 @@ pub fn assemble_in<R: Rows + ?Sized, L: AsRef<[usize]>>(
             incidence[k].push(f);
         }
     }
-    let poly = Polytope {
+    Polytope {
         dim: d,
         aff_dim: r as i32,
         h,
         v,
         incidence,
         exact: false,
-    };
-    Ok(poly)
+    }
 }
 
 #[cfg(test)]
@@ -524,7 +523,7 @@ mod tests {
             rows: false,
             full: false,
         };
-        let p = assemble(&pts, &rows[..], &inc, prune, &tol).unwrap();
+        let p = assemble(&pts, &rows[..], &inc, prune, &tol);
         assert_eq!(p.aff_dim, 2);
         assert_eq!(p.n_facets(), 4);
         crate::polytope::checks::verify(&p, None, &tol).unwrap();

@@ -10,12 +10,30 @@ use super::predicates;
 use super::{HRep, Polytope};
 use crate::tolerance::Tolerances;
 
+/// Why a polytope failed an invariant check: which element, and by how
+/// much. Its caller recomputes the polytope exactly or refuses it (as
+/// [`super::PolytopeError::Numerical`], with this message).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct CheckError(pub String);
+
+impl From<CheckError> for super::PolytopeError {
+    fn from(e: CheckError) -> Self {
+        super::PolytopeError::Numerical(e.0)
+    }
+}
+
+/// `Err` with this message.
+fn fail<T>(message: String) -> Result<T, CheckError> {
+    Err(CheckError(message))
+}
+
 /// The cheap checks every result passes: every vertex satisfies every facet,
 /// equality and every extra constraint of `input`; every facet holds
 /// `aff_dim` affinely independent vertices; every vertex lies on at least
 /// `aff_dim` facets; in 3-D, every facet polygon meets as many other facets
 /// in an edge as it has vertices (a missing facet would leave a hole).
-pub fn verify(p: &Polytope, input: Option<&HRep>, tol: &Tolerances) -> Result<(), String> {
+pub fn verify(p: &Polytope, input: Option<&HRep>, tol: &Tolerances) -> Result<(), CheckError> {
     verify_checks(p, input, tol, true)
 }
 
@@ -29,7 +47,7 @@ pub fn verify_assembled(
     p: &Polytope,
     input: Option<&HRep>,
     tol: &Tolerances,
-) -> Result<(), String> {
+) -> Result<(), CheckError> {
     verify_checks(p, input, tol, false)
 }
 
@@ -38,7 +56,7 @@ fn verify_checks(
     input: Option<&HRep>,
     tol: &Tolerances,
     facet_rank: bool,
-) -> Result<(), String> {
+) -> Result<(), CheckError> {
     if p.is_empty() {
         return Ok(());
     }
@@ -72,14 +90,14 @@ fn verify_checks(
             worst
         };
         if predicates::violates(viol, scale, tol) {
-            return Err(format!(
+            return fail(format!(
                 "vertex {k} violates the result's own facets by {viol:e}"
             ));
         }
         if let Some(of_input) = &of_input {
             let viol = of_input[k];
             if predicates::violates(viol, scale, tol) {
-                return Err(format!("vertex {k} violates the input by {viol:e}"));
+                return fail(format!("vertex {k} violates the input by {viol:e}"));
             }
         }
     }
@@ -92,13 +110,13 @@ fn verify_checks(
         for &f in inc {
             let gap = (linalg::dot(p.h.normal(f), x) - p.h.offset(f)).abs();
             if predicates::violates(gap, scale, tol) {
-                return Err(format!(
+                return fail(format!(
                     "vertex {k} is listed on facet {f} but {gap:e} away"
                 ));
             }
         }
         if inc.len() < r {
-            return Err(format!(
+            return fail(format!(
                 "vertex {k} lies on {} facets, fewer than {r}",
                 inc.len()
             ));
@@ -107,7 +125,7 @@ fn verify_checks(
     let verts = verts_of;
     for (f, vs) in verts.rows().enumerate() {
         if vs.len() < r || (facet_rank && affine_rank(&p.v, vs, scale, r - 1, tol) + 1 < r) {
-            return Err(format!(
+            return fail(format!(
                 "facet {f} holds too few independent vertices ({})",
                 vs.len()
             ));
@@ -145,7 +163,7 @@ fn verify_checks(
             }
             let edges = (twice & !(1u64 << f)).count_ones() as usize;
             if edges != vs.len() {
-                return Err(format!(
+                return fail(format!(
                     "facet {f} has {} vertices but meets {edges} facets in an edge",
                     vs.len()
                 ));
@@ -172,7 +190,7 @@ fn verify_checks(
                 shared[g] = 0;
             }
             if edges != vs.len() {
-                return Err(format!(
+                return fail(format!(
                     "facet {f} has {} vertices but meets {edges} facets in an edge",
                     vs.len()
                 ));
@@ -198,7 +216,7 @@ fn vertex_degrees(
     on: &Csr,
     r: usize,
     pairwise: bool,
-) -> Result<(), String> {
+) -> Result<(), CheckError> {
     let nv = p.n_vertices();
     let nf = p.n_facets();
     let vw = nv.div_ceil(64).max(1);
@@ -259,7 +277,7 @@ fn vertex_degrees(
                 }
             }
             if degree < r {
-                return Err(format!("vertex {a} has {degree} edges, fewer than {r}"));
+                return fail(format!("vertex {a} has {degree} edges, fewer than {r}"));
             }
             continue;
         }
@@ -302,7 +320,7 @@ fn vertex_degrees(
                 }
             }
             if degree < r {
-                return Err(format!("vertex {a} has {degree} edges, fewer than {r}"));
+                return fail(format!("vertex {a} has {degree} edges, fewer than {r}"));
             }
             continue;
         }
@@ -350,7 +368,7 @@ fn vertex_degrees(
             shared[b] = 0;
         }
         if degree < r {
-            return Err(format!("vertex {a} has {degree} edges, fewer than {r}"));
+            return fail(format!("vertex {a} has {degree} edges, fewer than {r}"));
         }
     }
     Ok(())
@@ -365,7 +383,7 @@ fn vertex_degrees_one_word(
     on: &Csr,
     nf: usize,
     r: usize,
-) -> Result<(), String> {
+) -> Result<(), CheckError> {
     const W: usize = 64;
     let nv = facets_of.len();
     debug_assert!(nv <= W && nf <= W);
@@ -423,7 +441,7 @@ fn vertex_degrees_one_word(
             }
         }
         if degree < r {
-            return Err(format!("vertex {a} has {degree} edges, fewer than {r}"));
+            return fail(format!("vertex {a} has {degree} edges, fewer than {r}"));
         }
     }
     Ok(())

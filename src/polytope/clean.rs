@@ -86,7 +86,7 @@ pub fn merge_close(p: Polytope, tol: &Tolerances) -> Polytope {
             }
         })
         .collect();
-    let mut out = match assemble::assemble(
+    let mut out = assemble::assemble(
         &pts,
         &rows,
         &inc,
@@ -96,10 +96,7 @@ pub fn merge_close(p: Polytope, tol: &Tolerances) -> Polytope {
             full: false,
         },
         tol,
-    ) {
-        Ok(q) => q,
-        Err(_) => return p,
-    };
+    );
     out.exact = p.exact;
     // Keep the input's affine hull description (same set).
     out.h = rebuild_with_eqs(&out, &p);

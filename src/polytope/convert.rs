@@ -7,7 +7,7 @@
 //! check runs the other: the vertices found by an enumeration are hulled
 //! again, the facets of a hull enumerated again.
 
-use super::checks;
+use super::checks::{self, CheckError};
 use super::clean;
 use super::enumerate;
 use super::hull;
@@ -71,10 +71,10 @@ pub fn h_to_v(h: &HRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
                 if e == PolytopeError::Unbounded {
                     e
                 } else {
-                    PolytopeError::Numerical(why)
+                    why.into()
                 }
             }),
-            Err(why) => Err(PolytopeError::Numerical(why)),
+            Err(why) => Err(why.into()),
         },
         Err(PolytopeError::Numerical(why)) if tol.exact_fallback => {
             exact(h).map_err(|_| PolytopeError::Numerical(why))
@@ -102,7 +102,7 @@ pub const COMPLETENESS_MAX_VERTICES: usize = 64;
 /// [`h_to_v`] runs it when some sign decision of the enumeration was a close
 /// call (within a factor 1000 of the zero threshold): with every decision
 /// clear, rounding cannot have changed the combinatorics.
-pub fn enumeration_complete(p: &Polytope, tol: &Tolerances) -> Result<(), String> {
+pub fn enumeration_complete(p: &Polytope, tol: &Tolerances) -> Result<(), CheckError> {
     if p.aff_dim < 1 || p.n_vertices() > COMPLETENESS_MAX_VERTICES {
         return Ok(());
     }
@@ -110,19 +110,19 @@ pub fn enumeration_complete(p: &Polytope, tol: &Tolerances) -> Result<(), String
     if p.incidence.iter().all(|f| f.len() <= r) {
         return Ok(());
     }
-    let hull = v_to_h(&p.v, tol).map_err(|e| format!("hull of the vertices: {e}"))?;
+    let hull = v_to_h(&p.v, tol).map_err(|e| CheckError(format!("hull of the vertices: {e}")))?;
     if hull.n_vertices() != p.n_vertices() {
-        return Err(format!(
+        return Err(CheckError(format!(
             "only {} of the {} vertices are vertices of their hull",
             hull.n_vertices(),
             p.n_vertices()
-        ));
+        )));
     }
     if hull.aff_dim != p.aff_dim {
-        return Err(format!(
+        return Err(CheckError(format!(
             "the vertices span {} dimensions, the result {}",
             hull.aff_dim, p.aff_dim
-        ));
+        )));
     }
     // Planes compared as report facets are: unit normals within
     // facet_normal (x10 for the hull's rounding), offsets within
@@ -138,18 +138,18 @@ pub fn enumeration_complete(p: &Polytope, tol: &Tolerances) -> Result<(), String
     };
     for g in 0..hull.n_facets() {
         if !(0..p.n_facets()).any(|f| same(&hull, g, p, f)) {
-            return Err(format!(
+            return Err(CheckError(format!(
                 "the hull of the vertices has a facet ({:?} . x <= {:e}) that the result lacks",
                 hull.h.normal(g),
                 hull.h.offset(g)
-            ));
+            )));
         }
     }
     for f in 0..p.n_facets() {
         if !(0..hull.n_facets()).any(|g| same(p, f, &hull, g)) {
-            return Err(format!(
+            return Err(CheckError(format!(
                 "facet {f} of the result is no facet of the hull of its vertices"
-            ));
+            )));
         }
     }
     Ok(())
@@ -189,7 +189,7 @@ pub fn v_to_h_dd(v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> 
     let checked = |p: &Polytope| {
         checks::verify(p, None, tol)
             .and_then(|()| contains_all(p, v, tol))
-            .map_err(PolytopeError::Numerical)
+            .map_err(PolytopeError::from)
             .and_then(|()| hull_complete(p, tol))
     };
     let p = hull::v_to_h_dd_float(v, tol)?;
@@ -269,12 +269,14 @@ fn hull_complete(p: &Polytope, tol: &Tolerances) -> Result<(), PolytopeError> {
 }
 
 /// Every input point satisfies every facet (the hull is not too small).
-fn contains_all(p: &Polytope, v: &VRep, tol: &Tolerances) -> Result<(), String> {
+fn contains_all(p: &Polytope, v: &VRep, tol: &Tolerances) -> Result<(), CheckError> {
     let scale = p.scale();
     for (k, x) in v.points().enumerate() {
         let viol = p.h.violation(x);
         if super::predicates::violates(viol, scale, tol) {
-            return Err(format!("input point {k} is outside the hull by {viol:e}"));
+            return Err(CheckError(format!(
+                "input point {k} is outside the hull by {viol:e}"
+            )));
         }
     }
     Ok(())

@@ -115,7 +115,7 @@ pub fn float_enumeration(
             return Ok((Polytope::empty(d), false));
         }
         let pts = VRep::from_points(d, [x0]);
-        return assemble::assemble(
+        let p = assemble::assemble(
             &pts,
             &[],
             &[Vec::new()],
@@ -125,9 +125,8 @@ pub fn float_enumeration(
                 full: false,
             },
             tol,
-        )
-        .map(|p| (p, false))
-        .map_err(PolytopeError::Numerical);
+        );
+        return Ok((p, false));
     }
     if red.is_empty() {
         return Err(PolytopeError::Unbounded);
@@ -252,7 +251,6 @@ pub fn float_enumeration(
             hull,
             tol,
         )
-        .map_err(PolytopeError::Numerical)?
     };
     // A result flatter than the equalities leave it, from rows whose
     // largest offset swamps the others (a row with a rounding-noise normal
@@ -299,8 +297,13 @@ fn finish<L: AsRef<[usize]>>(
     inc: &[L],
     tol: &Tolerances,
 ) -> Result<Polytope, PolytopeError> {
-    assemble::assemble(pts, &input_rows(h), inc, finish_prune(), tol)
-        .map_err(PolytopeError::Numerical)
+    Ok(assemble::assemble(
+        pts,
+        &input_rows(h),
+        inc,
+        finish_prune(),
+        tol,
+    ))
 }
 
 /// The affine rank of the exact points `verts` (`d` coordinates each in
@@ -378,7 +381,7 @@ fn full_exact(
         rows: false,
         full: true,
     };
-    assemble::assemble(pts, &facets, &facet_inc, prune, tol).map_err(PolytopeError::Numerical)
+    Ok(assemble::assemble(pts, &facets, &facet_inc, prune, tol))
 }
 
 /// Enumerated vertices are all vertices; rows are pruned to the facets.

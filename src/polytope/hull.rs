@@ -87,7 +87,7 @@ pub fn v_to_h_dd_float(v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeE
     let r = loc.dim;
     let np = v.len();
     if r == 0 {
-        return assemble::assemble(
+        return Ok(assemble::assemble(
             v,
             &[],
             &vec![Vec::new(); np],
@@ -97,8 +97,7 @@ pub fn v_to_h_dd_float(v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeE
                 full: false,
             },
             tol,
-        )
-        .map_err(PolytopeError::Numerical);
+        ));
     }
     let n = r + 1;
     let mut hom = Vec::with_capacity(np * n);
@@ -152,7 +151,9 @@ fn finish<F: Field>(
         rows: false,
         full: false,
     };
-    assemble::assemble_in(v, None, &rows, &inc, prune, hull, tol).map_err(PolytopeError::Numerical)
+    Ok(assemble::assemble_in(
+        v, None, &rows, &inc, prune, hull, tol,
+    ))
 }
 
 /// Process extreme points first (by coordinate extremes), then the rest:

@@ -452,7 +452,7 @@ impl Mesh {
         // tolerance: check the result where that is cheap (all pairs up to
         // 10^6 vertex-facet tests).
         if poly.n_vertices() * poly.n_facets() <= 1 << 20 {
-            checks::verify(&poly, None, tol).map_err(PolytopeError::Numerical)?;
+            checks::verify(&poly, None, tol)?;
         }
         Ok(poly)
     }

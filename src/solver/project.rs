@@ -188,8 +188,7 @@ fn solve_lift(
     let f0 = [red.x0[0], red.x0[1], red.x0[2]];
     if k == 0 {
         let p = VRep::from_points(3, [f0]);
-        return assemble::assemble(&p, &[], &[Vec::new()], no_prune(), tol)
-            .map_err(PolytopeError::Numerical);
+        return Ok(assemble::assemble(&p, &[], &[Vec::new()], no_prune(), tol));
     }
     let o = &mut s.oracle;
     let basis = &red.basis;
@@ -595,8 +594,7 @@ fn project_2d(
                 list.sort_unstable();
             }
             let v = VRep::from_points(3, ring.iter().map(|&i| &all[i][..]));
-            return assemble::assemble(&v, &rows, &inc, no_prune(), tol)
-                .map_err(PolytopeError::Numerical);
+            return Ok(assemble::assemble(&v, &rows, &inc, no_prune(), tol));
         }
         if all.len() > 10_000 {
             return Err(PolytopeError::Numerical(
