@@ -170,7 +170,8 @@ pub fn encode(header: &Header, cells: &[CellData]) -> Result<Vec<u8>, String> {
             header.axes.len()
         ));
     }
-    let n_cells: u64 = header.axes.iter().map(|a| u64::from(a.count)).product();
+    let axes: Vec<ffp_lookup::Axis<'_>> = header.axes.iter().map(AxisSpec::as_axis).collect();
+    let n_cells: u64 = ffp_lookup::grid::n_cells(&axes).unwrap_or(u64::MAX);
     if n_cells != cells.len() as u64 {
         return Err(format!(
             "{} cells given, the axes make {n_cells}",

@@ -10,6 +10,7 @@ mod ffp_degenerate;
 mod ffp_nominal;
 mod ffp_random;
 mod kinematics;
+mod layout;
 mod lp;
 mod polytope_basic;
 mod polytope_props;
