@@ -1,11 +1,14 @@
 //! One full model evaluation (forward kinematics, CoM, four contact points
-//! and Jacobians, gravity torques of every joint) for ANYmal B.
-//! Anchor: Pinocchio does this in about a microsecond.
+//! and Jacobians, gravity torques of every joint) for ANYmal B and C, and
+//! the floating-base dynamics (M and h, 18 coordinates) after it.
+//! Anchors: Pinocchio does the statics in about a microsecond, M and h of
+//! an 18-DoF quadruped in ~1-2 us.
 
 use std::hint::black_box;
 use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use ffp::dynamics::{self, Dynamics};
 use ffp::{Case, Workspace, statics};
 
 fn model_evaluation(c: &mut Criterion) {
@@ -19,6 +22,24 @@ fn model_evaluation(c: &mut Criterion) {
             b.iter(|| {
                 statics::evaluate(black_box(&case.model), &mut ws, black_box(&case.config));
                 black_box(ws.gravity_torques[0])
+            })
+        });
+        let dyn_file = file
+            .replace("cases/", "cases/dynamics/")
+            .replace(".json", "_dyn.json");
+        let case = Case::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join(dyn_file)).unwrap();
+        statics::evaluate(&case.model, &mut ws, &case.config);
+        let mut dy = Dynamics::new(&case.model);
+        c.bench_function(&format!("dynamics_m_h/{label}"), |b| {
+            b.iter(|| {
+                dynamics::evaluate(
+                    black_box(&case.model),
+                    black_box(&ws),
+                    &mut dy,
+                    black_box(&case.config.v),
+                    &case.config.gravity,
+                );
+                black_box(dy.nonlinear[0])
             })
         });
     }

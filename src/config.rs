@@ -45,6 +45,8 @@ pub mod limits {
     pub const MAX_FOOT_RADIUS: f64 = 10.0;
     /// Largest |coefficient| or |offset| of an extra force halfspace.
     pub const MAX_HALFSPACE: f64 = 1e9;
+    /// Largest |base velocity| or |joint velocity| (m/s, rad/s).
+    pub const MAX_VELOCITY: f64 = 1e3;
 }
 
 /// A quaternion whose norm is within this of 1 is normalised; further off it
@@ -96,6 +98,11 @@ pub struct Config {
     pub gravity: Vector3<f64>,
     /// Extra bounds on the manipulating foot's force.
     pub extra_force_halfspaces: Vec<Halfspace>,
+    /// Generalised velocity `v` (nv = 6 + nq): the base twist in the base
+    /// frame (linear velocity of its origin, then angular velocity), then
+    /// the joint rates in model order (`input.base_velocity`,
+    /// `input.joint_velocities`; zero when not given). Dynamics only.
+    pub v: Vec<f64>,
 }
 
 impl Config {
@@ -219,6 +226,10 @@ pub(crate) struct RawInput {
     pub(crate) gravity: Option<[f64; 3]>,
     #[serde(default)]
     pub(crate) extra_force_halfspaces: Option<Vec<RawHalfspace>>,
+    #[serde(default)]
+    pub(crate) base_velocity: Option<[f64; 6]>,
+    #[serde(default)]
+    pub(crate) joint_velocities: Option<Ordered<f64>>,
 }
 
 // ---------------------------------------------------------------------------
@@ -405,6 +416,7 @@ pub(crate) fn check_input(
     let torque_limits = check_torque_limits(input, model, path)?;
     let gravity = check_gravity(input, path)?;
     let extra_force_halfspaces = check_extra_halfspaces(input, path)?;
+    let v = check_velocities(input, model, path)?;
     Ok(Config {
         world_from_base,
         q,
@@ -417,7 +429,33 @@ pub(crate) fn check_input(
         torque_limits,
         gravity,
         extra_force_halfspaces,
+        v,
     })
+}
+
+/// `input.base_velocity` and `input.joint_velocities` (known joints,
+/// within [`limits::MAX_VELOCITY`]; zero where not given) as the
+/// generalised velocity.
+fn check_velocities(input: &RawInput, model: &Model, path: &Path) -> Result<Vec<f64>> {
+    let mut v = vec![0.0; 6 + model.nq()];
+    if let Some(b) = &input.base_velocity {
+        check_bounded(path, "input.base_velocity", b, limits::MAX_VELOCITY)?;
+        v[..6].copy_from_slice(b);
+    }
+    for (name, value) in input.joint_velocities.iter().flat_map(|m| &m.0) {
+        let field = format!("input.joint_velocities.{name}");
+        let k = model.joint_index(name).ok_or_else(|| {
+            Error::case(
+                path,
+                &field,
+                format!("{value}"),
+                "unknown joint (not a moving joint of the URDF)",
+            )
+        })?;
+        check_bounded(path, &field, &[*value], limits::MAX_VELOCITY)?;
+        v[6 + k] = *value;
+    }
+    Ok(v)
 }
 
 /// `input.base_position` and `input.base_quat_xyzw` (a unit quaternion

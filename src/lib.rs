@@ -15,6 +15,7 @@
 //! - [`teleop`]: the scaffold-experiment replay of the haptic bound.
 
 pub mod config;
+pub mod dynamics;
 pub mod error;
 pub mod friction;
 pub mod heatmap;

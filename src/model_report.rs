@@ -55,3 +55,64 @@ pub fn model_json(model: &Model, ws: &Workspace, config: &Config) -> Value {
         "torque_limits": limits,
     })
 }
+
+/// The `expected.dynamics` object of `docs/case-format.md`: coordinates,
+/// `M`, `h`, `gravity_forces`, every leg's contact Jacobian and `Jdot v`,
+/// the manipulating foot frame's 6 x nv Jacobian. `ws` after
+/// [`crate::statics::evaluate`], `dy` after [`crate::dynamics::evaluate`]
+/// at `config.v`.
+pub fn dynamics_json(
+    model: &Model,
+    ws: &Workspace,
+    dy: &crate::dynamics::Dynamics,
+    config: &Config,
+) -> Value {
+    use crate::dynamics;
+    let nv = dy.nv;
+    let mut coordinates: Vec<String> = [
+        "base_vx", "base_vy", "base_vz", "base_wx", "base_wy", "base_wz",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    coordinates.extend(model.joints().iter().map(|j| j.name.clone()));
+    let rows = |m: &nalgebra::DMatrix<f64>| -> Vec<Vec<f64>> {
+        (0..m.nrows())
+            .map(|r| (0..m.ncols()).map(|c| m[(r, c)]).collect())
+            .collect()
+    };
+    let mut contacts = Map::new();
+    let mut jac = nalgebra::DMatrix::zeros(3, nv);
+    for (i, leg) in model.legs().iter().enumerate() {
+        let body = model.frame(leg.foot_frame).body;
+        let p = crate::kinematics::contact_point(
+            model,
+            ws,
+            i,
+            &config.contact_normals[i],
+            config.foot_radius,
+        );
+        dynamics::point_jacobian(model, dy, body, &p, &mut jac);
+        let a = dynamics::point_bias_acceleration(dy, body, &p);
+        contacts.insert(
+            leg.name.clone(),
+            json!({"J": rows(&jac), "Jdot_v": vec3(&a)}),
+        );
+    }
+    let mut frame = nalgebra::DMatrix::zeros(6, nv);
+    dynamics::frame_jacobian(
+        model,
+        ws,
+        dy,
+        model.legs()[config.manip_leg].foot_frame,
+        &mut frame,
+    );
+    json!({
+        "coordinates": coordinates,
+        "M": rows(&dy.mass_matrix),
+        "h": dy.nonlinear.iter().copied().collect::<Vec<f64>>(),
+        "gravity_forces": dy.gravity.iter().copied().collect::<Vec<f64>>(),
+        "contacts": contacts,
+        "manip_foot_frame_jacobian": rows(&frame),
+    })
+}

@@ -74,6 +74,32 @@ fn model_evaluation_does_not_allocate() {
     drop(v);
 }
 
+/// Issue #18: the dynamics (M, h, g) and the Jacobians into preallocated
+/// matrices allocate nothing.
+#[test]
+fn dynamics_evaluation_does_not_allocate() {
+    use ffp::dynamics::{self, Dynamics};
+    let case = util::case("dynamics/b01_nominal_LF_dyn");
+    let (model, cfg) = (&case.model, &case.config);
+    let mut ws = Workspace::new(model);
+    statics::evaluate(model, &mut ws, cfg);
+    let mut dy = Dynamics::new(model);
+    let mut j3 = nalgebra::DMatrix::zeros(3, dy.nv);
+    let mut j6 = nalgebra::DMatrix::zeros(6, dy.nv);
+    let p = ws.contacts[0];
+    let body = model.frame(model.legs()[0].foot_frame).body;
+    let before = allocations();
+    for _ in 0..1000 {
+        statics::evaluate(model, &mut ws, cfg);
+        dynamics::evaluate(model, &ws, &mut dy, &cfg.v, &cfg.gravity);
+        dynamics::point_jacobian(model, &dy, body, &p, &mut j3);
+        let _ = dynamics::point_bias_acceleration(&dy, body, &p);
+        dynamics::frame_jacobian(model, &ws, &dy, model.legs()[0].foot_frame, &mut j6);
+        dynamics::com_jacobian(&ws, &dy, &mut j3);
+    }
+    assert_eq!(allocations() - before, 0);
+}
+
 #[test]
 fn no_allocation_growth_across_repeated_solves() {
     // 10^5 solves with one workspace: whatever a solve allocates it frees.

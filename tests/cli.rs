@@ -441,3 +441,51 @@ fn convert_between_cddlib_representations() {
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("missing.ine"));
 }
+
+/// Issue #18: the velocities are checked like every other field, and
+/// `ffp dynamics --json` prints the `expected.dynamics` schema.
+#[test]
+fn velocities_are_checked_and_dynamics_prints_the_schema() {
+    fails_naming(
+        run_edited(|v| v["input"]["base_velocity"] = json!([0.0, 0.0, 0.0, 0.0, 0.0, 1e9])),
+        &["input.base_velocity", "1000000000"],
+    );
+    fails_naming(
+        run_edited(|v| v["input"]["base_velocity"] = json!([0.0, 0.0, 0.0])),
+        &["base_velocity"],
+    );
+    fails_naming(
+        run_edited(|v| v["input"]["joint_velocities"] = json!({"XX_KFE": 1.0})),
+        &["input.joint_velocities.XX_KFE", "unknown joint"],
+    );
+    let root = util::root();
+    let o = util::ffp(
+        &root,
+        &[
+            "dynamics",
+            "tests/cases/dynamics/b01_nominal_LF_dyn.json",
+            "--json",
+        ],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let mut keys: Vec<&str> = v.as_object().unwrap().keys().map(String::as_str).collect();
+    keys.sort_unstable();
+    assert_eq!(
+        keys,
+        [
+            "M",
+            "contacts",
+            "coordinates",
+            "gravity_forces",
+            "h",
+            "manip_foot_frame_jacobian"
+        ]
+    );
+    assert_eq!(v["M"].as_array().unwrap().len(), 18);
+    let o = util::ffp(
+        &root,
+        &["dynamics", "tests/cases/dynamics/b01_nominal_LF_dyn.json"],
+    );
+    assert!(String::from_utf8_lossy(&o.stdout).contains("base_wz"));
+}

@@ -5,6 +5,7 @@ mod bound;
 mod cases;
 mod cli;
 mod dump;
+mod dynamics;
 mod ffp_cases;
 mod ffp_degenerate;
 mod ffp_nominal;

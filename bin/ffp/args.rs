@@ -100,6 +100,27 @@ pub enum Command {
     ///
     /// Example: ffp convert cube.ine --out cube.ext
     Convert(ConvertArgs),
+    /// Print the floating-base rigid-body dynamics of each configuration:
+    /// joint-space inertia M, nonlinear effects h = C v + g, generalised
+    /// gravity g, every leg's contact Jacobian and Jdot v, the manipulating
+    /// foot frame's Jacobian, at the case's `base_velocity` and
+    /// `joint_velocities` (docs/ffp-model.md, "Dynamics").
+    ///
+    /// Example: ffp dynamics tests/cases/dynamics/b01_nominal_LF_dyn.json --json
+    Dynamics(DynamicsArgs),
+}
+
+/// Arguments of `ffp dynamics`.
+#[derive(Debug, Args)]
+pub struct DynamicsArgs {
+    /// Case files (JSON, see docs/case-format.md), or folders of them.
+    #[arg(required = true, value_name = "CASE.json")]
+    pub cases: Vec<PathBuf>,
+    /// Print one JSON object per case and line, in the `expected.dynamics`
+    /// schema of the case format (coordinates, M, h, gravity_forces,
+    /// contacts, manip_foot_frame_jacobian).
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Arguments of `ffp convert`.

@@ -10,6 +10,7 @@ mod cases;
 mod check_cmd;
 mod convert_cmd;
 mod dump_cmd;
+mod dynamics_cmd;
 mod model_cmd;
 mod solve_cmd;
 mod sweep_cmd;
@@ -37,6 +38,7 @@ fn main() -> ExitCode {
         args::Command::Merge(a) => sweep_cmd::merge(a),
         args::Command::Teleop(a) => teleop_cmd::run(a),
         args::Command::Convert(a) => convert_cmd::run(a),
+        args::Command::Dynamics(a) => dynamics_cmd::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

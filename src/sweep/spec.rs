@@ -164,6 +164,8 @@ impl Spec {
             torque_limits: raw.torque_limits,
             gravity: raw.gravity,
             extra_force_halfspaces: raw.extra_force_halfspaces,
+            base_velocity: None,
+            joint_velocities: None,
         };
         let nominal =
             config::check_input(&input, &model, path, &mut warnings).map_err(spec_field)?;
