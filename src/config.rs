@@ -433,6 +433,19 @@ pub(crate) fn check_input(
     })
 }
 
+/// The model index of joint `name`, given in `field` with `value`, or an
+/// error naming them.
+fn joint_of(model: &Model, path: &Path, field: &str, name: &str, value: f64) -> Result<usize> {
+    model.joint_index(name).ok_or_else(|| {
+        Error::case(
+            path,
+            field,
+            format!("{value}"),
+            "unknown joint (not a moving joint of the URDF)",
+        )
+    })
+}
+
 /// `input.base_velocity` and `input.joint_velocities` (known joints,
 /// within [`limits::MAX_VELOCITY`]; zero where not given) as the
 /// generalised velocity.
@@ -444,14 +457,7 @@ fn check_velocities(input: &RawInput, model: &Model, path: &Path) -> Result<Vec<
     }
     for (name, value) in input.joint_velocities.iter().flat_map(|m| &m.0) {
         let field = format!("input.joint_velocities.{name}");
-        let k = model.joint_index(name).ok_or_else(|| {
-            Error::case(
-                path,
-                &field,
-                format!("{value}"),
-                "unknown joint (not a moving joint of the URDF)",
-            )
-        })?;
+        let k = joint_of(model, path, &field, name, *value)?;
         check_bounded(path, &field, &[*value], limits::MAX_VELOCITY)?;
         v[6 + k] = *value;
     }
@@ -502,14 +508,7 @@ fn check_joint_angles(
     for (name, value) in &input.joint_angles.0 {
         let value = *value;
         let field = format!("input.joint_angles.{name}");
-        let k = model.joint_index(name).ok_or_else(|| {
-            Error::case(
-                path,
-                &field,
-                format!("{value}"),
-                "unknown joint (not a moving joint of the URDF)",
-            )
-        })?;
+        let k = joint_of(model, path, &field, name, value)?;
         check_bounded(path, &field, &[value], limits::MAX_JOINT)?;
         let [lo, hi] = model.joints()[k].position_limits;
         if value < lo || value > hi {
