@@ -57,6 +57,9 @@ pub struct Qp {
     /// Active rows, by active position.
     active: [usize; MAX_VARS],
     q: usize,
+    /// The rows a warm start tries first.
+    hint: [usize; MAX_VARS],
+    hints: usize,
     /// Iterations of the last solve.
     pub iterations: usize,
 }
@@ -82,6 +85,8 @@ impl Qp {
             u: [0.0; MAX_VARS + 1],
             active: [0; MAX_VARS],
             q: 0,
+            hint: [0; MAX_VARS],
+            hints: 0,
             iterations: 0,
         }
     }
@@ -105,8 +110,24 @@ impl Qp {
     }
 
     /// Solve with `n` variables, cost vector `c` (`n`), rows `a` (`m x n`,
-    /// row-major) and offsets `b` (`m`).
+    /// row-major) and offsets `b` (`m`), from the unconstrained minimum.
     pub fn solve(&mut self, n: usize, c: &[f64], a: &[f64], b: &[f64]) -> QpStatus {
+        self.hints = 0;
+        self.run(n, c, a, b)
+    }
+
+    /// [`Qp::solve`] warm-started from the last solve's active set (a
+    /// controller's next cycle, where the problem moved a little): its
+    /// rows are added first, while violated, before the most violated
+    /// others. The method's steps stay valid for any order of additions,
+    /// so the optimum is the cold solve's; only the path is shorter.
+    pub fn solve_warm(&mut self, n: usize, c: &[f64], a: &[f64], b: &[f64]) -> QpStatus {
+        self.hints = self.q;
+        self.hint = self.active;
+        self.run(n, c, a, b)
+    }
+
+    fn run(&mut self, n: usize, c: &[f64], a: &[f64], b: &[f64]) -> QpStatus {
         let m = b.len();
         self.n = n.min(MAX_VARS);
         self.q = 0;
@@ -142,7 +163,18 @@ impl Qp {
             let x = &self.x[..n];
             let mut p = usize::MAX;
             let mut worst = 0.0;
-            for i in 0..m {
+            // Warm start: the previous active rows first, while violated.
+            for &i in &self.hint[..self.hints] {
+                if i < m && !self.active[..self.q].contains(&i) {
+                    let s = slack(x, i) / scale(x, i);
+                    if s < -TOL && s < worst {
+                        worst = s;
+                        p = i;
+                    }
+                }
+            }
+            let from_hints = p != usize::MAX;
+            for i in (0..m).filter(|_| !from_hints) {
                 if self.active[..self.q].contains(&i) {
                     continue;
                 }

@@ -150,3 +150,40 @@ fn infeasible_instances_are_refused() {
     );
     assert_eq!(qp.solve(100, &[0.0; 100], &[], &[]), QpStatus::BadInput);
 }
+
+/// A sequence of slowly moving problems (a controller's cycles): the warm
+/// start from the last active set gives the cold solve's optimum (1e-9)
+/// in fewer iterations in all.
+#[test]
+fn warm_start_gives_the_cold_optimum_in_fewer_steps() {
+    let mut rng = Rng(400);
+    let n = 12;
+    let x0: Vec<f64> = (0..n).map(|_| rng.range(-1.0, 1.0)).collect();
+    let mut a = Vec::new();
+    let mut b = Vec::new();
+    for _ in 0..50 {
+        let r: Vec<f64> = (0..n).map(|_| rng.range(-1.0, 1.0)).collect();
+        let ax: f64 = r.iter().zip(&x0).map(|(p, q)| p * q).sum();
+        a.extend_from_slice(&r);
+        b.push(ax + rng.range(0.0, 0.5));
+    }
+    let mut c: Vec<f64> = (0..n).map(|_| rng.range(-5.0, 5.0)).collect();
+    let (mut cold, mut warm) = (Qp::new(), Qp::new());
+    let (mut cold_steps, mut warm_steps) = (0, 0);
+    for cycle in 0..400 {
+        for x in c.iter_mut() {
+            *x += rng.range(-0.02, 0.02);
+        }
+        assert_eq!(cold.solve(n, &c, &a, &b), QpStatus::Optimal);
+        assert_eq!(warm.solve_warm(n, &c, &a, &b), QpStatus::Optimal);
+        for (x, y) in cold.x().iter().zip(warm.x()) {
+            assert!((x - y).abs() <= 1e-9, "cycle {cycle}");
+        }
+        cold_steps += cold.iterations;
+        warm_steps += warm.iterations;
+    }
+    assert!(
+        warm_steps <= cold_steps,
+        "warm {warm_steps}, cold {cold_steps}"
+    );
+}
