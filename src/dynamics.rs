@@ -97,6 +97,9 @@ fn moves(model: &Model, j: usize, b: usize) -> bool {
 /// Evaluate `M`, `h` and `g` at the configuration of `ws` (after
 /// [`kinematics::forward_kinematics`]) and the generalised velocity `v`
 /// (`nv` entries), with `gravity` (world, m/s^2).
+///
+/// # Panics
+/// If `v` does not have `nv` entries or `dy` was made for another model.
 pub fn evaluate(
     model: &Model,
     ws: &Workspace,
