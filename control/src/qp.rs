@@ -149,24 +149,25 @@ impl Qp {
         }
         let row = |i: usize| &a[i * n..(i + 1) * n];
         let slack = |x: &[f64], i: usize| b[i] - dot(row(i), x);
-        let scale = |x: &[f64], i: usize| {
-            row(i).iter().map(|v| v * v).sum::<f64>().sqrt()
-                * x.iter().map(|v| v * v).sum::<f64>().sqrt().max(1.0)
-                + b[i].abs()
-                + 1.0
-        };
+        // Row norms once per solve; |x| once per violation scan.
+        let mut norms = [0.0f64; MAX_ROWS];
+        for (i, nrm) in norms.iter_mut().enumerate().take(m) {
+            *nrm = row(i).iter().map(|v| v * v).sum::<f64>().sqrt();
+        }
+        let scale = |xnorm: f64, i: usize| norms[i] * xnorm.max(1.0) + b[i].abs() + 1.0;
         let mut d = [0.0f64; MAX_VARS];
         let mut z = [0.0f64; MAX_VARS];
         let mut rr = [0.0f64; MAX_VARS];
         loop {
             // The most violated row (relative to its scale).
             let x = &self.x[..n];
+            let xnorm = x.iter().map(|v| v * v).sum::<f64>().sqrt();
             let mut p = usize::MAX;
             let mut worst = 0.0;
             // Warm start: the previous active rows first, while violated.
             for &i in &self.hint[..self.hints] {
                 if i < m && !self.active[..self.q].contains(&i) {
-                    let s = slack(x, i) / scale(x, i);
+                    let s = slack(x, i) / scale(xnorm, i);
                     if s < -TOL && s < worst {
                         worst = s;
                         p = i;
@@ -178,7 +179,7 @@ impl Qp {
                 if self.active[..self.q].contains(&i) {
                     continue;
                 }
-                let s = slack(x, i) / scale(x, i);
+                let s = slack(x, i) / scale(xnorm, i);
                 if s < -TOL && s < worst {
                     worst = s;
                     p = i;
