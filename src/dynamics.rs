@@ -43,6 +43,10 @@ pub struct Dynamics {
     wrench: Vec<Vector6<f64>>,
     /// Composite spatial inertia of each subtree (world, about the origin).
     composite: Vec<Matrix6<f64>>,
+    /// Each body's centre of mass (world).
+    com: Vec<Vector3<f64>>,
+    /// Each body's rotational inertia about its centre of mass (world axes).
+    inertia: Vec<Matrix3<f64>>,
 }
 
 impl Dynamics {
@@ -62,6 +66,8 @@ impl Dynamics {
             bias_acceleration: vec![Vector6::zeros(); nb],
             wrench: vec![Vector6::zeros(); nb],
             composite: vec![Matrix6::zeros(); nb],
+            com: vec![Vector3::zeros(); nb],
+            inertia: vec![Matrix3::zeros(); nb],
         }
     }
 }
@@ -108,17 +114,24 @@ pub fn evaluate(
     gravity: &Vector3<f64>,
 ) {
     assert_eq!(v.len(), dy.nv, "v has the wrong length");
+    // Every body's CoM and inertia in the world, once for the three passes.
+    for (b, body) in model.bodies().iter().enumerate() {
+        let pose = &ws.world_from_body[b];
+        dy.com[b] = (pose * nalgebra::Point3::from(body.com)).coords;
+        let r = pose.rotation.to_rotation_matrix();
+        dy.inertia[b] = r.matrix() * body.inertia * r.matrix().transpose();
+    }
     motion_columns(model, ws, dy);
     velocities(model, dy, v);
-    newton_euler(model, ws, dy, gravity, true);
+    newton_euler(model, dy, gravity, true);
     for j in 0..dy.nv {
         dy.nonlinear[j] = dy.columns[j].dot(&dy.wrench[dy.column_body[j]]);
     }
-    newton_euler(model, ws, dy, gravity, false);
+    newton_euler(model, dy, gravity, false);
     for j in 0..dy.nv {
         dy.gravity[j] = dy.columns[j].dot(&dy.wrench[dy.column_body[j]]);
     }
-    composite_inertia(model, ws, dy);
+    composite_inertia(model, dy);
 }
 
 /// The motion subspace columns at the current configuration.
@@ -162,19 +175,9 @@ fn velocities(model: &Model, dy: &mut Dynamics, v: &[f64]) {
 
 /// The wrench each subtree needs for the bias accelerations (or, with
 /// `moving` false, to hold still against gravity), summed up the tree.
-fn newton_euler(
-    model: &Model,
-    ws: &Workspace,
-    dy: &mut Dynamics,
-    gravity: &Vector3<f64>,
-    moving: bool,
-) {
+fn newton_euler(model: &Model, dy: &mut Dynamics, gravity: &Vector3<f64>, moving: bool) {
     for (b, body) in model.bodies().iter().enumerate() {
-        let pose = &ws.world_from_body[b];
-        let c = pose * nalgebra::Point3::from(body.com);
-        let c = c.coords;
-        let r = pose.rotation.to_rotation_matrix();
-        let ic = r.matrix() * body.inertia * r.matrix().transpose();
+        let (c, ic) = (dy.com[b], dy.inertia[b]);
         let (vb, ab) = if moving {
             (dy.velocity[b], dy.bias_acceleration[b])
         } else {
@@ -196,12 +199,9 @@ fn newton_euler(
 
 /// Composite inertias up the tree, then `M_ij = S_i . Ic_b S_j` for `j`
 /// moving the body `b` of column `i`.
-fn composite_inertia(model: &Model, ws: &Workspace, dy: &mut Dynamics) {
+fn composite_inertia(model: &Model, dy: &mut Dynamics) {
     for (b, body) in model.bodies().iter().enumerate() {
-        let pose = &ws.world_from_body[b];
-        let c = (pose * nalgebra::Point3::from(body.com)).coords;
-        let r = pose.rotation.to_rotation_matrix();
-        let ic = r.matrix() * body.inertia * r.matrix().transpose();
+        let (c, ic) = (dy.com[b], dy.inertia[b]);
         let cx = skew(&c);
         let m = body.mass;
         let mut i6 = Matrix6::zeros();
