@@ -262,6 +262,38 @@ pub fn point_bias_acceleration(dy: &Dynamics, body: usize, point: &Vector3<f64>)
     lin(ab) + ang(ab).cross(point) + w.cross(&vp)
 }
 
+/// The 6 x nv Jacobian of the point `point` (world) fixed on body `body`:
+/// rows 0-2 its world velocity, rows 3-5 the body's world angular
+/// velocity, into `out`. Needs [`evaluate`].
+pub fn body_jacobian(
+    model: &Model,
+    dy: &Dynamics,
+    body: usize,
+    point: &Vector3<f64>,
+    out: &mut DMatrix<f64>,
+) {
+    out.fill(0.0);
+    for j in 0..dy.nv {
+        if moves(model, j, body) {
+            let s = &dy.columns[j];
+            let v = lin(s) + ang(s).cross(point);
+            out.fixed_view_mut::<3, 1>(0, j).copy_from(&v);
+            out.fixed_view_mut::<3, 1>(3, j).copy_from(&ang(s));
+        }
+    }
+}
+
+/// `Jdot v` of [`body_jacobian`]: the acceleration of `point` (world, fixed
+/// on `body`) and the body's angular acceleration when `qdd = 0`, in the
+/// same row order. Needs [`evaluate`].
+pub fn body_bias_acceleration(dy: &Dynamics, body: usize, point: &Vector3<f64>) -> Vector6<f64> {
+    let a = point_bias_acceleration(dy, body, point);
+    // The angular part of a spatial acceleration is the angular
+    // acceleration itself, whatever the reference point.
+    let w = ang(&dy.bias_acceleration[body]);
+    Vector6::new(a.x, a.y, a.z, w.x, w.y, w.z)
+}
+
 /// The 6 x nv Jacobian of frame `frame`: rows 0-2 the world velocity of its
 /// origin, rows 3-5 its world angular velocity, into `out`. Needs
 /// [`evaluate`].
@@ -274,15 +306,15 @@ pub fn frame_jacobian(
 ) {
     let f = model.frame(frame);
     let p = kinematics::frame_origin(model, ws, frame);
-    out.fill(0.0);
-    for j in 0..dy.nv {
-        if moves(model, j, f.body) {
-            let s = &dy.columns[j];
-            let v = lin(s) + ang(s).cross(&p);
-            out.fixed_view_mut::<3, 1>(0, j).copy_from(&v);
-            out.fixed_view_mut::<3, 1>(3, j).copy_from(&ang(s));
-        }
-    }
+    body_jacobian(model, dy, f.body, &p, out);
+}
+
+/// The 6 x nv Jacobian of the base: rows 0-2 the world velocity of the
+/// base origin, rows 3-5 the base's world angular velocity, into `out`.
+/// Needs [`evaluate`].
+pub fn base_jacobian(model: &Model, ws: &Workspace, dy: &Dynamics, out: &mut DMatrix<f64>) {
+    let p = ws.world_from_body[0].translation.vector;
+    body_jacobian(model, dy, 0, &p, out);
 }
 
 /// The 3 x nv Jacobian of the centre of mass (world), into `out`. Needs

@@ -100,6 +100,48 @@ fn dynamics_evaluation_does_not_allocate() {
     assert_eq!(allocations() - before, 0);
 }
 
+/// Controller updates allocate nothing: feasible (b17, moving, full
+/// estimate, CoM map) and infeasible (b26, through the relaxed QP), after a
+/// first update (the pyramids' sines are cached per thread on first use).
+#[test]
+fn controller_update_does_not_allocate() {
+    use ffp_control::{Controller, Estimate, Output, Settings, State, Status};
+    for (stem, want) in [
+        ("b17_roll_p02_LF", Status::Ok),
+        ("b26_empty_tiny_torque", Status::Infeasible),
+    ] {
+        let case = util::case(stem);
+        let settings = Settings {
+            estimate: Estimate::Full,
+            ..Settings::default()
+        };
+        let mut c = Controller::new(&case.model, &case.config, settings).unwrap();
+        let mut out = Output::new(&c);
+        let mut v = vec![0.0; 6 + case.model.nq()];
+        let state = State {
+            world_from_base: case.config.world_from_base,
+            q: &case.config.q,
+            v: &v,
+        };
+        let mut cmd = c.hold_command(&state).unwrap();
+        cmd.foot_position.z += 0.01;
+        assert_eq!(c.update(&state, &cmd, &mut out), want);
+        let before = allocations();
+        for i in 0..200 {
+            v[6] = 0.001 * f64::from(i);
+            let state = State {
+                world_from_base: case.config.world_from_base,
+                q: &case.config.q,
+                v: &v,
+            };
+            let status = c.update(&state, &cmd, &mut out);
+            assert_eq!(status, want, "{stem}");
+        }
+        assert_eq!(allocations() - before, 0, "{stem}");
+        assert!(out.com_map.is_some() || want != Status::Ok);
+    }
+}
+
 #[test]
 fn no_allocation_growth_across_repeated_solves() {
     // 10^5 solves with one workspace: whatever a solve allocates it frees.

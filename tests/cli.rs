@@ -489,3 +489,63 @@ fn velocities_are_checked_and_dynamics_prints_the_schema() {
     );
     assert!(String::from_utf8_lossy(&o.stdout).contains("base_wz"));
 }
+
+/// `ffp control CASE --hold --json`: one line per case with exactly
+/// status, tau (every joint) and contact_forces (every stance leg, summing
+/// to the robot's weight); "infeasible" where the FFP excludes f = 0;
+/// --hold is required; a bad file is an error naming it.
+#[test]
+fn control_hold_prints_torques_and_stance_forces() {
+    let root = util::root();
+    let o = util::ffp(
+        &root,
+        &[
+            "control",
+            "tests/cases/b17_roll_p02_LF.json",
+            "tests/cases/b26_empty_tiny_torque.json",
+            "--hold",
+            "--json",
+        ],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8(o.stdout).unwrap();
+    let lines: Vec<Value> = text
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 2);
+    let case = util::case("b17_roll_p02_LF");
+    let v = &lines[0];
+    let mut keys: Vec<&str> = v.as_object().unwrap().keys().map(String::as_str).collect();
+    keys.sort_unstable();
+    assert_eq!(keys, ["contact_forces", "status", "tau"]);
+    assert_eq!(v["status"], "ok");
+    for j in case.model.joints() {
+        assert!(
+            v["tau"][&j.name].as_f64().unwrap().is_finite(),
+            "{}",
+            j.name
+        );
+    }
+    let forces = v["contact_forces"].as_object().unwrap();
+    assert_eq!(forces.len(), 3);
+    let fz: f64 = forces.values().map(|f| f[2].as_f64().unwrap()).sum();
+    let weight = case.model.total_mass() * 9.81;
+    assert!((fz - weight).abs() < 1e-6 * weight, "{fz} vs {weight}");
+    assert_eq!(lines[1]["status"], "infeasible");
+
+    let o = util::ffp(&root, &["control", "tests/cases/b17_roll_p02_LF.json"]);
+    assert_eq!(o.status.code(), Some(2), "--hold is required");
+    let o = util::ffp(&root, &["control", "no/such.json", "--hold"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no/such.json"));
+    let o = util::ffp(
+        &root,
+        &["control", "tests/cases/b17_roll_p02_LF.json", "--hold"],
+    );
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("status      ok") && text.contains("CoM response"),
+        "{text}"
+    );
+}

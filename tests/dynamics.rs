@@ -388,3 +388,80 @@ fn energy_is_conserved_in_free_motion() {
         }
     }
 }
+
+/// The 6-row body Jacobians (the foot frame and the base) and their
+/// `Jdot v` against finite differences along `v`: the world angular
+/// velocity from the change of orientation, the angular acceleration from
+/// the change of `J_w v` (the linear rows are the point Jacobian's, checked
+/// above).
+#[test]
+fn body_jacobians_and_their_bias_agree_with_finite_differences() {
+    let mut rng = Rng::new(66);
+    for case in robots() {
+        let model = &case.model;
+        for trial in 0..10 {
+            let mut cfg = case.config.clone();
+            for x in cfg.q.iter_mut() {
+                *x += rng.range(-0.3, 0.3);
+            }
+            for x in cfg.v.iter_mut() {
+                *x = rng.range(-2.0, 2.0);
+            }
+            let v = nalgebra::DVector::from_column_slice(&cfg.v);
+            let frame = model.legs()[cfg.manip_leg].foot_frame;
+            let body = model.frame(frame).body;
+            // (rotation of the body, J v, Jdot v) at time t along v.
+            let at = |t: f64, which: usize| {
+                let (b, q) = moved(&cfg.world_from_base, &cfg.q, &cfg.v, t);
+                let mut w = Workspace::new(model);
+                kinematics::forward_kinematics(model, &mut w, &b, &q);
+                let mut d = Dynamics::new(model);
+                dynamics::evaluate(model, &w, &mut d, &cfg.v, &cfg.gravity);
+                let mut j = DMatrix::zeros(6, d.nv);
+                let (rot, bias) = if which == 0 {
+                    let p = kinematics::frame_origin(model, &w, frame);
+                    dynamics::frame_jacobian(model, &w, &d, frame, &mut j);
+                    (
+                        w.world_from_body[body].rotation,
+                        dynamics::body_bias_acceleration(&d, body, &p),
+                    )
+                } else {
+                    let p = w.world_from_body[0].translation.vector;
+                    dynamics::base_jacobian(model, &w, &d, &mut j);
+                    (
+                        w.world_from_body[0].rotation,
+                        dynamics::body_bias_acceleration(&d, 0, &p),
+                    )
+                };
+                (rot, &j * &v, bias)
+            };
+            let eps = 1e-5;
+            for which in 0..2 {
+                let (_, jv, bias) = at(0.0, which);
+                let (rp, jvp, _) = at(eps, which);
+                let (rm, jvm, _) = at(-eps, which);
+                let w_fd = (rp * rm.inverse()).scaled_axis() / (2.0 * eps);
+                let a_fd = (jvp - jvm) / (2.0 * eps);
+                for r in 0..3 {
+                    assert!(
+                        (jv[3 + r] - w_fd[r]).abs() < 1e-7,
+                        "{} {trial} {which}: omega {r}",
+                        case.name
+                    );
+                    assert!(
+                        (bias[3 + r] - a_fd[3 + r]).abs() < 1e-5 * a_fd.norm().max(1.0),
+                        "{} {trial} {which}: angular Jdot v {r}: {} vs {}",
+                        case.name,
+                        bias[3 + r],
+                        a_fd[3 + r]
+                    );
+                    assert!(
+                        (bias[r] - a_fd[r]).abs() < 1e-5 * a_fd.norm().max(1.0),
+                        "{} {trial} {which}: linear Jdot v {r}",
+                        case.name
+                    );
+                }
+            }
+        }
+    }
+}

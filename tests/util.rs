@@ -7,7 +7,12 @@ use ffp::Case;
 
 /// The repository root.
 pub fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+    // The tests belong to the command line's package, bin/ffp.
+    let cli = Path::new(env!("CARGO_MANIFEST_DIR"));
+    cli.parent()
+        .and_then(Path::parent)
+        .expect("bin/ffp sits two levels below the workspace root")
+        .to_path_buf()
 }
 
 /// Every reference case under `tests/cases`, sorted by name.

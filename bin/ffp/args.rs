@@ -108,6 +108,33 @@ pub enum Command {
     ///
     /// Example: ffp dynamics tests/cases/dynamics/b01_nominal_LF_dyn.json --json
     Dynamics(DynamicsArgs),
+    /// Run the whole-body controller (the paper's Sec. II: hierarchical
+    /// foot and base impedance, constraint-space QP) on each case.
+    ///
+    /// With --hold: zero commands, the robot at rest in the case's
+    /// configuration; prints the joint torques and the stance forces, and
+    /// whether they respect the torque limits and friction pyramids (where
+    /// f = 0 lies outside the FFP they cannot: "infeasible", with the
+    /// least-violating torques).
+    ///
+    /// Example: ffp control data/cases/anymal_b_nominal_LF.json --hold --json
+    Control(ControlArgs),
+}
+
+/// Arguments of `ffp control`.
+#[derive(Debug, Args)]
+pub struct ControlArgs {
+    /// Case files (JSON, see docs/case-format.md), or folders of them.
+    #[arg(required = true, value_name = "CASE.json")]
+    pub cases: Vec<PathBuf>,
+    /// Hold the case's configuration at rest (the only mode so far).
+    #[arg(long, required = true)]
+    pub hold: bool,
+    /// Print one JSON object per case and line: {"status": "ok" |
+    /// "infeasible", "tau": {joint: Nm}, "contact_forces": {leg: [fx, fy,
+    /// fz]}} (stance legs, force of the ground on the foot, world frame).
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Arguments of `ffp dynamics`.

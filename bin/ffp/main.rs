@@ -8,6 +8,7 @@ mod args;
 mod bench_cmd;
 mod cases;
 mod check_cmd;
+mod control_cmd;
 mod convert_cmd;
 mod dump_cmd;
 mod dynamics_cmd;
@@ -39,6 +40,7 @@ fn main() -> ExitCode {
         args::Command::Teleop(a) => teleop_cmd::run(a),
         args::Command::Convert(a) => convert_cmd::run(a),
         args::Command::Dynamics(a) => dynamics_cmd::run(a),
+        args::Command::Control(a) => control_cmd::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,9 +1,18 @@
 //! The whole-body controller of the paper (Sec. II) that the ffp tables
-//! serve. So far: its constraint-space QP solver ([`qp`]), a dense
-//! dual active-set method that allocates nothing and stops after a bounded
-//! number of iterations (a 400 Hz loop needs both; the QP crates that fit
-//! no allocation and no C toolchain do not exist, see issue #18).
+//! serve: the hierarchical Cartesian impedance of the manipulating foot and
+//! the base in the stance constraints' motion space, and the least
+//! constraint torque within torque limits and friction pyramids
+//! ([`controller`]), solved by a dense QP ([`qp`]) that allocates nothing
+//! and stops after a bounded number of iterations (a 400 Hz loop needs
+//! both; the QP crates that fit no allocation and no C toolchain do not
+//! exist, see issue #18).
 
 #![forbid(unsafe_code)]
 
+pub mod controller;
+mod dense;
 pub mod qp;
+pub mod settings;
+
+pub use controller::{Command, Controller, Output, SetupError, Singularity, State, Status};
+pub use settings::{Damping, Estimate, Settings};
