@@ -191,3 +191,23 @@ pub(crate) fn orthonormalise_column(q: &mut DMatrix<f64>, j: usize) -> f64 {
         0.0
     }
 }
+
+/// `out = a^T`.
+pub(crate) fn transpose_into(a: &DMatrix<f64>, out: &mut DMatrix<f64>) {
+    for i in 0..a.nrows() {
+        for j in 0..a.ncols() {
+            out[(j, i)] = a[(i, j)];
+        }
+    }
+}
+
+/// Make `a` exactly symmetric (the mean of it and its transpose).
+pub(crate) fn symmetrise(a: &mut DMatrix<f64>) {
+    for i in 0..a.nrows() {
+        for j in 0..i {
+            let s = 0.5 * (a[(i, j)] + a[(j, i)]);
+            a[(i, j)] = s;
+            a[(j, i)] = s;
+        }
+    }
+}

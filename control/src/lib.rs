@@ -9,10 +9,18 @@
 
 #![forbid(unsafe_code)]
 
+mod buffers;
+mod com_map;
+mod constraint;
 pub mod controller;
 mod dense;
+mod estimate;
+mod impedance;
+pub mod interface;
+mod projection;
 pub mod qp;
 pub mod settings;
 
-pub use controller::{Command, Controller, Output, SetupError, Singularity, State, Status};
+pub use controller::{Controller, SetupError};
+pub use interface::{BASE_ROWS, Command, FOOT_ROWS, Output, Singularity, State, Status};
 pub use settings::{Damping, Estimate, Settings};
