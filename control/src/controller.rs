@@ -2,14 +2,14 @@
 //! one update per control cycle. With the stance feet held
 //! (`J_c qdd + Jdot_c v = 0`), each update
 //! 1. splits the dynamics into motion and constraint space
-//!    ([`crate::projection`]: `P`, `Pdot v`, `M_c`),
+//!    (`projection`: `P`, `Pdot v`, `M_c`),
 //! 2. runs the foot and base impedances in the motion space, the base in
-//!    the foot's null space ([`crate::impedance`], eqs. 9-10),
+//!    the foot's null space (`impedance`, eqs. 9-10),
 //! 3. finds the motion torque, the accelerations, the contact forces and
 //!    the least constraint torque within torque limits and friction
-//!    pyramids ([`crate::constraint`], eqs. 14-16),
-//! 4. estimates the force on the foot ([`crate::estimate`], eq. 13) and the
-//!    CoM's response to the foot command ([`crate::com_map`]).
+//!    pyramids (`constraint`, eqs. 14-16),
+//! 4. estimates the force on the foot (`estimate`, eq. 13) and the
+//!    CoM's response to the foot command (`com_map`).
 //!
 //! Everything is preallocated by [`Controller::new`]; [`Controller::update`]
 //! allocates nothing and does not panic on any input (a wrong length or a
