@@ -118,7 +118,7 @@ pub struct Output {
     pub qp_iterations: usize,
     /// The CoM's steady response to the foot position command under this
     /// controller: CoM ground-point displacement (m, world x, y) per foot
-    /// offset (m, world), when [`Settings::com_map`] is on and the
+    /// offset (m, world), when [`crate::Settings::com_map`] is on and the
     /// configuration allows it.
     pub com_map: Option<[[f64; 3]; 2]>,
 }
