@@ -106,6 +106,7 @@ fn lookup(c: &mut Criterion) {
             },
             foot_error: [0.01, 0.02, -0.03],
             com: [0.0, 0.0],
+            com_map: [[0.1, 0.0, 0.0], [0.0, 0.1, 0.0]],
             feet,
             n_feet: 3,
         };

@@ -198,6 +198,7 @@ fn simulate(
                 foot_error,
                 // No stance feet: the CoM bound stays off (see `replay`).
                 com: [0.0; 2],
+                com_map: [[0.0; 3]; 2],
                 feet: [[0.0; 2]; MAX_FEET],
                 n_feet: 0,
             };

@@ -203,6 +203,7 @@ fn bound_update_does_not_allocate() {
             },
             foot_error: [0.01, 0.02, -0.03],
             com: [0.0, 0.0],
+            com_map: [[0.1, 0.0, 0.0], [0.0, 0.1, 0.0]],
             feet,
             n_feet: 3,
         };

@@ -61,6 +61,8 @@ fn input<'a>(p: &'a ForcePolytope, pos: [f64; 3]) -> Input<'a> {
         source: Source::Polytope(p),
         foot_error: [0.0; 3],
         com: [0.0; 2],
+        // The CoM's ground point moves by 0.1 of the horizontal foot offset.
+        com_map: [[0.1, 0.0, 0.0], [0.0, 0.1, 0.0]],
         feet: [[0.0; 2]; MAX_FEET],
         n_feet: 0,
     }
@@ -293,7 +295,7 @@ fn com_bound_stiffens_only_toward_the_edge() {
     let mut out = Output::default();
     let mut inp = input(&fp, [0.0; 3]);
     // Stance feet (any order): the edge x = 0.3 is 0.05 from the CoM, 0.02
-    // beyond the 0.03 margin; with com_gain 0.1 the joystick reaches the
+    // beyond the 0.03 margin; with the map's 0.1 the joystick reaches the
     // shrunk edge after 0.2 m along +x.
     inp.n_feet = 3;
     inp.feet[0] = [0.3, 0.3];
@@ -336,7 +338,7 @@ fn com_bound_stiffens_only_toward_the_edge() {
         assert_eq!(out.device_force, [0.0; 3], "{p:?}");
     }
     // A caller's 2x3 map that ignores the joystick: no CoM walls at all.
-    b.settings.com_map = Some([[0.0; 3]; 2]);
+    inp.com_map = [[0.0; 3]; 2];
     inp.position = [0.5, 0.0, 0.0];
     b.update(&inp, &mut out);
     assert_eq!(out.active_com_edges, 0);

@@ -655,3 +655,159 @@ fn an_infeasible_hold_gives_the_least_violating_torques() {
     let (got, alone) = (excess(&out.tau), excess(&out.motion_torque));
     assert!(got > 0.0 && got <= alone + 1e-9, "{got} vs {alone}");
 }
+
+/// Signed distance of `c` outside the triangle `feet` shrunk by `margin`
+/// (negative inside), and the outward normal of the nearest edge.
+fn outside_shrunk(feet: &[[f64; 2]], c: &[f64; 2], margin: f64) -> (f64, [f64; 2]) {
+    let centre = [
+        feet.iter().map(|f| f[0]).sum::<f64>() / feet.len() as f64,
+        feet.iter().map(|f| f[1]).sum::<f64>() / feet.len() as f64,
+    ];
+    let mut worst = (f64::NEG_INFINITY, [0.0; 2]);
+    for i in 0..feet.len() {
+        let (a, b) = (feet[i], feet[(i + 1) % feet.len()]);
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        let len = (dx * dx + dy * dy).sqrt();
+        let mut w = [dy / len, -dx / len];
+        if w[0] * (centre[0] - a[0]) + w[1] * (centre[1] - a[1]) > 0.0 {
+            w = [-w[0], -w[1]];
+        }
+        let d = w[0] * (c[0] - a[0]) + w[1] * (c[1] - a[1]) + margin;
+        if d > worst.0 {
+            worst = (d, w);
+        }
+    }
+    worst
+}
+
+/// The CoM bound driven by the controller's CoM map (issue #18, item 4),
+/// closed loop: an operator's hand (a spring to a point 4 cm away, well
+/// under the device's force limit) pulls the joystick the way that moves
+/// the CoM fastest towards the nearest support edge; the bound turns the
+/// joystick into the foot command, the controller into torques, the
+/// simulation into motion. With the CoM walls the simulated CoM stops at
+/// the support triangle shrunk by the margin (within 2 mm); without them
+/// the same hand takes it more than 5 mm past.
+#[test]
+fn the_com_bound_keeps_the_simulated_com_inside_the_shrunk_polygon() {
+    use ffp_lookup::bound::{Bound, ForcePolytope, Input, MAX_FEET, Output as BoundOutput, Source};
+    let case = util::case("b17_roll_p02_LF");
+    let settings = Settings {
+        period: 1e-3,
+        ..Settings::default()
+    };
+    let dt = settings.period;
+    let robot0 = Robot::at_rest(&case);
+    let points = rigid::contact_points(&case, &robot0);
+    let feet: Vec<[f64; 2]> = points.iter().map(|p| [p.x, p.y]).collect();
+    let com_of = |robot: &Robot| {
+        let f = rigid::forward(
+            &case,
+            &case.config,
+            robot,
+            &vec![0.0; case.model.nq()],
+            &Vector3::zeros(),
+            None,
+        );
+        let c = f.ws.com();
+        [c.x, c.y]
+    };
+    let c_init = com_of(&robot0);
+    let (d0, w) = outside_shrunk(&feet, &c_init, 0.0);
+    assert!(d0 < -0.03, "the CoM is {d0} m from the nearest edge");
+    // The shrunk edge 1.5 cm from the CoM.
+    let margin = -d0 - 0.015;
+    let mut big = ForcePolytope::default();
+    for k in 0..3 {
+        for s in [1.0, -1.0] {
+            let mut n = [0.0; 3];
+            n[k] = s;
+            big.push(n, 1e4).unwrap();
+        }
+    }
+    let run = |with_walls: bool| -> f64 {
+        let mut c = controller(&case, settings);
+        let mut out = Output::new(&c);
+        let mut robot = robot0.clone();
+        let hold = c.hold_command(&state(&robot)).unwrap();
+        c.update(&state(&robot), &hold, &mut out);
+        let m0 = out.com_map.unwrap();
+        // The foot direction that moves the CoM fastest towards the edge.
+        let mut d = Vector3::new(
+            m0[0][0] * w[0] + m0[1][0] * w[1],
+            m0[0][1] * w[0] + m0[1][1] * w[1],
+            m0[0][2] * w[0] + m0[1][2] * w[1],
+        );
+        d.normalize_mut();
+        let mut bound = Bound::new(ffp_lookup::bound::Settings {
+            com_margin: margin,
+            ..Default::default()
+        });
+        let mut bo = BoundOutput::default();
+        let (mut p, mut v) = ([0.0f64; 3], [0.0f64; 3]);
+        let target = d * 0.04;
+        let mut cmd = hold;
+        let mut fe = [0.0; 3];
+        let mut worst = f64::NEG_INFINITY;
+        let mut feet_in = [[0.0; 2]; MAX_FEET];
+        for (i, f) in feet.iter().enumerate() {
+            feet_in[i] = *f;
+        }
+        for step in 0..4000 {
+            let cm = com_of(&robot);
+            let map = out.com_map.unwrap_or(m0);
+            // The bound's model c = c0 + M e, linearised where the robot is.
+            let e = cmd.foot_position - hold.foot_position;
+            let c0 = [
+                cm[0] - (map[0][0] * e.x + map[0][1] * e.y + map[0][2] * e.z),
+                cm[1] - (map[1][0] * e.x + map[1][1] * e.y + map[1][2] * e.z),
+            ];
+            let inp = Input {
+                position: p,
+                velocity: v,
+                gripper: true,
+                source: Source::Polytope(&big),
+                foot_error: fe,
+                com: c0,
+                com_map: map,
+                feet: feet_in,
+                n_feet: if with_walls { feet.len() } else { 0 },
+            };
+            bound.update(&inp, &mut bo);
+            // The hand: a spring and damper to the target; the device: 0.5 kg.
+            for k in 0..3 {
+                let hand = 100.0 * (target[k] - p[k]) - 10.0 * v[k];
+                v[k] += dt * (hand + bo.device_force[k]) / 0.5;
+                p[k] += dt * v[k];
+            }
+            cmd.foot_position = hold.foot_position + Vector3::from(bo.foot_offset);
+            let status = c.update(&state(&robot), &cmd, &mut out);
+            assert!(
+                matches!(status, Status::Ok | Status::Infeasible),
+                "{step}: {status:?}"
+            );
+            fe = [-out.foot_error[0], -out.foot_error[1], -out.foot_error[2]];
+            let fw = rigid::forward(
+                &case,
+                &case.config,
+                &robot,
+                &out.tau,
+                &Vector3::zeros(),
+                Some((&points, 400.0)),
+            );
+            rigid::step(&mut robot, &fw.qdd, dt);
+            worst = worst.max(outside_shrunk(&feet, &cm, margin).0);
+        }
+        worst
+    };
+    let bounded = run(true);
+    let free = run(false);
+    assert!(
+        bounded <= 0.002,
+        "with the CoM bound the CoM went {bounded} m past the shrunk edge"
+    );
+    assert!(
+        free > 0.005,
+        "without it the CoM stayed within {free} m of the shrunk edge"
+    );
+}

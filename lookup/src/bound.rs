@@ -72,12 +72,6 @@ pub struct Settings {
     pub centering_damping: f64,
     /// How far inside the support polygon's edges the CoM must stay (m). Default 0.03.
     pub com_margin: f64,
-    /// Default CoM model: the CoM's ground point moves by this times the
-    /// horizontal foot offset (m per m). Default 0.1.
-    pub com_gain: f64,
-    /// A caller's 2x3 map from foot offset (world, m) to CoM ground-point
-    /// displacement (m), replacing the default model.
-    pub com_map: Option<[[f64; 3]; 2]>,
 }
 
 impl Default for Settings {
@@ -96,8 +90,6 @@ impl Default for Settings {
             centering_stiffness: 200.0,
             centering_damping: 5.0,
             com_margin: 0.03,
-            com_gain: 0.1,
-            com_map: None,
         }
     }
 }
@@ -312,6 +304,12 @@ pub struct Input<'a> {
     pub foot_error: [f64; 3],
     /// The CoM's ground point at zero foot offset (m, world x, y).
     pub com: [f64; 2],
+    /// How the CoM's ground point follows the foot offset: its displacement
+    /// (m, world x, y) per foot offset (m, world), from the whole-body
+    /// controller (`ffp-control`'s `Output::com_map`: the base settles in
+    /// the foot task's null space). Zero: the joystick does not move the
+    /// CoM, and only a CoM already outside the polygon is reported.
+    pub com_map: [[f64; 3]; 2],
     /// Stance feet ground points (m, world x, y); the first `n_feet` count.
     pub feet: [[f64; 2]; MAX_FEET],
     /// Number of stance feet; fewer than 3 switches the CoM bound off.
@@ -462,14 +460,12 @@ impl Settings {
         // Every scalar finite and >= 0 (gains, margins, limits); the
         // scaling and the stiffnesses > 0; the shrink in (0, 1].
         scalars.iter().all(|x| x.is_finite() && *x >= 0.0)
-            && s.com_gain.is_finite()
             && s.scaling > 0.0
             && s.shrink > 0.0
             && s.shrink <= 1.0
             && s.stiffness.iter().all(|k| k.is_finite() && *k > 0.0)
             && s.device_to_world.iter().all(finite3)
             && is_rotation(&s.device_to_world)
-            && s.com_map.is_none_or(|m| m.iter().all(finite3))
     }
 }
 
@@ -508,6 +504,7 @@ impl Input<'_> {
                 .com
                 .iter()
                 .all(|x| x.is_finite() && x.abs() <= MAX_INPUT)
+            && self.com_map.iter().all(bounded3)
             && feet_ok
     }
 }
@@ -578,9 +575,7 @@ impl Bound {
         let support = com::Support {
             feet: input.feet.get(..input.n_feet.min(MAX_FEET)).unwrap_or(&[]),
             com: input.com,
-            map: s
-                .com_map
-                .unwrap_or([[s.com_gain, 0.0, 0.0], [0.0, s.com_gain, 0.0]]),
+            map: input.com_map,
             margin: s.com_margin,
         };
         let com_walls = com::walls(

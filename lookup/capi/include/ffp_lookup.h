@@ -70,12 +70,6 @@ typedef struct FfpSettings {
   double centering_damping;
   // CoM margin inside the support polygon (m).
   double com_margin;
-  // Default CoM model gain (m of CoM per m of horizontal foot offset).
-  double com_gain;
-  // Non-zero: use `com_map` instead of the default CoM model.
-  int use_com_map;
-  // 2x3 map from foot offset (m, world) to CoM ground-point motion (m).
-  double com_map[2][3];
 } FfpSettings;
 
 // One cycle's inputs (see the Rust `ffp_lookup::bound::Input`).
@@ -96,6 +90,10 @@ typedef struct FfpBoundInput {
   double foot_error[3];
   // CoM ground point at zero foot offset (m, world x, y).
   double com[2];
+  // CoM ground-point displacement (m, world x, y) per foot offset (m,
+  // world), from the whole-body controller; zero: the joystick does not
+  // move the CoM.
+  double com_map[2][3];
   // Stance feet ground points (m, world x, y); the first `n_feet` count.
   double feet[8][2];
   // Number of stance feet (fewer than 3: no CoM bound).

@@ -433,12 +433,6 @@ pub struct FfpSettings {
     pub centering_damping: f64,
     /// CoM margin inside the support polygon (m).
     pub com_margin: f64,
-    /// Default CoM model gain (m of CoM per m of horizontal foot offset).
-    pub com_gain: f64,
-    /// Non-zero: use `com_map` instead of the default CoM model.
-    pub use_com_map: c_int,
-    /// 2x3 map from foot offset (m, world) to CoM ground-point motion (m).
-    pub com_map: [[f64; 3]; 2],
 }
 
 impl From<&FfpSettings> for bound::Settings {
@@ -457,8 +451,6 @@ impl From<&FfpSettings> for bound::Settings {
             centering_stiffness: s.centering_stiffness,
             centering_damping: s.centering_damping,
             com_margin: s.com_margin,
-            com_gain: s.com_gain,
-            com_map: (s.use_com_map != 0).then_some(s.com_map),
         }
     }
 }
@@ -491,9 +483,6 @@ pub unsafe extern "C" fn ffp_settings_default(out: *mut FfpSettings) -> FfpStatu
         centering_stiffness: d.centering_stiffness,
         centering_damping: d.centering_damping,
         com_margin: d.com_margin,
-        com_gain: d.com_gain,
-        use_com_map: 0,
-        com_map: [[0.0; 3]; 2],
     };
     FfpStatus::Ok
 }
@@ -607,6 +596,7 @@ fn rust_input<'a>(i: &FfpBoundInput, source: bound::Source<'a>) -> bound::Input<
         source,
         foot_error: i.foot_error,
         com: i.com,
+        com_map: i.com_map,
         feet: i.feet,
         n_feet: i.n_feet,
     }
@@ -647,6 +637,10 @@ pub struct FfpBoundInput {
     pub foot_error: [f64; 3],
     /// CoM ground point at zero foot offset (m, world x, y).
     pub com: [f64; 2],
+    /// CoM ground-point displacement (m, world x, y) per foot offset (m,
+    /// world), from the whole-body controller; zero: the joystick does not
+    /// move the CoM.
+    pub com_map: [[f64; 3]; 2],
     /// Stance feet ground points (m, world x, y); the first `n_feet` count.
     pub feet: [[f64; 2]; 8],
     /// Number of stance feet (fewer than 3: no CoM bound).

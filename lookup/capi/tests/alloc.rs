@@ -98,6 +98,7 @@ fn failing_calls_do_not_allocate() {
         interpolate: 0,
         foot_error: [0.0; 3],
         com: [0.0; 2],
+        com_map: [[0.0; 3]; 2],
         feet: [[0.0; 2]; 8],
         n_feet: 0,
     };

@@ -78,6 +78,7 @@ fn expected(t: &Table<'_>, n: usize) -> Vec<String> {
             },
             foot_error: err,
             com,
+            com_map: [[0.1, 0.0, 0.0], [0.0, 0.1, 0.0]],
             feet,
             n_feet: 3,
         };

@@ -63,6 +63,8 @@ int main(int argc, char **argv) {
   in.key = key;
   in.key_len = n_axes;
   in.n_feet = 3;
+  in.com_map[0][0] = 0.1;
+  in.com_map[1][1] = 0.1;
   in.feet[0][0] = 0.33; in.feet[0][1] = -0.24;
   in.feet[1][0] = -0.33; in.feet[1][1] = 0.24;
   in.feet[2][0] = -0.33; in.feet[2][1] = -0.24;
