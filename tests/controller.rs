@@ -811,3 +811,80 @@ fn the_com_bound_keeps_the_simulated_com_inside_the_shrunk_polygon() {
         "without it the CoM stayed within {free} m of the shrunk edge"
     );
 }
+
+/// The CoM map against the steady-state problem it solves, set up here as
+/// one KKT system over all coordinates (nalgebra's LU): `min 1/2 |J_b
+/// dq|^2_Kb` s.t. `J_c dq = 0`, `J_s dq = (dx, 0)`, the map the horizontal
+/// rows of `J_com dq`; random states of every robot, 1e-8.
+#[test]
+fn the_com_map_solves_the_steady_state_problem() {
+    let mut rng = Rng::new(4);
+    let mut checked = 0;
+    for case in cases() {
+        let (model, cfg) = (&case.model, &case.config);
+        if cfg.stance_legs.len() < 3 {
+            continue;
+        }
+        let nv = model.nq() + 6;
+        let mut c = controller(&case, Settings::default());
+        let mut out = Output::new(&c);
+        for _ in 0..10 {
+            let robot = perturbed(&case, &mut rng);
+            let cmd = c.hold_command(&state(&robot)).unwrap();
+            c.update(&state(&robot), &cmd, &mut out);
+            let Some(map) = out.com_map else { continue };
+            let f = rigid::forward(
+                &case,
+                cfg,
+                &robot,
+                &vec![0.0; model.nq()],
+                &Vector3::zeros(),
+                None,
+            );
+            let mut jb = DMatrix::zeros(6, nv);
+            dynamics::base_jacobian(model, &f.ws, &f.dy, &mut jb);
+            let k =
+                DMatrix::from_diagonal(&DVector::from_column_slice(&Settings::default().base_k()));
+            let h = jb.transpose() * k * &jb;
+            let js = foot_task_jacobian(&case, &f);
+            let points = rigid::contact_points(&case, &robot);
+            let nc = 3 * cfg.stance_legs.len();
+            let mut jc = DMatrix::zeros(nc, nv);
+            let mut j = DMatrix::zeros(3, nv);
+            for (i, &leg) in cfg.stance_legs.iter().enumerate() {
+                let body = model.frame(model.legs()[leg].foot_frame).body;
+                dynamics::point_jacobian(model, &f.dy, body, &points[i], &mut j);
+                jc.rows_mut(3 * i, 3).copy_from(&j);
+            }
+            let n = nv + nc + 5;
+            let mut kkt = DMatrix::zeros(n, n);
+            kkt.view_mut((0, 0), (nv, nv)).copy_from(&h);
+            kkt.view_mut((nv, 0), (nc, nv)).copy_from(&jc);
+            kkt.view_mut((0, nv), (nv, nc)).copy_from(&jc.transpose());
+            kkt.view_mut((nv + nc, 0), (5, nv)).copy_from(&js);
+            kkt.view_mut((0, nv + nc), (nv, 5))
+                .copy_from(&js.transpose());
+            // Legs that neither stand nor manipulate hold still.
+            let lu = kkt.lu();
+            let mut jcom = DMatrix::zeros(3, nv);
+            dynamics::com_jacobian(&f.ws, &f.dy, &mut jcom);
+            for axis in 0..3 {
+                let mut rhs = DVector::zeros(n);
+                rhs[nv + nc + axis] = 1.0;
+                let x = lu.solve(&rhs).expect("KKT regular");
+                let dc = &jcom * x.rows(0, nv);
+                for r in 0..2 {
+                    assert!(
+                        close(map[r][axis], dc[r], 1e-8),
+                        "{}: map[{r}][{axis}] {} vs {}",
+                        case.name,
+                        map[r][axis],
+                        dc[r]
+                    );
+                }
+            }
+            checked += 1;
+        }
+    }
+    assert!(checked >= 30, "{checked}");
+}

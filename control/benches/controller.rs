@@ -1,6 +1,6 @@
 //! One controller update (issue #18; goal p99 <= 100 us on one core, with
 //! the QP): ANYmal B and C holding a moving state, the foot commanded 1 cm
-//! off, with the CoM map. Criterion gives the typical time; a second pass
+//! off, with the CoM map (and once without it). Criterion gives the typical time; a second pass
 //! times 2 x 10^4 single updates to print the median and p99 (Instant's
 //! overhead, ~20 ns, included).
 
@@ -19,9 +19,22 @@ fn percentiles(mut t: Vec<f64>) -> (f64, f64) {
 
 fn controller(c: &mut Criterion) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-    for stem in ["b17_roll_p02_LF", "c01_nominal_LF"] {
+    for (stem, com_map) in [
+        ("b17_roll_p02_LF", true),
+        ("c01_nominal_LF", true),
+        ("b17_roll_p02_LF", false),
+    ] {
         let case = Case::load(&root.join(format!("tests/cases/{stem}.json"))).unwrap();
-        let mut ctl = Controller::new(&case.model, &case.config, Settings::default()).unwrap();
+        let settings = Settings {
+            com_map,
+            ..Settings::default()
+        };
+        let stem = if com_map {
+            stem.to_string()
+        } else {
+            format!("{stem}_without_com_map")
+        };
+        let mut ctl = Controller::new(&case.model, &case.config, settings).unwrap();
         let mut out = Output::new(&ctl);
         let nv = 6 + case.model.nq();
         // A small, varying velocity so that no update repeats the last.

@@ -16,7 +16,7 @@ pub(crate) struct Buffers {
     pub(crate) jdv: DVector<f64>,
     /// Cholesky factor of `J_c J_c^T`.
     pub(crate) gram: DMatrix<f64>,
-    /// `(J_c J_c^T)^{-1} J_c` (nc x nv).
+    /// `L^{-1} J_c` (nc x nv), `L` the factor of `J_c J_c^T`.
     pub(crate) pinv_t: DMatrix<f64>,
     /// `P` (nv x nv).
     pub(crate) p: DMatrix<f64>,
@@ -28,8 +28,9 @@ pub(crate) struct Buffers {
     /// A 3 x nv and a 6 x nv Jacobian.
     pub(crate) j3: DMatrix<f64>,
     pub(crate) j6: DMatrix<f64>,
-    /// Foot task: `J_s` (5 x nv), `(P J_s^T)` and `M_c^{-1} P J_s^T` (nv x 5),
-    /// the Cholesky factor of `Lambda_s^{-1}`.
+    /// Foot task: `J_s` (5 x nv), `J_s^T`, `P J_s^T` and
+    /// `V_s = L_Q^{-1} P J_s^T` (nv x 5), the Cholesky factor of
+    /// `Lambda_s^{-1} = V_s^T V_s`.
     pub(crate) js: DMatrix<f64>,
     pub(crate) jst: DMatrix<f64>,
     pub(crate) pjst: DMatrix<f64>,
@@ -63,11 +64,7 @@ pub(crate) struct Buffers {
     pub(crate) rrows: Vec<f64>,
     pub(crate) rrhs: Vec<f64>,
     pub(crate) zero: Vec<f64>,
-    /// CoM response: the KKT matrix, its pivots, right-hand side and solution.
-    pub(crate) kkt: DMatrix<f64>,
-    pub(crate) perm: Vec<usize>,
-    pub(crate) krhs: Vec<f64>,
-    pub(crate) ksol: Vec<f64>,
+    /// The CoM Jacobian (3 x nv).
     pub(crate) jcom: DMatrix<f64>,
 }
 
@@ -90,7 +87,6 @@ impl Buffers {
         let r = max_internal(k);
         let rows = qp_rows(n, k, faces);
         let m = |r: usize, c: usize| DMatrix::zeros(r, c);
-        let kn = nv + nc + FOOT_ROWS;
         Buffers {
             jc: m(nc, nv),
             jct: m(nv, nc),
@@ -128,10 +124,6 @@ impl Buffers {
             rrows: vec![0.0; (rows + 2) * (r + 2)],
             rrhs: vec![0.0; rows + 2],
             zero: vec![0.0; r + 2],
-            kkt: m(kn, kn),
-            perm: vec![0; kn],
-            krhs: vec![0.0; kn],
-            ksol: vec![0.0; kn],
             jcom: m(3, nv),
         }
     }

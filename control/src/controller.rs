@@ -280,7 +280,8 @@ impl Controller {
         estimate::estimate(s, &f_s, self.last_rate, &b.as_, out);
         self.last_rate = Some(f_s.rate);
         if s.com_map {
-            out.com_map = com_map::com_response(model, ws, dy, b, &s.base_k(), tol);
+            out.com_map =
+                com_map::com_response(model, ws, dy, (&self.stance, self.manip), b, &s.base_k());
         }
         Ok(status)
     }

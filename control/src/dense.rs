@@ -1,8 +1,8 @@
 //! Small dense linear algebra in place on preallocated nalgebra matrices:
-//! products, Cholesky, LU with partial pivoting and Gram-Schmidt.
+//! products, Cholesky and Gram-Schmidt.
 //!
-//! Why by hand: nalgebra's decompositions take their matrix by value, its
-//! LU allocates a permutation for dynamic sizes, and its matrix products
+//! Why by hand: nalgebra's decompositions take their matrix by value, and
+//! its matrix products
 //! hand larger operands to `matrixmultiply`, which allocates packing
 //! buffers (found by the controller's counting-allocator test); a 400 Hz
 //! loop needs all of them on the controller's own buffers. The matrices
@@ -12,34 +12,44 @@ use nalgebra::DMatrix;
 
 /// `out = a b`.
 pub(crate) fn mul_to(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
-    let (n, m, p) = (a.nrows(), a.ncols(), b.ncols());
-    debug_assert!(b.nrows() == m && out.nrows() == n && out.ncols() == p);
+    let (n, m) = (a.nrows(), a.ncols());
+    debug_assert!(b.nrows() == m && out.nrows() == n && out.ncols() == b.ncols());
     out.fill(0.0);
-    // Column-major: accumulate columns of a, so the inner loop runs down
-    // contiguous memory.
-    for j in 0..p {
-        for k in 0..m {
-            let s = b[(k, j)];
+    // Column-major: each column of `out` gathers columns of `a`, the inner
+    // loop down contiguous memory.
+    let (a, b) = (a.as_slice(), b.as_slice());
+    for (o, bj) in out
+        .as_mut_slice()
+        .chunks_exact_mut(n)
+        .zip(b.chunks_exact(m))
+    {
+        for (ak, &s) in a.chunks_exact(n).zip(bj) {
+            // The Jacobians are half zeros: skipping them pays.
             if s != 0.0 {
-                for i in 0..n {
-                    out[(i, j)] += a[(i, k)] * s;
+                for (x, y) in o.iter_mut().zip(ak) {
+                    *x += y * s;
                 }
             }
         }
     }
 }
 
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
 /// `out = a^T b`.
 pub(crate) fn tr_mul_to(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
-    let (m, n, p) = (a.nrows(), a.ncols(), b.ncols());
-    debug_assert!(b.nrows() == m && out.nrows() == n && out.ncols() == p);
-    for j in 0..p {
-        for i in 0..n {
-            let mut s = 0.0;
-            for k in 0..m {
-                s += a[(k, i)] * b[(k, j)];
-            }
-            out[(i, j)] = s;
+    let (m, n) = (a.nrows(), a.ncols());
+    debug_assert!(b.nrows() == m && out.nrows() == n && out.ncols() == b.ncols());
+    let (a, b) = (a.as_slice(), b.as_slice());
+    for (o, bj) in out
+        .as_mut_slice()
+        .chunks_exact_mut(n)
+        .zip(b.chunks_exact(m))
+    {
+        for (x, ai) in o.iter_mut().zip(a.chunks_exact(m)) {
+            *x = dot(ai, bj);
         }
     }
 }
@@ -57,22 +67,27 @@ pub(crate) fn cholesky(a: &mut DMatrix<f64>, rel: f64) -> bool {
     if !scale.is_finite() || scale <= 0.0 {
         return false;
     }
+    // Column by column (left-looking), each update down contiguous memory.
+    let data = a.as_mut_slice();
     for j in 0..n {
-        let mut d = a[(j, j)];
+        let (done, rest) = data.split_at_mut(j * n);
+        let col = &mut rest[..n];
         for k in 0..j {
-            d -= a[(j, k)] * a[(j, k)];
+            let ck = &done[k * n..(k + 1) * n];
+            let f = ck[j];
+            if f != 0.0 {
+                for (x, y) in col[j..].iter_mut().zip(&ck[j..]) {
+                    *x -= f * y;
+                }
+            }
         }
+        let d = col[j];
         if d.is_nan() || d <= rel * scale {
             return false;
         }
         let d = d.sqrt();
-        a[(j, j)] = d;
-        for i in j + 1..n {
-            let mut s = a[(i, j)];
-            for k in 0..j {
-                s -= a[(i, k)] * a[(j, k)];
-            }
-            a[(i, j)] = s / d;
+        for x in &mut col[j..] {
+            *x /= d;
         }
     }
     true
@@ -82,87 +97,42 @@ pub(crate) fn cholesky(a: &mut DMatrix<f64>, rel: f64) -> bool {
 /// [`cholesky`].
 pub(crate) fn cholesky_solve(l: &DMatrix<f64>, x: &mut [f64]) {
     let n = l.nrows();
-    for i in 0..n {
-        let mut s = x[i];
-        for k in 0..i {
-            s -= l[(i, k)] * x[k];
+    let l = l.as_slice();
+    for k in 0..n {
+        let col = &l[k * n..(k + 1) * n];
+        let xk = x[k] / col[k];
+        x[k] = xk;
+        for (xi, c) in x[k + 1..n].iter_mut().zip(&col[k + 1..]) {
+            *xi -= xk * c;
         }
-        x[i] = s / l[(i, i)];
     }
     for i in (0..n).rev() {
-        let mut s = x[i];
-        for k in i + 1..n {
-            s -= l[(k, i)] * x[k];
-        }
-        x[i] = s / l[(i, i)];
+        let col = &l[i * n..(i + 1) * n];
+        x[i] = (x[i] - dot(&col[i + 1..], &x[i + 1..n])) / col[i];
     }
 }
 
-/// [`cholesky_solve`] for every column of `x`.
-pub(crate) fn cholesky_solve_columns(l: &DMatrix<f64>, x: &mut DMatrix<f64>) {
+/// Solve `L y = b` in place (the first half of [`cholesky_solve`]): with
+/// `A = L L^T`, `b^T A^{-1} c = (L^{-1} b) . (L^{-1} c)`, so products
+/// through `A^{-1}` need only this half.
+pub(crate) fn forward_solve(l: &DMatrix<f64>, x: &mut [f64]) {
+    let n = l.nrows();
+    let l = l.as_slice();
+    for k in 0..n {
+        let col = &l[k * n..(k + 1) * n];
+        let xk = x[k] / col[k];
+        x[k] = xk;
+        for (xi, c) in x[k + 1..n].iter_mut().zip(&col[k + 1..]) {
+            *xi -= xk * c;
+        }
+    }
+}
+
+/// [`forward_solve`] for every column of `x`.
+pub(crate) fn forward_solve_columns(l: &DMatrix<f64>, x: &mut DMatrix<f64>) {
     let n = x.nrows();
     for col in x.as_mut_slice().chunks_exact_mut(n) {
-        cholesky_solve(l, col);
-    }
-}
-
-/// Factor `a` as `P A = L U` in place with partial pivoting (`perm[i]` the
-/// original row at position `i`). Refuses (false) when a pivot falls below
-/// `rel` times the largest entry.
-pub(crate) fn lu(a: &mut DMatrix<f64>, perm: &mut [usize], rel: f64) -> bool {
-    let n = a.nrows();
-    let scale = a.amax();
-    if !scale.is_finite() || scale <= 0.0 {
-        return false;
-    }
-    for (i, p) in perm.iter_mut().enumerate() {
-        *p = i;
-    }
-    for j in 0..n {
-        let mut best = j;
-        for i in j + 1..n {
-            if a[(i, j)].abs() > a[(best, j)].abs() {
-                best = i;
-            }
-        }
-        let pivot = a[(best, j)].abs();
-        if pivot.is_nan() || pivot <= rel * scale {
-            return false;
-        }
-        if best != j {
-            a.swap_rows(best, j);
-            perm.swap(best, j);
-        }
-        let d = a[(j, j)];
-        for i in j + 1..n {
-            let f = a[(i, j)] / d;
-            a[(i, j)] = f;
-            if f != 0.0 {
-                for k in j + 1..n {
-                    a[(i, k)] -= f * a[(j, k)];
-                }
-            }
-        }
-    }
-    true
-}
-
-/// Solve `A x = b` with the factors of [`lu`]; `b` is read, `x` written.
-pub(crate) fn lu_solve(a: &DMatrix<f64>, perm: &[usize], b: &[f64], x: &mut [f64]) {
-    let n = a.nrows();
-    for i in 0..n {
-        let mut s = b[perm[i]];
-        for k in 0..i {
-            s -= a[(i, k)] * x[k];
-        }
-        x[i] = s;
-    }
-    for i in (0..n).rev() {
-        let mut s = x[i];
-        for k in i + 1..n {
-            s -= a[(i, k)] * x[k];
-        }
-        x[i] = s / a[(i, i)];
+        forward_solve(l, col);
     }
 }
 

@@ -92,20 +92,21 @@ pub(crate) fn tasks(
 }
 
 /// The factors of `Lambda_s^{-1}` and `Lambda_b^{-1}`, `(P J^T)^T Q^{-1}
-/// (P J^T)`, and `M_c^{-1} P J^T` of both tasks, after [`tasks`].
+/// (P J^T) = V^T V` with `V = L_Q^{-1} P J^T` (`Q = L_Q L_Q^T`), after
+/// [`tasks`].
 pub(crate) fn inertias(b: &mut Buffers, tol: f64) -> Result<(), Singularity> {
     dense::mul_to(&b.p, &b.jst, &mut b.pjst);
     b.ys.copy_from(&b.pjst);
-    dense::cholesky_solve_columns(&b.q, &mut b.ys);
-    dense::tr_mul_to(&b.pjst, &b.ys, &mut b.as_);
+    dense::forward_solve_columns(&b.q, &mut b.ys);
+    dense::tr_mul_to(&b.ys, &b.ys, &mut b.as_);
     dense::symmetrise(&mut b.as_);
     if !dense::cholesky(&mut b.as_, tol) {
         return Err(Singularity::FootTask);
     }
     dense::mul_to(&b.p, &b.jbt, &mut b.pjbt);
     b.yb.copy_from(&b.pjbt);
-    dense::cholesky_solve_columns(&b.q, &mut b.yb);
-    dense::tr_mul_to(&b.pjbt, &b.yb, &mut b.ab);
+    dense::forward_solve_columns(&b.q, &mut b.yb);
+    dense::tr_mul_to(&b.yb, &b.yb, &mut b.ab);
     dense::symmetrise(&mut b.ab);
     if !dense::cholesky(&mut b.ab, tol) {
         return Err(Singularity::BaseTask);
@@ -195,9 +196,12 @@ pub(crate) fn motion_force(
 ) {
     let nv = nonlinear.len();
     b.jbt.mul_to(&Vector6::from_column_slice(f_b), &mut b.v2);
+    // J_s M_c^{-1} P g_b = (P J_s^T)^T Q^{-1} g_b = V_s^T (L_Q^{-1} g_b).
+    b.v1.copy_from(&b.v2);
+    dense::forward_solve(&b.q, b.v1.as_mut_slice());
     let mut gamma = [0.0; FOOT_ROWS];
     for r in 0..FOOT_ROWS {
-        gamma[r] = b.ys.column(r).dot(&b.v2);
+        gamma[r] = b.ys.column(r).dot(&b.v1);
     }
     dense::cholesky_solve(&b.as_, &mut gamma);
     for i in 0..nv {

@@ -50,9 +50,10 @@ pub(crate) fn project(mass: &DMatrix<f64>, b: &mut Buffers, tol: f64) -> Result<
     if !dense::cholesky(&mut b.gram, tol) {
         return Err(Singularity::Contacts);
     }
+    // J_c^T (L L^T)^{-1} J_c = W^T W with W = L^{-1} J_c.
     b.pinv_t.copy_from(&b.jc);
-    dense::cholesky_solve_columns(&b.gram, &mut b.pinv_t);
-    dense::mul_to(&b.jct, &b.pinv_t, &mut b.p);
+    dense::forward_solve_columns(&b.gram, &mut b.pinv_t);
+    dense::tr_mul_to(&b.pinv_t, &b.pinv_t, &mut b.p);
     for i in 0..nv {
         for j in 0..i {
             let s = -0.5 * (b.p[(i, j)] + b.p[(j, i)]);

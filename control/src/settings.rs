@@ -139,25 +139,25 @@ impl Settings {
     }
 
     /// The foot task's stiffness, its five rows.
-    pub(crate) fn foot_k(&self) -> [f64; 5] {
+    pub fn foot_k(&self) -> [f64; 5] {
         let (p, t) = (self.foot_stiffness, self.foot_tilt_stiffness);
         [p[0], p[1], p[2], t[0], t[1]]
     }
 
-    /// The foot task's damping, its five rows.
-    pub(crate) fn foot_d(&self) -> [f64; 5] {
+    /// The foot task's fixed damping ([`Damping::Fixed`]), its five rows.
+    pub fn foot_d(&self) -> [f64; 5] {
         let (p, t) = (self.foot_damping, self.foot_tilt_damping);
         [p[0], p[1], p[2], t[0], t[1]]
     }
 
     /// The base task's stiffness, its six rows.
-    pub(crate) fn base_k(&self) -> [f64; 6] {
+    pub fn base_k(&self) -> [f64; 6] {
         let (p, r) = (self.base_stiffness, self.base_rotational_stiffness);
         [p[0], p[1], p[2], r[0], r[1], r[2]]
     }
 
-    /// The base task's damping, its six rows.
-    pub(crate) fn base_d(&self) -> [f64; 6] {
+    /// The base task's fixed damping ([`Damping::Fixed`]), its six rows.
+    pub fn base_d(&self) -> [f64; 6] {
         let (p, r) = (self.base_damping, self.base_rotational_damping);
         [p[0], p[1], p[2], r[0], r[1], r[2]]
     }
