@@ -1,0 +1,345 @@
+//! MJCF for MuJoCo from the project's robot model and one configuration:
+//! the same bodies, joints, inertials and limits, so that MuJoCo's physics
+//! and ffp's equations describe one robot.
+//!
+//! - A free-floating base (`<freejoint>`), hinge (or slide) joints with the
+//!   URDF axes and limits, the URDF's inertials as `fullinertia` with
+//!   `inertiafromgeom="false"` (MuJoCo's default would take them from the
+//!   geoms and make ANYmal B 70.6 kg instead of 30.4 kg).
+//! - One torque motor per joint, `ctrlrange` the case's torque box.
+//! - Contact only between the feet and the world: each foot a sphere of the
+//!   URDF's collision radius, placed so that its lowest point (along the
+//!   contact normal) is ffp's contact point in the case's pose, so the
+//!   moment arms agree. Other collision geoms would only add contacts the
+//!   FFP does not model.
+//! - Stiff contact (`solref`, `solimp`: sub-millimetre penetration),
+//!   elliptic friction cones with a high `impratio` and `noslip` iterations
+//!   so that nothing creeps below the friction limit.
+//!
+//! The numbers are written with 17 significant digits, so the model MuJoCo
+//! compiles is ffp's to the last bit of its inputs.
+
+use std::fmt::Write as _;
+
+use ffp::kinematics::{self, Workspace};
+use ffp::robot::{JointKind, Model};
+use ffp::{Case, Config};
+use nalgebra::{Isometry3, Matrix3, UnitQuaternion, Vector3};
+
+/// Simulation settings that go into the MJCF.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Physics {
+    /// Physics time step (s). Default 1 ms.
+    pub timestep: f64,
+    /// Foot sphere radius (m) where the URDF has no collision sphere.
+    pub default_foot_radius: f64,
+    /// `impratio`: elliptic-cone friction against normal stiffness. Default 100.
+    pub impratio: f64,
+    /// `noslip_iterations`. Default 20.
+    pub noslip_iterations: u32,
+    /// Contact `solref` (time constant s, damping ratio). Default (0.002, 1).
+    pub solref: [f64; 2],
+    /// Contact `solimp`. Default (0.99, 0.999, 0.0005, 0.5, 2).
+    pub solimp: [f64; 5],
+}
+
+impl Default for Physics {
+    fn default() -> Self {
+        Physics {
+            timestep: 1e-3,
+            default_foot_radius: 0.03,
+            impratio: 100.0,
+            noslip_iterations: 20,
+            solref: [0.002, 1.0],
+            solimp: [0.99, 0.999, 0.0005, 0.5, 2.0],
+        }
+    }
+}
+
+/// A foot sphere: its leg, the body it sits on, radius and centre (body frame).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FootGeom {
+    /// Leg index (model order).
+    pub leg: usize,
+    /// Model body the sphere is fixed to.
+    pub body: usize,
+    /// Radius (m).
+    pub radius: f64,
+    /// Centre in the body frame (m).
+    pub centre: Vector3<f64>,
+}
+
+/// Why a model cannot go into MuJoCo.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MjcfError {
+    /// MuJoCo needs mass on every moving body.
+    #[error("body {0} has no mass: MuJoCo needs mass and inertia on every moving body")]
+    Massless(String),
+    /// A name MuJoCo cannot take.
+    #[error("name {0:?} has characters MJCF cannot hold")]
+    BadName(String),
+}
+
+fn num(x: f64) -> String {
+    // Shortest round-trip representation.
+    format!("{x:?}")
+}
+
+fn vec3(v: &Vector3<f64>) -> String {
+    format!("{} {} {}", num(v.x), num(v.y), num(v.z))
+}
+
+fn quat(q: &UnitQuaternion<f64>) -> String {
+    let c = q.coords;
+    format!("{} {} {} {}", num(c.w), num(c.x), num(c.y), num(c.z))
+}
+
+fn pose(p: &Isometry3<f64>) -> String {
+    format!(
+        "pos=\"{}\" quat=\"{}\"",
+        vec3(&p.translation.vector),
+        quat(&p.rotation)
+    )
+}
+
+fn check_name(name: &str) -> Result<&str, MjcfError> {
+    if name.is_empty()
+        || name
+            .chars()
+            .any(|c| matches!(c, '<' | '>' | '&' | '"' | '\''))
+    {
+        Err(MjcfError::BadName(name.to_string()))
+    } else {
+        Ok(name)
+    }
+}
+
+/// The URDF collision sphere (radius, centre in the link frame) of each
+/// leg's foot link, where there is one.
+pub fn urdf_foot_spheres(case: &Case) -> Vec<Option<(f64, Vector3<f64>)>> {
+    let Ok(robot) = urdf_rs::read_file(&case.urdf_path) else {
+        return vec![None; case.model.legs().len()];
+    };
+    case.model
+        .legs()
+        .iter()
+        .map(|leg| {
+            let name = &case.model.frame(leg.foot_frame).name;
+            let link = robot.links.iter().find(|l| &l.name == name)?;
+            link.collision.iter().find_map(|c| match c.geometry {
+                urdf_rs::Geometry::Sphere { radius } => {
+                    let o = c.origin.xyz;
+                    Some((radius, Vector3::new(o[0], o[1], o[2])))
+                }
+                _ => None,
+            })
+        })
+        .collect()
+}
+
+/// The foot spheres for `config`: each of the URDF's radius (or the
+/// default), its lowest point along the leg's contact normal at ffp's
+/// contact point in the configuration's pose.
+pub fn foot_geoms(
+    model: &Model,
+    config: &Config,
+    radii: &[Option<f64>],
+    physics: &Physics,
+) -> Vec<FootGeom> {
+    let mut ws = Workspace::new(model);
+    kinematics::forward_kinematics(model, &mut ws, &config.world_from_base, &config.q);
+    (0..model.legs().len())
+        .map(|leg| {
+            let frame = model.frame(model.legs()[leg].foot_frame);
+            let n = config.contact_normals[leg];
+            let r = radii
+                .get(leg)
+                .copied()
+                .flatten()
+                .unwrap_or(physics.default_foot_radius);
+            let contact = kinematics::contact_point(model, &ws, leg, &n, config.foot_radius);
+            let centre_world = contact + n * r;
+            let centre =
+                ws.world_from_body[frame.body].inverse_transform_point(&centre_world.into());
+            FootGeom {
+                leg,
+                body: frame.body,
+                radius: r,
+                centre: centre.coords,
+            }
+        })
+        .collect()
+}
+
+fn full_inertia(i: &Matrix3<f64>) -> String {
+    format!(
+        "{} {} {} {} {} {}",
+        num(i[(0, 0)]),
+        num(i[(1, 1)]),
+        num(i[(2, 2)]),
+        num(i[(0, 1)]),
+        num(i[(0, 2)]),
+        num(i[(1, 2)])
+    )
+}
+
+/// The MJCF of `model` in `config` (the base at the configuration's pose,
+/// the joints at its angles as `qpos0`), with a ground plane of the stance
+/// feet's friction (the largest of their `mu`; MuJoCo takes the larger of
+/// two geoms' coefficients).
+pub fn mjcf(
+    model: &Model,
+    config: &Config,
+    feet: &[FootGeom],
+    physics: &Physics,
+) -> Result<String, MjcfError> {
+    let mut s = String::new();
+    let g = config.gravity;
+    let mu = config
+        .stance_legs
+        .iter()
+        .map(|&l| config.mu[l])
+        .fold(0.0f64, f64::max);
+    let [tc, dr] = physics.solref;
+    let si = physics.solimp;
+    let _ = writeln!(s, "<mujoco model=\"{}\">", check_name(model.name())?);
+    let _ = writeln!(
+        s,
+        "  <compiler angle=\"radian\" inertiafromgeom=\"false\" autolimits=\"true\" boundmass=\"0\" boundinertia=\"0\"/>"
+    );
+    let _ = writeln!(
+        s,
+        "  <option timestep=\"{}\" gravity=\"{}\" cone=\"elliptic\" impratio=\"{}\" noslip_iterations=\"{}\" integrator=\"implicitfast\"/>",
+        num(physics.timestep),
+        vec3(&g),
+        num(physics.impratio),
+        physics.noslip_iterations
+    );
+    let _ = writeln!(
+        s,
+        "  <default><geom contype=\"0\" conaffinity=\"0\" solref=\"{} {}\" solimp=\"{} {} {} {} {}\"/></default>",
+        num(tc),
+        num(dr),
+        num(si[0]),
+        num(si[1]),
+        num(si[2]),
+        num(si[3]),
+        num(si[4])
+    );
+    let _ = writeln!(s, "  <worldbody>");
+    let _ = writeln!(
+        s,
+        "    <geom name=\"ground\" type=\"plane\" size=\"0 0 1\" contype=\"1\" conaffinity=\"1\" condim=\"3\" friction=\"{} 0.005 0.0001\"/>",
+        num(mu)
+    );
+    // Children of each body, in model order.
+    let bodies = model.bodies();
+    let mut children = vec![Vec::new(); bodies.len()];
+    for (b, body) in bodies.iter().enumerate() {
+        if let Some(p) = body.parent {
+            children[p].push(b);
+        }
+    }
+    let tree = Tree {
+        model,
+        config,
+        feet,
+        children: &children,
+        mu,
+    };
+    tree.body(&mut s, 0, 0)?;
+    let _ = writeln!(s, "  </worldbody>");
+    let _ = writeln!(s, "  <actuator>");
+    for (k, j) in model.joints().iter().enumerate() {
+        let [lo, hi] = config.torque_limits[k];
+        let _ = writeln!(
+            s,
+            "    <motor name=\"{0}\" joint=\"{0}\" ctrlrange=\"{1} {2}\" ctrllimited=\"true\"/>",
+            j.name,
+            num(lo),
+            num(hi)
+        );
+    }
+    let _ = writeln!(s, "  </actuator>");
+    let _ = writeln!(s, "</mujoco>");
+    Ok(s)
+}
+
+/// What the bodies' MJCF is written from.
+struct Tree<'a> {
+    model: &'a Model,
+    config: &'a Config,
+    feet: &'a [FootGeom],
+    /// Children of each body, in model order.
+    children: &'a [Vec<usize>],
+    /// The ground's friction (for feet that do not stand).
+    mu: f64,
+}
+
+impl Tree<'_> {
+    /// Body `b` and its subtree, indented for `depth`.
+    fn body(&self, s: &mut String, b: usize, depth: usize) -> Result<(), MjcfError> {
+        let (model, config, mu) = (self.model, self.config, self.mu);
+        let body = &model.bodies()[b];
+        let ind = "  ".repeat(depth + 2);
+        let placement = if b == 0 {
+            pose(&config.world_from_base)
+        } else {
+            pose(&body.parent_from_joint)
+        };
+        let _ = writeln!(
+            s,
+            "{ind}<body name=\"{}\" {placement}>",
+            check_name(&body.name)?
+        );
+        if b == 0 {
+            let _ = writeln!(s, "{ind}  <freejoint name=\"root\"/>");
+        } else {
+            let j = &model.joints()[b - 1];
+            let kind = match j.kind {
+                JointKind::Prismatic => "slide",
+                _ => "hinge",
+            };
+            let range = if j.kind == JointKind::Revolute || j.kind == JointKind::Prismatic {
+                let [lo, hi] = j.position_limits;
+                format!(" range=\"{} {}\" limited=\"true\"", num(lo), num(hi))
+            } else {
+                String::new()
+            };
+            let _ = writeln!(
+                s,
+                "{ind}  <joint name=\"{}\" type=\"{kind}\" axis=\"{}\" ref=\"0\"{range}/>",
+                check_name(&j.name)?,
+                vec3(&j.axis)
+            );
+        }
+        if body.mass <= 0.0 {
+            return Err(MjcfError::Massless(body.name.clone()));
+        }
+        let _ = writeln!(
+            s,
+            "{ind}  <inertial pos=\"{}\" mass=\"{}\" fullinertia=\"{}\"/>",
+            vec3(&body.com),
+            num(body.mass),
+            full_inertia(&body.inertia)
+        );
+        for f in self.feet.iter().filter(|f| f.body == b) {
+            let leg = &model.legs()[f.leg];
+            let stance = config.stance_legs.contains(&f.leg);
+            let fmu = if stance { config.mu[f.leg] } else { mu };
+            let _ = writeln!(
+                s,
+                "{ind}  <geom name=\"{}_foot\" type=\"sphere\" size=\"{}\" pos=\"{}\" contype=\"1\" conaffinity=\"1\" condim=\"3\" friction=\"{} 0.005 0.0001\" mass=\"0\"/>",
+                check_name(&leg.name)?,
+                num(f.radius),
+                vec3(&f.centre),
+                num(fmu)
+            );
+        }
+        for &c in &self.children[b] {
+            self.body(s, c, depth + 1)?;
+        }
+        let _ = writeln!(s, "{ind}</body>");
+        Ok(())
+    }
+}
