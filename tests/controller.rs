@@ -888,3 +888,78 @@ fn the_com_map_solves_the_steady_state_problem() {
     }
     assert!(checked >= 30, "{checked}");
 }
+
+/// The controller and the FFP describe one set: holding a case at rest
+/// while the foot pushes `f` (`Command::foot_force`) is feasible for `f`
+/// at 0.95 of the FFP's boundary along each of 64 Fibonacci directions and
+/// infeasible at 1.05, on ANYmal B and C; the full-body equilibrium with
+/// the foot's load, `g - S^T tau - sum J_i^T lambda_i + J_0^T f = 0`, holds
+/// to 1e-6 whenever it is feasible.
+#[test]
+fn the_controller_can_hold_exactly_the_forces_of_the_ffp() {
+    use ffp::solver::{Method, report};
+    let mut checked = 0;
+    for stem in [
+        "b17_roll_p02_LF",
+        "b09_shift_LF_raise_fwd",
+        "c01_nominal_LF",
+    ] {
+        let case = util::case(stem);
+        let (model, cfg) = (&case.model, &case.config);
+        let (sol, _) = util::solve(&case, Method::Lifted);
+        let mut c = controller(&case, Settings::default());
+        let robot = Robot::at_rest(&case);
+        let hold = c.hold_command(&state(&robot)).unwrap();
+        let mut out = Output::new(&c);
+        for u in report::fibonacci_directions() {
+            let Some(r) = report::ray_max(&sol.polytope, &u, sol.slack()) else {
+                continue;
+            };
+            if r < 1.0 {
+                continue;
+            }
+            for (scale, want) in [(0.95, Status::Ok), (1.05, Status::Infeasible)] {
+                let mut cmd = hold;
+                cmd.foot_force = Vector3::from(u) * (scale * r);
+                let status = c.update(&state(&robot), &cmd, &mut out);
+                assert_eq!(status, want, "{stem}: {u:?} at {scale} of {r} N");
+                if status == Status::Ok {
+                    let f = rigid::forward(&case, cfg, &robot, &out.tau, &-cmd.foot_force, None);
+                    assert!(f.qdd.amax() <= 1e-8, "{stem}: {u:?} qdd {}", f.qdd.amax());
+                    let mut res = f.dy.gravity.clone();
+                    for i in 0..model.nq() {
+                        res[6 + i] -= out.tau[i];
+                    }
+                    let nv = model.nq() + 6;
+                    let mut j = DMatrix::zeros(3, nv);
+                    for &leg in &cfg.stance_legs {
+                        let body = model.frame(model.legs()[leg].foot_frame).body;
+                        let p = ffp::kinematics::contact_point(
+                            model,
+                            &f.ws,
+                            leg,
+                            &cfg.contact_normals[leg],
+                            cfg.foot_radius,
+                        );
+                        dynamics::point_jacobian(model, &f.dy, body, &p, &mut j);
+                        res -= j.transpose() * out.contact_forces[leg];
+                    }
+                    let leg = cfg.manip_leg;
+                    let body = model.frame(model.legs()[leg].foot_frame).body;
+                    let p = ffp::kinematics::contact_point(
+                        model,
+                        &f.ws,
+                        leg,
+                        &cfg.contact_normals[leg],
+                        cfg.foot_radius,
+                    );
+                    dynamics::point_jacobian(model, &f.dy, body, &p, &mut j);
+                    res += j.transpose() * cmd.foot_force;
+                    assert!(res.amax() <= 1e-6, "{stem}: {u:?} residual {}", res.amax());
+                }
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked >= 300, "{checked}");
+}

@@ -42,6 +42,8 @@ pub(crate) struct Buffers {
     pub(crate) pjbt: DMatrix<f64>,
     pub(crate) yb: DMatrix<f64>,
     pub(crate) ab: DMatrix<f64>,
+    /// `h + J_0^T f`: the nonlinear effects with the foot's known load.
+    pub(crate) h: DVector<f64>,
     /// nv-vectors.
     pub(crate) v1: DVector<f64>,
     pub(crate) v2: DVector<f64>,
@@ -109,6 +111,7 @@ impl Buffers {
             pjbt: m(nv, BASE_ROWS),
             yb: m(nv, BASE_ROWS),
             ab: m(BASE_ROWS, BASE_ROWS),
+            h: DVector::zeros(nv),
             v1: DVector::zeros(nv),
             v2: DVector::zeros(nv),
             v3: DVector::zeros(nv),

@@ -113,11 +113,12 @@ pub(crate) fn motion_torque(b: &mut Buffers, r: usize, tol: f64) -> Result<f64, 
 }
 
 /// `qdd = M_c^{-1} (P B tau_m - P h + Pdot v)` (eq. 14) into `out.qdd`,
-/// then `eta = (J_c^T)^+ (M qdd + h - B tau_m)` and `L` (eq. 15), after
+/// then `eta = (J_c^T)^+ (M qdd + h - B tau_m)` and `L` (eq. 15), with
+/// `h` the loaded `b.h`, after
 /// [`motion_torque`].
 pub(crate) fn accelerations_and_forces(dy: &Dynamics, b: &mut Buffers, r: usize, out: &mut Output) {
     let (n, nv, nc) = (b.tau_m.len(), dy.nv, b.jc.nrows());
-    b.p.mul_to(&dy.nonlinear, &mut b.v3);
+    b.p.mul_to(&b.h, &mut b.v3);
     for i in 0..nv {
         b.v1[i] += b.pdv[i] - b.v3[i];
     }
@@ -127,7 +128,7 @@ pub(crate) fn accelerations_and_forces(dy: &Dynamics, b: &mut Buffers, r: usize,
     }
     dy.mass_matrix.mul_to(&b.v1, &mut b.v3);
     for i in 0..nv {
-        b.v3[i] += dy.nonlinear[i] - if i >= 6 { b.tau_m[i - 6] } else { 0.0 };
+        b.v3[i] += b.h[i] - if i >= 6 { b.tau_m[i - 6] } else { 0.0 };
     }
     b.jc.mul_to(&b.v3, &mut b.eta);
     dense::cholesky_solve(&b.gram, b.eta.as_mut_slice());

@@ -180,6 +180,7 @@ impl Controller {
             base_pose: state.world_from_base,
             base_velocity: Vector6::zeros(),
             base_acceleration: Vector6::zeros(),
+            foot_force: Vector3::zeros(),
         })
     }
 
@@ -244,6 +245,14 @@ impl Controller {
 
         let stance = (&self.stance[..], &self.normals[..], self.radius);
         projection::contacts(model, ws, dy, stance, b);
+        projection::loaded_nonlinear(
+            model,
+            ws,
+            dy,
+            (self.manip, &self.normals[self.manip], self.radius),
+            &command.foot_force,
+            b,
+        );
         projection::project(&dy.mass_matrix, b, tol)?;
         let (foot, base_bias) = impedance::tasks(model, ws, dy, self.manip, b);
         impedance::inertias(b, tol)?;
@@ -253,7 +262,7 @@ impl Controller {
         b.uc.copy_from(&b.v1);
         let f_s = impedance::foot_force(s, state.v, command, &foot, b);
         let (f_b, base_error) = impedance::base_force(s, state, command, &base_bias, b);
-        impedance::motion_force(&dy.nonlinear, b, &f_s.force, &f_b);
+        impedance::motion_force(b, &f_s.force, &f_b);
 
         let r = constraint::internal_forces(b, n, tol)?;
         out.unbalanced = constraint::motion_torque(b, r, tol)?;

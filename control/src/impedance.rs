@@ -16,7 +16,7 @@
 use ffp::dynamics::{self, Dynamics};
 use ffp::kinematics::Workspace;
 use ffp::robot::Model;
-use nalgebra::{DMatrix, DVector, Vector3, Vector6};
+use nalgebra::{DMatrix, Vector3, Vector6};
 
 use crate::buffers::Buffers;
 use crate::dense;
@@ -185,16 +185,12 @@ pub(crate) fn base_force(
     (force, error)
 }
 
-/// The motion force `w = P (h + J_s^T (F_s - gamma) + J_b^T F_b)` into
+/// The motion force `w = P (h + J_s^T (F_s - gamma) + J_b^T F_b)` (with
+/// `b.h`, the foot's known load included) into
 /// `b.v2`, where `gamma = Lambda_s J_s M_c^{-1} P J_b^T F_b` is what
 /// `N_s^T` removes from the base's force.
-pub(crate) fn motion_force(
-    nonlinear: &DVector<f64>,
-    b: &mut Buffers,
-    f_s: &[f64; FOOT_ROWS],
-    f_b: &[f64; BASE_ROWS],
-) {
-    let nv = nonlinear.len();
+pub(crate) fn motion_force(b: &mut Buffers, f_s: &[f64; FOOT_ROWS], f_b: &[f64; BASE_ROWS]) {
+    let nv = b.h.len();
     b.jbt.mul_to(&Vector6::from_column_slice(f_b), &mut b.v2);
     // J_s M_c^{-1} P g_b = (P J_s^T)^T Q^{-1} g_b = V_s^T (L_Q^{-1} g_b).
     b.v1.copy_from(&b.v2);
@@ -205,7 +201,7 @@ pub(crate) fn motion_force(
     }
     dense::cholesky_solve(&b.as_, &mut gamma);
     for i in 0..nv {
-        let mut x = nonlinear[i] + b.v2[i];
+        let mut x = b.h[i] + b.v2[i];
         for r in 0..FOOT_ROWS {
             x += b.jst[(i, r)] * (f_s[r] - gamma[r]);
         }

@@ -44,6 +44,13 @@ pub struct Command {
     pub base_velocity: Vector6<f64>,
     /// Base acceleration, in the same order.
     pub base_acceleration: Vector6<f64>,
+    /// A force the foot is to apply to the environment (N, world; the
+    /// FFP's `f`), which the controller balances as a known load: the
+    /// environment's `-f` on the foot's contact point is compensated like
+    /// gravity, so the foot holds its impedance and the stance forces and
+    /// torques carry `f` (eq. 15-16 with `lambda_0 = -f`). Zero for free
+    /// motion.
+    pub foot_force: Vector3<f64>,
 }
 
 /// Which matrix lost rank.
@@ -179,6 +186,7 @@ pub(crate) fn command_ok(c: &Command) -> bool {
         c.foot_angular_velocity,
         c.foot_angular_acceleration,
         c.base_pose.translation.vector,
+        c.foot_force,
     ];
     let unit = |q: &UnitQuaternion<f64>| {
         q.coords.iter().all(|x| x.is_finite()) && (q.coords.norm() - 1.0).abs() <= 1e-9

@@ -43,6 +43,29 @@ pub(crate) fn contacts(
     }
 }
 
+/// `b.h = h + J_0^T f`: the nonlinear effects with the manipulating foot's
+/// known load `f` (the force it applies; the environment's `-f` acts on
+/// its contact point, so `M qdd + h = ... - J_0^T f`).
+pub(crate) fn loaded_nonlinear(
+    model: &Model,
+    ws: &Workspace,
+    dy: &Dynamics,
+    (leg, normal, radius): (usize, &Vector3<f64>, f64),
+    f: &Vector3<f64>,
+    b: &mut Buffers,
+) {
+    b.h.copy_from(&dy.nonlinear);
+    if *f == Vector3::zeros() {
+        return;
+    }
+    let body = model.frame(model.legs()[leg].foot_frame).body;
+    let p = kinematics::contact_point(model, ws, leg, normal, radius);
+    dynamics::point_jacobian(model, dy, body, &p, &mut b.j3);
+    for c in 0..dy.nv {
+        b.h[c] += b.j3[(0, c)] * f.x + b.j3[(1, c)] * f.y + b.j3[(2, c)] * f.z;
+    }
+}
+
 /// `P`, `Pdot v` and the factor of `Q`, after [`contacts`].
 pub(crate) fn project(mass: &DMatrix<f64>, b: &mut Buffers, tol: f64) -> Result<(), Singularity> {
     let nv = b.p.nrows();
