@@ -7,6 +7,7 @@
 //! crate is outside the workspace's default members, so nothing else needs
 //! it.
 
+pub mod boundary;
 pub mod mjcf;
 pub mod world;
 

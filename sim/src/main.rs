@@ -1,11 +1,15 @@
 //! `ffp-sim`: ffp against MuJoCo.
 
+use std::io::Write;
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
 use ffp::Case;
+use ffp_sim::boundary::{self, Boundary, Outcome, Protocol};
 use ffp_sim::{Physics, World};
+use nalgebra::Vector3;
+use serde_json::json;
 
 #[derive(Debug, Parser)]
 #[command(
@@ -26,6 +30,38 @@ enum Command {
         /// The case file.
         case: PathBuf,
     },
+    /// Push the manipulating foot on the world with f = s r(u) u along
+    /// Fibonacci-sphere directions u, r(u) the FFP's extent along u, and
+    /// report whether MuJoCo's robot holds it (settle 0.5 s, ramp 0.5 s,
+    /// hold 2 s): held, slipped, lifted, tipped or saturated.
+    ///
+    /// Example: ffp-sim boundary tests/cases/b01_nominal_LF.json --directions 32 --scales 0.9,1.1 --json
+    Boundary {
+        /// The case file.
+        case: PathBuf,
+        /// Number of directions.
+        #[arg(long, default_value_t = 32)]
+        directions: usize,
+        /// Scales of r(u), comma-separated.
+        #[arg(long, value_delimiter = ',', default_value = "0.9,1.1")]
+        scales: Vec<f64>,
+        /// One JSON object per run and line.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// `n` unit vectors spread evenly over the sphere (Fibonacci lattice).
+fn fibonacci(n: usize) -> Vec<[f64; 3]> {
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    (0..n)
+        .map(|i| {
+            let z = 1.0 - (2.0 * i as f64 + 1.0) / n as f64;
+            let r = (1.0 - z * z).max(0.0).sqrt();
+            let phi = golden * i as f64;
+            [r * phi.cos(), r * phi.sin(), z]
+        })
+        .collect()
 }
 
 fn main() -> Result<()> {
@@ -36,6 +72,80 @@ fn main() -> Result<()> {
             let world = World::new(&c, &Physics::default())
                 .with_context(|| format!("{}", case.display()))?;
             print!("{}", world.xml);
+        }
+        Command::Boundary {
+            case,
+            directions,
+            scales,
+            json,
+        } => {
+            if directions == 0 {
+                bail!("--directions must be at least 1");
+            }
+            if let Some(s) = scales.iter().find(|s| !(s.is_finite() && **s >= 0.0)) {
+                bail!("--scales: {s} is not a scale (finite, >= 0)");
+            }
+            let c = Case::load(&case).with_context(|| format!("{}", case.display()))?;
+            let b = Boundary::new(&c).map_err(|e| anyhow::anyhow!("{}: {e}", case.display()))?;
+            let stdout = std::io::stdout();
+            let mut out = stdout.lock();
+            // Per scale: runs, held, failures of the kind ffp's binding limit predicts.
+            let mut tally: Vec<(f64, usize, usize, usize)> =
+                scales.iter().map(|&s| (s, 0, 0, 0)).collect();
+            for u in fibonacci(directions) {
+                let Some(r) = b.ray(&u) else { continue };
+                let binding = b.binding(&c, &u);
+                for (k, &s) in scales.iter().enumerate() {
+                    let mut world = World::new(&c, &Physics::default())?;
+                    let f = Vector3::from(u) * (s * r);
+                    let res = boundary::push(&mut world, &f, &Protocol::default())?;
+                    tally[k].1 += 1;
+                    if res.outcome == Outcome::Held {
+                        tally[k].2 += 1;
+                    } else if boundary::agrees(res.outcome, &binding) {
+                        tally[k].3 += 1;
+                    }
+                    if json {
+                        writeln!(
+                            out,
+                            "{}",
+                            json!({
+                                "direction": u,
+                                "scale": s,
+                                "ray_n": r,
+                                "outcome": res.outcome.name(),
+                                "foot": res.foot,
+                                "max_slip_mm": res.max_slip_mm,
+                                "binding": binding,
+                            })
+                        )?;
+                    } else {
+                        writeln!(
+                            out,
+                            "u = [{:+.3} {:+.3} {:+.3}]  {:.2} x {:8.2} N  {:<10} {:<4} at {:>5} s  slip {:6.3} mm  binds: {}",
+                            u[0],
+                            u[1],
+                            u[2],
+                            s,
+                            r,
+                            res.outcome.name(),
+                            res.foot.as_deref().unwrap_or("-"),
+                            res.at.map_or("-".to_string(), |t| format!("{t:.3}")),
+                            res.max_slip_mm,
+                            binding
+                        )?;
+                    }
+                }
+            }
+            if !json {
+                for (s, n, held, agree) in tally {
+                    writeln!(
+                        out,
+                        "scale {s:.2}: {held}/{n} held; of the {} failures {agree} of the kind ffp's binding limit predicts",
+                        n - held
+                    )?;
+                }
+            }
         }
     }
     Ok(())

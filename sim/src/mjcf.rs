@@ -7,7 +7,8 @@
 //!   `inertiafromgeom="false"` (MuJoCo's default would take them from the
 //!   geoms and make ANYmal B 70.6 kg instead of 30.4 kg).
 //! - One torque motor per joint, `ctrlrange` the case's torque box.
-//! - Contact only between the feet and the world: each foot a sphere of the
+//! - Contact only between the stance feet and the world (the manipulating
+//!   foot acts through the force applied to it): each foot a sphere of the
 //!   URDF's collision radius, placed so that its lowest point (along the
 //!   contact normal) is ffp's contact point in the case's pose, so the
 //!   moment arms agree. Other collision geoms would only add contacts the
@@ -325,11 +326,14 @@ impl Tree<'_> {
         );
         for f in self.feet.iter().filter(|f| f.body == b) {
             let leg = &model.legs()[f.leg];
+            // Only stance feet touch the world: the manipulating foot acts
+            // through the force applied to it, as in the FFP.
             let stance = config.stance_legs.contains(&f.leg);
             let fmu = if stance { config.mu[f.leg] } else { mu };
+            let collide = u8::from(stance);
             let _ = writeln!(
                 s,
-                "{ind}  <geom name=\"{}_foot\" type=\"sphere\" size=\"{}\" pos=\"{}\" contype=\"1\" conaffinity=\"1\" condim=\"3\" friction=\"{} 0.005 0.0001\" mass=\"0\"/>",
+                "{ind}  <geom name=\"{}_foot\" type=\"sphere\" size=\"{}\" pos=\"{}\" contype=\"{collide}\" conaffinity=\"{collide}\" condim=\"3\" friction=\"{} 0.005 0.0001\" mass=\"0\"/>",
                 check_name(&leg.name)?,
                 num(f.radius),
                 vec3(&f.centre),

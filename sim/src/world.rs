@@ -235,4 +235,60 @@ impl World {
         }
         self.to_ffp_force(&h)
     }
+
+    /// Joint torques (model order) as the motors' controls; MuJoCo clamps
+    /// them to `ctrlrange`.
+    pub fn set_torques(&mut self, tau: &[f64]) {
+        let ctrl = self.data.ctrl_mut();
+        for (k, &a) in self.actuator.iter().enumerate() {
+            ctrl[a] = tau[k];
+        }
+    }
+
+    /// Apply the force `force` (N, world) at `point` (world) of model body
+    /// `body` for the next step, as a generalised force (`J^T F`), in place
+    /// of any earlier one.
+    pub fn apply_point_force(&mut self, body: usize, point: &Vector3<f64>, force: &Vector3<f64>) {
+        let nv = self.data.model().ffi().nv as usize;
+        let (jp, _) = self.data.jac(
+            true,
+            false,
+            &[point.x, point.y, point.z],
+            self.body_id[body],
+        );
+        let qf = self.data.qfrc_applied_mut();
+        for i in 0..nv {
+            qf[i] = jp[i] * force.x + jp[nv + i] * force.y + jp[2 * nv + i] * force.z;
+        }
+    }
+
+    /// One physics step.
+    pub fn step(&mut self) {
+        self.data.step();
+    }
+
+    /// MuJoCo's geom id of leg `leg`'s foot sphere.
+    pub fn foot_geom_id(&self, leg: usize) -> Result<usize, WorldError> {
+        let name = format!("{}_foot", self.case.model.legs()[leg].name);
+        self.data
+            .model()
+            .name_to_id(MjtObjBase::mjOBJ_GEOM, &name)
+            .ok_or(WorldError::Missing("geom", name))
+    }
+
+    /// Whether geom `geom` touches the ground now.
+    pub fn touches_ground(&self, geom: usize) -> bool {
+        let ground = self
+            .data
+            .model()
+            .name_to_id(MjtObjBase::mjOBJ_GEOM, "ground");
+        let Some(ground) = ground else {
+            return false;
+        };
+        let (g, w) = (geom as i32, ground as i32);
+        self.data
+            .contact()
+            .iter()
+            .any(|c| (c.geom1 == g && c.geom2 == w) || (c.geom1 == w && c.geom2 == g))
+    }
 }

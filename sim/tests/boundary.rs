@@ -1,0 +1,49 @@
+//! The FFP's boundary in MuJoCo (issue #19, item 3), on the nominal case
+//! b01 and 8 Fibonacci directions: every push at 0.9 of the FFP's extent
+//! holds, every push at 1.1 fails, and each failure is the kind the limit
+//! ffp names as binding predicts (friction: a foot slips; a stance foot
+//! unloading: it lifts or the robot tips). The 32-direction run is in the
+//! issue's note and BENCHMARKS.md (`ffp-sim boundary ... --directions 32`).
+
+use std::path::Path;
+
+use ffp::Case;
+use ffp_sim::boundary::{self, Boundary, Outcome, Protocol};
+use ffp_sim::{Physics, World};
+use nalgebra::Vector3;
+
+#[test]
+fn pushes_inside_the_ffp_hold_and_pushes_outside_fail_as_ffp_predicts() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let case = Case::load(&root.join("tests/cases/b01_nominal_LF.json")).unwrap();
+    let b = Boundary::new(&case).unwrap();
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    let n = 8;
+    let (mut held, mut failed, mut agree) = (0, 0, 0);
+    for i in 0..n {
+        let z = 1.0 - (2.0 * i as f64 + 1.0) / n as f64;
+        let r = (1.0 - z * z).sqrt();
+        let u = [
+            r * (golden * i as f64).cos(),
+            r * (golden * i as f64).sin(),
+            z,
+        ];
+        let ray = b.ray(&u).unwrap();
+        let binding = b.binding(&case, &u);
+        for (scale, inside) in [(0.9, true), (1.1, false)] {
+            let mut world = World::new(&case, &Physics::default()).unwrap();
+            let f = Vector3::from(u) * (scale * ray);
+            let res = boundary::push(&mut world, &f, &Protocol::default()).unwrap();
+            if inside {
+                held += usize::from(res.outcome == Outcome::Held);
+            } else if res.outcome != Outcome::Held {
+                failed += 1;
+                agree += usize::from(boundary::agrees(res.outcome, &binding));
+            }
+            assert!(res.max_slip_mm.is_finite());
+        }
+    }
+    assert_eq!(held, n, "pushes at 0.9 held: {held}/{n}");
+    assert_eq!(failed, n, "pushes at 1.1 failed: {failed}/{n}");
+    assert_eq!(agree, n, "failures of the predicted kind: {agree}/{n}");
+}
