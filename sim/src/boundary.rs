@@ -98,7 +98,7 @@ impl Default for Protocol {
             tip_angle: 0.35,
             tip_drop: 0.10,
             give: 0.02,
-            kp: 300.0,
+            kp: 600.0,
             kd: 5.0,
             friction_margin: 0.95,
         }

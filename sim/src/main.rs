@@ -48,6 +48,15 @@ enum Command {
         /// One JSON object per run and line.
         #[arg(long)]
         json: bool,
+        /// Joint PD stiffness around the starting posture (Nm/rad).
+        #[arg(long, default_value_t = Protocol::default().kp)]
+        kp: f64,
+        /// Joint PD damping (Nm s/rad).
+        #[arg(long, default_value_t = Protocol::default().kd)]
+        kd: f64,
+        /// Fraction of each foot's friction coefficient the controller plans with.
+        #[arg(long, default_value_t = Protocol::default().friction_margin)]
+        friction_margin: f64,
     },
 }
 
@@ -64,8 +73,17 @@ fn fibonacci(n: usize) -> Vec<[f64; 3]> {
         .collect()
 }
 
-fn main() -> Result<()> {
-    let cli = Cli::parse();
+fn main() -> std::process::ExitCode {
+    match run(Cli::parse()) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Mjcf { case } => {
             let c = Case::load(&case).with_context(|| format!("{}", case.display()))?;
@@ -78,7 +96,22 @@ fn main() -> Result<()> {
             directions,
             scales,
             json,
+            kp,
+            kd,
+            friction_margin,
         } => {
+            let protocol = Protocol {
+                kp,
+                kd,
+                friction_margin,
+                ..Protocol::default()
+            };
+            if !(kp >= 0.0 && kd >= 0.0 && kp.is_finite() && kd.is_finite()) {
+                bail!("--kp and --kd must be finite and >= 0");
+            }
+            if !(friction_margin > 0.0 && friction_margin <= 1.0) {
+                bail!("--friction-margin must be in (0, 1], not {friction_margin}");
+            }
             if directions == 0 {
                 bail!("--directions must be at least 1");
             }
@@ -87,6 +120,12 @@ fn main() -> Result<()> {
             }
             let c = Case::load(&case).with_context(|| format!("{}", case.display()))?;
             let b = Boundary::new(&c).map_err(|e| anyhow::anyhow!("{}: {e}", case.display()))?;
+            if b.solution.polytope.is_empty() {
+                bail!(
+                    "{}: the FFP is empty (the robot cannot stand on its stance feet with these limits): no boundary to push",
+                    case.display()
+                );
+            }
             let stdout = std::io::stdout();
             let mut out = stdout.lock();
             // Per scale: runs, held, failures of the kind ffp's binding limit predicts.
@@ -98,7 +137,7 @@ fn main() -> Result<()> {
                 for (k, &s) in scales.iter().enumerate() {
                     let mut world = World::new(&c, &Physics::default())?;
                     let f = Vector3::from(u) * (s * r);
-                    let res = boundary::push(&mut world, &f, &Protocol::default())?;
+                    let res = boundary::push(&mut world, &f, &protocol)?;
                     tally[k].1 += 1;
                     if res.outcome == Outcome::Held {
                         tally[k].2 += 1;

@@ -185,9 +185,9 @@ fn full_inertia(i: &Matrix3<f64>) -> String {
 }
 
 /// The MJCF of `model` in `config` (the base at the configuration's pose,
-/// the joints at its angles as `qpos0`), with a ground plane of the stance
-/// feet's friction (the largest of their `mu`; MuJoCo takes the larger of
-/// two geoms' coefficients).
+/// the joints at its angles as `qpos0`), each stance foot on a stone of its
+/// own friction and normal (MuJoCo takes the larger of two geoms' friction
+/// coefficients, so the feet carry the same).
 pub fn mjcf(
     model: &Model,
     config: &Config,
@@ -228,11 +228,29 @@ pub fn mjcf(
         num(si[4])
     );
     let _ = writeln!(s, "  <worldbody>");
-    let _ = writeln!(
-        s,
-        "    <geom name=\"ground\" type=\"plane\" size=\"0 0 1\" contype=\"1\" conaffinity=\"1\" condim=\"3\" friction=\"{} 0.005 0.0001\"/>",
-        num(mu)
-    );
+    // The ground: under each stance foot a stone whose top face holds ffp's
+    // contact point, with the foot's normal and friction (the case's feet
+    // need not share one plane, nor face straight up).
+    let mut ws = Workspace::new(model);
+    kinematics::forward_kinematics(model, &mut ws, &config.world_from_base, &config.q);
+    for &leg in &config.stance_legs {
+        let n = config.contact_normals[leg];
+        let p = kinematics::contact_point(model, &ws, leg, &n, config.foot_radius);
+        let half = 0.05;
+        let centre = p - n * half;
+        let rot = UnitQuaternion::rotation_between(&Vector3::z(), &n).unwrap_or_else(|| {
+            UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
+        });
+        let _ = writeln!(
+            s,
+            "    <geom name=\"ground_{}\" type=\"box\" size=\"0.25 0.25 {}\" pos=\"{}\" quat=\"{}\" contype=\"1\" conaffinity=\"1\" condim=\"3\" friction=\"{} 0.005 0.0001\"/>",
+            check_name(&model.legs()[leg].name)?,
+            num(half),
+            vec3(&centre),
+            quat(&rot),
+            num(config.mu[leg])
+        );
+    }
     // Children of each body, in model order.
     let bodies = model.bodies();
     let mut children = vec![Vec::new(); bodies.len()];

@@ -276,19 +276,13 @@ impl World {
             .ok_or(WorldError::Missing("geom", name))
     }
 
-    /// Whether geom `geom` touches the ground now.
+    /// Whether geom `geom` touches anything now (the stance feet can only
+    /// touch their stones).
     pub fn touches_ground(&self, geom: usize) -> bool {
-        let ground = self
-            .data
-            .model()
-            .name_to_id(MjtObjBase::mjOBJ_GEOM, "ground");
-        let Some(ground) = ground else {
-            return false;
-        };
-        let (g, w) = (geom as i32, ground as i32);
+        let g = geom as i32;
         self.data
             .contact()
             .iter()
-            .any(|c| (c.geom1 == g && c.geom2 == w) || (c.geom1 == w && c.geom2 == g))
+            .any(|c| c.geom1 == g || c.geom2 == g)
     }
 }
