@@ -1,5 +1,5 @@
-//! The FFP's boundary in MuJoCo (issue #19, item 3), on the nominal case
-//! b01 and 8 Fibonacci directions: every push at 0.9 of the FFP's extent
+//! The FFP's boundary in MuJoCo (issue #19, item 3), on 8 Fibonacci
+//! directions of the nominal case b01: every push at 0.9 of the FFP's extent
 //! holds, every push at 1.1 fails, and each failure is the kind the limit
 //! ffp names as binding predicts (friction: a foot slips; a stance foot
 //! unloading: it lifts or the robot tips). The 32-direction run is in the
@@ -12,14 +12,15 @@ use ffp_sim::boundary::{self, Boundary, Outcome, Protocol};
 use ffp_sim::{Physics, World};
 use nalgebra::Vector3;
 
-#[test]
-fn pushes_inside_the_ffp_hold_and_pushes_outside_fail_as_ffp_predicts() {
+/// Push along 8 directions at 0.9 and 1.1 of the FFP's extent: (held at
+/// 0.9, failed at 1.1, failures of the predicted kind, saturations).
+fn boundary_runs(file: &str) -> (usize, usize, usize, usize) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-    let case = Case::load(&root.join("tests/cases/b01_nominal_LF.json")).unwrap();
+    let case = Case::load(&root.join(file)).unwrap();
     let b = Boundary::new(&case).unwrap();
     let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
     let n = 8;
-    let (mut held, mut failed, mut agree) = (0, 0, 0);
+    let (mut held, mut failed, mut agree, mut saturated) = (0, 0, 0, 0);
     for i in 0..n {
         let z = 1.0 - (2.0 * i as f64 + 1.0) / n as f64;
         let r = (1.0 - z * z).sqrt();
@@ -39,11 +40,30 @@ fn pushes_inside_the_ffp_hold_and_pushes_outside_fail_as_ffp_predicts() {
             } else if res.outcome != Outcome::Held {
                 failed += 1;
                 agree += usize::from(boundary::agrees(res.outcome, &binding));
+                saturated += usize::from(res.outcome == Outcome::Saturated);
             }
             assert!(res.max_slip_mm.is_finite());
         }
     }
-    assert_eq!(held, n, "pushes at 0.9 held: {held}/{n}");
-    assert_eq!(failed, n, "pushes at 1.1 failed: {failed}/{n}");
-    assert_eq!(agree, n, "failures of the predicted kind: {agree}/{n}");
+    (held, failed, agree, saturated)
+}
+
+#[test]
+fn pushes_inside_the_ffp_hold_and_pushes_outside_fail_as_ffp_predicts() {
+    let (held, failed, agree, _) = boundary_runs("tests/cases/b01_nominal_LF.json");
+    assert_eq!(held, 8, "pushes at 0.9 held: {held}/8");
+    assert_eq!(failed, 8, "pushes at 1.1 failed: {failed}/8");
+    assert_eq!(agree, 8, "failures of the predicted kind: {agree}/8");
+}
+
+/// Where the manipulating leg's torque limits bind (15 Nm per joint,
+/// `data/cases/anymal_b_weak_LF.json`), pushes past them fail by
+/// saturation: the motor at its limit and the foot giving way.
+#[test]
+fn past_a_torque_limit_the_foot_gives_way() {
+    let (held, failed, agree, saturated) = boundary_runs("data/cases/anymal_b_weak_LF.json");
+    assert_eq!(held, 8, "pushes at 0.9 held: {held}/8");
+    assert_eq!(failed, 8, "pushes at 1.1 failed: {failed}/8");
+    assert!(agree >= 7, "failures of the predicted kind: {agree}/8");
+    assert!(saturated >= 3, "saturations: {saturated}/8");
 }
