@@ -243,12 +243,28 @@ pub fn point_jacobian(
     point: &Vector3<f64>,
     out: &mut DMatrix<f64>,
 ) {
+    jacobian_columns(model, dy, body, point, out, false);
+}
+
+/// The columns of a point's Jacobian: its velocity (and with `angular`
+/// the body's angular velocity below it) per unit velocity coordinate.
+fn jacobian_columns(
+    model: &Model,
+    dy: &Dynamics,
+    body: usize,
+    point: &Vector3<f64>,
+    out: &mut DMatrix<f64>,
+    angular: bool,
+) {
     out.fill(0.0);
     for j in 0..dy.nv {
         if moves(model, j, body) {
             let s = &dy.columns[j];
             let v = lin(s) + ang(s).cross(point);
             out.fixed_view_mut::<3, 1>(0, j).copy_from(&v);
+            if angular {
+                out.fixed_view_mut::<3, 1>(3, j).copy_from(&ang(s));
+            }
         }
     }
 }
@@ -272,15 +288,7 @@ pub fn body_jacobian(
     point: &Vector3<f64>,
     out: &mut DMatrix<f64>,
 ) {
-    out.fill(0.0);
-    for j in 0..dy.nv {
-        if moves(model, j, body) {
-            let s = &dy.columns[j];
-            let v = lin(s) + ang(s).cross(point);
-            out.fixed_view_mut::<3, 1>(0, j).copy_from(&v);
-            out.fixed_view_mut::<3, 1>(3, j).copy_from(&ang(s));
-        }
-    }
+    jacobian_columns(model, dy, body, point, out, true);
 }
 
 /// `Jdot v` of [`body_jacobian`]: the acceleration of `point` (world, fixed

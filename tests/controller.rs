@@ -34,8 +34,14 @@ fn cases() -> Vec<Case> {
     v
 }
 
-/// `g - S^T tau - sum J_i^T lambda_i` at rest, all nv rows.
-fn equilibrium_residual(case: &Case, robot: &Robot, out: &Output) -> f64 {
+/// `g - S^T tau - sum J_i^T lambda_i + J_0^T f` at rest (the foot
+/// pushing `f`), all nv rows.
+fn equilibrium_residual(
+    case: &Case,
+    robot: &Robot,
+    out: &Output,
+    foot_force: &Vector3<f64>,
+) -> f64 {
     let f = rigid::forward(case, &case.config, robot, &out.tau, &Vector3::zeros(), None);
     let (model, cfg) = (&case.model, &case.config);
     let nv = model.nq() + 6;
@@ -56,6 +62,17 @@ fn equilibrium_residual(case: &Case, robot: &Robot, out: &Output) -> f64 {
         dynamics::point_jacobian(model, &f.dy, body, &p, &mut j);
         r -= j.transpose() * out.contact_forces[leg];
     }
+    let leg = cfg.manip_leg;
+    let body = model.frame(model.legs()[leg].foot_frame).body;
+    let p = ffp::kinematics::contact_point(
+        model,
+        &f.ws,
+        leg,
+        &cfg.contact_normals[leg],
+        cfg.foot_radius,
+    );
+    dynamics::point_jacobian(model, &f.dy, body, &p, &mut j);
+    r += j.transpose() * foot_force;
     r.amax()
 }
 
@@ -96,7 +113,7 @@ fn the_hold_of_every_reference_case_is_an_equilibrium() {
         if out.unbalanced > 0.0 {
             continue;
         }
-        let res = equilibrium_residual(&case, &robot, &out);
+        let res = equilibrium_residual(&case, &robot, &out, &Vector3::zeros());
         assert!(res <= 1e-6, "{}: equilibrium residual {res:e}", case.name);
         assert!(
             out.qdd.iter().all(|a| a.abs() <= 1e-9),
@@ -905,7 +922,7 @@ fn the_controller_can_hold_exactly_the_forces_of_the_ffp() {
         "c01_nominal_LF",
     ] {
         let case = util::case(stem);
-        let (model, cfg) = (&case.model, &case.config);
+        let cfg = &case.config;
         let (sol, _) = util::solve(&case, Method::Lifted);
         let mut c = controller(&case, Settings::default());
         let robot = Robot::at_rest(&case);
@@ -926,36 +943,8 @@ fn the_controller_can_hold_exactly_the_forces_of_the_ffp() {
                 if status == Status::Ok {
                     let f = rigid::forward(&case, cfg, &robot, &out.tau, &-cmd.foot_force, None);
                     assert!(f.qdd.amax() <= 1e-8, "{stem}: {u:?} qdd {}", f.qdd.amax());
-                    let mut res = f.dy.gravity.clone();
-                    for i in 0..model.nq() {
-                        res[6 + i] -= out.tau[i];
-                    }
-                    let nv = model.nq() + 6;
-                    let mut j = DMatrix::zeros(3, nv);
-                    for &leg in &cfg.stance_legs {
-                        let body = model.frame(model.legs()[leg].foot_frame).body;
-                        let p = ffp::kinematics::contact_point(
-                            model,
-                            &f.ws,
-                            leg,
-                            &cfg.contact_normals[leg],
-                            cfg.foot_radius,
-                        );
-                        dynamics::point_jacobian(model, &f.dy, body, &p, &mut j);
-                        res -= j.transpose() * out.contact_forces[leg];
-                    }
-                    let leg = cfg.manip_leg;
-                    let body = model.frame(model.legs()[leg].foot_frame).body;
-                    let p = ffp::kinematics::contact_point(
-                        model,
-                        &f.ws,
-                        leg,
-                        &cfg.contact_normals[leg],
-                        cfg.foot_radius,
-                    );
-                    dynamics::point_jacobian(model, &f.dy, body, &p, &mut j);
-                    res += j.transpose() * cmd.foot_force;
-                    assert!(res.amax() <= 1e-6, "{stem}: {u:?} residual {}", res.amax());
+                    let res = equilibrium_residual(&case, &robot, &out, &cmd.foot_force);
+                    assert!(res <= 1e-6, "{stem}: {u:?} residual {res}");
                 }
                 checked += 1;
             }

@@ -96,16 +96,9 @@ pub(crate) fn cholesky(a: &mut DMatrix<f64>, rel: f64) -> bool {
 /// Solve `L L^T x = b` in place (`x` holds `b` on entry), `l` from
 /// [`cholesky`].
 pub(crate) fn cholesky_solve(l: &DMatrix<f64>, x: &mut [f64]) {
+    forward_solve(l, x);
     let n = l.nrows();
     let l = l.as_slice();
-    for k in 0..n {
-        let col = &l[k * n..(k + 1) * n];
-        let xk = x[k] / col[k];
-        x[k] = xk;
-        for (xi, c) in x[k + 1..n].iter_mut().zip(&col[k + 1..]) {
-            *xi -= xk * c;
-        }
-    }
     for i in (0..n).rev() {
         let col = &l[i * n..(i + 1) * n];
         x[i] = (x[i] - dot(&col[i + 1..], &x[i + 1..n])) / col[i];

@@ -60,19 +60,6 @@ enum Command {
     },
 }
 
-/// `n` unit vectors spread evenly over the sphere (Fibonacci lattice).
-fn fibonacci(n: usize) -> Vec<[f64; 3]> {
-    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
-    (0..n)
-        .map(|i| {
-            let z = 1.0 - (2.0 * i as f64 + 1.0) / n as f64;
-            let r = (1.0 - z * z).max(0.0).sqrt();
-            let phi = golden * i as f64;
-            [r * phi.cos(), r * phi.sin(), z]
-        })
-        .collect()
-}
-
 fn main() -> std::process::ExitCode {
     match run(Cli::parse()) {
         Ok(()) => std::process::ExitCode::SUCCESS,
@@ -131,7 +118,7 @@ fn run(cli: Cli) -> Result<()> {
             // Per scale: runs, held, failures of the kind ffp's binding limit predicts.
             let mut tally: Vec<(f64, usize, usize, usize)> =
                 scales.iter().map(|&s| (s, 0, 0, 0)).collect();
-            for u in fibonacci(directions) {
+            for u in ffp::solver::report::fibonacci_sphere(directions) {
                 let Some(r) = b.ray(&u) else { continue };
                 let binding = b.binding(&c, &u);
                 for (k, &s) in scales.iter().enumerate() {

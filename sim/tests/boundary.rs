@@ -18,7 +18,6 @@ fn boundary_runs(file: &str) -> (usize, usize, usize, usize) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let case = Case::load(&root.join(file)).unwrap();
     let b = Boundary::new(&case).unwrap();
-    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
     let n = 8;
     let (mut held, mut failed, mut agree, mut saturated) = (0, 0, 0, 0);
     for i in 0..n {

@@ -11,7 +11,12 @@ use crate::polytope::{Polytope, linalg};
 /// The 64 fixed Fibonacci-sphere directions of the report:
 /// `z_i = 1 - (2i+1)/64`, `phi_i = i pi (3 - sqrt 5)`.
 pub fn fibonacci_directions() -> Vec<[f64; 3]> {
-    let n = 64;
+    fibonacci_sphere(64)
+}
+
+/// `n` unit vectors spread evenly over the sphere (the Fibonacci lattice):
+/// `z_i = 1 - (2i+1)/n`, `phi_i = i pi (3 - sqrt 5)`.
+pub fn fibonacci_sphere(n: usize) -> Vec<[f64; 3]> {
     (0..n)
         .map(|i| {
             let z = 1.0 - (2.0 * i as f64 + 1.0) / n as f64;
