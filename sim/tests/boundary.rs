@@ -20,14 +20,7 @@ fn boundary_runs(file: &str) -> (usize, usize, usize, usize) {
     let b = Boundary::new(&case).unwrap();
     let n = 8;
     let (mut held, mut failed, mut agree, mut saturated) = (0, 0, 0, 0);
-    for i in 0..n {
-        let z = 1.0 - (2.0 * i as f64 + 1.0) / n as f64;
-        let r = (1.0 - z * z).sqrt();
-        let u = [
-            r * (golden * i as f64).cos(),
-            r * (golden * i as f64).sin(),
-            z,
-        ];
+    for u in ffp::solver::report::fibonacci_sphere(n) {
         let ray = b.ray(&u).unwrap();
         let binding = b.binding(&case, &u);
         for (scale, inside) in [(0.9, true), (1.1, false)] {
