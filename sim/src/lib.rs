@@ -9,6 +9,7 @@
 
 pub mod boundary;
 pub mod mjcf;
+pub mod picture;
 pub mod world;
 
 pub use mjcf::Physics;

@@ -7,6 +7,7 @@ use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
 use ffp::Case;
 use ffp_sim::boundary::{self, Boundary, Outcome, Protocol};
+use ffp_sim::picture::{self, Dot};
 use ffp_sim::{Physics, World};
 use nalgebra::Vector3;
 use serde_json::json;
@@ -57,6 +58,10 @@ enum Command {
         /// Fraction of each foot's friction coefficient the controller plans with.
         #[arg(long, default_value_t = Protocol::default().friction_margin)]
         friction_margin: f64,
+        /// Write a summary picture (each push a dot at its direction,
+        /// coloured by outcome, one panel per scale), .png or .svg.
+        #[arg(long, value_name = "FILE")]
+        plot: Option<PathBuf>,
     },
 }
 
@@ -86,6 +91,7 @@ fn run(cli: Cli) -> Result<()> {
             kp,
             kd,
             friction_margin,
+            plot,
         } => {
             let protocol = Protocol {
                 kp,
@@ -118,6 +124,7 @@ fn run(cli: Cli) -> Result<()> {
             // Per scale: runs, held, failures of the kind ffp's binding limit predicts.
             let mut tally: Vec<(f64, usize, usize, usize)> =
                 scales.iter().map(|&s| (s, 0, 0, 0)).collect();
+            let mut dots = Vec::new();
             for u in ffp::solver::report::fibonacci_sphere(directions) {
                 let Some(r) = b.ray(&u) else { continue };
                 let binding = b.binding(&c, &u);
@@ -126,6 +133,11 @@ fn run(cli: Cli) -> Result<()> {
                     let f = Vector3::from(u) * (s * r);
                     let res = boundary::push(&mut world, &f, &protocol)?;
                     tally[k].1 += 1;
+                    dots.push(Dot {
+                        u,
+                        scale: s,
+                        outcome: res.outcome,
+                    });
                     if res.outcome == Outcome::Held {
                         tally[k].2 += 1;
                     } else if boundary::agrees(res.outcome, &binding) {
@@ -162,6 +174,12 @@ fn run(cli: Cli) -> Result<()> {
                         )?;
                     }
                 }
+            }
+            if let Some(path) = plot {
+                let title = format!("{}: pushes on the FFP's boundary in MuJoCo", c.name);
+                let svg = picture::svg(&title, &scales, &dots);
+                ffp::plot::write(&path, &svg)
+                    .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
             }
             if !json {
                 for (s, n, held, agree) in tally {
