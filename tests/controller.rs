@@ -49,8 +49,15 @@ fn equilibrium_residual(
     for i in 0..model.nq() {
         r[6 + i] -= out.tau[i];
     }
+    // The forces on the feet: the ground's on the stance feet, -f on the
+    // manipulating one.
     let mut j = DMatrix::zeros(3, nv);
-    for &leg in &cfg.stance_legs {
+    let on_feet = cfg
+        .stance_legs
+        .iter()
+        .map(|&leg| (leg, out.contact_forces[leg]))
+        .chain(std::iter::once((cfg.manip_leg, -foot_force)));
+    for (leg, force) in on_feet {
         let body = model.frame(model.legs()[leg].foot_frame).body;
         let p = ffp::kinematics::contact_point(
             model,
@@ -60,19 +67,8 @@ fn equilibrium_residual(
             cfg.foot_radius,
         );
         dynamics::point_jacobian(model, &f.dy, body, &p, &mut j);
-        r -= j.transpose() * out.contact_forces[leg];
+        r -= j.transpose() * force;
     }
-    let leg = cfg.manip_leg;
-    let body = model.frame(model.legs()[leg].foot_frame).body;
-    let p = ffp::kinematics::contact_point(
-        model,
-        &f.ws,
-        leg,
-        &cfg.contact_normals[leg],
-        cfg.foot_radius,
-    );
-    dynamics::point_jacobian(model, &f.dy, body, &p, &mut j);
-    r += j.transpose() * foot_force;
     r.amax()
 }
 
