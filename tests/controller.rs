@@ -505,18 +505,7 @@ fn the_com_map_predicts_the_settled_com() {
         period: 1e-3,
         ..Settings::default()
     };
-    let c0 = {
-        let robot = Robot::at_rest(&case);
-        let f = rigid::forward(
-            &case,
-            &case.config,
-            &robot,
-            &vec![0.0; case.model.nq()],
-            &Vector3::zeros(),
-            None,
-        );
-        f.ws.com()
-    };
+    let c0 = rigid::com(&case, &Robot::at_rest(&case));
     let mut map = None;
     simulate(
         &case,
@@ -542,15 +531,7 @@ fn the_com_map_predicts_the_settled_com() {
             0.0,
             |_, _, _| {},
         );
-        let f = rigid::forward(
-            &case,
-            &case.config,
-            &robot,
-            &vec![0.0; case.model.nq()],
-            &Vector3::zeros(),
-            None,
-        );
-        let moved = f.ws.com() - c0;
+        let moved = rigid::com(&case, &robot) - c0;
         for r in 0..2 {
             let want = map[r][axis] * 0.005;
             assert!(
@@ -714,15 +695,7 @@ fn the_com_bound_keeps_the_simulated_com_inside_the_shrunk_polygon() {
     let points = rigid::contact_points(&case, &robot0);
     let feet: Vec<[f64; 2]> = points.iter().map(|p| [p.x, p.y]).collect();
     let com_of = |robot: &Robot| {
-        let f = rigid::forward(
-            &case,
-            &case.config,
-            robot,
-            &vec![0.0; case.model.nq()],
-            &Vector3::zeros(),
-            None,
-        );
-        let c = f.ws.com();
+        let c = rigid::com(&case, robot);
         [c.x, c.y]
     };
     let c_init = com_of(&robot0);

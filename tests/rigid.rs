@@ -28,6 +28,15 @@ impl Robot {
     }
 }
 
+/// The centre of mass (world) at `robot`'s configuration.
+pub fn com(case: &Case, robot: &Robot) -> Vector3<f64> {
+    let model = &case.model;
+    let mut ws = Workspace::new(model);
+    kinematics::forward_kinematics(model, &mut ws, &robot.pose, &robot.q);
+    kinematics::mass_distribution(model, &mut ws);
+    ws.com()
+}
+
 /// Forward dynamics and its by-products at one state.
 pub struct Forward {
     pub qdd: DVector<f64>,
