@@ -309,7 +309,7 @@ fn forward_dynamics_confirm_the_predictions_and_the_hierarchy() {
                 }
             }
             // Eq. 11 under an external force.
-            let f1 = rigid::forward(&case, &case.config, &robot, &out.tau, &fext, None);
+            let f1 = rigid::forward_at(&case, &case.config, &robot, &out.tau, &fext, true, None);
             let a = foot_task_acceleration(&case, &f1);
             let js = foot_task_jacobian(&case, &f1);
             let jv = &js * DVector::from_column_slice(&robot.v);
@@ -338,7 +338,8 @@ fn forward_dynamics_confirm_the_predictions_and_the_hierarchy() {
             let mut rhs = DVector::zeros(5);
             for row in 0..5 {
                 let fx = if row < 3 { fext[row] } else { 0.0 };
-                rhs[row] = fx - d[row] * (jv[row] - vel_d[row]) - k[row] * out.foot_error[row];
+                let damped: f64 = (0..5).map(|c| d[row][c] * (jv[c] - vel_d[c])).sum();
+                rhs[row] = fx - damped - k[row] * out.foot_error[row];
             }
             let want = inverse_task_inertia(&case, &robot, &f1) * rhs;
             for row in 0..5 {
@@ -873,6 +874,60 @@ fn the_com_map_solves_the_steady_state_problem() {
         }
     }
     assert!(checked >= 30, "{checked}");
+}
+
+/// A contact the foot makes through its impedance (`Command::foot_contact`,
+/// in the teleoperation its last estimate) is planned in the stance forces
+/// and nowhere else: the motion torque is the same with and without it
+/// (1e-9), the torques move the robot the same under the push (forward
+/// dynamics, 1e-8: `tau_c` only moves internal forces), and the predicted
+/// accelerations and stance forces are forward dynamics' with the push
+/// (1e-8).
+#[test]
+fn a_known_contact_is_planned_in_the_stance_forces_only() {
+    let mut rng = Rng::new(2020);
+    let mut checked = 0;
+    for case in cases() {
+        if case.config.stance_legs.len() < 3 {
+            continue;
+        }
+        let mut c = controller(&case, Settings::default());
+        let (mut free, mut loaded) = (Output::new(&c), Output::new(&c));
+        for trial in 0..12 {
+            let robot = perturbed(&case, &mut rng);
+            let mut cmd = random_command(&mut c, &robot, &mut rng);
+            let s0 = c.update(&state(&robot), &cmd, &mut free);
+            let push = random_vector(&mut rng, 30.0);
+            cmd.foot_contact = push;
+            let s1 = c.update(&state(&robot), &cmd, &mut loaded);
+            if matches!(s0, Status::Singular(_)) {
+                assert_eq!(s0, s1);
+                continue;
+            }
+            let what = format!("{} {trial}", case.name);
+            for (a, b) in free.motion_torque.iter().zip(&loaded.motion_torque) {
+                assert!(close(*a, *b, 1e-9), "{what}: tau_m {a} vs {b}");
+            }
+            let on_foot = -push;
+            let f0 = rigid::forward(&case, &case.config, &robot, &free.tau, &on_foot, None);
+            let f1 = rigid::forward(&case, &case.config, &robot, &loaded.tau, &on_foot, None);
+            for i in 0..f1.qdd.len() {
+                assert!(close(f0.qdd[i], f1.qdd[i], 1e-8), "{what}: qdd {i}");
+                assert!(
+                    close(loaded.qdd[i], f1.qdd[i], 1e-8),
+                    "{what}: predicted qdd {i}"
+                );
+            }
+            for (i, &leg) in case.config.stance_legs.iter().enumerate() {
+                for r in 0..3 {
+                    let (p, w) = (loaded.contact_forces[leg][r], f1.lambda[i][r]);
+                    assert!(close(p, w, 1e-8), "{what}: lambda {leg} {p} vs {w}");
+                }
+            }
+            checked += 1;
+        }
+    }
+    assert!(checked >= 20, "{checked}");
 }
 
 /// The controller and the FFP describe one set: holding a case at rest

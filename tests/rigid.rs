@@ -60,7 +60,8 @@ pub fn contact_points(case: &Case, robot: &Robot) -> Vec<Vector3<f64>> {
 }
 
 /// `qdd` and the stance forces for joint torques `tau` and a force
-/// `f_foot` (world) on the manipulating foot's frame origin. With `anchor`
+/// `f_foot` (world) on the manipulating foot's contact point (where the
+/// FFP's force acts, `docs/ffp-model.md`). With `anchor`
 /// (the stance points to hold), Baumgarte terms pull drifted contacts back
 /// (stiffness `k`, critical damping); without, the constraint is exact in
 /// acceleration.
@@ -70,6 +71,20 @@ pub fn forward(
     robot: &Robot,
     tau: &[f64],
     f_foot: &Vector3<f64>,
+    anchor: Option<(&[Vector3<f64>], f64)>,
+) -> Forward {
+    forward_at(case, cfg, robot, tau, f_foot, false, anchor)
+}
+
+/// [`forward`] with the foot's force on its frame origin (`at_origin`),
+/// the foot task's point, where eq. 11 holds with the force as it is.
+pub fn forward_at(
+    case: &Case,
+    cfg: &Config,
+    robot: &Robot,
+    tau: &[f64],
+    f_foot: &Vector3<f64>,
+    at_origin: bool,
     anchor: Option<(&[Vector3<f64>], f64)>,
 ) -> Forward {
     let model = &case.model;
@@ -89,7 +104,12 @@ pub fn forward(
         rhs[i] = -dy.nonlinear[i] + if i >= 6 { tau[i - 6] } else { 0.0 };
     }
     let frame = model.legs()[cfg.manip_leg].foot_frame;
-    let pf = kinematics::frame_origin(model, &ws, frame);
+    let leg = cfg.manip_leg;
+    let pf = if at_origin {
+        kinematics::frame_origin(model, &ws, frame)
+    } else {
+        kinematics::contact_point(model, &ws, leg, &cfg.contact_normals[leg], cfg.foot_radius)
+    };
     let mut j = DMatrix::zeros(3, nv);
     dynamics::point_jacobian(model, &dy, model.frame(frame).body, &pf, &mut j);
     let push = j.transpose() * f_foot;

@@ -44,6 +44,8 @@ pub(crate) struct Buffers {
     pub(crate) ab: DMatrix<f64>,
     /// `h + J_0^T f`: the nonlinear effects with the foot's known load.
     pub(crate) h: DVector<f64>,
+    /// `J_0^T f_c`: the foot's uncompensated contact force, for eq. 15.
+    pub(crate) hc: DVector<f64>,
     /// nv-vectors.
     pub(crate) v1: DVector<f64>,
     pub(crate) v2: DVector<f64>,
@@ -112,6 +114,7 @@ impl Buffers {
             yb: m(nv, BASE_ROWS),
             ab: m(BASE_ROWS, BASE_ROWS),
             h: DVector::zeros(nv),
+            hc: DVector::zeros(nv),
             v1: DVector::zeros(nv),
             v2: DVector::zeros(nv),
             v3: DVector::zeros(nv),

@@ -114,10 +114,11 @@ pub(crate) fn motion_torque(b: &mut Buffers, r: usize, tol: f64) -> Result<f64, 
 
 /// `qdd = M_c^{-1} (P B tau_m - P h + Pdot v)` (eq. 14) into `out.qdd`,
 /// then `eta = (J_c^T)^+ (M qdd + h - B tau_m)` and `L` (eq. 15), with
-/// `h` the loaded `b.h`, after
-/// [`motion_torque`].
+/// `h` the loaded `b.h` plus the foot's uncompensated contact `b.hc`,
+/// after [`motion_torque`].
 pub(crate) fn accelerations_and_forces(dy: &Dynamics, b: &mut Buffers, r: usize, out: &mut Output) {
     let (n, nv, nc) = (b.tau_m.len(), dy.nv, b.jc.nrows());
+    b.h += &b.hc;
     b.p.mul_to(&b.h, &mut b.v3);
     for i in 0..nv {
         b.v1[i] += b.pdv[i] - b.v3[i];

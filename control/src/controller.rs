@@ -181,6 +181,7 @@ impl Controller {
             base_velocity: Vector6::zeros(),
             base_acceleration: Vector6::zeros(),
             foot_force: Vector3::zeros(),
+            foot_contact: Vector3::zeros(),
         })
     }
 
@@ -250,7 +251,7 @@ impl Controller {
             ws,
             dy,
             (self.manip, &self.normals[self.manip], self.radius),
-            &command.foot_force,
+            (&command.foot_force, &command.foot_contact),
             b,
         );
         projection::project(&dy.mass_matrix, b, tol)?;

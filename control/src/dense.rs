@@ -1,5 +1,5 @@
 //! Small dense linear algebra in place on preallocated nalgebra matrices:
-//! products, Cholesky and Gram-Schmidt.
+//! products, Cholesky, Gram-Schmidt and small symmetric eigenproblems.
 //!
 //! Why by hand: nalgebra's decompositions take their matrix by value, and
 //! its matrix products
@@ -173,4 +173,80 @@ pub(crate) fn symmetrise(a: &mut DMatrix<f64>) {
             a[(j, i)] = s;
         }
     }
+}
+
+/// The symmetric `N x N` matrix `L L^T` from a factor of [`cholesky`].
+pub(crate) fn from_factor<const N: usize>(l: &DMatrix<f64>) -> [[f64; N]; N] {
+    let mut a = [[0.0; N]; N];
+    for i in 0..N {
+        for j in 0..=i {
+            let x: f64 = (0..=j).map(|k| l[(i, k)] * l[(j, k)]).sum();
+            a[i][j] = x;
+            a[j][i] = x;
+        }
+    }
+    a
+}
+
+/// Sweeps [`symmetric_eigen`] may take; cyclic Jacobi converges
+/// quadratically, in 5-8 sweeps for the controller's 5 x 5 and 6 x 6.
+const JACOBI_SWEEPS: usize = 50;
+
+/// Diagonalise the symmetric `a` by cyclic Jacobi rotations, `a = V diag
+/// V^T`: on return `a`'s diagonal holds the eigenvalues and `v`'s columns
+/// the eigenvectors. False when the off-diagonal part is not below 1e-15 of
+/// the matrix's norm within [`JACOBI_SWEEPS`] sweeps (or the input is not
+/// finite). By hand, not nalgebra's `SymmetricEigen`, for its bounded
+/// iteration count and const-generic size.
+pub(crate) fn symmetric_eigen<const N: usize>(
+    a: &mut [[f64; N]; N],
+    v: &mut [[f64; N]; N],
+) -> bool {
+    *v = [[0.0; N]; N];
+    for (i, row) in v.iter_mut().enumerate() {
+        row[i] = 1.0;
+    }
+    let norm = a.iter().flatten().map(|x| x * x).sum::<f64>().sqrt();
+    if !norm.is_finite() {
+        return false;
+    }
+    for _ in 0..JACOBI_SWEEPS {
+        let off = (0..N)
+            .flat_map(|i| (0..N).filter(move |&j| j != i).map(move |j| (i, j)))
+            .map(|(i, j)| a[i][j] * a[i][j])
+            .sum::<f64>()
+            .sqrt();
+        if off <= 1e-15 * norm {
+            return true;
+        }
+        for p in 0..N {
+            for q in p + 1..N {
+                if a[p][q] == 0.0 {
+                    continue;
+                }
+                // The rotation that zeroes a[p][q]: t = tan(phi) with
+                // cot(2 phi) = (a_qq - a_pp) / (2 a_pq), the smaller root.
+                let theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
+                let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
+                let c = 1.0 / (t * t + 1.0).sqrt();
+                let s = t * c;
+                for row in a.iter_mut() {
+                    let (x, y) = (row[p], row[q]);
+                    row[p] = c * x - s * y;
+                    row[q] = s * x + c * y;
+                }
+                for k in 0..N {
+                    let (x, y) = (a[p][k], a[q][k]);
+                    a[p][k] = c * x - s * y;
+                    a[q][k] = s * x + c * y;
+                }
+                for row in v.iter_mut() {
+                    let (x, y) = (row[p], row[q]);
+                    row[p] = c * x - s * y;
+                    row[q] = s * x + c * y;
+                }
+            }
+        }
+    }
+    false
 }

@@ -29,8 +29,9 @@ pub(crate) fn estimate(
             // Lambda_s e_dd: a solve with the factor of Lambda_s^{-1}.
             dense::cholesky_solve(lambda_inv, &mut wrench);
         }
+        let damped = crate::impedance::apply(&foot.damping, &foot.rate);
         for r in 0..FOOT_ROWS {
-            wrench[r] += foot.damping[r] * foot.rate[r];
+            wrench[r] += damped[r];
         }
     }
     for r in 0..FOOT_ROWS {

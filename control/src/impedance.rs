@@ -41,9 +41,9 @@ pub(crate) struct FootForce {
     pub error: [f64; FOOT_ROWS],
     /// `e_d = J_s v - xd_d`.
     pub rate: [f64; FOOT_ROWS],
-    /// `K_s` and `D_s`.
+    /// `K_s` (diagonal) and `D_s`.
     pub stiffness: [f64; FOOT_ROWS],
-    pub damping: [f64; FOOT_ROWS],
+    pub damping: [[f64; FOOT_ROWS]; FOOT_ROWS],
     /// `F_s`.
     pub force: [f64; FOOT_ROWS],
 }
@@ -146,8 +146,9 @@ pub(crate) fn foot_force(
         force[r] = acc_d[r] - foot.bias[r] - row_dot(&b.js, r, b.uc.as_slice());
     }
     dense::cholesky_solve(&b.as_, &mut force);
+    let damped = apply(&damping, &rate);
     for r in 0..FOOT_ROWS {
-        force[r] -= damping[r] * rate[r] + stiffness[r] * error[r];
+        force[r] -= damped[r] + stiffness[r] * error[r];
     }
     FootForce {
         error,
@@ -172,15 +173,15 @@ pub(crate) fn base_force(
     let k = s.base_k();
     let d = damping(s.base_damping_mode, s.base_d(), &k, &b.ab);
     let mut force = [0.0; BASE_ROWS];
-    let mut spring = [0.0; BASE_ROWS];
+    let mut rate = [0.0; BASE_ROWS];
     for r in 0..BASE_ROWS {
-        let rate = row_dot(&b.jb, r, state.v) - command.base_velocity[r];
+        rate[r] = row_dot(&b.jb, r, state.v) - command.base_velocity[r];
         force[r] = command.base_acceleration[r] - bias[r] - row_dot(&b.jb, r, b.uc.as_slice());
-        spring[r] = d[r] * rate + k[r] * error[r];
     }
     dense::cholesky_solve(&b.ab, &mut force);
+    let damped = apply(&d, &rate);
     for r in 0..BASE_ROWS {
-        force[r] -= spring[r];
+        force[r] -= damped[r] + k[r] * error[r];
     }
     (force, error)
 }
@@ -226,25 +227,165 @@ fn tilt_error(z: &Vector3<f64>, zd: &Vector3<f64>, x: &Vector3<f64>) -> Vector3<
     }
 }
 
-/// A task's damping: fixed, or `2 zeta sqrt(K_ii Lambda_ii)` with
-/// `Lambda`'s diagonal from the Cholesky factor of `Lambda^{-1}` in `inv`.
+/// A task's damping matrix: the fixed diagonal, or `D = 2 zeta S (S A
+/// S)^{-1/2} S` with `S = K^{1/2}` and `A = Lambda^{-1}` (from its Cholesky
+/// factor in `inv`). Then `Lambda^{-1} D` is similar to `2 zeta (S A
+/// S)^{1/2}`: every mode of `Lambda e_dd + D e_d + K e = 0` is damped at
+/// ratio `zeta` on its own frequency, however `Lambda` couples the rows.
+/// A per-row `2 zeta sqrt(K_ii Lambda_ii)` is that only for a diagonal
+/// `Lambda`; on ANYmal's foot (its tilt rows coupled to the base) it puts a
+/// damping rate far above the loop's rate on the light modes, and the
+/// sampled loop diverged below 1 kHz in MuJoCo. Stiffness-free modes get
+/// no damping (as per row); if the eigen-solve fails (non-finite input)
+/// the per-row form is the fallback.
 pub(crate) fn damping<const N: usize>(
     mode: Damping,
     fixed: [f64; N],
     k: &[f64; N],
     inv: &DMatrix<f64>,
-) -> [f64; N] {
-    match mode {
-        Damping::Fixed => fixed,
-        Damping::Ratio(zeta) => {
-            let mut d = [0.0; N];
+) -> [[f64; N]; N] {
+    let mut d = [[0.0; N]; N];
+    let zeta = match mode {
+        Damping::Fixed => {
             for i in 0..N {
-                let mut e = [0.0; N];
-                e[i] = 1.0;
-                dense::cholesky_solve(inv, &mut e);
-                d[i] = 2.0 * zeta * (k[i] * e[i].max(0.0)).sqrt();
+                d[i][i] = fixed[i];
             }
-            d
+            return d;
         }
+        Damping::Ratio(zeta) => zeta,
+    };
+    let s = k.map(|x| x.max(0.0).sqrt());
+    let mut b = dense::from_factor::<N>(inv);
+    for i in 0..N {
+        for j in 0..N {
+            b[i][j] *= s[i] * s[j];
+        }
+    }
+    let mut u = [[0.0; N]; N];
+    if dense::symmetric_eigen(&mut b, &mut u) {
+        let top = (0..N).map(|i| b[i][i]).fold(0.0f64, f64::max);
+        let mut w = [0.0; N];
+        for m in 0..N {
+            let mu = b[m][m];
+            w[m] = if mu > 1e-12 * top {
+                1.0 / mu.sqrt()
+            } else {
+                0.0
+            };
+        }
+        for i in 0..N {
+            for j in 0..N {
+                let x: f64 = (0..N).map(|m| u[i][m] * u[j][m] * w[m]).sum();
+                d[i][j] = 2.0 * zeta * s[i] * s[j] * x;
+            }
+        }
+    } else {
+        for i in 0..N {
+            let mut e = [0.0; N];
+            e[i] = 1.0;
+            dense::cholesky_solve(inv, &mut e);
+            d[i][i] = 2.0 * zeta * (k[i] * e[i].max(0.0)).sqrt();
+        }
+    }
+    d
+}
+
+/// `D x`.
+pub(crate) fn apply<const N: usize>(d: &[[f64; N]; N], x: &[f64; N]) -> [f64; N] {
+    d.map(|row| row.iter().zip(x).map(|(a, b)| a * b).sum())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::SMatrix;
+
+    type M5 = SMatrix<f64, 5, 5>;
+
+    /// A reproducible SPD matrix with condition number ~1e3 and coupled rows.
+    fn spd(seed: u64) -> M5 {
+        let mut x = seed;
+        let mut next = || {
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let g = M5::from_fn(|_, _| next());
+        let q = g.qr().q();
+        let d = M5::from_diagonal(&nalgebra::Vector5::new(1e-3, 0.02, 0.3, 1.0, 1.2));
+        q * d * q.transpose()
+    }
+
+    fn factor(a: &M5) -> DMatrix<f64> {
+        let mut l = DMatrix::from_column_slice(5, 5, a.as_slice());
+        assert!(dense::cholesky(&mut l, 1e-14));
+        l
+    }
+
+    fn to_m5(d: &[[f64; 5]; 5]) -> M5 {
+        M5::from_fn(|i, j| d[i][j])
+    }
+
+    #[test]
+    fn ratio_damping_damps_every_mode_at_the_ratio() {
+        let k = [500.0, 500.0, 300.0, 20.0, 5.0];
+        let zeta = 0.7;
+        for seed in 1..20 {
+            let a = spd(seed);
+            let d = to_m5(&damping(Damping::Ratio(zeta), [0.0; 5], &k, &factor(&a)));
+            assert!((d - d.transpose()).norm() <= 1e-12 * d.norm(), "symmetric");
+            let kk = M5::from_diagonal(&nalgebra::Vector5::from(k));
+            // A D and A K share their modes (they commute), and A D's
+            // eigenvalues are 2 zeta sqrt of A K's: (A D)^2 = 4 zeta^2 A K.
+            let (ad, ak) = (a * d, a * kk);
+            let scale = ad.norm() * ak.norm();
+            assert!((ad * ak - ak * ad).norm() <= 1e-9 * scale, "commute");
+            let sq = ad * ad - ak * (4.0 * zeta * zeta);
+            assert!(sq.norm() <= 1e-9 * ak.norm() * 4.0 * zeta * zeta, "{sq}");
+            // Positive definite (K > 0).
+            let e = d.symmetric_eigen().eigenvalues;
+            assert!(e.min() > 0.0);
+        }
+    }
+
+    #[test]
+    fn ratio_damping_on_a_diagonal_inertia_is_per_row() {
+        let k = [500.0, 0.0, 300.0, 20.0, 5.0];
+        let lam = [13.0, 0.8, 2.0, 0.05, 0.3];
+        let a = M5::from_diagonal(&nalgebra::Vector5::from(lam.map(|x| 1.0 / x)));
+        let d = damping(Damping::Ratio(1.0), [0.0; 5], &k, &factor(&a));
+        for i in 0..5 {
+            for j in 0..5 {
+                let want = if i == j {
+                    2.0 * (k[i] * lam[i]).sqrt()
+                } else {
+                    0.0
+                };
+                assert!((d[i][j] - want).abs() <= 1e-9 * (1.0 + want), "{i} {j}");
+            }
+        }
+    }
+
+    #[test]
+    fn jacobi_diagonalises_repeated_and_zero_spectra() {
+        let a = spd(7);
+        for m in [a, M5::identity() * 3.0, M5::zeros(), a * a.transpose()] {
+            let mut b = [[0.0; 5]; 5];
+            for i in 0..5 {
+                for j in 0..5 {
+                    b[i][j] = m[(i, j)];
+                }
+            }
+            let mut v = [[0.0; 5]; 5];
+            assert!(dense::symmetric_eigen(&mut b, &mut v));
+            let (v, b) = (to_m5(&v), to_m5(&b));
+            let diag = M5::from_diagonal(&b.diagonal());
+            assert!((v * diag * v.transpose() - m).norm() <= 1e-12 * (1.0 + m.norm()));
+            assert!((v.transpose() * v - M5::identity()).norm() <= 1e-12);
+        }
+        let mut bad = [[f64::NAN; 5]; 5];
+        let mut v = [[0.0; 5]; 5];
+        assert!(!dense::symmetric_eigen(&mut bad, &mut v));
     }
 }

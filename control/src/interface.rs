@@ -51,6 +51,15 @@ pub struct Command {
     /// torques carry `f` (eq. 15-16 with `lambda_0 = -f`). Zero for free
     /// motion.
     pub foot_force: Vector3<f64>,
+    /// A force the foot already applies through its impedance (N, world):
+    /// pressing on a wall, its estimate from the last update
+    /// ([`crate::Output::estimated_force`]). Not compensated (the
+    /// impedance makes it, and compensating it would add it twice); it
+    /// only enters the stance-force prediction of eq. 15, so that eq. 16
+    /// keeps the stance feet in their cones with the push included. Its
+    /// torque `tau_c` moves only internal forces, so the motion is the
+    /// same whatever this is. Zero when nothing is touched.
+    pub foot_contact: Vector3<f64>,
 }
 
 /// Which matrix lost rank.
@@ -102,8 +111,9 @@ pub struct Output {
     pub qdd: Vec<f64>,
     /// Foot task error `e_s = x - x_d` (m; rad for the tilt rows).
     pub foot_error: [f64; FOOT_ROWS],
-    /// The foot's damping `D_s` this update (N s/m; N m s/rad).
-    pub foot_damping: [f64; FOOT_ROWS],
+    /// The foot's damping matrix `D_s` this update, row by row (N s/m;
+    /// N m s/rad; symmetric, full under [`crate::Damping::Ratio`]).
+    pub foot_damping: [[f64; FOOT_ROWS]; FOOT_ROWS],
     /// Base task error `e_b` (m, rad).
     pub base_error: [f64; BASE_ROWS],
     /// Eq. 13 on the foot: `Lambda_s e_dd + D e_d + K e` (or `K e`), the
@@ -141,7 +151,7 @@ impl Output {
             contact_forces: vec![Vector3::zeros(); controller.model().legs().len()],
             qdd: vec![0.0; n + 6],
             foot_error: [0.0; FOOT_ROWS],
-            foot_damping: [0.0; FOOT_ROWS],
+            foot_damping: [[0.0; FOOT_ROWS]; FOOT_ROWS],
             base_error: [0.0; BASE_ROWS],
             external_wrench: [0.0; FOOT_ROWS],
             estimated_force: Vector3::zeros(),
@@ -166,7 +176,7 @@ impl Output {
             *f = Vector3::zeros();
         }
         self.foot_error = [0.0; FOOT_ROWS];
-        self.foot_damping = [0.0; FOOT_ROWS];
+        self.foot_damping = [[0.0; FOOT_ROWS]; FOOT_ROWS];
         self.base_error = [0.0; BASE_ROWS];
         self.external_wrench = [0.0; FOOT_ROWS];
         self.estimated_force = Vector3::zeros();
@@ -187,6 +197,7 @@ pub(crate) fn command_ok(c: &Command) -> bool {
         c.foot_angular_acceleration,
         c.base_pose.translation.vector,
         c.foot_force,
+        c.foot_contact,
     ];
     let unit = |q: &UnitQuaternion<f64>| {
         q.coords.iter().all(|x| x.is_finite()) && (q.coords.norm() - 1.0).abs() <= 1e-9

@@ -45,24 +45,28 @@ pub(crate) fn contacts(
 
 /// `b.h = h + J_0^T f`: the nonlinear effects with the manipulating foot's
 /// known load `f` (the force it applies; the environment's `-f` acts on
-/// its contact point, so `M qdd + h = ... - J_0^T f`).
+/// its contact point, so `M qdd + h = ... - J_0^T f`); and `b.hc = J_0^T
+/// f_c` for the force `f_c` it applies through its impedance.
 pub(crate) fn loaded_nonlinear(
     model: &Model,
     ws: &Workspace,
     dy: &Dynamics,
     (leg, normal, radius): (usize, &Vector3<f64>, f64),
-    f: &Vector3<f64>,
+    (f, fc): (&Vector3<f64>, &Vector3<f64>),
     b: &mut Buffers,
 ) {
     b.h.copy_from(&dy.nonlinear);
-    if *f == Vector3::zeros() {
+    b.hc.fill(0.0);
+    if *f == Vector3::zeros() && *fc == Vector3::zeros() {
         return;
     }
     let body = model.frame(model.legs()[leg].foot_frame).body;
     let p = kinematics::contact_point(model, ws, leg, normal, radius);
     dynamics::point_jacobian(model, dy, body, &p, &mut b.j3);
     for c in 0..dy.nv {
-        b.h[c] += b.j3[(0, c)] * f.x + b.j3[(1, c)] * f.y + b.j3[(2, c)] * f.z;
+        let col = Vector3::new(b.j3[(0, c)], b.j3[(1, c)], b.j3[(2, c)]);
+        b.h[c] += col.dot(f);
+        b.hc[c] = col.dot(fc);
     }
 }
 

@@ -16,11 +16,14 @@ pub enum Estimate {
 /// How a task's damping `D` is set.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Damping {
-    /// `D_ii = 2 zeta sqrt(K_ii Lambda_ii)`: each row damped at ratio
-    /// `zeta` on its own operational-space inertia, recomputed every update
-    /// (the paper's "gains based on operational space inertia"; the foot's
-    /// inertia spans 0.8 to 13 kg across its rows on ANYmal B, so no fixed
-    /// diagonal damps them all).
+    /// Every mode of the task damped at ratio `zeta` on its own
+    /// operational-space inertia, recomputed every update (the paper's
+    /// "gains based on operational space inertia"): `D = 2 zeta S (S
+    /// Lambda^{-1} S)^{-1/2} S`, `S = K^{1/2}`, the damping that shares the
+    /// modes of `Lambda` and `K` (for a diagonal `Lambda` it is `2 zeta
+    /// sqrt(K_ii Lambda_ii)` per row). The foot's inertia spans 0.8 to 13 kg
+    /// across its rows on ANYmal B and couples them, so no fixed diagonal
+    /// damps them all.
     Ratio(f64),
     /// The task's fixed diagonal damping fields.
     Fixed,
