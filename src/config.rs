@@ -822,3 +822,25 @@ pub fn case_json(
         }
     })
 }
+
+/// Parse a direction "x,y,z" (a command-line value) into three finite
+/// numbers, not all zero.
+pub fn parse_vec3(s: &str) -> std::result::Result<[f64; 3], String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    if parts.len() != 3 {
+        return Err(format!("expected three numbers x,y,z, got {s:?}"));
+    }
+    let mut v = [0.0; 3];
+    for (o, p) in v.iter_mut().zip(&parts) {
+        *o = p
+            .parse::<f64>()
+            .map_err(|_| format!("not a number: {p:?}"))?;
+        if !o.is_finite() {
+            return Err(format!("not finite: {p:?}"));
+        }
+    }
+    if v.iter().all(|x| *x == 0.0) {
+        return Err("the zero vector has no direction".into());
+    }
+    Ok(v)
+}

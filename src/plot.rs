@@ -18,7 +18,7 @@ const TOP: f64 = 52.0;
 
 /// Nice tick step for a range (1, 2 or 5 times a power of ten); shared by
 /// every picture.
-pub(crate) fn tick_step(range: f64) -> f64 {
+pub fn tick_step(range: f64) -> f64 {
     let raw = (range / 5.0).max(1e-12);
     let p = 10f64.powf(raw.log10().floor());
     let m = raw / p;

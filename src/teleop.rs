@@ -121,7 +121,10 @@ fn dot3(a: &[f64; 3], b: &[f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
-fn margin_of(p: &crate::polytope::Polytope, f: &[f64; 3]) -> (f64, usize, f64) {
+/// The margin `min_k (b_k - a_k . f)` of `f` in `p` (N; negative outside),
+/// the facet that sets it, and the largest ratio `a_k . f / b_k` over the
+/// facets with `b_k > 0`.
+pub fn margin_of(p: &crate::polytope::Polytope, f: &[f64; 3]) -> (f64, usize, f64) {
     let mut m = f64::INFINITY;
     let mut k_min = 0;
     let mut ratio = f64::NEG_INFINITY;
@@ -138,6 +141,62 @@ fn margin_of(p: &crate::polytope::Polytope, f: &[f64; 3]) -> (f64, usize, f64) {
     (m, k_min, ratio)
 }
 
+/// The scripted operator on the device (the paper's Sigma.7, 100 Hz): the
+/// hand, a spring and damper on the handle, moves at constant speed along
+/// the device axis that moves the foot along the push, from
+/// [`Scenario::start`]; the handle's mass feels the device's force.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Operator {
+    sc: Scenario,
+    /// The device axis along the push: `R^T push` (unit).
+    dir: [f64; 3],
+    /// Handle position (m, device frame).
+    pub position: [f64; 3],
+    /// Handle velocity (m/s, device frame).
+    pub velocity: [f64; 3],
+}
+
+impl Operator {
+    /// The operator of `sc` on a device mounted as `settings` says, the
+    /// handle at rest in its centre.
+    pub fn new(sc: &Scenario, settings: &Settings) -> Operator {
+        let (r, push) = (settings.device_to_world, sc.push);
+        let mut dir = [0.0; 3];
+        for (k, d) in dir.iter_mut().enumerate() {
+            *d = r[0][k] * push[0] + r[1][k] * push[1] + r[2][k] * push[2];
+        }
+        let n = dot3(&dir, &dir).sqrt();
+        if n > 0.0 {
+            dir = dir.map(|x| x / n);
+        }
+        Operator {
+            sc: *sc,
+            dir,
+            position: [0.0; 3],
+            velocity: [0.0; 3],
+        }
+    }
+
+    /// One device cycle from time `t` over `period` (s) with the device
+    /// rendering `device_force` (N, device frame): semi-implicit Euler in
+    /// ten substeps.
+    pub fn advance(&mut self, t: f64, period: f64, device_force: &[f64; 3]) {
+        let sc = &self.sc;
+        let hand = sc.hand_speed * (t - sc.start).max(0.0);
+        let target = self.dir.map(|d| hand * d);
+        let sub = 10;
+        let h = period / sub as f64;
+        let (p, v) = (&mut self.position, &mut self.velocity);
+        for _ in 0..sub {
+            for k in 0..3 {
+                let f_hand = sc.hand_stiffness * (target[k] - p[k]) - sc.hand_damping * v[k];
+                v[k] += h * (f_hand + device_force[k]) / sc.device_mass;
+                p[k] += h * v[k];
+            }
+        }
+    }
+}
+
 /// Run one arm of the experiment.
 fn simulate(
     sc: &Scenario,
@@ -149,19 +208,12 @@ fn simulate(
     let mut bound = Bound::new(*settings);
     let mut out = Output::default();
     let push = sc.push;
-    // The device axis that moves the foot along the push: R^T push.
-    let r = settings.device_to_world;
-    let dev_dir = [
-        r[0][0] * push[0] + r[1][0] * push[1] + r[2][0] * push[2],
-        r[0][1] * push[0] + r[1][1] * push[1] + r[2][1] * push[2],
-        r[0][2] * push[0] + r[1][2] * push[1] + r[2][2] * push[2],
-    ];
+    let mut hand = Operator::new(sc, settings);
     let (dt, per_device) = (
         1.0 / sc.control_hz,
         (sc.control_hz / sc.device_hz).round().max(1.0) as usize,
     );
     let steps = (sc.duration * sc.control_hz).round() as usize;
-    let (mut p, mut v) = ([0.0f64; 3], [0.0f64; 3]);
     let mut command = [0.0f64; 3];
     let mut device_force = [0.0f64; 3];
     let mut foot_error = [0.0f64; 3];
@@ -174,19 +226,8 @@ fn simulate(
     for i in 0..steps {
         let t = i as f64 * dt;
         if i % per_device == 0 {
-            // The device cycle: the hand pulls the handle, the device pushes
-            // back; semi-implicit Euler over the device period in substeps.
-            let hand = sc.hand_speed * (t - sc.start).max(0.0);
-            let target = [hand * dev_dir[0], hand * dev_dir[1], hand * dev_dir[2]];
-            let sub = 10;
-            let h = dt * per_device as f64 / sub as f64;
-            for _ in 0..sub {
-                for k in 0..3 {
-                    let f_hand = sc.hand_stiffness * (target[k] - p[k]) - sc.hand_damping * v[k];
-                    v[k] += h * (f_hand + device_force[k]) / sc.device_mass;
-                    p[k] += h * v[k];
-                }
-            }
+            hand.advance(t, dt * per_device as f64, &device_force);
+            let (p, v) = (hand.position, hand.velocity);
             // Both runs render the contact force (gripper pressed); only
             // the bounded one has the FFP's walls and pull-back.
             let empty = ForcePolytope::default();
@@ -236,7 +277,7 @@ fn simulate(
         }
         run.samples.push(Sample {
             t,
-            joystick: p,
+            joystick: hand.position,
             command,
             force,
             margin,
@@ -250,7 +291,7 @@ fn simulate(
 /// then each leg's torque limits, one at a time, and see which relaxations
 /// raise the support value along `a` (the facet moves out). Those are the
 /// limits the force crossed.
-fn cause(model: &Model, cfg: &Config, a: &[f64], tol: &Tolerances) -> Option<String> {
+pub fn cause(model: &Model, cfg: &Config, a: &[f64], tol: &Tolerances) -> Option<String> {
     let mut ws = Workspace::new(model);
     let support = |c: &Config, ws: &mut Workspace| {
         solver::solve(model, ws, c, Method::Lifted, tol)
@@ -303,6 +344,21 @@ fn cause(model: &Model, cfg: &Config, a: &[f64], tol: &Tolerances) -> Option<Str
     })
 }
 
+/// The haptic bound's fixed-capacity copy of an FFP: its facets, and each
+/// equality (a flat FFP) as two opposite rows.
+pub fn force_polytope(p: &crate::polytope::Polytope) -> Result<ForcePolytope, String> {
+    let mut poly = ForcePolytope::default();
+    let full = |e| format!("the FFP does not fit the bound: {e:?}");
+    for (a, b) in p.h.rows() {
+        poly.push([a[0], a[1], a[2]], b).map_err(full)?;
+    }
+    for (a, b) in p.h.eq_rows() {
+        poly.push([a[0], a[1], a[2]], b).map_err(full)?;
+        poly.push([-a[0], -a[1], -a[2]], -b).map_err(full)?;
+    }
+    Ok(poly)
+}
+
 /// Replay the experiment for one configuration.
 pub fn replay(
     model: &Model,
@@ -323,17 +379,7 @@ pub fn replay(
     if ffp.polytope.is_empty() {
         return Err("the FFP of this configuration is empty: nothing to push with".into());
     }
-    let mut poly = ForcePolytope::default();
-    for (a, b) in ffp.polytope.h.rows() {
-        poly.push([a[0], a[1], a[2]], b)
-            .map_err(|e| format!("the FFP does not fit the bound: {e:?}"))?;
-    }
-    for (a, b) in ffp.polytope.h.eq_rows() {
-        poly.push([a[0], a[1], a[2]], b)
-            .map_err(|e| format!("{e:?}"))?;
-        poly.push([-a[0], -a[1], -a[2]], -b)
-            .map_err(|e| format!("{e:?}"))?;
-    }
+    let poly = force_polytope(&ffp.polytope)?;
     let limit = crate::solver::report::ray_max(&ffp.polytope, &sc.push, ffp.slack()).unwrap_or(0.0);
     // The experiment is about the force bound: no stance feet are passed,
     // so the CoM bound (whose default model is a rough one) stays off.

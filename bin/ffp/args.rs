@@ -416,26 +416,7 @@ pub struct BenchArgs {
     pub method: Vec<MethodArg>,
 }
 
-/// Parse "x,y,z" into three finite numbers.
-pub fn parse_vec3(s: &str) -> Result<[f64; 3], String> {
-    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
-    if parts.len() != 3 {
-        return Err(format!("expected three numbers x,y,z, got {s:?}"));
-    }
-    let mut v = [0.0; 3];
-    for (o, p) in v.iter_mut().zip(&parts) {
-        *o = p
-            .parse::<f64>()
-            .map_err(|_| format!("not a number: {p:?}"))?;
-        if !o.is_finite() {
-            return Err(format!("not finite: {p:?}"));
-        }
-    }
-    if v.iter().all(|x| *x == 0.0) {
-        return Err("the zero vector has no direction".into());
-    }
-    Ok(v)
-}
+pub use ffp::config::parse_vec3;
 
 /// Arguments of `ffp model`.
 #[derive(Debug, Args)]

@@ -23,6 +23,7 @@ use ffp::{Case, Config};
 use ffp_control::{Controller, Output, Settings, State, Status};
 use nalgebra::{Point3, Vector3};
 
+use crate::stance::{Failure, StanceWatch};
 use crate::world::{World, WorldError};
 
 /// What happened in one run.
@@ -161,16 +162,9 @@ pub fn push(
         cfg.foot_radius,
     );
     let local = ws.world_from_body[manip_body].inverse_transform_point(&Point3::from(p0));
-    // Stance feet: their lowest points at the start.
-    let stance: Vec<usize> = cfg.stance_legs.clone();
-    let start: Vec<Vector3<f64>> = stance.iter().map(|&l| foot_lowest(world, &ws, l)).collect();
-    let foot_geoms: Vec<usize> = stance
-        .iter()
-        .map(|&l| world.foot_geom_id(l))
-        .collect::<Result<_, _>>()?;
+    let mut watch = StanceWatch::new(world, &ws)?;
     let total = protocol.settle + protocol.ramp + protocol.hold;
     let steps = (total / timestep).round() as usize;
-    let mut max_slip = 0.0f64;
     let mut tau = vec![0.0; model.nq()];
     let limits = cfg.torque_limits.clone();
     for step in 0..steps {
@@ -188,7 +182,7 @@ pub fn push(
                 return Ok(RunResult {
                     outcome: Outcome::Tipped,
                     foot: None,
-                    max_slip_mm: max_slip * 1e3,
+                    max_slip_mm: watch.max_slip * 1e3,
                     at: Some(t),
                 });
             }
@@ -204,24 +198,18 @@ pub fn push(
         // Checks after the step.
         let (pose, q, _) = world.state();
         kinematics::forward_kinematics(model, &mut ws, &pose, &q);
-        for (i, &l) in stance.iter().enumerate() {
-            let now = foot_lowest(world, &ws, l);
-            let n = cfg.contact_normals[l];
-            let d = now - start[i];
-            let slip = (d - n * n.dot(&d)).norm();
-            max_slip = max_slip.max(slip);
-            let leg = model.legs()[l].name.clone();
-            if slip > protocol.slip {
-                return Ok(fail(Outcome::Slipped, Some(leg), max_slip, t));
-            }
-            if n.dot(&d) > protocol.lift && !world.touches_ground(foot_geoms[i]) {
-                return Ok(fail(Outcome::Lifted, Some(leg), max_slip, t));
-            }
+        if let Some((failure, leg)) = watch.check(world, &ws, protocol.slip, protocol.lift) {
+            let outcome = match failure {
+                Failure::Slipped => Outcome::Slipped,
+                Failure::Lifted => Outcome::Lifted,
+            };
+            let name = model.legs()[leg].name.clone();
+            return Ok(fail(outcome, Some(name), watch.max_slip, t));
         }
         let turn = (pose.rotation * pose0.rotation.inverse()).angle();
         let drop = pose0.translation.vector.z - pose.translation.vector.z;
         if turn > protocol.tip_angle || drop > protocol.tip_drop {
-            return Ok(fail(Outcome::Tipped, None, max_slip, t));
+            return Ok(fail(Outcome::Tipped, None, watch.max_slip, t));
         }
         let give = ((ws.world_from_body[manip_body] * local).coords - p0).norm();
         let saturated = tau
@@ -229,13 +217,13 @@ pub fn push(
             .zip(&limits)
             .any(|(t, [lo, hi])| *t <= *lo || *t >= *hi);
         if saturated && give > protocol.give {
-            return Ok(fail(Outcome::Saturated, None, max_slip, t));
+            return Ok(fail(Outcome::Saturated, None, watch.max_slip, t));
         }
     }
     Ok(RunResult {
         outcome: Outcome::Held,
         foot: None,
-        max_slip_mm: max_slip * 1e3,
+        max_slip_mm: watch.max_slip * 1e3,
         at: None,
     })
 }
@@ -246,23 +234,6 @@ fn fail(outcome: Outcome, foot: Option<String>, slip: f64, t: f64) -> RunResult 
         foot,
         max_slip_mm: slip * 1e3,
         at: Some(t),
-    }
-}
-
-/// A stance foot's lowest point along its normal (the foot sphere's, at
-/// ffp's contact point when the case's pose holds), from `ws`.
-fn foot_lowest(world: &World, ws: &Workspace, leg: usize) -> Vector3<f64> {
-    let cfg = &world.case.config;
-    let g = world
-        .feet
-        .iter()
-        .find(|g| g.leg == leg)
-        .map(|g| (g.body, g.centre, g.radius));
-    match g {
-        Some((body, centre, r)) => {
-            (ws.world_from_body[body] * Point3::from(centre)).coords - cfg.contact_normals[leg] * r
-        }
-        None => Vector3::zeros(),
     }
 }
 

@@ -10,7 +10,9 @@
 pub mod boundary;
 pub mod mjcf;
 pub mod picture;
+pub mod stance;
+pub mod teleop;
 pub mod world;
 
-pub use mjcf::Physics;
+pub use mjcf::{Physics, Wall};
 pub use world::{World, WorldError};

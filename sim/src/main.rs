@@ -8,6 +8,7 @@ use clap::{Parser, Subcommand};
 use ffp::Case;
 use ffp_sim::boundary::{self, Boundary, Outcome, Protocol};
 use ffp_sim::picture::{self, Dot};
+use ffp_sim::teleop::{self, Setup};
 use ffp_sim::{Physics, World};
 use nalgebra::Vector3;
 use serde_json::json;
@@ -63,6 +64,62 @@ enum Command {
         #[arg(long, value_name = "FILE")]
         plot: Option<PathBuf>,
     },
+    /// The paper's scaffold experiment with physics (Sec. IV-E): the foot
+    /// against a rigid wall, the scripted operator of `ffp teleop` on a
+    /// 100 Hz device, the whole-body controller at 400 Hz on MuJoCo's
+    /// measured state, the haptic bound from an FFP solved online at the
+    /// measured configuration every device cycle. Without the bound the
+    /// contact force leaves the FFP and a stance foot slips; with it the
+    /// force stays within shrink * FFP.
+    ///
+    /// Example: ffp-sim teleop data/cases/anymal_b_nominal_LF.json --bound both --plot run.png
+    Teleop {
+        /// The case file.
+        case: PathBuf,
+        /// Whether the haptic bound is on: off, on, or both (two runs).
+        #[arg(long, value_enum, default_value_t = BoundArg::Both)]
+        bound: BoundArg,
+        /// Push direction and wall normal (world), e.g. --push 1,0,0.
+        #[arg(long, value_name = "X,Y,Z", value_parser = ffp::config::parse_vec3, allow_hyphen_values = true, default_value = "1,0,0")]
+        push: [f64; 3],
+        /// Safety shrink of the FFP (the paper's 0.8).
+        #[arg(long, default_value_t = 0.8)]
+        shrink: f64,
+        /// Speed of the operator's hand (m/s, device).
+        #[arg(long, default_value_t = Setup::default().scenario.hand_speed)]
+        hand_speed: f64,
+        /// Length of a run (s; a run ends 1 s after a failure).
+        #[arg(long, default_value_t = Setup::default().scenario.duration)]
+        duration: f64,
+        /// Plan the stance forces without the foot's push (the paper's
+        /// eq. 15-16, no load on the manipulating foot) instead of with the
+        /// controller's last force estimate.
+        #[arg(long)]
+        unplanned: bool,
+        /// Fraction of each stance foot's (and the wall's) friction
+        /// coefficient the controller and the bound plan with.
+        #[arg(long, default_value_t = Setup::default().friction_margin)]
+        friction_margin: f64,
+        /// One JSON summary per run and line: {"bound", "ffp_crossed_at_s",
+        /// "slip_at_s", "slipping_foot", "max_force_ratio", "max_slip_mm", ...}.
+        #[arg(long)]
+        json: bool,
+        /// Write every control sample of the runs as CSV.
+        #[arg(long, value_name = "FILE")]
+        csv: Option<PathBuf>,
+        /// Write the picture (the paper's Fig. 9 and 10: simulated and
+        /// estimated contact force against time), .png or .svg.
+        #[arg(long, value_name = "FILE")]
+        plot: Option<PathBuf>,
+    },
+}
+
+/// `--bound`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum BoundArg {
+    Off,
+    On,
+    Both,
 }
 
 fn main() -> std::process::ExitCode {
@@ -77,6 +134,30 @@ fn main() -> std::process::ExitCode {
 
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
+        Command::Teleop {
+            case,
+            bound,
+            push,
+            shrink,
+            hand_speed,
+            duration,
+            unplanned,
+            friction_margin,
+            json,
+            csv,
+            plot,
+        } => teleop_cmd(
+            &case,
+            bound,
+            &push,
+            shrink,
+            hand_speed,
+            duration,
+            (unplanned, friction_margin),
+            json,
+            csv.as_ref(),
+            plot.as_ref(),
+        )?,
         Command::Mjcf { case } => {
             let c = Case::load(&case).with_context(|| format!("{}", case.display()))?;
             let world = World::new(&c, &Physics::default())
@@ -191,6 +272,119 @@ fn run(cli: Cli) -> Result<()> {
                 }
             }
         }
+    }
+    Ok(())
+}
+
+/// `ffp-sim teleop`.
+#[allow(clippy::too_many_arguments)]
+fn teleop_cmd(
+    case: &std::path::Path,
+    which: BoundArg,
+    push: &[f64; 3],
+    shrink: f64,
+    hand_speed: f64,
+    duration: f64,
+    (unplanned, friction_margin): (bool, f64),
+    json: bool,
+    csv: Option<&PathBuf>,
+    plot: Option<&PathBuf>,
+) -> Result<()> {
+    if !(shrink > 0.0 && shrink <= 1.0) {
+        bail!("--shrink must be in (0, 1], not {shrink}");
+    }
+    if !(hand_speed.is_finite() && hand_speed > 0.0 && hand_speed <= 1.0) {
+        bail!("--hand-speed must be in (0, 1] m/s, not {hand_speed}");
+    }
+    if !(friction_margin > 0.0 && friction_margin <= 1.0) {
+        bail!("--friction-margin must be in (0, 1], not {friction_margin}");
+    }
+    if !(duration.is_finite() && duration > 0.0 && duration <= 600.0) {
+        bail!("--duration must be in (0, 600] s, not {duration}");
+    }
+    let c = Case::load(case).with_context(|| format!("{}", case.display()))?;
+    let mut setup = Setup {
+        plan_contact: !unplanned,
+        friction_margin,
+        ..Setup::default()
+    };
+    setup.scenario.push = *push;
+    setup.scenario.hand_speed = hand_speed;
+    setup.scenario.duration = duration;
+    setup.bound.shrink = shrink;
+    let arms: &[bool] = match which {
+        BoundArg::Off => &[false],
+        BoundArg::On => &[true],
+        BoundArg::Both => &[false, true],
+    };
+    let mut runs = Vec::new();
+    for &bounded in arms {
+        let r = teleop::run(&c, &setup, bounded)
+            .map_err(|e| anyhow::anyhow!("{}: {e}", case.display()))?;
+        runs.push(r);
+    }
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    for r in &runs {
+        let name = if r.bounded { "on" } else { "off" };
+        if json {
+            writeln!(
+                out,
+                "{}",
+                json!({
+                    "bound": name,
+                    "shrink": shrink,
+                    "ffp_crossed_at_s": r.crossed_at,
+                    "crossed_facet": r.crossed.as_ref().map(|(a, b, why)| json!({"normal": a, "offset": b, "limit": why})),
+                    "slip_at_s": r.failed_at.filter(|_| r.failure == Some("slipped")),
+                    "slipping_foot": r.foot.as_ref().filter(|_| r.failure == Some("slipped")),
+                    "failure": r.failure,
+                    "failed_at_s": r.failed_at,
+                    "max_force_ratio": r.max_force_ratio,
+                    "max_slip_mm": r.max_slip_mm,
+                    "controller_infeasible_at_s": r.infeasible_at,
+                    "limit_along_push_n": r.limit_along_push,
+                    "ffp_solves": r.solves,
+                    "ffp_solve_failures": r.solve_failures,
+                    "simulated_s": r.simulated,
+                    "wall_time_s": r.wall_time,
+                })
+            )?;
+        } else {
+            let opt = |x: Option<f64>| x.map_or("-".to_string(), |t| format!("{t:.3} s"));
+            writeln!(
+                out,
+                "bound {name:<3}  FFP crossed at {}  {} at {}{}  max a.f/b {:.3}  max slip {:.2} mm  QP infeasible from {}  ({:.1} s simulated in {:.1} s)",
+                opt(r.crossed_at),
+                r.failure.unwrap_or("nothing failed"),
+                opt(r.failed_at),
+                r.foot.as_ref().map_or(String::new(), |f| format!(" ({f})")),
+                r.max_force_ratio,
+                r.max_slip_mm,
+                opt(r.infeasible_at),
+                r.simulated,
+                r.wall_time
+            )?;
+            if let Some((a, b, why)) = &r.crossed {
+                writeln!(
+                    out,
+                    "           crossed ({:.3}, {:.3}, {:.3}) . f <= {b:.2} N: {why}",
+                    a[0], a[1], a[2]
+                )?;
+            }
+        }
+    }
+    if let Some(path) = csv {
+        ffp::table::write_atomic(path, teleop::csv(&runs).as_bytes())
+            .with_context(|| format!("{}: cannot write", path.display()))?;
+    }
+    if let Some(path) = plot {
+        let title = format!(
+            "{}: pushing against a wall in MuJoCo (400 Hz control, 100 Hz device)",
+            c.name
+        );
+        ffp::plot::write(path, &picture::teleop_svg(&title, &runs, &setup))
+            .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     }
     Ok(())
 }

@@ -57,6 +57,19 @@ impl Default for Physics {
     }
 }
 
+/// A rigid wall for the manipulating foot to push on (the scaffold of the
+/// paper's Sec. IV-E): a thick box whose face holds `point`, facing
+/// `normal`. Only the manipulating foot touches it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Wall {
+    /// A point of its face (m, world).
+    pub point: Vector3<f64>,
+    /// Its outward normal (world, unit): towards the foot, against the push.
+    pub normal: Vector3<f64>,
+    /// Friction coefficient between the foot and the wall.
+    pub mu: f64,
+}
+
 /// A foot sphere: its leg, the body it sits on, radius and centre (body frame).
 #[derive(Debug, Clone, PartialEq)]
 pub struct FootGeom {
@@ -187,12 +200,15 @@ fn full_inertia(i: &Matrix3<f64>) -> String {
 /// The MJCF of `model` in `config` (the base at the configuration's pose,
 /// the joints at its angles as `qpos0`), each stance foot on a stone of its
 /// own friction and normal (MuJoCo takes the larger of two geoms' friction
-/// coefficients, so the feet carry the same).
+/// coefficients, so the feet carry the same); with `wall`, the wall, which
+/// only the manipulating foot touches (collision bit 2; the ground and the
+/// stance feet have bit 1).
 pub fn mjcf(
     model: &Model,
     config: &Config,
     feet: &[FootGeom],
     physics: &Physics,
+    wall: Option<&Wall>,
 ) -> Result<String, MjcfError> {
     let mut s = String::new();
     let g = config.gravity;
@@ -251,6 +267,21 @@ pub fn mjcf(
             num(config.mu[leg])
         );
     }
+    if let Some(w) = wall {
+        let n = w.normal.normalize();
+        let half = 0.1;
+        let rot = UnitQuaternion::rotation_between(&Vector3::z(), &n).unwrap_or_else(|| {
+            UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
+        });
+        let _ = writeln!(
+            s,
+            "    <geom name=\"wall\" type=\"box\" size=\"0.3 0.3 {}\" pos=\"{}\" quat=\"{}\" contype=\"2\" conaffinity=\"2\" condim=\"3\" friction=\"{} 0.005 0.0001\"/>",
+            num(half),
+            vec3(&(w.point - n * half)),
+            quat(&rot),
+            num(w.mu)
+        );
+    }
     // Children of each body, in model order.
     let bodies = model.bodies();
     let mut children = vec![Vec::new(); bodies.len()];
@@ -265,6 +296,7 @@ pub fn mjcf(
         feet,
         children: &children,
         mu,
+        wall_mu: wall.map(|w| w.mu),
     };
     tree.body(&mut s, 0, 0)?;
     let _ = writeln!(s, "  </worldbody>");
@@ -293,6 +325,8 @@ struct Tree<'a> {
     children: &'a [Vec<usize>],
     /// The ground's friction (for feet that do not stand).
     mu: f64,
+    /// The wall's friction, when there is one.
+    wall_mu: Option<f64>,
 }
 
 impl Tree<'_> {
@@ -344,11 +378,16 @@ impl Tree<'_> {
         );
         for f in self.feet.iter().filter(|f| f.body == b) {
             let leg = &model.legs()[f.leg];
-            // Only stance feet touch the world: the manipulating foot acts
-            // through the force applied to it, as in the FFP.
+            // Only stance feet touch the ground; the manipulating foot
+            // acts through the force applied to it, as in the FFP, or
+            // touches the wall.
             let stance = config.stance_legs.contains(&f.leg);
-            let fmu = if stance { config.mu[f.leg] } else { mu };
-            let collide = u8::from(stance);
+            let manip = f.leg == config.manip_leg;
+            let (fmu, collide) = match (stance, manip, self.wall_mu) {
+                (true, _, _) => (config.mu[f.leg], 1),
+                (false, true, Some(w)) => (w, 2),
+                _ => (mu, 0),
+            };
             let _ = writeln!(
                 s,
                 "{ind}  <geom name=\"{}_foot\" type=\"sphere\" size=\"{}\" pos=\"{}\" contype=\"{collide}\" conaffinity=\"{collide}\" condim=\"3\" friction=\"{} 0.005 0.0001\" mass=\"0\"/>",

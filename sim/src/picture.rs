@@ -110,3 +110,192 @@ pub fn svg(title: &str, scales: &[f64], dots: &[Dot]) -> String {
     let _ = writeln!(s, "</svg>");
     s
 }
+
+/// The teleoperation runs side by side, as the paper's Fig. 9 (no bound)
+/// and Fig. 10 (bound on): above, the force the foot applies to the wall,
+/// MuJoCo's contact force (the "sensor", solid) and the controller's
+/// estimate `K e` (dashed), per world axis; below, `max_k a_k . f / b_k` of
+/// the contact force in the FFP of the measured configuration, with 1 (the
+/// FFP's boundary) and the shrink. The crossing and the failure are marked.
+pub fn teleop_svg(
+    title: &str,
+    runs: &[crate::teleop::Run],
+    setup: &crate::teleop::Setup,
+) -> String {
+    let (w, h1, h2, left, top, gap, mid) = (520.0, 230.0, 120.0, 70.0, 64.0, 90.0, 40.0);
+    let n = runs.len().max(1) as f64;
+    let width = n * w + (n - 1.0) * gap + left + 30.0;
+    let height = top + h1 + mid + h2 + 80.0;
+    let shrink = setup.bound.shrink;
+    let mut o = String::new();
+    let _ = writeln!(
+        o,
+        r##"<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" viewBox="0 0 {width} {height}" font-family="DejaVu Sans, Arial, sans-serif">"##
+    );
+    let _ = writeln!(o, r##"<rect width="100%" height="100%" fill="white"/>"##);
+    let _ = writeln!(
+        o,
+        r##"<text x="{left}" y="24" font-size="16" font-weight="bold">{title}</text>"##
+    );
+    let _ = writeln!(
+        o,
+        r##"<text x="{left}" y="44" font-size="12" fill="#444">force the foot applies to the wall: x red, y green, z blue; solid MuJoCo's contact, dashed the controller's estimate K e (eq. 13)</text>"##
+    );
+    // The scales from the samples up to shortly after a failure: once the
+    // robot slides away its foot error (and so the estimate) grows without
+    // meaning; later samples are clipped to the frame.
+    let until = |r: &crate::teleop::Run| r.failed_at.map_or(f64::INFINITY, |t| t + 0.1);
+    let samples = runs
+        .iter()
+        .flat_map(|r| r.samples.iter().filter(move |s| s.t <= until(r)));
+    let (mut fmin, mut fmax) = (0.0f64, 10.0f64);
+    for s in samples.clone() {
+        for c in s.force.iter().chain(&s.estimate) {
+            fmin = fmin.min(*c);
+            fmax = fmax.max(*c);
+        }
+    }
+    let span = fmax - fmin;
+    let (fmin, fmax) = (fmin - 0.05 * span, fmax + 0.05 * span);
+    let rmax = 1.5;
+    let tmax = runs.iter().map(|r| r.simulated).fold(1e-9f64, f64::max);
+    for (i, run) in runs.iter().enumerate() {
+        let x0 = left + i as f64 * (w + gap);
+        let px = |t: f64| x0 + t / tmax * w;
+        let py = |f: f64| top + h1 - (f.clamp(fmin, fmax) - fmin) / (fmax - fmin) * h1;
+        let top2 = top + h1 + mid;
+        let pr = |r: f64| top2 + h2 - r.clamp(0.0, rmax) / rmax * h2;
+        let name = if run.bounded {
+            format!("with the haptic bound (shrink {shrink})")
+        } else {
+            "without the bound".to_string()
+        };
+        let _ = writeln!(
+            o,
+            r##"<text x="{:.1}" y="{:.1}" font-size="14" font-weight="bold" text-anchor="middle">{name}</text>"##,
+            x0 + w / 2.0,
+            top - 6.0
+        );
+        for (y, hh) in [(top, h1), (top2, h2)] {
+            let _ = writeln!(
+                o,
+                r##"<rect x="{x0:.1}" y="{y}" width="{w}" height="{hh}" fill="none" stroke="#333"/>"##
+            );
+        }
+        let step_f = ffp::plot::tick_step(fmax - fmin);
+        let mut f = (fmin / step_f).ceil() * step_f;
+        while f <= fmax {
+            let y = py(f);
+            let _ = writeln!(
+                o,
+                r##"<line x1="{x0:.1}" y1="{y:.1}" x2="{:.1}" y2="{y:.1}" stroke="#e0e0e0"/><text x="{:.1}" y="{:.1}" font-size="11" text-anchor="end">{f:.0}</text>"##,
+                x0 + w,
+                x0 - 5.0,
+                y + 4.0
+            );
+            f += step_f;
+        }
+        for r in [0.0, 0.5, 1.5] {
+            let y = pr(r);
+            let _ = writeln!(
+                o,
+                r##"<line x1="{x0:.1}" y1="{y:.1}" x2="{:.1}" y2="{y:.1}" stroke="#e0e0e0"/><text x="{:.1}" y="{:.1}" font-size="11" text-anchor="end">{r}</text>"##,
+                x0 + w,
+                x0 - 5.0,
+                y + 4.0
+            );
+        }
+        for (r, label) in [(1.0, "FFP 1".to_string()), (shrink, format!("{shrink}"))] {
+            let y = pr(r);
+            let dash = if r < 1.0 {
+                r##" stroke-dasharray="6 4""##
+            } else {
+                ""
+            };
+            let _ = writeln!(
+                o,
+                r##"<line x1="{x0:.1}" y1="{y:.1}" x2="{:.1}" y2="{y:.1}" stroke="#c62828" stroke-width="1.2"{dash}/><text x="{:.1}" y="{:.1}" font-size="11" text-anchor="end">{label}</text>"##,
+                x0 + w,
+                x0 - 5.0,
+                y + 4.0
+            );
+        }
+        let step_t = ffp::plot::tick_step(tmax);
+        let mut t = 0.0;
+        while t <= tmax + 1e-9 {
+            let x = px(t);
+            let _ = writeln!(
+                o,
+                r##"<line x1="{x:.1}" y1="{:.1}" x2="{x:.1}" y2="{:.1}" stroke="#333"/><text x="{x:.1}" y="{:.1}" font-size="11" text-anchor="middle">{t:.0}</text>"##,
+                top2 + h2,
+                top2 + h2 + 5.0,
+                top2 + h2 + 18.0
+            );
+            t += step_t;
+        }
+        let _ = writeln!(
+            o,
+            r##"<text x="{:.1}" y="{:.1}" font-size="12" text-anchor="middle">time (s)</text>"##,
+            x0 + w / 2.0,
+            top2 + h2 + 38.0
+        );
+        for (y, label) in [(top + h1 / 2.0, "force (N)"), (top2 + h2 / 2.0, "a.f / b")] {
+            let _ = writeln!(
+                o,
+                r##"<text x="{:.1}" y="{y:.1}" font-size="12" text-anchor="middle" transform="rotate(-90 {:.1} {y:.1})">{label}</text>"##,
+                x0 - 44.0,
+                x0 - 44.0
+            );
+        }
+        let path = |vals: &mut dyn Iterator<Item = (f64, f64)>| {
+            let mut d = String::new();
+            for (k, (x, y)) in vals.enumerate() {
+                let _ = write!(d, "{}{x:.1},{y:.1} ", if k == 0 { "M" } else { "L" });
+            }
+            d
+        };
+        for (c, colour) in ["#c62828", "#2e7d32", "#1565c0"].iter().enumerate() {
+            let sensor = path(&mut run.samples.iter().map(|s| (px(s.t), py(s.force[c]))));
+            let est = path(&mut run.samples.iter().map(|s| (px(s.t), py(s.estimate[c]))));
+            let _ = writeln!(
+                o,
+                r##"<path d="{sensor}" fill="none" stroke="{colour}" stroke-width="1.2" opacity="0.8"/><path d="{est}" fill="none" stroke="{colour}" stroke-width="2" stroke-dasharray="6 3"/>"##
+            );
+        }
+        let ratio = path(&mut run.samples.iter().map(|s| (px(s.t), pr(s.ratio))));
+        let _ = writeln!(
+            o,
+            r##"<path d="{ratio}" fill="none" stroke="#333" stroke-width="1.5"/>"##
+        );
+        let events = [
+            (run.crossed_at, "leaves the FFP".to_string()),
+            (
+                run.failed_at,
+                format!(
+                    "{}{}",
+                    run.failure.unwrap_or(""),
+                    run.foot
+                        .as_ref()
+                        .map_or(String::new(), |f| format!(" ({f})"))
+                ),
+            ),
+        ];
+        for (k, (at, label)) in events.iter().enumerate() {
+            let Some(t) = at else { continue };
+            let x = px(*t);
+            let (tx, anchor) = if x > x0 + w / 2.0 {
+                (x - 4.0, "end")
+            } else {
+                (x + 4.0, "start")
+            };
+            let _ = writeln!(
+                o,
+                r##"<line x1="{x:.1}" y1="{top}" x2="{x:.1}" y2="{:.1}" stroke="#6a1b9a" stroke-dasharray="2 3"/><text x="{tx:.1}" y="{:.1}" font-size="12" fill="#6a1b9a" text-anchor="{anchor}">{label} at {t:.2} s</text>"##,
+                top2 + h2,
+                top + 16.0 + 16.0 * k as f64
+            );
+        }
+    }
+    o.push_str("</svg>\n");
+    o
+}

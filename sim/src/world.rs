@@ -15,7 +15,7 @@ use ffp::Case;
 use mujoco_rs::prelude::*;
 use nalgebra::{DMatrix, Isometry3, Matrix3, Vector3};
 
-use crate::mjcf::{self, FootGeom, MjcfError, Physics};
+use crate::mjcf::{self, FootGeom, MjcfError, Physics, Wall};
 
 /// Why a case cannot be simulated.
 #[derive(Debug, thiserror::Error)]
@@ -55,12 +55,21 @@ impl World {
     /// Build the case's MJCF, compile it and put the robot in the case's
     /// configuration (at rest).
     pub fn new(case: &Case, physics: &Physics) -> Result<World, WorldError> {
+        World::build(case, physics, None)
+    }
+
+    /// [`World::new`] with a wall for the manipulating foot.
+    pub fn with_wall(case: &Case, physics: &Physics, wall: &Wall) -> Result<World, WorldError> {
+        World::build(case, physics, Some(wall))
+    }
+
+    fn build(case: &Case, physics: &Physics, wall: Option<&Wall>) -> Result<World, WorldError> {
         let radii: Vec<Option<f64>> = mjcf::urdf_foot_spheres(case)
             .into_iter()
             .map(|s| s.map(|(r, _)| r))
             .collect();
         let feet = mjcf::foot_geoms(&case.model, &case.config, &radii, physics);
-        let xml = mjcf::mjcf(&case.model, &case.config, &feet, physics)?;
+        let xml = mjcf::mjcf(&case.model, &case.config, &feet, physics, wall)?;
         let model =
             MjModel::from_xml_string(&xml).map_err(|e| WorldError::Compile(e.to_string()))?;
         let model = Arc::new(model);
@@ -274,6 +283,33 @@ impl World {
             .model()
             .name_to_id(MjtObjBase::mjOBJ_GEOM, &name)
             .ok_or(WorldError::Missing("geom", name))
+    }
+
+    /// The force geom `geom` exerts on whatever it touches now (N, world),
+    /// summed over its contacts: MuJoCo's contact force acts on a
+    /// contact's second geom along its frame, pushing it away from the
+    /// first.
+    pub fn contact_force_of(&self, geom: usize) -> Vector3<f64> {
+        let g = geom as i32;
+        let mut total = Vector3::zeros();
+        for (i, c) in self.data.contact().iter().enumerate() {
+            let sign = if c.geom1 == g {
+                1.0
+            } else if c.geom2 == g {
+                -1.0
+            } else {
+                continue;
+            };
+            let Ok(f) = self.data.try_contact_force(i) else {
+                continue;
+            };
+            let fr = &c.frame;
+            let world = Vector3::new(fr[0], fr[1], fr[2]) * f[0]
+                + Vector3::new(fr[3], fr[4], fr[5]) * f[1]
+                + Vector3::new(fr[6], fr[7], fr[8]) * f[2];
+            total += world * sign;
+        }
+        total
     }
 
     /// Whether geom `geom` touches anything now (the stance feet can only
