@@ -16,6 +16,31 @@ const PANEL: f64 = 300.0;
 const MARGIN: f64 = 58.0;
 const TOP: f64 = 52.0;
 
+/// A time axis under a panel from `x0` to `x0 + w` whose bottom edge is at
+/// `bottom`: ticks for 0..`tmax` s and the label "time (s)" (shared by the
+/// teleoperation pictures).
+pub fn time_axis(o: &mut String, x0: f64, w: f64, bottom: f64, tmax: f64) {
+    use std::fmt::Write as _;
+    let step = tick_step(tmax);
+    let mut t = 0.0;
+    while t <= tmax + 1e-9 {
+        let x = x0 + t / tmax * w;
+        let _ = writeln!(
+            o,
+            r##"<line x1="{x:.1}" y1="{bottom:.1}" x2="{x:.1}" y2="{:.1}" stroke="#333"/><text x="{x:.1}" y="{:.1}" font-size="11" text-anchor="middle">{t:.0}</text>"##,
+            bottom + 5.0,
+            bottom + 18.0
+        );
+        t += step;
+    }
+    let _ = writeln!(
+        o,
+        r##"<text x="{:.1}" y="{:.1}" font-size="12" text-anchor="middle">time (s)</text>"##,
+        x0 + w / 2.0,
+        bottom + 38.0
+    );
+}
+
 /// Nice tick step for a range (1, 2 or 5 times a power of ten); shared by
 /// every picture.
 pub fn tick_step(range: f64) -> f64 {

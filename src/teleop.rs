@@ -500,25 +500,7 @@ pub fn svg(r: &Replay, push: &[f64; 3], title: &str) -> String {
             );
             f += step_f;
         }
-        let step_t = crate::plot::tick_step(tmax);
-        let mut t = 0.0;
-        while t <= tmax + 1e-9 {
-            let x = px(t);
-            let _ = writeln!(
-                o,
-                r##"<line x1="{x:.1}" y1="{:.1}" x2="{x:.1}" y2="{:.1}" stroke="#333"/><text x="{x:.1}" y="{:.1}" font-size="11" text-anchor="middle">{t:.0}</text>"##,
-                top + h,
-                top + h + 5.0,
-                top + h + 18.0
-            );
-            t += step_t;
-        }
-        let _ = writeln!(
-            o,
-            r##"<text x="{:.1}" y="{:.1}" font-size="12" text-anchor="middle">time (s)</text>"##,
-            x0 + w / 2.0,
-            top + h + 38.0
-        );
+        crate::plot::time_axis(&mut o, x0, w, top + h, tmax);
         let _ = writeln!(
             o,
             r##"<text x="{:.1}" y="{:.1}" font-size="12" text-anchor="middle" transform="rotate(-90 {:.1} {:.1})">force (N)</text>"##,

@@ -220,25 +220,7 @@ pub fn teleop_svg(
                 y + 4.0
             );
         }
-        let step_t = ffp::plot::tick_step(tmax);
-        let mut t = 0.0;
-        while t <= tmax + 1e-9 {
-            let x = px(t);
-            let _ = writeln!(
-                o,
-                r##"<line x1="{x:.1}" y1="{:.1}" x2="{x:.1}" y2="{:.1}" stroke="#333"/><text x="{x:.1}" y="{:.1}" font-size="11" text-anchor="middle">{t:.0}</text>"##,
-                top2 + h2,
-                top2 + h2 + 5.0,
-                top2 + h2 + 18.0
-            );
-            t += step_t;
-        }
-        let _ = writeln!(
-            o,
-            r##"<text x="{:.1}" y="{:.1}" font-size="12" text-anchor="middle">time (s)</text>"##,
-            x0 + w / 2.0,
-            top2 + h2 + 38.0
-        );
+        ffp::plot::time_axis(&mut o, x0, w, top2 + h2, tmax);
         for (y, label) in [(top + h1 / 2.0, "force (N)"), (top2 + h2 / 2.0, "a.f / b")] {
             let _ = writeln!(
                 o,
