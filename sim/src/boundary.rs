@@ -26,6 +26,9 @@ use nalgebra::{Point3, Vector3};
 use crate::stance::{Failure, StanceWatch};
 use crate::world::{World, WorldError};
 
+/// The most friction-pyramid faces the controller plans with.
+pub const PLANNED_FACES_MAX: usize = 16;
+
 /// What happened in one run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Outcome {
@@ -137,6 +140,9 @@ pub fn push(
     for mu in planned.mu.iter_mut() {
         *mu *= protocol.friction_margin;
     }
+    // The controller's QP holds at most 96 rows: 16 faces per foot (within
+    // 2% of the circular cone) where the FFP is asked for more.
+    planned.pyramid_faces = planned.pyramid_faces.min(PLANNED_FACES_MAX);
     let mut ctl = Controller::new(model, &planned, settings)
         .map_err(|e| WorldError::Compile(e.to_string()))?;
     let mut out = Output::new(&ctl);
@@ -259,20 +265,22 @@ impl Boundary {
         report::ray_max(&self.solution.polytope, u, self.solution.slack())
     }
 
-    /// Which limit bounds the ray along `u`: relax each stance foot's
+    /// Which limit bounds the ray along `u` in `case` (whose pyramids may
+    /// differ from this FFP's: the relaxed solves are far cheaper with the
+    /// case's own): relax each stance foot's
     /// friction, then each leg's torque limits, and see which relaxation
     /// lengthens the ray; none: a stance foot's normal force reaching zero
     /// (the robot would lift a foot and tip).
     pub fn binding(&self, case: &Case, u: &[f64; 3]) -> String {
         let (model, cfg) = (&case.model, &case.config);
-        let Some(r0) = self.ray(u) else {
-            return "empty".into();
-        };
         let mut ws = Workspace::new(model);
         let ray = |c: &Config, ws: &mut Workspace| {
             solver::solve(model, ws, c, Method::Lifted, &self.tol)
                 .ok()
                 .and_then(|s| report::ray_max(&s.polytope, u, s.slack()))
+        };
+        let Some(r0) = ray(cfg, &mut ws) else {
+            return "empty".into();
         };
         let longer = |r: Option<f64>| r.is_none_or(|r| r > r0 * (1.0 + 1e-3) + 1e-6);
         let mut found = Vec::new();

@@ -59,6 +59,12 @@ enum Command {
         /// Fraction of each foot's friction coefficient the controller plans with.
         #[arg(long, default_value_t = Protocol::default().friction_margin)]
         friction_margin: f64,
+        /// Friction pyramid faces for the FFP and the controller (default:
+        /// the case's). MuJoCo's cone is circular, and holds up to 1 /
+        /// cos(pi / N) more than the inscribed N-face pyramid where friction
+        /// binds (8.2% for 8 faces, 0.5% for 32).
+        #[arg(long)]
+        pyramid_faces: Option<usize>,
         /// Write a summary picture (each push a dot at its direction,
         /// coloured by outcome, one panel per scale), .png or .svg.
         #[arg(long, value_name = "FILE")]
@@ -172,6 +178,7 @@ fn run(cli: Cli) -> Result<()> {
             kp,
             kd,
             friction_margin,
+            pyramid_faces,
             plot,
         } => {
             let protocol = Protocol {
@@ -192,7 +199,19 @@ fn run(cli: Cli) -> Result<()> {
             if let Some(s) = scales.iter().find(|s| !(s.is_finite() && **s >= 0.0)) {
                 bail!("--scales: {s} is not a scale (finite, >= 0)");
             }
-            let c = Case::load(&case).with_context(|| format!("{}", case.display()))?;
+            let mut c = Case::load(&case).with_context(|| format!("{}", case.display()))?;
+            // The binding limits from the case's own pyramids (the relaxed
+            // solves with 32 faces take seconds each).
+            let as_given = c.clone();
+            if let Some(n) = pyramid_faces {
+                if !(3..=ffp::config::limits::MAX_PYRAMID_FACES).contains(&n) {
+                    bail!(
+                        "--pyramid-faces must be 3 to {}, not {n}",
+                        ffp::config::limits::MAX_PYRAMID_FACES
+                    );
+                }
+                c.config.pyramid_faces = n;
+            }
             let b = Boundary::new(&c).map_err(|e| anyhow::anyhow!("{}: {e}", case.display()))?;
             if b.solution.polytope.is_empty() {
                 bail!(
@@ -208,7 +227,7 @@ fn run(cli: Cli) -> Result<()> {
             let mut dots = Vec::new();
             for u in ffp::solver::report::fibonacci_sphere(directions) {
                 let Some(r) = b.ray(&u) else { continue };
-                let binding = b.binding(&c, &u);
+                let binding = b.binding(&as_given, &u);
                 for (k, &s) in scales.iter().enumerate() {
                     let mut world = World::new(&c, &Physics::default())?;
                     let f = Vector3::from(u) * (s * r);
