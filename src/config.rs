@@ -309,6 +309,32 @@ impl Case {
     }
 }
 
+impl Case {
+    /// A configuration of an already loaded `model` from a case file's
+    /// `input` object, checked exactly as [`Case::from_json`] checks a
+    /// file's (errors name `path` and the field as `input.<field>`), with
+    /// the checks' warnings. The `urdf` field must be present (any string;
+    /// it is not read) and `legs` is not used: the model is given.
+    pub fn config_for_model(
+        model: &Model,
+        input: &serde_json::Value,
+        path: &Path,
+    ) -> Result<(Config, Vec<String>)> {
+        let raw: RawInput = serde_path_to_error::deserialize(input.clone()).map_err(|e| {
+            let field = e.path().to_string();
+            let field = if field == "." {
+                "input".into()
+            } else {
+                format!("input.{field}")
+            };
+            Error::case(path, field, "", e.into_inner().to_string())
+        })?;
+        let mut warnings = Vec::new();
+        let config = check_input(&raw, model, path, &mut warnings)?;
+        Ok((config, warnings))
+    }
+}
+
 /// The URDF's text; an error names `urdf` (the field) of `path`.
 fn text_of(path: &Path, urdf: &str, urdf_path: &Path) -> Result<String> {
     std::fs::read_to_string(urdf_path).map_err(|e| {
