@@ -83,6 +83,10 @@ class Configuration:
         """Its FFP: method "lifted" (default), "lifted-dd" or "per-leg"."""
     def model(self) -> Model:
         """Its model numbers."""
+    def dynamics(self) -> dict[str, Any]:
+        """Its rigid-body dynamics at its velocities: the `expected.dynamics`
+        object (coordinates, M, h, gravity_forces, contacts,
+        manip_foot_frame_jacobian)."""
     @property
     def warnings(self) -> list[str]:
         """What the checks warned about (massless links, ...)."""
@@ -138,11 +142,42 @@ class Table:
     def cell(self, index: int) -> dict[str, Any]:
         """Cell index: {"status", "A" (n, 3), "b"}."""
 
+class Bound:
+    """The haptic bound (the paper's Sec. III): per device cycle, the
+    joystick position in, the device force and the foot offset out."""
+
+    def __init__(self, **settings: Any) -> None:
+        """Settings as keywords (default the paper's): stiffness (N/m, one
+        or three), scaling, shrink, wall_margin, wall_stiffness,
+        wall_damping, force_limit, dead_band, feedback_gain,
+        centering_stiffness, centering_damping, com_margin, device_to_world."""
+    def update(
+        self,
+        position: _Vec3,
+        velocity: _Vec3,
+        gripper: bool = False,
+        A: Optional[npt.ArrayLike] = None,
+        b: Optional[Sequence[float]] = None,
+        table: Optional[Table] = None,
+        key: Optional[Sequence[float]] = None,
+        interpolate: bool = False,
+        foot_error: Optional[_Vec3] = None,
+        com: Optional[Sequence[float]] = None,
+        com_map: Optional[Sequence[Sequence[float]]] = None,
+        feet: Optional[Sequence[Sequence[float]]] = None,
+    ) -> dict[str, Any]:
+        """One cycle with the force bound from A, b or from table at key:
+        {"status", "device_force", "foot_offset", "active_facets", "near",
+        "outside", "extrapolated", "origin_outside", "force_margin"}."""
+
 def solve_case(path: _Path, method: str = "lifted") -> Solution:
     """Solve the FFP of a case file (`ffp solve`)."""
 
 def model_case(path: _Path) -> Model:
     """The model numbers of a case file (`ffp model`)."""
+
+def dynamics_case(path: _Path) -> dict[str, Any]:
+    """The rigid-body dynamics of a case file (`ffp dynamics`)."""
 
 def solve_many(
     configs: list[Configuration], method: str = "lifted", threads: Optional[int] = None

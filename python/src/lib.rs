@@ -22,6 +22,7 @@ use pyo3::types::{PyDict, PyList};
 use rayon::prelude::*;
 use serde_json::Value;
 
+mod bound;
 mod convert;
 mod table;
 
@@ -298,6 +299,20 @@ impl Configuration {
         model_of(&self.model, &self.config)
     }
 
+    /// Its floating-base rigid-body dynamics at the configuration's
+    /// velocities (`ffp dynamics`): the `expected.dynamics` object of
+    /// `docs/case-format.md` (coordinates, `M`, `h`, `gravity_forces`,
+    /// every leg's contact Jacobian and `Jdot v`, the manipulating foot
+    /// frame's Jacobian).
+    fn dynamics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let (model, config) = (&*self.model, &self.config);
+        let mut ws = Workspace::new(model);
+        statics::evaluate(model, &mut ws, config);
+        let mut dy = ffp::dynamics::Dynamics::new(model);
+        ffp::dynamics::evaluate(model, &ws, &mut dy, &config.v, &config.gravity);
+        from_json(py, &model_report::dynamics_json(model, &ws, &dy, config))
+    }
+
     /// Warnings the checks raised (massless links, ...).
     #[getter]
     fn warnings(&self) -> Vec<String> {
@@ -422,6 +437,13 @@ fn model_case(path: PathBuf) -> PyResult<Model> {
     Ok(Configuration::load(path)?.model())
 }
 
+/// The dynamics of a case file (`ffp dynamics`): see
+/// `Configuration.dynamics`.
+#[pyfunction]
+fn dynamics_case<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, PyAny>> {
+    Configuration::load(path)?.dynamics(py)
+}
+
 /// Solve many configurations in parallel (rayon; `threads` workers, default
 /// one per core), without the GIL. Returns one `Solution` per
 /// configuration, in order; the first failure raises.
@@ -510,9 +532,11 @@ fn ffp_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Configuration>()?;
     m.add_class::<Robot>()?;
     m.add_class::<table::Table>()?;
+    m.add_class::<bound::HapticBound>()?;
     m.add_function(wrap_pyfunction!(solve_case, m)?)?;
     m.add_function(wrap_pyfunction!(model_case, m)?)?;
     m.add_function(wrap_pyfunction!(solve_many, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(dynamics_case, m)?)?;
     Ok(())
 }

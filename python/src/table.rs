@@ -44,6 +44,13 @@ fn answer<'py>(py: Python<'py>, a: Answer) -> PyResult<Bound<'py, PyDict>> {
     Ok(d)
 }
 
+impl Table {
+    /// The checked table.
+    pub(crate) fn table(&self) -> &RustTable<'_> {
+        self.loaded.borrow_dependent()
+    }
+}
+
 #[pymethods]
 impl Table {
     /// Load and check a table file.

@@ -92,6 +92,29 @@ def test_python_values_give_the_file_answer(path):
     assert got == ffp.solve_case(path).to_dict()
 
 
+DYN = sorted(glob.glob(os.path.join(ROOT, "tests", "cases", "dynamics", "*.json")))
+
+
+@pytest.mark.parametrize("path", DYN, ids=os.path.basename)
+def test_dynamics_match_the_reference(path):
+    """By coordinate name: the reference orders the joints its own way."""
+    want = json.load(open(path))["expected"]["dynamics"]
+    got = ffp.dynamics_case(path)
+    assert sorted(got["coordinates"]) == sorted(want["coordinates"])
+    idx = [got["coordinates"].index(c) for c in want["coordinates"]]
+
+    def cols(rows):
+        return [[r[i] for i in idx] for r in rows]
+
+    close_tree([[got["M"][i][j] for j in idx] for i in idx], want["M"], TOL, "M")
+    for k in ("h", "gravity_forces"):
+        close_tree([got[k][i] for i in idx], want[k], TOL, k)
+    close_tree(cols(got["manip_foot_frame_jacobian"]), want["manip_foot_frame_jacobian"], TOL, "J_foot")
+    for leg, w in want["contacts"].items():
+        close_tree(cols(got["contacts"][leg]["J"]), w["J"], TOL, f"{leg}.J")
+        close_tree(got["contacts"][leg]["Jdot_v"], w["Jdot_v"], TOL, f"{leg}.Jdot_v")
+
+
 def test_the_solution_answers_like_its_facets():
     s = ffp.solve_case(CASES[0])
     assert s.status == "ok" and s.A.shape == (len(s.b), 3) and s.vertices.shape[1] == 3
@@ -188,3 +211,24 @@ def test_bad_inputs_raise_with_the_message(tmp_path):
         ffp.Table(bad)
     with pytest.raises(ffp.FfpError, match="cannot read"):
         ffp.Robot.from_urdf(tmp_path / "none.urdf")
+
+
+def test_the_bound_keeps_the_commanded_force_in_the_shrunk_ffp():
+    s = ffp.solve_case(CASES[0])
+    k, shrink = 500.0, 0.8
+    bound = ffp.Bound(stiffness=k, shrink=shrink, scaling=8.0)
+    for u in np.random.default_rng(3).normal(size=(40, 3)):
+        u /= np.linalg.norm(u)
+        out = bound.update(0.2 * u, [0.0, 0.0, 0.0], True, A=s.A, b=s.b)
+        assert out["status"] == "ok"
+        f = k * np.array(out["foot_offset"])
+        assert np.all(s.A @ f <= shrink * s.b + 1e-6), (u, f)
+        assert out["outside"]
+        # The device pushes the hand back towards the bound.
+        assert np.dot(out["device_force"], u) < 0
+    inside = bound.update([0.0, 0.0, 0.0], [0.0, 0.0, 0.0], False, A=s.A, b=s.b)
+    assert not inside["outside"] and inside["foot_offset"] == [0.0, 0.0, 0.0]
+    with pytest.raises(ffp.FfpError, match="A and b"):
+        bound.update([0, 0, 0], [0, 0, 0])
+    with pytest.raises(ffp.FfpError, match="colour"):
+        ffp.Bound(colour=1)
