@@ -98,8 +98,10 @@ class Robot:
     """A robot from its URDF."""
 
     @staticmethod
-    def from_urdf(path: _Path, legs: Optional[Sequence[tuple[str, str]]] = None) -> "Robot":
-        """Load a URDF; legs: [(leg name, foot link), ...], default ANYmal's."""
+    def from_urdf(
+        path: _Path, legs: Optional[Union[dict[str, str], Sequence[tuple[str, str]]]] = None
+    ) -> "Robot":
+        """Load a URDF; legs: {leg name: foot link} in order (or pairs), default ANYmal's."""
     @property
     def legs(self) -> list[str]:
         """Leg names, model order."""

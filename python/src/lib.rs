@@ -339,12 +339,25 @@ pub struct Robot {
 
 #[pymethods]
 impl Robot {
-    /// Load a URDF. `legs`: `{leg name: foot link}` in order; default
+    /// Load a URDF. `legs`: `{leg name: foot link}` (or pairs) in order; default
     /// ANYmal's `LF RF LH RH` ending at `*_FOOT`.
     #[staticmethod]
     #[pyo3(signature = (path, legs = None))]
-    fn from_urdf(path: PathBuf, legs: Option<Vec<(String, String)>>) -> PyResult<Robot> {
-        let spec = legs.map_or(LegSpec::Anymal, LegSpec::Named);
+    fn from_urdf(path: PathBuf, legs: Option<&Bound<'_, PyAny>>) -> PyResult<Robot> {
+        let spec = match legs {
+            None => LegSpec::Anymal,
+            Some(l) => {
+                let pairs: Vec<(String, String)> = match l.cast::<PyDict>() {
+                    Ok(d) => d
+                        .iter()
+                        .map(|(k, v)| Ok((k.extract()?, v.extract()?)))
+                        .collect::<PyResult<_>>(),
+                    Err(_) => l.extract(),
+                }
+                .map_err(|_| err("legs: expected {leg: foot link} or [(leg, foot link), ...]"))?;
+                LegSpec::Named(pairs)
+            }
+        };
         let model = RustModel::from_urdf_file(&path, &spec).map_err(err)?;
         Ok(Robot {
             model: Arc::new(model),

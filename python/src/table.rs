@@ -45,6 +45,19 @@ fn answer<'py>(py: Python<'py>, a: Answer) -> PyResult<Bound<'py, PyDict>> {
 }
 
 impl Table {
+    /// `query` at `key` for `f`, as a dict.
+    fn ask<'py>(
+        &self,
+        py: Python<'py>,
+        key: &Bound<'_, PyAny>,
+        f: &Bound<'_, PyAny>,
+        query_fn: impl Fn(&RustTable<'_>, &[f64], &[f64; 3]) -> Result<Answer, QueryError>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let (k, f) = (key_of(key)?, vec3_arg(f, "f")?);
+        let a = query_fn(self.table(), &k, &f).map_err(|e| query(&self.path, e))?;
+        answer(py, a)
+    }
+
     /// The checked table.
     pub(crate) fn table(&self) -> &RustTable<'_> {
         self.loaded.borrow_dependent()
@@ -94,13 +107,7 @@ impl Table {
         key: &Bound<'_, PyAny>,
         f: &Bound<'_, PyAny>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let (k, f) = (key_of(key)?, vec3_arg(f, "f")?);
-        let a = self
-            .loaded
-            .borrow_dependent()
-            .margin(&k, &f)
-            .map_err(|e| query(&self.path, e))?;
-        answer(py, a)
+        self.ask(py, key, f, |t, k, f| t.margin(k, f))
     }
 
     /// The conservative margin between grid points (the simplex's corner
@@ -111,13 +118,7 @@ impl Table {
         key: &Bound<'_, PyAny>,
         f: &Bound<'_, PyAny>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let (k, f) = (key_of(key)?, vec3_arg(f, "f")?);
-        let a = self
-            .loaded
-            .borrow_dependent()
-            .margin_simplex(&k, &f)
-            .map_err(|e| query(&self.path, e))?;
-        answer(py, a)
+        self.ask(py, key, f, |t, k, f| t.margin_simplex(k, f))
     }
 
     /// Whether `f` lies in `shrink` times the FFP of the cell nearest `key`.

@@ -85,7 +85,7 @@ def test_python_values_give_the_file_answer(path):
     fields = dict(case["input"])
     urdf = os.path.join(os.path.dirname(path), fields.pop("urdf"))
     legs = fields.pop("legs", None)
-    robot = ffp.Robot.from_urdf(urdf, list(legs.items()) if legs else None)
+    robot = ffp.Robot.from_urdf(urdf, legs)
     # numpy values where a user would have them.
     fields["base_position"] = np.array(fields["base_position"])
     got = robot.solve(**fields).to_dict()
