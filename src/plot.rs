@@ -16,6 +16,14 @@ const PANEL: f64 = 300.0;
 const MARGIN: f64 = 58.0;
 const TOP: f64 = 52.0;
 
+/// The opening of every picture's SVG: the root element of `width` x
+/// `height` and a white background.
+pub fn svg_start(width: f64, height: f64) -> String {
+    format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width}\" height=\"{height}\" viewBox=\"0 0 {width} {height}\" font-family=\"DejaVu Sans, Arial, sans-serif\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
+    )
+}
+
 /// A time axis under a panel from `x0` to `x0 + w` whose bottom edge is at
 /// `bottom`: ticks for 0..`tmax` s and the label "time (s)" (shared by the
 /// teleoperation pictures).
@@ -236,11 +244,7 @@ pub fn svg(name: &str, s: &Solution, problem: &Problem) -> String {
     let width = 3.0 * PANEL + 4.0 * MARGIN;
     let height = TOP + PANEL + 70.0;
     let mut out = String::new();
-    let _ = writeln!(
-        out,
-        r##"<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" viewBox="0 0 {width} {height}" font-family="DejaVu Sans, Arial, sans-serif">"##
-    );
-    let _ = writeln!(out, r##"<rect width="100%" height="100%" fill="white"/>"##);
+    out.push_str(&svg_start(width, height));
     let status = match s.status {
         SolveStatus::Ok => format!(
             "{} facets, {} vertices",

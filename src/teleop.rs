@@ -440,11 +440,7 @@ pub fn svg(r: &Replay, push: &[f64; 3], title: &str) -> String {
     let width = 2.0 * w + gap + left + 30.0;
     let height = top + h + 70.0;
     let mut o = String::new();
-    let _ = writeln!(
-        o,
-        r##"<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" viewBox="0 0 {width} {height}" font-family="DejaVu Sans, Arial, sans-serif">"##
-    );
-    let _ = writeln!(o, r##"<rect width="100%" height="100%" fill="white"/>"##);
+    o.push_str(&crate::plot::svg_start(width, height));
     let _ = writeln!(
         o,
         r##"<text x="{left}" y="24" font-size="16" font-weight="bold">{title}</text>"##

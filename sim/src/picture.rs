@@ -33,11 +33,7 @@ pub fn svg(title: &str, scales: &[f64], dots: &[Dot]) -> String {
     let width = scales.len() as f64 * (w + m) + m;
     let height = top + h + 80.0;
     let mut s = String::new();
-    let _ = writeln!(
-        s,
-        r##"<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" viewBox="0 0 {width} {height}" font-family="DejaVu Sans, Arial, sans-serif">"##
-    );
-    let _ = writeln!(s, r##"<rect width="100%" height="100%" fill="white"/>"##);
+    s.push_str(&ffp::plot::svg_start(width, height));
     let _ = writeln!(s, r##"<text x="{m}" y="22" font-size="14">{title}</text>"##);
     for (k, &scale) in scales.iter().enumerate() {
         let x0 = m + k as f64 * (w + m);
@@ -128,11 +124,7 @@ pub fn teleop_svg(
     let height = top + h1 + mid + h2 + 80.0;
     let shrink = setup.bound.shrink;
     let mut o = String::new();
-    let _ = writeln!(
-        o,
-        r##"<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" viewBox="0 0 {width} {height}" font-family="DejaVu Sans, Arial, sans-serif">"##
-    );
-    let _ = writeln!(o, r##"<rect width="100%" height="100%" fill="white"/>"##);
+    o.push_str(&ffp::plot::svg_start(width, height));
     let _ = writeln!(
         o,
         r##"<text x="{left}" y="24" font-size="16" font-weight="bold">{title}</text>"##
