@@ -24,6 +24,20 @@ pub fn svg_start(width: f64, height: f64) -> String {
     )
 }
 
+/// A light horizontal grid line across a panel from `x0` to `x0 + w` at
+/// height `y`, labelled `label` on the left (shared by the teleoperation
+/// pictures).
+pub fn y_gridline(o: &mut String, x0: f64, w: f64, y: f64, label: &str) {
+    use std::fmt::Write as _;
+    let _ = writeln!(
+        o,
+        r##"<line x1="{x0:.1}" y1="{y:.1}" x2="{:.1}" y2="{y:.1}" stroke="#e0e0e0"/><text x="{:.1}" y="{:.1}" font-size="11" text-anchor="end">{label}</text>"##,
+        x0 + w,
+        x0 - 5.0,
+        y + 4.0
+    );
+}
+
 /// A time axis under a panel from `x0` to `x0 + w` whose bottom edge is at
 /// `bottom`: ticks for 0..`tmax` s and the label "time (s)" (shared by the
 /// teleoperation pictures).

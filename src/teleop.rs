@@ -486,14 +486,7 @@ pub fn svg(r: &Replay, push: &[f64; 3], title: &str) -> String {
         let step_f = crate::plot::tick_step(fmax);
         let mut f = 0.0;
         while f <= fmax + 1e-9 {
-            let y = py(f);
-            let _ = writeln!(
-                o,
-                r##"<line x1="{x0:.1}" y1="{y:.1}" x2="{:.1}" y2="{y:.1}" stroke="#e0e0e0"/><text x="{:.1}" y="{:.1}" font-size="11" text-anchor="end">{f:.0}</text>"##,
-                x0 + w,
-                x0 - 5.0,
-                y + 4.0
-            );
+            crate::plot::y_gridline(&mut o, x0, w, py(f), &format!("{f:.0}"));
             f += step_f;
         }
         crate::plot::time_axis(&mut o, x0, w, top + h, tmax);

@@ -177,25 +177,11 @@ pub fn teleop_svg(
         let step_f = ffp::plot::tick_step(fmax - fmin);
         let mut f = (fmin / step_f).ceil() * step_f;
         while f <= fmax {
-            let y = py(f);
-            let _ = writeln!(
-                o,
-                r##"<line x1="{x0:.1}" y1="{y:.1}" x2="{:.1}" y2="{y:.1}" stroke="#e0e0e0"/><text x="{:.1}" y="{:.1}" font-size="11" text-anchor="end">{f:.0}</text>"##,
-                x0 + w,
-                x0 - 5.0,
-                y + 4.0
-            );
+            ffp::plot::y_gridline(&mut o, x0, w, py(f), &format!("{f:.0}"));
             f += step_f;
         }
         for r in [0.0, 0.5, 1.5] {
-            let y = pr(r);
-            let _ = writeln!(
-                o,
-                r##"<line x1="{x0:.1}" y1="{y:.1}" x2="{:.1}" y2="{y:.1}" stroke="#e0e0e0"/><text x="{:.1}" y="{:.1}" font-size="11" text-anchor="end">{r}</text>"##,
-                x0 + w,
-                x0 - 5.0,
-                y + 4.0
-            );
+            ffp::plot::y_gridline(&mut o, x0, w, pr(r), &format!("{r}"));
         }
         for (r, label) in [(1.0, "FFP 1".to_string()), (shrink, format!("{shrink}"))] {
             let y = pr(r);
