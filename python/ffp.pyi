@@ -137,6 +137,8 @@ class Table:
         """Margin (N) at the nearest cell: {"value", "cell", "clamped"}."""
     def margin_simplex(self, key: Sequence[float], f: _Vec3) -> dict[str, Any]:
         """The conservative margin between grid points, as margin()."""
+    def margin_blend(self, key: Sequence[float], f: _Vec3) -> dict[str, Any]:
+        """An estimate between grid points (not a bound), as margin()."""
     def contains(self, key: Sequence[float], f: _Vec3, shrink: float = 1.0) -> bool:
         """Whether f lies in shrink * FFP of the nearest cell."""
     def max_force_along(self, key: Sequence[float], u: _Vec3) -> Optional[float]:

@@ -101,7 +101,11 @@ fn interpolated_margin_is_the_worst_corner_and_check_reports_rates() {
     for i in 0..spec.n_cells() as u64 {
         let key = spec.key(i as usize);
         // On a grid point: that cell alone.
-        for other in [t.margin_interpolated(&key, &f), t.margin_simplex(&key, &f)] {
+        for other in [
+            t.margin_interpolated(&key, &f),
+            t.margin_simplex(&key, &f),
+            t.margin_blend(&key, &f),
+        ] {
             match (t.margin(&key, &f), other) {
                 (Ok(a), Ok(b)) => assert!((a.value - b.value).abs() < 1e-12),
                 (a, b) => assert_eq!(a.is_ok(), b.is_ok()),
@@ -134,6 +138,16 @@ fn interpolated_margin_is_the_worst_corner_and_check_reports_rates() {
         );
         let low = t.cell(bx.cell).unwrap().margin(&f).unwrap();
         assert!(sx.value <= low + 1e-12);
+        // The blend averages the simplex's corner margins: between the
+        // smallest (the simplex query) and the largest.
+        let blend = t.margin_blend(&key, &f).unwrap().value;
+        let corners = t.simplex_cells(&key).unwrap();
+        let most = corners
+            .cells()
+            .iter()
+            .map(|&c| t.cell(c).unwrap().margin(&f).unwrap())
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert!(sx.value <= blend + 1e-9 && blend <= most + 1e-9);
     }
     // The simplex's corners are the ones Kuhn's rule names: from the lower
     // corner, up one axis at a time by decreasing fraction.
@@ -186,8 +200,8 @@ fn interpolated_margin_is_the_worst_corner_and_check_reports_rates() {
     assert!(mid <= a.min(b) + 1e-12);
     let rep = sweep::check(&spec, &t, 40, &Tolerances::default());
     assert!(rep.keys > 0 && rep.forces > 0);
-    assert_eq!(rep.rates.len(), 6);
-    assert_eq!(rep.margin_errors.len(), 3);
+    assert_eq!(rep.rates.len(), 8);
+    assert_eq!(rep.margin_errors.len(), 4);
 }
 
 #[test]
@@ -310,6 +324,19 @@ fn check_finds_no_false_feasible_simplex_answer_on_the_default_table() {
             .unwrap_or_else(|| panic!("no simplex rate at shrink {shrink}: {v}"));
         assert_eq!(r["false_feasible"], 0, "shrink {shrink}: {r}");
     }
+    // The blend estimate (issue #21) is closer to the exact margin than the
+    // conservative simplex query.
+    let worst = |mode: &str| {
+        v["margin_errors"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|e| e["mode"] == mode)
+            .unwrap()["worst_abs_n"]
+            .as_f64()
+            .unwrap()
+    };
+    assert!(worst("blend") < worst("simplex"), "{v}");
 }
 
 /// Issue #16: a spec takes the robot description a case file takes (legs,

@@ -230,9 +230,10 @@ pub fn nearest(axes: &[Axis<'_>], key: &[f64]) -> Result<(u64, bool), GridError>
 }
 
 /// The cells of a grid simplex ([`simplex`]).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SimplexCells {
     index: [u64; MAX_AXES + 1],
+    weight: [f64; MAX_AXES + 1],
     len: usize,
     /// The lower corner's cell.
     pub lower: u64,
@@ -244,6 +245,13 @@ impl SimplexCells {
     /// The corner cells, lower corner first.
     pub fn cells(&self) -> &[u64] {
         self.index.get(..self.len).unwrap_or(&[])
+    }
+
+    /// The key's barycentric weights in the simplex, one per corner of
+    /// [`SimplexCells::cells`]: non-negative, summing to 1, and the key is
+    /// their weighted sum of the corners' grid points.
+    pub fn weights(&self) -> &[f64] {
+        self.weight.get(..self.len).unwrap_or(&[])
     }
 }
 
@@ -274,14 +282,23 @@ pub fn simplex(axes: &[Axis<'_>], key: &[f64]) -> Result<SimplexCells, GridError
     let lower = index_of(axes, &idx);
     let mut out = SimplexCells {
         index: [lower; MAX_AXES + 1],
+        weight: [0.0; MAX_AXES + 1],
         len: 1,
         lower,
         clamped: p.clamped,
     };
+    // Corner j (after j steps up) weighs t_(j) - t_(j+1), fractions in
+    // decreasing order, t_(0) = 1 and t_(n+1) = 0.
+    let mut above = 1.0;
     for &k in order.iter().take(n) {
-        if frac(k) == 0.0 {
+        let t = frac(k);
+        if t == 0.0 {
             break;
         }
+        if let Some(w) = out.weight.get_mut(out.len - 1) {
+            *w = above - t;
+        }
+        above = t;
         if let Some(i) = idx.get_mut(k) {
             *i += 1;
         }
@@ -289,6 +306,9 @@ pub fn simplex(axes: &[Axis<'_>], key: &[f64]) -> Result<SimplexCells, GridError
             *slot = index_of(axes, &idx);
             out.len += 1;
         }
+    }
+    if let Some(w) = out.weight.get_mut(out.len - 1) {
+        *w = above;
     }
     Ok(out)
 }
@@ -369,5 +389,41 @@ mod tests {
         // On a grid point: one cell. Outside: clamped.
         assert_eq!(simplex(&ax, &[0.5, 0.0, 2.0]).unwrap().cells().len(), 1);
         assert!(simplex(&ax, &[2.0, 0.0, 2.0]).unwrap().clamped);
+    }
+
+    /// The barycentric weights are non-negative, sum to 1 and give back
+    /// the key as the weighted sum of the corners' grid points, on random
+    /// keys (a fixed LCG, no dependency).
+    #[test]
+    fn simplex_weights_reproduce_the_key() {
+        let ax = axes();
+        let mut seed = 12345u64;
+        let mut unit = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..1000 {
+            let key = [unit(), -1.0 + 2.0 * unit(), 2.0];
+            let s = simplex(&ax, &key).unwrap();
+            let w = s.weights();
+            assert_eq!(w.len(), s.cells().len());
+            assert!(w.iter().all(|&x| x >= 0.0), "{w:?}");
+            assert!((w.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+            let mut back = [0.0; 3];
+            let mut idx = [0u32; 3];
+            let mut point = [0.0; 3];
+            for (&c, &wc) in s.cells().iter().zip(w) {
+                grid_index(&ax, c, &mut idx).unwrap();
+                key_of_cell(&ax, c, &mut point).unwrap();
+                for k in 0..3 {
+                    back[k] += wc * point[k];
+                }
+            }
+            for k in 0..3 {
+                assert!((back[k] - key[k]).abs() < 1e-12, "{back:?} vs {key:?}");
+            }
+        }
+        // On a grid point: one corner of weight 1.
+        assert_eq!(simplex(&ax, &[0.5, 0.0, 2.0]).unwrap().weights(), &[1.0]);
     }
 }

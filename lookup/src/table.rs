@@ -455,6 +455,30 @@ impl<'a> Table<'a> {
         })
     }
 
+    /// An estimate of the margin between grid points, not a bound: the
+    /// corners' margins of the grid simplex around `key` (as
+    /// [`Table::margin_simplex`] visits them) weighted by the key's
+    /// barycentric coordinates, `sum_i w_i m_i(f)`. Linear in the key, so
+    /// its error is second order in the grid step where the smallest
+    /// corner margin's is first order: on the bundled ANYmal table it is
+    /// several times closer to the exact margin than either conservative
+    /// query (`ffp check`; BENCHMARKS.md), but it can overstate the margin
+    /// by a few newtons where the FFP bends across a cell. For displays,
+    /// logs and tuning; the haptic bound uses the conservative queries.
+    pub fn margin_blend(&self, key: &[f64], f: &[f64; 3]) -> Result<Answer, QueryError> {
+        check_force(f)?;
+        let sc = self.simplex_cells(key)?;
+        let mut sum = 0.0;
+        for (&i, &w) in sc.cells().iter().zip(sc.weights()) {
+            sum += w * self.cell(i).ok_or(QueryError::Corrupt)?.margin(f)?;
+        }
+        Ok(Answer {
+            value: sum,
+            cell: sc.lower,
+            clamped: sc.clamped,
+        })
+    }
+
     /// The cells at the corners of the grid simplex around `key` (see
     /// [`Table::margin_simplex`]), lower corner first; one cell on a grid
     /// point.

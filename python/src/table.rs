@@ -121,6 +121,18 @@ impl Table {
         self.ask(py, key, f, |t, k, f| t.margin_simplex(k, f))
     }
 
+    /// An estimate of the margin between grid points, not a bound (the
+    /// simplex's corner margins weighted by the key's barycentric
+    /// coordinates), as `margin`.
+    fn margin_blend<'py>(
+        &self,
+        py: Python<'py>,
+        key: &Bound<'_, PyAny>,
+        f: &Bound<'_, PyAny>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        self.ask(py, key, f, |t, k, f| t.margin_blend(k, f))
+    }
+
     /// Whether `f` lies in `shrink` times the FFP of the cell nearest `key`.
     #[pyo3(signature = (key, f, shrink = 1.0))]
     fn contains(

@@ -163,6 +163,13 @@ def test_table_queries_equal_the_cells(tmp_path):
         a, b = cell["A"], np.array(cell["b"])
         assert abs(ans["value"] - float(np.min(b - a @ f))) <= 1e-9
         assert t.contains(key, f) == (ans["value"] >= 0.0) or abs(ans["value"]) < 1e-9
+        try:
+            safe, about = t.margin_simplex(key, f), t.margin_blend(key, f)
+        except ffp.FfpError as e:
+            assert "NoPolytope" in str(e)
+        else:
+            # The estimate averages the corners the bound takes the least of.
+            assert safe["value"] <= about["value"] + 1e-9
         u = f / np.linalg.norm(f)
         along = a @ u
         # The largest t >= 0 with t u inside: the ray's interval [lo, hi].

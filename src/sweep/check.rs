@@ -14,7 +14,7 @@ pub struct CheckReport {
     pub keys: usize,
     /// Forces tested (per mode and shrink).
     pub forces: usize,
-    /// Per mode ("nearest", "simplex", "interpolated") and shrink (1.0, 0.8).
+    /// Per mode ("nearest", "simplex", "interpolated", "blend") and shrink (1.0, 0.8).
     pub rates: Vec<Rate>,
     /// Per mode.
     pub margin_errors: Vec<MarginError>,
@@ -23,7 +23,8 @@ pub struct CheckReport {
 /// One query mode's wrong answers at one shrink.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Rate {
-    /// The query: "nearest", "simplex" or "interpolated".
+    /// The query: "nearest", "simplex", "interpolated" or "blend" (the
+    /// barycentric estimate, not a bound).
     pub mode: String,
     /// The shrink `s` of "inside s * FFP".
     pub shrink: f64,
@@ -36,7 +37,8 @@ pub struct Rate {
 /// One query mode's margin errors.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MarginError {
-    /// The query: "nearest", "simplex" or "interpolated".
+    /// The query: "nearest", "simplex", "interpolated" or "blend" (the
+    /// barycentric estimate, not a bound).
     pub mode: String,
     /// Worst |table margin - exact margin| (N).
     pub worst: f64,
@@ -65,9 +67,9 @@ pub fn check(
         (seed >> 11) as f64 / (1u64 << 53) as f64
     };
     let shrinks = [1.0, 0.8];
-    let modes = ["nearest", "simplex", "interpolated"];
-    let mut counts = [[0usize; 2]; 6]; // (mode, shrink) x (false feasible, false infeasible)
-    let mut errors = [[0.0f64, f64::NEG_INFINITY]; 3];
+    let modes = ["nearest", "simplex", "interpolated", "blend"];
+    let mut counts = [[0usize; 2]; 8]; // (mode, shrink) x (false feasible, false infeasible)
+    let mut errors = [[0.0f64, f64::NEG_INFINITY]; 4];
     let mut report = CheckReport::default();
     let mut attempts = 0;
     while report.keys < samples && attempts < samples * 20 {
@@ -111,6 +113,7 @@ pub fn check(
                 table.margin(&key, &f),
                 table.margin_simplex(&key, &f),
                 table.margin_interpolated(&key, &f),
+                table.margin_blend(&key, &f),
             ];
             for (e, a) in errors.iter_mut().zip(answers) {
                 if let Ok(m) = a {
@@ -131,10 +134,10 @@ pub fn check(
                     } else {
                         // Inside every visited corner's shrunk polytope.
                         let scaled = [f[0] / sh, f[1] / sh, f[2] / sh];
-                        let a = if mi == 1 {
-                            table.margin_simplex(&key, &scaled)
-                        } else {
-                            table.margin_interpolated(&key, &scaled)
+                        let a = match mi {
+                            1 => table.margin_simplex(&key, &scaled),
+                            2 => table.margin_interpolated(&key, &scaled),
+                            _ => table.margin_blend(&key, &scaled),
                         };
                         a.map(|a| a.value >= 0.0).unwrap_or(false)
                     };
