@@ -415,12 +415,12 @@ mod tests {
             for (&c, &wc) in s.cells().iter().zip(w) {
                 grid_index(&ax, c, &mut idx).unwrap();
                 key_of_cell(&ax, c, &mut point).unwrap();
-                for k in 0..3 {
-                    back[k] += wc * point[k];
+                for (b, p) in back.iter_mut().zip(point) {
+                    *b += wc * p;
                 }
             }
-            for k in 0..3 {
-                assert!((back[k] - key[k]).abs() < 1e-12, "{back:?} vs {key:?}");
+            for (b, k) in back.iter().zip(key) {
+                assert!((b - k).abs() < 1e-12, "{back:?} vs {key:?}");
             }
         }
         // On a grid point: one corner of weight 1.
