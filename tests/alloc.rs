@@ -214,3 +214,35 @@ fn bound_update_does_not_allocate() {
     assert_eq!(allocations() - before, 0);
     assert_eq!(ok, 10_000);
 }
+
+/// Issue #21 (in progress): heap allocations per default solve once the
+/// thread's buffers are warm. The goal is 0 (a solver object writing into
+/// caller-owned buffers); this pins the count reached so far so that it
+/// can only go down: 99 on b17 before the flat vertex-facet incidence, 49
+/// with it.
+#[test]
+fn default_solve_allocations_only_go_down() {
+    let case = util::case("b17_roll_p02_LF");
+    let tol = ffp::tolerance::Tolerances::default();
+    let mut ws = Workspace::new(&case.model);
+    let solve = |ws: &mut Workspace| {
+        ffp::solver::solve(
+            &case.model,
+            ws,
+            &case.config,
+            ffp::solver::Method::Lifted,
+            &tol,
+        )
+        .expect("b17 solves")
+    };
+    let first = solve(&mut ws);
+    let before = allocations();
+    let again = solve(&mut ws);
+    let per_solve = allocations() - before;
+    assert_eq!(again.polytope, first.polytope);
+    assert!(
+        per_solve <= 49,
+        "{per_solve} allocations per solve (was 49)"
+    );
+    eprintln!("{per_solve} allocations per solve");
+}

@@ -76,10 +76,15 @@ impl Csr {
     /// The transpose of `lists` (list `i` names columns `< ncols`; larger
     /// entries are ignored): row `c` holds the `i` whose list names `c`,
     /// in increasing order.
-    pub(crate) fn transpose<L: AsRef<[usize]>>(lists: &[L], ncols: usize) -> Csr {
+    pub(crate) fn transpose<'a, I>(lists: I, ncols: usize) -> Csr
+    where
+        I: IntoIterator<Item = &'a [usize]>,
+        I::IntoIter: Clone,
+    {
+        let lists = lists.into_iter();
         let mut start = vec![0usize; ncols + 1];
-        for l in lists {
-            for &c in l.as_ref() {
+        for l in lists.clone() {
+            for &c in l {
                 if c < ncols {
                     start[c + 1] += 1;
                 }
@@ -90,8 +95,8 @@ impl Csr {
         }
         let mut fill = start.clone();
         let mut items = vec![0usize; start[ncols]];
-        for (i, l) in lists.iter().enumerate() {
-            for &c in l.as_ref() {
+        for (i, l) in lists.enumerate() {
+            for &c in l {
                 if c < ncols {
                     items[fill[c]] = i;
                     fill[c] += 1;
@@ -352,7 +357,7 @@ pub fn assemble_in<R: Rows + ?Sized, L: AsRef<[usize]>>(
 
     // Per row, the kept vertices on it.
     let kept_inc: Vec<&[usize]> = keep_pts.iter().map(|&p| inc[p].as_ref()).collect();
-    let on_row = Csr::transpose(&kept_inc, rows.n_rows());
+    let on_row = Csr::transpose(kept_inc.iter().copied(), rows.n_rows());
     let mut keep_rows: Vec<usize> = Vec::new();
     if r > 0 {
         let mut seen: HashMap<&[usize], usize> = HashMap::new();
@@ -434,7 +439,7 @@ pub fn assemble_in<R: Rows + ?Sized, L: AsRef<[usize]>>(
         aff_dim: r as i32,
         h,
         v,
-        incidence,
+        incidence: incidence.into(),
         exact: false,
     }
 }

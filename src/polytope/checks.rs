@@ -4,6 +4,7 @@
 //! along their edges. A result that fails them is recomputed exactly or
 //! refused by its caller.
 
+use super::Incidence;
 use super::assemble::{Csr, affine_rank};
 use super::linalg;
 use super::predicates;
@@ -212,7 +213,7 @@ const PAIRWISE_MAX_VERTICES: usize = 256;
 /// facet).
 fn vertex_degrees(
     p: &Polytope,
-    facets_of: &[Vec<usize>],
+    facets_of: &Incidence,
     on: &Csr,
     r: usize,
     pairwise: bool,
@@ -379,7 +380,7 @@ fn vertex_degrees(
 /// have ~50 vertices and ~15 facets; the general path's slices of one word
 /// cost more than the bit operations).
 fn vertex_degrees_one_word(
-    facets_of: &[Vec<usize>],
+    facets_of: &Incidence,
     on: &Csr,
     nf: usize,
     r: usize,
@@ -490,7 +491,7 @@ mod tests {
             aff_dim: d as i32,
             h,
             v: VRep::from_points(d, pts.chunks_exact(d)),
-            incidence,
+            incidence: incidence.into(),
             exact: false,
         }
     }

@@ -19,7 +19,7 @@
 use super::checks;
 use super::linalg::{cross3, dot3, sub3};
 use super::predicates::{self, Sign};
-use super::{Polytope, PolytopeError, VRep};
+use super::{Incidence, Polytope, PolytopeError, VRep};
 use crate::tolerance::Tolerances;
 
 /// "No face" / "no point".
@@ -426,20 +426,32 @@ impl Mesh {
         for (k, &x) in keep.iter().enumerate() {
             index[x] = k;
         }
-        let mut incidence: Vec<Vec<usize>> = keep
-            .iter()
-            .map(|&x| Vec::with_capacity(on_groups[x] as usize))
-            .collect();
+        // Each kept point's groups in increasing order, into one flat list:
+        // the point's range is sized by its group count.
+        let mut first = Vec::with_capacity(keep.len() + 1);
+        first.push(0usize);
+        for &x in &keep {
+            first.push(first[first.len() - 1] + on_groups[x] as usize);
+        }
+        let mut flat = vec![NONE; first[keep.len()]];
+        let mut fill = first.clone();
         for gi in 0..ngroups {
             for &f in &members[start[gi]..start[gi + 1]] {
                 for &x in &self.faces[f].v {
                     let k = index[x];
-                    if k != NONE && incidence[k].last() != Some(&gi) {
-                        incidence[k].push(gi);
+                    if k != NONE && (fill[k] == first[k] || flat[fill[k] - 1] != gi) {
+                        flat[fill[k]] = gi;
+                        fill[k] += 1;
                     }
                 }
             }
         }
+        // Every point got exactly its group count (the same first-visit
+        // rule counted them), so the ranges are full.
+        debug_assert!((0..keep.len()).all(|k| fill[k] == first[k + 1]));
+        let incidence = Incidence::from_parts(first, flat).ok_or_else(|| {
+            PolytopeError::Numerical("inconsistent vertex-facet incidence".into())
+        })?;
         let poly = Polytope {
             dim: 3,
             aff_dim: 3,

@@ -32,6 +32,7 @@ pub mod field;
 pub mod hull;
 pub mod hull2;
 pub mod hull3;
+pub mod incidence;
 pub mod linalg;
 pub mod lp;
 pub mod minkowski_h;
@@ -40,6 +41,7 @@ pub mod predicates;
 pub mod reduce;
 
 pub use bitset::BitSet;
+pub use incidence::Incidence;
 
 /// Why an operation could not produce a polytope.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -426,7 +428,7 @@ pub struct Polytope {
     /// The vertices.
     pub v: VRep,
     /// Per vertex, the facets it lies on (sorted indices).
-    pub incidence: Vec<Vec<usize>>,
+    pub incidence: Incidence,
     /// Whether the result was computed (or recomputed) in exact arithmetic.
     pub exact: bool,
 }
@@ -450,7 +452,7 @@ impl Polytope {
             aff_dim: -1,
             h: HRep::new(dim),
             v: VRep::new(dim),
-            incidence: Vec::new(),
+            incidence: Incidence::new(),
             exact: false,
         }
     }
