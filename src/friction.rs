@@ -25,15 +25,47 @@ pub fn contact_frame(n: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>, Vector3<f
 /// The `m + 1` halfspaces `a . lambda <= 0` of the pyramid (m faces, then
 /// unilaterality `-n . lambda <= 0`). Normals are not unit.
 pub fn pyramid_rows(n: &Vector3<f64>, mu: f64, m: usize) -> impl Iterator<Item = Vector3<f64>> {
-    let (t1, t2, n) = contact_frame(n);
-    let circle = unit_circle(m);
-    let c = mu * circle.1;
-    (0..m)
-        .map(move |k| {
-            let [cos, sin] = circle.0[k];
-            t1 * cos + t2 * sin - n * c
-        })
-        .chain(std::iter::once(-n))
+    let p = Pyramid::new(n, mu, m);
+    let down = -p.n;
+    (0..m).map(move |k| p.face(k)).chain(std::iter::once(down))
+}
+
+/// The `m`-face pyramid of one contact, its faces computed on demand
+/// (no allocation: the sines and cosines are the thread's cached table).
+#[derive(Debug, Clone)]
+pub struct Pyramid {
+    t1: Vector3<f64>,
+    t2: Vector3<f64>,
+    n: Vector3<f64>,
+    circle: std::rc::Rc<[[f64; 2]]>,
+    c: f64,
+}
+
+impl Pyramid {
+    /// The pyramid of `m` faces for unit normal `n` and coefficient `mu`.
+    pub fn new(n: &Vector3<f64>, mu: f64, m: usize) -> Pyramid {
+        let (t1, t2, n) = contact_frame(n);
+        let (circle, half) = unit_circle(m);
+        Pyramid {
+            t1,
+            t2,
+            n,
+            circle,
+            c: mu * half,
+        }
+    }
+
+    /// Number of faces.
+    pub fn faces(&self) -> usize {
+        self.circle.len()
+    }
+
+    /// Face `k < m`: `a . lambda <= 0` (not unit), exactly as
+    /// [`pyramid_rows`] gives it.
+    pub fn face(&self, k: usize) -> Vector3<f64> {
+        let [cos, sin] = self.circle[k];
+        self.t1 * cos + self.t2 * sin - self.n * self.c
+    }
 }
 
 /// `(cos, sin)` of `2 pi k / m` for `k < m`, and `cos(pi / m)`: the same

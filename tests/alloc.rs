@@ -219,7 +219,8 @@ fn bound_update_does_not_allocate() {
 /// thread's buffers are warm. The goal is 0 (a solver object writing into
 /// caller-owned buffers); this pins the count reached so far so that it
 /// can only go down: 99 on b17 before the flat vertex-facet incidence, 49
-/// with it.
+/// with it, 6 with the projection's buffers kept (the returned polytope's
+/// five vectors and the problem's stance list).
 #[test]
 fn default_solve_allocations_only_go_down() {
     let case = util::case("b17_roll_p02_LF");

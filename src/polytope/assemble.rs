@@ -67,6 +67,7 @@ pub struct Prune {
 
 /// Lists of indices in one flat array (compressed rows): the transposes of
 /// incidence lists, built without one allocation per list.
+#[derive(Debug, Clone, Default)]
 pub(crate) struct Csr {
     start: Vec<usize>,
     items: Vec<usize>,
@@ -81,8 +82,22 @@ impl Csr {
         I: IntoIterator<Item = &'a [usize]>,
         I::IntoIter: Clone,
     {
+        let mut csr = Csr::default();
+        csr.transpose_into(lists, ncols, &mut Vec::new());
+        csr
+    }
+
+    /// [`Csr::transpose`] into `self`, with `fill` as the fill pointers:
+    /// no allocation once the buffers are large enough.
+    pub(crate) fn transpose_into<'a, I>(&mut self, lists: I, ncols: usize, fill: &mut Vec<usize>)
+    where
+        I: IntoIterator<Item = &'a [usize]>,
+        I::IntoIter: Clone,
+    {
         let lists = lists.into_iter();
-        let mut start = vec![0usize; ncols + 1];
+        let start = &mut self.start;
+        start.clear();
+        start.resize(ncols + 1, 0);
         for l in lists.clone() {
             for &c in l {
                 if c < ncols {
@@ -93,17 +108,18 @@ impl Csr {
         for c in 0..ncols {
             start[c + 1] += start[c];
         }
-        let mut fill = start.clone();
-        let mut items = vec![0usize; start[ncols]];
+        fill.clear();
+        fill.extend_from_slice(start);
+        self.items.clear();
+        self.items.resize(start[ncols], 0);
         for (i, l) in lists.enumerate() {
             for &c in l {
                 if c < ncols {
-                    items[fill[c]] = i;
+                    self.items[fill[c]] = i;
                     fill[c] += 1;
                 }
             }
         }
-        Csr { start, items }
     }
 
     /// The entries of row `c`.

@@ -35,7 +35,29 @@ fn fail<T>(message: String) -> Result<T, CheckError> {
 /// `aff_dim` facets; in 3-D, every facet polygon meets as many other facets
 /// in an edge as it has vertices (a missing facet would leave a hole).
 pub fn verify(p: &Polytope, input: Option<&HRep>, tol: &Tolerances) -> Result<(), CheckError> {
-    verify_checks(p, input, tol, true)
+    verify_checks(p, input, tol, true, &mut Buffers::default())
+}
+
+/// [`verify`] with its working memory in `b`: no allocation once the
+/// buffers have grown to the polytope's size (and `input` is `None`).
+pub fn verify_in(
+    p: &Polytope,
+    input: Option<&HRep>,
+    tol: &Tolerances,
+    b: &mut Buffers,
+) -> Result<(), CheckError> {
+    verify_checks(p, input, tol, true, b)
+}
+
+/// The working memory of [`verify_in`], kept between calls.
+#[derive(Debug, Clone, Default)]
+pub struct Buffers {
+    verts_of: Csr,
+    fill: Vec<usize>,
+    own: Vec<f64>,
+    xt: Vec<f64>,
+    value: Vec<f64>,
+    masks: Vec<u64>,
 }
 
 /// [`verify`] for a polytope that [`super::assemble::assemble`] or
@@ -49,7 +71,7 @@ pub fn verify_assembled(
     input: Option<&HRep>,
     tol: &Tolerances,
 ) -> Result<(), CheckError> {
-    verify_checks(p, input, tol, false)
+    verify_checks(p, input, tol, false, &mut Buffers::default())
 }
 
 fn verify_checks(
@@ -57,6 +79,7 @@ fn verify_checks(
     input: Option<&HRep>,
     tol: &Tolerances,
     facet_rank: bool,
+    b: &mut Buffers,
 ) -> Result<(), CheckError> {
     if p.is_empty() {
         return Ok(());
@@ -69,12 +92,14 @@ fn verify_checks(
     let global = p.n_vertices().saturating_mul(p.n_facets()) <= 1 << 20;
     // Incidence as lists (bit sets are wide when there are many facets).
     let facets_of = &p.incidence;
-    let verts_of = Csr::transpose(facets_of, p.n_facets());
-    let own = if global {
-        p.h.violations(&p.v)
-    } else {
-        Vec::new()
-    };
+    b.verts_of
+        .transpose_into(facets_of, p.n_facets(), &mut b.fill);
+    let verts_of = &b.verts_of;
+    let own = &mut b.own;
+    own.clear();
+    if global {
+        p.h.violations_into(&p.v, own, &mut b.xt, &mut b.value);
+    }
     let of_input = input.map(|h| h.violations(&p.v));
     for (k, x) in p.v.points().enumerate() {
         let viol = if global {
@@ -138,12 +163,12 @@ fn verify_checks(
         // neighbours with an edge that goes nowhere, which this sees (in
         // 3-D the edge closure below is the sharper test).
         if p.n_vertices() <= 64 && p.n_facets() <= 64 {
-            vertex_degrees_one_word(facets_of, &verts, p.n_facets(), r)?;
+            vertex_degrees_one_word(facets_of, verts, p.n_facets(), r)?;
         } else {
             vertex_degrees(
                 p,
                 facets_of,
-                &verts,
+                verts,
                 r,
                 p.n_vertices() <= PAIRWISE_MAX_VERTICES,
             )?;
@@ -152,10 +177,13 @@ fn verify_checks(
     if r == 3 && p.n_facets() <= 64 {
         // The same count by one-word facet sets: per facet, the facets on
         // two or more of its vertices (seen once, then twice).
-        let masks: Vec<u64> = facets_of
-            .iter()
-            .map(|fs| fs.iter().fold(0u64, |m, &g| m | (1u64 << g)))
-            .collect();
+        let masks = &mut b.masks;
+        masks.clear();
+        masks.extend(
+            facets_of
+                .iter()
+                .map(|fs| fs.iter().fold(0u64, |m, &g| m | (1u64 << g))),
+        );
         for (f, vs) in verts.rows().enumerate() {
             let (mut once, mut twice) = (0u64, 0u64);
             for &k in vs {

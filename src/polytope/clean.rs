@@ -14,6 +14,13 @@ use crate::tolerance::Tolerances;
 /// `p` with near-coplanar facets and near-coincident vertices merged (`p`
 /// itself when nothing merges).
 pub fn merge_close(p: Polytope, tol: &Tolerances) -> Polytope {
+    merge_close_in(p, tol, &mut Vec::new())
+}
+
+/// [`merge_close`] with its sort buffer in `sorted`: when nothing merges
+/// (most results) it allocates nothing once the buffer is large enough
+/// and returns `p` itself, its memory included.
+pub fn merge_close_in(p: Polytope, tol: &Tolerances, sorted: &mut Vec<u128>) -> Polytope {
     if p.is_empty() || p.aff_dim == 0 {
         return p;
     }
@@ -45,8 +52,8 @@ pub fn merge_close(p: Polytope, tol: &Tolerances) -> Polytope {
     // so, without building the groups.
     let facet_key = |f: usize| p.h.normal(f)[0];
     let vertex_key = |v: usize| p.v.point(v)[0];
-    if !any_pair(nf, facet_key, tol.facet_normal, same_facet)
-        && !any_pair(nv, vertex_key, close, same_vertex)
+    if !any_pair(nf, facet_key, tol.facet_normal, same_facet, sorted)
+        && !any_pair(nv, vertex_key, close, same_vertex, sorted)
     {
         return p;
     }
@@ -111,16 +118,17 @@ fn any_pair(
     key: impl Fn(usize) -> f64,
     window: f64,
     same: impl Fn(usize, usize) -> bool,
+    sorted: &mut Vec<u128>,
 ) -> bool {
     // One integer per item: the key's order (the sign bit flipped maps
     // `total_key`'s i64 order to u64), then the index.
-    let mut sorted: Vec<u128> = (0..n)
-        .map(|i| {
-            let k = super::total_key(key(i)) as u64 ^ (1 << 63);
-            (u128::from(k) << 64) | i as u128
-        })
-        .collect();
+    sorted.clear();
+    sorted.extend((0..n).map(|i| {
+        let k = super::total_key(key(i)) as u64 ^ (1 << 63);
+        (u128::from(k) << 64) | i as u128
+    }));
     sorted.sort_unstable();
+    let sorted = &*sorted;
     let item = |a: usize| sorted[a] as u64 as usize;
     (0..n).any(|a| {
         let (i, ki) = (item(a), key(item(a)));

@@ -19,7 +19,7 @@
 use super::checks;
 use super::linalg::{cross3, dot3, sub3};
 use super::predicates::{self, Sign};
-use super::{Incidence, Polytope, PolytopeError, VRep};
+use super::{Polytope, PolytopeError, VRep};
 use crate::tolerance::Tolerances;
 
 /// "No face" / "no point".
@@ -71,6 +71,8 @@ pub struct Mesh {
     /// point: an orientation test that the float filter leaves open reads
     /// them instead of converting twelve coordinates.
     gi: Vec<Option<[i64; 3]>>,
+    /// What [`Mesh::polytope_into`] works in.
+    buffers: Buffers,
 }
 
 impl Mesh {
@@ -304,23 +306,32 @@ impl Mesh {
     /// `thresh` of the seed's unit plane.
     /// Returns the group of every face (`NONE` for dead faces) and the count.
     pub fn planar_groups(&self, thresh: f64) -> (Vec<usize>, usize) {
+        let mut b = Buffers::default();
+        let n = self.planar_groups_in(thresh, &mut b);
+        (b.group, n)
+    }
+
+    /// [`Mesh::planar_groups`] into `b.group` (and `b`'s other buffers).
+    fn planar_groups_in(&self, thresh: f64, b: &mut Buffers) -> usize {
         let nf = self.faces.len();
         // Largest first, the lower face index among equals: one integer key
         // per face, the area's bits complemented (non-negative floats order
         // as their bits), then the index.
-        let mut by_area: Vec<u128> = (0..nf)
-            .filter(|&f| self.faces[f].alive)
-            .map(|f| {
+        b.by_area.clear();
+        b.by_area
+            .extend((0..nf).filter(|&f| self.faces[f].alive).map(|f| {
                 let area = dot3(self.faces[f].n, self.faces[f].n);
                 (u128::from(!super::total_key(area) as u64) << 64) | f as u128
-            })
-            .collect();
-        by_area.sort_unstable();
-        let seeds: Vec<usize> = by_area.iter().map(|&key| key as u64 as usize).collect();
-        let mut group = vec![NONE; nf];
+            }));
+        b.by_area.sort_unstable();
+        let group = &mut b.group;
+        group.clear();
+        group.resize(nf, NONE);
         let mut ngroups = 0;
-        let mut stack = Vec::with_capacity(nf);
-        for &seed in &seeds {
+        let stack = &mut b.stack;
+        stack.clear();
+        for &key in &b.by_area {
+            let seed = key as u64 as usize;
             if group[seed] != NONE {
                 continue;
             }
@@ -354,33 +365,68 @@ impl Mesh {
             }
             ngroups += 1;
         }
-        (group, ngroups)
+        ngroups
     }
 
     /// The polytope of the mesh: one facet per planar group (the largest
     /// triangle's normal, offset the largest over its vertices), vertices the points on
     /// three or more groups (on a convex polytope two facets meet only in an
     /// edge, so three distinct planes through a point make it a vertex).
-    pub fn polytope(&self, thresh: f64, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
-        let (group, ngroups) = self.planar_groups(thresh);
+    pub fn polytope(&mut self, thresh: f64, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
+        let mut out = Polytope::empty(3);
+        self.polytope_into(thresh, tol, &mut out)?;
+        Ok(out)
+    }
+
+    /// [`Mesh::polytope`] into `out`, reusing its memory and the mesh's
+    /// buffers: no allocation once they have grown to the problem's size.
+    /// On an error `out` holds the unchecked polytope.
+    pub fn polytope_into(
+        &mut self,
+        thresh: f64,
+        tol: &Tolerances,
+        out: &mut Polytope,
+    ) -> Result<(), PolytopeError> {
+        // Taken out for the build, which reads the mesh beside them.
+        let mut b = std::mem::take(&mut self.buffers);
+        self.build_polytope(thresh, &mut b, out);
+        // The triangulation is exact but the grouping into planes uses a
+        // tolerance: check the result where that is cheap (all pairs up to
+        // 10^6 vertex-facet tests).
+        let checked = if out.n_vertices() * out.n_facets() <= 1 << 20 {
+            checks::verify_in(out, None, tol, &mut b.checks)
+        } else {
+            Ok(())
+        };
+        self.buffers = b;
+        Ok(checked?)
+    }
+
+    fn build_polytope(&self, thresh: f64, b: &mut Buffers, out: &mut Polytope) {
+        let ngroups = self.planar_groups_in(thresh, b);
+        let group = &b.group;
         // Each group's normal is its largest triangle's (the most accurate
         // one; an area-weighted sum would let slivers tilt it).
-        let mut normals: Vec<[f64; 3]> = vec![[0.0; 3]; ngroups];
-        let mut best_area = vec![-1.0f64; ngroups];
+        b.normals.clear();
+        b.normals.resize(ngroups, [0.0; 3]);
+        b.best_area.clear();
+        b.best_area.resize(ngroups, -1.0);
         for (f, face) in self.faces.iter().enumerate() {
             if !face.alive {
                 continue;
             }
             let gi = group[f];
             let area = dot3(face.n, face.n);
-            if area > best_area[gi] {
-                best_area[gi] = area;
-                normals[gi] = face.n;
+            if area > b.best_area[gi] {
+                b.best_area[gi] = area;
+                b.normals[gi] = face.n;
             }
         }
         // The live faces by group, in face order (a counting sort: the
         // groups are 0..ngroups).
-        let mut start = vec![0usize; ngroups + 1];
+        let start = &mut b.start;
+        start.clear();
+        start.resize(ngroups + 1, 0);
         for (f, face) in self.faces.iter().enumerate() {
             if face.alive {
                 start[group[f] + 1] += 1;
@@ -389,85 +435,111 @@ impl Mesh {
         for g in 0..ngroups {
             start[g + 1] += start[g];
         }
-        let mut members = vec![0usize; start[ngroups]];
-        let mut fill = start.clone();
+        b.members.clear();
+        b.members.resize(start[ngroups], 0);
+        b.fill.clear();
+        b.fill.extend_from_slice(start);
         for (f, face) in self.faces.iter().enumerate() {
             if face.alive {
-                members[fill[group[f]]] = f;
-                fill[group[f]] += 1;
+                b.members[b.fill[group[f]]] = f;
+                b.fill[group[f]] += 1;
             }
         }
+        let (start, members) = (&b.start, &b.members);
         // One row per group (offset the largest over its points); per point,
         // the number of groups it is on.
         let np = self.p.len();
-        let mut h = super::HRep::with_capacity(3, ngroups, 0);
-        let mut on_groups = vec![0u32; np];
-        let mut last = vec![NONE; np];
-        for (gi, n) in normals.iter().enumerate() {
+        out.dim = 3;
+        out.aff_dim = 3;
+        out.exact = false;
+        out.h.reset(3);
+        out.h.reserve(ngroups, 0);
+        b.on_groups.clear();
+        b.on_groups.resize(np, 0);
+        b.last.clear();
+        b.last.resize(np, NONE);
+        for (gi, n) in b.normals.iter().enumerate() {
             let len = dot3(*n, *n).sqrt();
             let un = [n[0] / len, n[1] / len, n[2] / len];
             let mut off = f64::NEG_INFINITY;
             for &f in &members[start[gi]..start[gi + 1]] {
                 for &x in &self.faces[f].v {
                     off = off.max(dot3(un, self.p[x]));
-                    if last[x] != gi {
-                        last[x] = gi;
-                        on_groups[x] += 1;
+                    if b.last[x] != gi {
+                        b.last[x] = gi;
+                        b.on_groups[x] += 1;
                     }
                 }
             }
-            h.push(&un, off);
+            out.h.push(&un, off);
         }
         // Vertices on three distinct planes of a convex polytope span 3-D, so
         // the polytope is built as it stands (every group is a facet, its
-        // vertices the kept points on it); the checks below confirm it.
-        let keep: Vec<usize> = (0..np).filter(|&x| on_groups[x] >= 3).collect();
-        let mut index = vec![NONE; np];
-        for (k, &x) in keep.iter().enumerate() {
-            index[x] = k;
+        // vertices the kept points on it); the checks confirm it.
+        b.index.clear();
+        b.index.resize(np, NONE);
+        out.v.reset(3);
+        out.v
+            .reserve(b.on_groups.iter().filter(|&&c| c >= 3).count());
+        let mut kept = 0;
+        for x in 0..np {
+            if b.on_groups[x] >= 3 {
+                b.index[x] = kept;
+                kept += 1;
+                out.v.push(&self.p[x]);
+            }
         }
-        // Each kept point's groups in increasing order, into one flat list:
-        // the point's range is sized by its group count.
-        let mut first = Vec::with_capacity(keep.len() + 1);
-        first.push(0usize);
-        for &x in &keep {
-            first.push(first[first.len() - 1] + on_groups[x] as usize);
-        }
-        let mut flat = vec![NONE; first[keep.len()]];
-        let mut fill = first.clone();
+        // Each kept point's groups in increasing order, its list sized by
+        // its group count (the same first-visit rule fills it).
+        let on_groups = &b.on_groups;
+        out.incidence.clear();
+        out.incidence.reserve(
+            kept,
+            on_groups
+                .iter()
+                .filter(|&&c| c >= 3)
+                .map(|&c| c as usize)
+                .sum(),
+        );
+        out.incidence.reset_with_counts(
+            (0..np)
+                .filter(|&x| on_groups[x] >= 3)
+                .map(|x| on_groups[x] as usize),
+        );
+        b.filled.clear();
+        b.filled.resize(kept, 0);
+        b.last.fill(NONE);
         for gi in 0..ngroups {
             for &f in &members[start[gi]..start[gi + 1]] {
                 for &x in &self.faces[f].v {
-                    let k = index[x];
-                    if k != NONE && (fill[k] == first[k] || flat[fill[k] - 1] != gi) {
-                        flat[fill[k]] = gi;
-                        fill[k] += 1;
+                    let k = b.index[x];
+                    if k != NONE && b.last[x] != gi {
+                        b.last[x] = gi;
+                        out.incidence.set(k, b.filled[k], gi);
+                        b.filled[k] += 1;
                     }
                 }
             }
         }
-        // Every point got exactly its group count (the same first-visit
-        // rule counted them), so the ranges are full.
-        debug_assert!((0..keep.len()).all(|k| fill[k] == first[k + 1]));
-        let incidence = Incidence::from_parts(first, flat).ok_or_else(|| {
-            PolytopeError::Numerical("inconsistent vertex-facet incidence".into())
-        })?;
-        let poly = Polytope {
-            dim: 3,
-            aff_dim: 3,
-            h,
-            v: VRep::from_points(3, keep.iter().map(|&x| &self.p[x][..])),
-            incidence,
-            exact: false,
-        };
-        // The triangulation is exact but the grouping into planes uses a
-        // tolerance: check the result where that is cheap (all pairs up to
-        // 10^6 vertex-facet tests).
-        if poly.n_vertices() * poly.n_facets() <= 1 << 20 {
-            checks::verify(&poly, None, tol)?;
-        }
-        Ok(poly)
     }
+}
+
+/// The buffers of [`Mesh::polytope_into`], kept between calls.
+#[derive(Debug, Clone, Default)]
+struct Buffers {
+    by_area: Vec<u128>,
+    group: Vec<usize>,
+    stack: Vec<usize>,
+    normals: Vec<[f64; 3]>,
+    best_area: Vec<f64>,
+    start: Vec<usize>,
+    members: Vec<usize>,
+    fill: Vec<usize>,
+    on_groups: Vec<u32>,
+    last: Vec<usize>,
+    index: Vec<usize>,
+    filled: Vec<usize>,
+    checks: checks::Buffers,
 }
 
 /// `x` rounded to the grid of step `1 / inv_step` (a power of two, so the

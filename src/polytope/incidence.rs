@@ -44,6 +44,32 @@ impl Incidence {
         ok.then_some(Incidence { start, facets })
     }
 
+    /// Room for `vertices` more lists of `entries` more indices in all.
+    pub fn reserve(&mut self, vertices: usize, entries: usize) {
+        self.start.reserve(vertices + 1);
+        self.facets.reserve(entries);
+    }
+
+    /// Make the lists `counts[v]` long (filled by [`Incidence::set`]),
+    /// reusing the memory.
+    pub fn reset_with_counts(&mut self, counts: impl IntoIterator<Item = usize>) {
+        self.start.clear();
+        self.start.push(0);
+        let mut total = 0;
+        for c in counts {
+            total += c;
+            self.start.push(total);
+        }
+        self.facets.clear();
+        self.facets.resize(total, 0);
+    }
+
+    /// Entry `slot` of vertex `v`'s list (sized by
+    /// [`Incidence::reset_with_counts`]).
+    pub fn set(&mut self, v: usize, slot: usize, facet: usize) {
+        self.facets[self.start[v] + slot] = facet;
+    }
+
     /// Remove every list (the memory stays).
     pub fn clear(&mut self) {
         self.start.clear();

@@ -101,6 +101,23 @@ impl HRep {
         }
     }
 
+    /// Remove every row, set the dimension to `dim` (the memory stays).
+    pub fn reset(&mut self, dim: usize) {
+        self.dim = dim;
+        self.a.clear();
+        self.b.clear();
+        self.eq_a.clear();
+        self.eq_b.clear();
+    }
+
+    /// Room for `rows` more inequalities and `eqs` more equalities.
+    pub fn reserve(&mut self, rows: usize, eqs: usize) {
+        self.a.reserve(rows * self.dim);
+        self.b.reserve(rows);
+        self.eq_a.reserve(eqs * self.dim);
+        self.eq_b.reserve(eqs);
+    }
+
     /// From inequality rows `(a_i, b_i)`.
     pub fn from_rows<'a>(dim: usize, rows: impl IntoIterator<Item = (&'a [f64], f64)>) -> Self {
         let mut h = HRep::new(dim);
@@ -221,6 +238,21 @@ impl HRep {
     /// facets). Dense rows in more dimensions keep the per-point dot
     /// products, whose sums stay in registers.
     pub fn violations(&self, pts: &VRep) -> Vec<f64> {
+        let mut worst = Vec::new();
+        self.violations_into(pts, &mut worst, &mut Vec::new(), &mut Vec::new());
+        worst
+    }
+
+    /// [`HRep::violations`] into `worst`, with the transposed points and
+    /// row values in `xt` and `value`: no allocation once they are large
+    /// enough.
+    pub fn violations_into(
+        &self,
+        pts: &VRep,
+        worst: &mut Vec<f64>,
+        xt: &mut Vec<f64>,
+        value: &mut Vec<f64>,
+    ) {
         let (d, nv) = (self.dim, pts.len());
         assert_eq!(pts.dim(), d, "point dimension");
         let sparse = || {
@@ -232,15 +264,18 @@ impl HRep {
                 .count();
             3 * nnz <= self.a.len() + self.eq_a.len()
         };
+        worst.clear();
         if d == 0 || (d > 3 && !sparse()) {
-            return pts.points().map(|x| self.violation(x)).collect();
+            worst.extend(pts.points().map(|x| self.violation(x)));
+            return;
         }
-        let mut worst = vec![0.0f64; nv];
+        worst.resize(nv, 0.0);
         if nv == 0 {
-            return worst;
+            return;
         }
         // xt[j * nv + k] = coordinate j of point k.
-        let mut xt = vec![0.0f64; d * nv];
+        xt.clear();
+        xt.resize(d * nv, 0.0);
         for (k, x) in pts.points().enumerate() {
             for (j, &v) in x.iter().enumerate() {
                 xt[j * nv + k] = v;
@@ -266,9 +301,11 @@ impl HRep {
                     *w = w.max((e0 * p + e1 * q + e2 * r - f).abs());
                 }
             }
-            return worst;
+            return;
         }
-        let mut value = vec![0.0f64; nv];
+        value.clear();
+        value.resize(nv, 0.0);
+        let xt = &*xt;
         let row_values = |a: &[f64], value: &mut [f64]| {
             let mut first = true;
             for (&aj, col) in a.iter().zip(xt.chunks_exact(nv)) {
@@ -291,18 +328,17 @@ impl HRep {
             }
         };
         for (a, &b) in self.a.chunks_exact(d).zip(&self.b) {
-            row_values(a, &mut value);
-            for (w, v) in worst.iter_mut().zip(&value) {
+            row_values(a, value);
+            for (w, v) in worst.iter_mut().zip(value.iter()) {
                 *w = w.max(v - b);
             }
         }
         for (e, &f) in self.eq_a.chunks_exact(d).zip(&self.eq_b) {
-            row_values(e, &mut value);
-            for (w, v) in worst.iter_mut().zip(&value) {
+            row_values(e, value);
+            for (w, v) in worst.iter_mut().zip(value.iter()) {
                 *w = w.max((v - f).abs());
             }
         }
-        worst
     }
 
     /// [`HRep::violation`] for `x` of length `N` (`None` otherwise).
@@ -347,6 +383,17 @@ impl VRep {
             dim,
             pts: Vec::new(),
         }
+    }
+
+    /// Remove every point, set the dimension to `dim` (the memory stays).
+    pub fn reset(&mut self, dim: usize) {
+        self.dim = dim;
+        self.pts.clear();
+    }
+
+    /// Room for `n` more points.
+    pub fn reserve(&mut self, n: usize) {
+        self.pts.reserve(n * self.dim);
     }
 
     /// From a list of points.
@@ -455,6 +502,16 @@ impl Polytope {
             incidence: Incidence::new(),
             exact: false,
         }
+    }
+
+    /// Make `self` the empty set in dimension `dim`, keeping its memory.
+    pub fn reset_empty(&mut self, dim: usize) {
+        self.dim = dim;
+        self.aff_dim = -1;
+        self.h.reset(dim);
+        self.v.reset(dim);
+        self.incidence.clear();
+        self.exact = false;
     }
 
     /// Empty, full or flat.

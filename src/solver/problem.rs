@@ -66,35 +66,48 @@ impl LegStatics {
     /// limit that only pulling could reach, say). The set is the same; the
     /// projection's LP works on fewer rows (3-6 of 51 on ANYmal).
     pub fn fcp_rows_pruned(&self, pyramid_faces: usize) -> Vec<(Vector3<f64>, f64)> {
+        let mut rows = Vec::with_capacity(6 + pyramid_faces);
+        self.for_each_fcp_row_pruned(pyramid_faces, |a, b| rows.push((a, b)));
+        rows
+    }
+
+    /// The rows of [`LegStatics::fcp_rows_pruned`], in its order, handed to
+    /// `emit` one at a time: no allocation (the solve's path).
+    pub fn for_each_fcp_row_pruned(
+        &self,
+        pyramid_faces: usize,
+        mut emit: impl FnMut(Vector3<f64>, f64),
+    ) {
         let m = pyramid_faces;
         if m < 3 || self.mu <= 0.0 {
-            return self.fcp_rows(m);
+            for (a, b) in self.fcp_rows(m) {
+                emit(a, b);
+            }
+            return;
         }
-        // The m faces (pyramid_rows ends with the unilateral row).
-        let faces: Vec<Vector3<f64>> = friction::pyramid_rows(&self.normal, self.mu, m)
-            .take(m)
-            .collect();
-        // Edge rays: adjacent faces meet in a ray on the normal's side.
-        let edges: Vec<Vector3<f64>> = (0..m)
-            .map(|k| {
-                let r = faces[k].cross(&faces[(k + 1) % m]);
-                if r.dot(&self.normal) < 0.0 { -r } else { r }
-            })
-            .collect();
+        let pyramid = friction::Pyramid::new(&self.normal, self.mu, m);
+        // Edge ray k: adjacent faces k and k + 1 meet in a ray on the
+        // normal's side; made when a row needs it (only the rows that hold
+        // the cone test all m).
+        let edge = |k: usize| {
+            let r = pyramid.face(k).cross(&pyramid.face((k + 1) % m));
+            if r.dot(&self.normal) < 0.0 { -r } else { r }
+        };
         let holds_cone = |a: &Vector3<f64>, b: f64| {
             b >= 0.0
-                && edges
-                    .iter()
-                    .all(|r| a.dot(r) < -1e-12 * a.norm() * r.norm())
+                && (0..m).all(|k| {
+                    let r = edge(k);
+                    a.dot(&r) < -1e-12 * a.norm() * r.norm()
+                })
         };
-        let mut rows: Vec<(Vector3<f64>, f64)> = Vec::with_capacity(6 + m);
-        rows.extend(
-            self.torque_rows()
-                .into_iter()
-                .filter(|(a, b)| !holds_cone(a, *b)),
-        );
-        rows.extend(faces.iter().map(|a| (*a, 0.0)));
-        rows
+        for (a, b) in self.torque_rows() {
+            if !holds_cone(&a, b) {
+                emit(a, b);
+            }
+        }
+        for k in 0..m {
+            emit(pyramid.face(k), 0.0);
+        }
     }
 }
 
@@ -178,14 +191,20 @@ impl Problem {
     /// Rows `a . f <= b` on the manipulating foot's force `f = -lambda_0`:
     /// its torque box (`tau_0 = g_0 + J_0^T f`) and the extra halfspaces.
     pub fn manip_rows(&self) -> Vec<(Vector3<f64>, f64)> {
-        let mut rows: Vec<(Vector3<f64>, f64)> = self
-            .manip
-            .torque_rows()
-            .iter()
-            .map(|(a, b)| (-a, *b))
-            .collect();
-        rows.extend(self.extra.iter().map(|h| (h.normal, h.offset)));
+        let mut rows = Vec::with_capacity(6 + self.extra.len());
+        self.for_each_manip_row(|a, b| rows.push((a, b)));
         rows
+    }
+
+    /// The rows of [`Problem::manip_rows`], in its order, handed to `emit`
+    /// one at a time: no allocation.
+    pub fn for_each_manip_row(&self, mut emit: impl FnMut(Vector3<f64>, f64)) {
+        for (a, b) in self.manip.torque_rows() {
+            emit(-a, b);
+        }
+        for h in &self.extra {
+            emit(h.normal, h.offset);
+        }
     }
 
     /// The weight `m g` (N).
@@ -310,23 +329,24 @@ impl Problem {
             offsets.push(off * inv);
             true
         };
-        for (a, bound) in self.manip_rows() {
+        let mut feasible = true;
+        self.for_each_manip_row(|a, bound| {
             let n = Vector6::new(a[0], a[1], a[2], 0.0, 0.0, 0.0);
-            if !push(n, bound, a.norm(), 0.0) {
-                return ForceRows::Empty;
-            }
-        }
+            feasible &= push(n, bound, a.norm(), 0.0);
+        });
         for ((s, (l, lambda0)), nmat) in self.stance.iter().zip(&maps).zip(&internal) {
-            for (a, bound) in s.fcp_rows_pruned(self.pyramid_faces) {
+            s.for_each_fcp_row_pruned(self.pyramid_faces, |a, bound| {
                 let (nf, nt) = (l.transpose() * a, nmat.transpose() * a);
                 let n = Vector6::new(nf[0], nf[1], nf[2], nt[0], nt[1], nt[2]);
                 let off = bound - a.dot(lambda0);
-                if !push(n, off, a.norm(), lambda0.norm()) {
-                    return ForceRows::Empty;
-                }
-            }
+                feasible &= push(n, off, a.norm(), lambda0.norm());
+            });
         }
-        ForceRows::Written
+        if feasible {
+            ForceRows::Written
+        } else {
+            ForceRows::Empty
+        }
     }
 
     fn lift(&self, pruned: bool) -> HRep {

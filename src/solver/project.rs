@@ -115,7 +115,7 @@ fn lp_error(e: LpError) -> PolytopeError {
 /// The buffers of one projection, kept per thread: repeated solves (a
 /// sweep, a control loop) reuse their memory instead of allocating it again.
 #[derive(Default)]
-struct Scratch {
+pub struct Scratch {
     oracle: Oracle,
     mesh: Mesh,
     confirmed: Vec<([f64; 3], f64)>,
@@ -133,6 +133,11 @@ struct Scratch {
     /// The LP's rows and offsets in force coordinates.
     lp_rows: Vec<f64>,
     lp_offsets: Vec<f64>,
+    /// The first support points and their bank indices.
+    found: Vec<[f64; 3]>,
+    found_ids: Vec<usize>,
+    /// The facet merge's sort buffer.
+    sorted: Vec<u128>,
 }
 
 thread_local! {
@@ -141,11 +146,28 @@ thread_local! {
 
 /// The FFP by incremental projection, merged for reporting.
 pub fn solve_projection(problem: &Problem, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
+    let mut out = Polytope::empty(3);
     SCRATCH.with(|cell| match cell.try_borrow_mut() {
-        Ok(mut scratch) => solve_lift(problem, tol, &mut scratch),
+        Ok(mut scratch) => solve_projection_in(problem, tol, &mut scratch, &mut out),
         // Only a re-entrant call finds it taken; it gets fresh buffers.
-        Err(_) => solve_lift(problem, tol, &mut Scratch::default()),
-    })
+        Err(_) => solve_projection_in(problem, tol, &mut Scratch::default(), &mut out),
+    })?;
+    Ok(out)
+}
+
+/// [`solve_projection`] on the caller's buffers, into `out` (reusing its
+/// memory): once the buffers have grown to the problem's size, a
+/// full-dimensional FFP with three stance feet is computed without heap
+/// allocation (flat FFPs, other stance sets and merging near-coplanar
+/// facets still allocate; errors allocate their message). On an error
+/// `out` holds no trustworthy polytope.
+pub fn solve_projection_in(
+    problem: &Problem,
+    tol: &Tolerances,
+    s: &mut Scratch,
+    out: &mut Polytope,
+) -> Result<(), PolytopeError> {
+    solve_lift(problem, tol, s, out)
 }
 
 /// The lift's rows in LP coordinates `z` (force coordinates when the
@@ -155,11 +177,15 @@ fn solve_lift(
     problem: &Problem,
     tol: &Tolerances,
     s: &mut Scratch,
-) -> Result<Polytope, PolytopeError> {
+    out: &mut Polytope,
+) -> Result<(), PolytopeError> {
     let (normals, offsets) = (&mut s.lp_rows, &mut s.lp_offsets);
     let mut fmap = [0.0; 18];
     match problem.force_coordinate_rows(normals, offsets, &mut fmap, tol.feasibility) {
-        ForceRows::Empty => return Ok(Polytope::empty(3)),
+        ForceRows::Empty => {
+            out.reset_empty(3);
+            return Ok(());
+        }
         ForceRows::Written => {
             // No duplicate-row pass here: rows of different feet differ in
             // their internal-force parts (they could coincide only on a
@@ -174,7 +200,7 @@ fn solve_lift(
             o.f0 = [0.0; 3];
             // Taken out of the scratch for the solve, which borrows it.
             let (normals, offsets) = (std::mem::take(normals), std::mem::take(offsets));
-            let result = solve_rows(6, &normals, &offsets, tol, s);
+            let result = solve_rows(6, &normals, &offsets, tol, s, out);
             (s.lp_rows, s.lp_offsets) = (normals, offsets);
             return result;
         }
@@ -182,13 +208,15 @@ fn solve_lift(
     }
     let h = problem.lifted_hrep_pruned();
     let Some(red) = reduce::reduce(&h, tol)? else {
-        return Ok(Polytope::empty(3));
+        out.reset_empty(3);
+        return Ok(());
     };
     let k = red.basis.ncols();
     let f0 = [red.x0[0], red.x0[1], red.x0[2]];
     if k == 0 {
         let p = VRep::from_points(3, [f0]);
-        return Ok(assemble::assemble(&p, &[], &[Vec::new()], no_prune(), tol));
+        *out = assemble::assemble(&p, &[], &[Vec::new()], no_prune(), tol);
+        return Ok(());
     }
     let o = &mut s.oracle;
     let basis = &red.basis;
@@ -196,7 +224,7 @@ fn solve_lift(
     o.fmap
         .extend((0..3).flat_map(|r| (0..k).map(move |j| basis[(r, j)])));
     o.f0 = f0;
-    solve_rows(k, &red.normals, &red.offsets, tol, s)
+    solve_rows(k, &red.normals, &red.offsets, tol, s, out)
 }
 
 /// The projection of `{z in R^k : normals z <= offsets}` under the map the
@@ -207,7 +235,8 @@ fn solve_rows(
     offsets: &[f64],
     tol: &Tolerances,
     s: &mut Scratch,
-) -> Result<Polytope, PolytopeError> {
+    out: &mut Polytope,
+) -> Result<(), PolytopeError> {
     let o = &mut s.oracle;
     o.lp.tol = *tol;
     o.c.clear();
@@ -225,11 +254,18 @@ fn solve_rows(
         .start_towards(k, normals, offsets, 1e4 * scale, Some(&o.c))
     {
         Ok(()) => {}
-        Err(LpError::Infeasible) => return Ok(Polytope::empty(3)),
+        Err(LpError::Infeasible) => {
+            out.reset_empty(3);
+            return Ok(());
+        }
         Err(e) => return Err(lp_error(e)),
     }
-    let p = project(s, scale, tol)?;
-    Ok(clean::merge_close(p, tol))
+    project(s, scale, tol, out)?;
+    // Moved out and back: `merge_close_in` returns its input, memory
+    // and all, when nothing merges.
+    let p = std::mem::replace(out, Polytope::empty(3));
+    *out = clean::merge_close_in(p, tol, &mut s.sorted);
+    Ok(())
 }
 
 fn no_prune() -> Prune {
@@ -250,10 +286,34 @@ const FIRST_QUERIES: [[f64; 3]; 4] = {
 
 /// Points found so far and the affine hull they span, widened by support
 /// queries along its normals until it is the FFP's affine hull.
-fn project(s: &mut Scratch, scale: f64, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
+fn project(
+    s: &mut Scratch,
+    scale: f64,
+    tol: &Tolerances,
+    out: &mut Polytope,
+) -> Result<(), PolytopeError> {
+    // Taken out of the scratch for the projection, which borrows it.
+    let (mut pts, mut ids) = (
+        std::mem::take(&mut s.found),
+        std::mem::take(&mut s.found_ids),
+    );
+    pts.clear();
+    ids.clear();
+    let result = project_from(s, &mut pts, &mut ids, scale, tol, out);
+    (s.found, s.found_ids) = (pts, ids);
+    result
+}
+
+/// [`project`] with the first support points' buffers.
+fn project_from(
+    s: &mut Scratch,
+    pts: &mut Vec<[f64; 3]>,
+    ids: &mut Vec<usize>,
+    scale: f64,
+    tol: &Tolerances,
+    out: &mut Polytope,
+) -> Result<(), PolytopeError> {
     let o = &mut s.oracle;
-    let mut pts: Vec<[f64; 3]> = Vec::new();
-    let mut ids: Vec<usize> = Vec::new();
     for u in FIRST_QUERIES {
         let (_, x, id) = o.support(u)?;
         pts.push(x);
@@ -269,8 +329,8 @@ fn project(s: &mut Scratch, scale: f64, tol: &Tolerances) -> Result<Polytope, Po
     let hull = loop {
         // Four points that are far from coplanar (normalised volume 1e-6,
         // a thousand times the rank tolerance) span 3-D: no SVD needed.
-        if pts.len() == 4 && well_spread(&pts) {
-            return project_3d(s, pts, ids, conf, tol);
+        if pts.len() == 4 && well_spread(pts) {
+            return project_3d(s, pts, ids, conf, tol, out);
         }
         let flat: Vec<f64> = pts.iter().flatten().copied().collect();
         let hull = linalg::affine_hull(&flat, 3, tol);
@@ -300,8 +360,11 @@ fn project(s: &mut Scratch, scale: f64, tol: &Tolerances) -> Result<Polytope, Po
         }
     };
     match hull.dim() {
-        3 => project_3d(s, pts, ids, conf, tol),
-        2 => project_2d(o, pts, &hull.basis, &hull.origin, conf, tol),
+        3 => project_3d(s, pts, ids, conf, tol, out),
+        2 => {
+            *out = project_2d(o, pts.clone(), &hull.basis, &hull.origin, conf, tol)?;
+            Ok(())
+        }
         _ => {
             // A segment or a point: its extreme points along the span.
             let mut ends = Vec::new();
@@ -313,7 +376,8 @@ fn project(s: &mut Scratch, scale: f64, tol: &Tolerances) -> Result<Polytope, Po
                 ends.push(pts[0]);
             }
             let v = VRep::from_points(3, ends.iter().map(|p| &p[..]));
-            crate::polytope::convert::v_to_h(&v, tol)
+            *out = crate::polytope::convert::v_to_h(&v, tol)?;
+            Ok(())
         }
     }
 }
@@ -350,14 +414,14 @@ fn close(a: &[f64; 3], b: &[f64; 3], eps: f64) -> bool {
 fn start_mesh(
     mesh: &mut Mesh,
     ids: &mut Vec<usize>,
-    found: Vec<[f64; 3]>,
-    found_ids: Vec<usize>,
+    found: &[[f64; 3]],
+    found_ids: &[usize],
     conf: f64,
 ) -> Result<(), PolytopeError> {
     mesh.clear();
     // The bank index of each mesh point's optimum.
     ids.clear();
-    for (x, id) in found.into_iter().zip(found_ids) {
+    for (&x, &id) in found.iter().zip(found_ids) {
         if !mesh.p.iter().any(|p| close(p, &x, conf)) {
             mesh.push_point(x);
             ids.push(id);
@@ -397,11 +461,12 @@ fn start_mesh(
 /// lies on a confirmed facet plane.
 fn project_3d(
     s: &mut Scratch,
-    found: Vec<[f64; 3]>,
-    found_ids: Vec<usize>,
+    found: &[[f64; 3]],
+    found_ids: &[usize],
     conf: f64,
     tol: &Tolerances,
-) -> Result<Polytope, PolytopeError> {
+    out: &mut Polytope,
+) -> Result<(), PolytopeError> {
     let Scratch {
         oracle: o,
         mesh,
@@ -522,7 +587,7 @@ fn project_3d(
         apex.resize(mesh.faces.len(), q);
         stack.extend(new);
     }
-    mesh.polytope(conf, tol)
+    mesh.polytope_into(conf, tol, out)
 }
 
 /// The flat case with a 2-D affine hull: a polygon grown edge by edge in the
