@@ -37,7 +37,7 @@ pub struct Pyramid {
     t1: Vector3<f64>,
     t2: Vector3<f64>,
     n: Vector3<f64>,
-    circle: std::rc::Rc<[[f64; 2]]>,
+    circle: Circle,
     c: f64,
 }
 
@@ -68,11 +68,67 @@ impl Pyramid {
     }
 }
 
+/// Largest pyramid whose sines and cosines sit in the static table.
+const STATIC_FACES: usize = 64;
+
+/// `(cos, sin)` of `2 pi k / m` for `k < m <= STATIC_FACES` at `[m][k]`, and
+/// `cos(pi / m)` at `[m]`: computed once per process into static memory
+/// (no heap), so that a solve allocates nothing whatever its `m`.
+type StaticCircles = (
+    [[[f64; 2]; STATIC_FACES]; STATIC_FACES + 1],
+    [f64; STATIC_FACES + 1],
+);
+
+fn static_circles() -> &'static StaticCircles {
+    static TABLE: std::sync::OnceLock<StaticCircles> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        let mut t = (
+            [[[0.0; 2]; STATIC_FACES]; STATIC_FACES + 1],
+            [0.0; STATIC_FACES + 1],
+        );
+        for m in 1..=STATIC_FACES {
+            for k in 0..m {
+                t.0[m][k] = circle_point(k, m);
+            }
+            t.1[m] = (std::f64::consts::PI / m as f64).cos();
+        }
+        t
+    })
+}
+
+fn circle_point(k: usize, m: usize) -> [f64; 2] {
+    let th = 2.0 * std::f64::consts::PI * k as f64 / m as f64;
+    [th.cos(), th.sin()]
+}
+
+/// The sines and cosines of one `m`: static for `m <= STATIC_FACES`, else
+/// shared from the thread's cache.
+#[derive(Debug, Clone)]
+enum Circle {
+    Static(&'static [[f64; 2]]),
+    Shared(std::rc::Rc<[[f64; 2]]>),
+}
+
+impl std::ops::Deref for Circle {
+    type Target = [[f64; 2]];
+
+    fn deref(&self) -> &[[f64; 2]] {
+        match self {
+            Circle::Static(s) => s,
+            Circle::Shared(s) => s,
+        }
+    }
+}
+
 /// `(cos, sin)` of `2 pi k / m` for `k < m`, and `cos(pi / m)`: the same
-/// values the formulas give, computed once per thread and `m` (a solve
-/// builds three pyramids, and their sines and cosines showed in its
-/// profile; figures in BENCHMARKS.md).
-fn unit_circle(m: usize) -> (std::rc::Rc<[[f64; 2]]>, f64) {
+/// values the formulas give, computed once (a solve builds three
+/// pyramids, and their sines and cosines showed in its profile; figures in
+/// BENCHMARKS.md).
+fn unit_circle(m: usize) -> (Circle, f64) {
+    if m <= STATIC_FACES {
+        let t = static_circles();
+        return (Circle::Static(&t.0[m][..m]), t.1[m]);
+    }
     type Table = Option<(usize, std::rc::Rc<[[f64; 2]]>, f64)>;
     thread_local! {
         static TABLE: std::cell::RefCell<Table> = const { std::cell::RefCell::new(None) };
@@ -82,17 +138,12 @@ fn unit_circle(m: usize) -> (std::rc::Rc<[[f64; 2]]>, f64) {
         if let Some((tm, table, half)) = &*t
             && *tm == m
         {
-            return (table.clone(), *half);
+            return (Circle::Shared(table.clone()), *half);
         }
-        let table: std::rc::Rc<[[f64; 2]]> = (0..m)
-            .map(|k| {
-                let th = 2.0 * std::f64::consts::PI * k as f64 / m as f64;
-                [th.cos(), th.sin()]
-            })
-            .collect();
+        let table: std::rc::Rc<[[f64; 2]]> = (0..m).map(|k| circle_point(k, m)).collect();
         let half = (std::f64::consts::PI / m as f64).cos();
         *t = Some((m, table.clone(), half));
-        (table, half)
+        (Circle::Shared(table), half)
     })
 }
 

@@ -16,6 +16,7 @@ mod layout;
 mod lp;
 mod polytope_basic;
 mod polytope_props;
+mod realtime;
 mod rigid;
 mod shard;
 mod sweep;

@@ -122,6 +122,12 @@ impl Csr {
         }
     }
 
+    /// Room for `rows` rows of `entries` entries in all.
+    pub(crate) fn reserve(&mut self, rows: usize, entries: usize) {
+        self.start.reserve(rows + 1);
+        self.items.reserve(entries);
+    }
+
     /// The entries of row `c`.
     pub(crate) fn row(&self, c: usize) -> &[usize] {
         &self.items[self.start[c]..self.start[c + 1]]

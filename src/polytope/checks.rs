@@ -58,6 +58,23 @@ pub struct Buffers {
     xt: Vec<f64>,
     value: Vec<f64>,
     masks: Vec<u64>,
+    shared: Vec<u32>,
+    touched: Vec<usize>,
+}
+
+impl Buffers {
+    /// Room for a 3-D polytope of up to `vertices` vertices and `facets`
+    /// facets (each vertex on up to `facets` of them).
+    pub fn reserve(&mut self, vertices: usize, facets: usize) {
+        self.verts_of
+            .reserve(facets, vertices.saturating_mul(facets).min(1 << 16));
+        self.fill.reserve(facets + 1);
+        self.own.reserve(vertices);
+        self.xt.reserve(3 * vertices);
+        self.masks.reserve(vertices);
+        self.shared.reserve(facets);
+        self.touched.reserve(facets);
+    }
 }
 
 /// [`verify`] for a polytope that [`super::assemble::assemble`] or
@@ -200,8 +217,9 @@ fn verify_checks(
         }
     } else if r == 3 {
         // Count, per facet, the facets it shares at least two vertices with.
-        let mut shared = vec![0u32; p.n_facets()];
-        let mut touched = Vec::new();
+        let (shared, touched) = (&mut b.shared, &mut b.touched);
+        shared.clear();
+        shared.resize(p.n_facets(), 0);
         for (f, vs) in verts.rows().enumerate() {
             touched.clear();
             for &k in vs {
@@ -215,7 +233,7 @@ fn verify_checks(
                 }
             }
             let edges = touched.iter().filter(|&&g| shared[g] >= 2).count();
-            for &g in &touched {
+            for &g in touched.iter() {
                 shared[g] = 0;
             }
             if edges != vs.len() {

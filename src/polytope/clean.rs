@@ -21,8 +21,14 @@ pub fn merge_close(p: Polytope, tol: &Tolerances) -> Polytope {
 /// (most results) it allocates nothing once the buffer is large enough
 /// and returns `p` itself, its memory included.
 pub fn merge_close_in(p: Polytope, tol: &Tolerances, sorted: &mut Vec<u128>) -> Polytope {
+    merged(&p, tol, sorted).unwrap_or(p)
+}
+
+/// The merged polytope, `None` when nothing merges (then `p` is the
+/// answer; no allocation once `sorted` is large enough).
+pub fn merged(p: &Polytope, tol: &Tolerances, sorted: &mut Vec<u128>) -> Option<Polytope> {
     if p.is_empty() || p.aff_dim == 0 {
-        return p;
+        return None;
     }
     let scale = p.scale();
     let d = p.dim;
@@ -55,13 +61,13 @@ pub fn merge_close_in(p: Polytope, tol: &Tolerances, sorted: &mut Vec<u128>) -> 
     if !any_pair(nf, facet_key, tol.facet_normal, same_facet, sorted)
         && !any_pair(nv, vertex_key, close, same_vertex, sorted)
     {
-        return p;
+        return None;
     }
     let (group, nreps) = greedy_groups(nf, facet_key, tol.facet_normal, same_facet);
     let (cluster, nvreps) = greedy_groups(nv, vertex_key, close, same_vertex);
     if nreps == nf && nvreps == nv {
         // Nothing to merge.
-        return p;
+        return None;
     }
     let reps = representatives(&group, nreps);
     let vreps = representatives(&cluster, nvreps);
@@ -106,8 +112,8 @@ pub fn merge_close_in(p: Polytope, tol: &Tolerances, sorted: &mut Vec<u128>) -> 
     );
     out.exact = p.exact;
     // Keep the input's affine hull description (same set).
-    out.h = rebuild_with_eqs(&out, &p);
-    out
+    out.h = rebuild_with_eqs(&out, p);
+    Some(out)
 }
 
 /// Whether `same` accepts any two of the items `0..n` (`key` as in

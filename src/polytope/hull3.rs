@@ -84,6 +84,37 @@ impl Mesh {
         }
     }
 
+    /// Room for `points` points and `faces` faces made in all (dead ones
+    /// count), and an output of `facets` facets: no allocation in
+    /// [`Mesh::insert`] and [`Mesh::polytope_into`] within those sizes.
+    pub fn reserve(&mut self, points: usize, faces: usize, facets: usize) {
+        self.p.reserve(points);
+        self.g.reserve(points);
+        self.gi.reserve(points);
+        self.start_of.reserve(points);
+        self.end_of.reserve(points);
+        self.horizon.reserve(points);
+        self.faces.reserve(faces);
+        self.is_visible.reserve(faces);
+        self.removed.reserve(faces);
+        self.next.reserve(faces);
+        let b = &mut self.buffers;
+        b.by_area.reserve(faces);
+        b.group.reserve(faces);
+        b.stack.reserve(faces);
+        b.members.reserve(faces);
+        for v in [&mut b.start, &mut b.fill] {
+            v.reserve(facets + 1);
+        }
+        b.normals.reserve(facets);
+        b.best_area.reserve(facets);
+        b.on_groups.reserve(points);
+        for v in [&mut b.last, &mut b.index, &mut b.filled] {
+            v.reserve(points);
+        }
+        b.checks.reserve(points, facets);
+    }
+
     /// Forget all points and faces, keeping the memory (for reuse).
     pub fn clear(&mut self) {
         self.p.clear();

@@ -70,6 +70,12 @@ impl Incidence {
         self.facets[self.start[v] + slot] = facet;
     }
 
+    /// Make `self` a copy of `other`, reusing its memory.
+    pub fn copy_from(&mut self, other: &Incidence) {
+        self.start.clone_from(&other.start);
+        self.facets.clone_from(&other.facets);
+    }
+
     /// Remove every list (the memory stays).
     pub fn clear(&mut self) {
         self.start.clear();

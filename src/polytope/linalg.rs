@@ -64,41 +64,92 @@ pub fn independent_rows<F: Field>(
     limit: usize,
     tol: &Tolerances,
 ) -> Vec<usize> {
-    // Reduced basis rows (flat, `ncols` each) with their pivot columns.
-    let mut basis: Vec<F> = Vec::with_capacity(limit * ncols);
-    let mut pivots: Vec<usize> = Vec::with_capacity(limit);
-    // Reciprocals of the pivots: one division per basis row, not per
-    // elimination (a division costs several products).
-    let mut inv: Vec<F> = Vec::with_capacity(limit);
-    let mut chosen = Vec::with_capacity(limit);
-    let mut r: Vec<F> = Vec::with_capacity(ncols);
-    for i in order {
-        if chosen.len() == limit {
-            break;
-        }
-        r.clear();
-        r.extend_from_slice(&rows[i * ncols..(i + 1) * ncols]);
-        let scale = r.iter().map(Field::magnitude).fold(0.0f64, f64::max);
-        for ((b, p), ip) in basis.chunks_exact(ncols).zip(&pivots).zip(&inv) {
-            let f = r[*p].mul(ip);
-            if f.signum_raw() != 0 {
-                for (x, y) in r.iter_mut().zip(b) {
-                    *x = x.sub(&f.mul(y));
-                }
-            }
-        }
-        let (p, m) = r.iter().enumerate().map(|(j, x)| (j, x.magnitude())).fold(
-            (0, 0.0f64),
-            |acc, (j, m)| if m > acc.1 { (j, m) } else { acc },
-        );
-        if scale > 0.0 && predicates::is_pivot(&r[p], scale, tol) && m > 0.0 {
-            inv.push(F::one().div(&r[p]));
-            basis.extend_from_slice(&r);
-            pivots.push(p);
-            chosen.push(i);
+    let mut b = IndependentRows::default();
+    b.find(rows, ncols, order, limit, tol);
+    std::mem::take(&mut b.chosen)
+}
+
+/// The working memory of [`independent_rows`], kept between calls (no
+/// allocation once it has grown to `limit` rows of `ncols`).
+#[derive(Debug, Clone)]
+pub struct IndependentRows<F> {
+    basis: Vec<F>,
+    pivots: Vec<usize>,
+    inv: Vec<F>,
+    chosen: Vec<usize>,
+    r: Vec<F>,
+}
+
+impl<F> Default for IndependentRows<F> {
+    fn default() -> Self {
+        IndependentRows {
+            basis: Vec::new(),
+            pivots: Vec::new(),
+            inv: Vec::new(),
+            chosen: Vec::new(),
+            r: Vec::new(),
         }
     }
-    chosen
+}
+
+impl<F: Field> IndependentRows<F> {
+    /// Room for `limit` rows of `ncols`.
+    pub fn reserve(&mut self, limit: usize, ncols: usize) {
+        self.basis.reserve(limit * ncols);
+        self.pivots.reserve(limit);
+        self.inv.reserve(limit);
+        self.chosen.reserve(limit);
+        self.r.reserve(ncols);
+    }
+
+    /// [`independent_rows`] on these buffers: the chosen rows.
+    pub fn find(
+        &mut self,
+        rows: &[F],
+        ncols: usize,
+        order: impl IntoIterator<Item = usize>,
+        limit: usize,
+        tol: &Tolerances,
+    ) -> &[usize] {
+        let IndependentRows {
+            basis,
+            pivots,
+            inv,
+            chosen,
+            r,
+        } = self;
+        basis.clear();
+        pivots.clear();
+        inv.clear();
+        chosen.clear();
+        for i in order {
+            if chosen.len() == limit {
+                break;
+            }
+            r.clear();
+            r.extend_from_slice(&rows[i * ncols..(i + 1) * ncols]);
+            let scale = r.iter().map(Field::magnitude).fold(0.0f64, f64::max);
+            for ((b, p), ip) in basis.chunks_exact(ncols).zip(pivots.iter()).zip(inv.iter()) {
+                let f = r[*p].mul(ip);
+                if f.signum_raw() != 0 {
+                    for (x, y) in r.iter_mut().zip(b) {
+                        *x = x.sub(&f.mul(y));
+                    }
+                }
+            }
+            let (p, m) = r.iter().enumerate().map(|(j, x)| (j, x.magnitude())).fold(
+                (0, 0.0f64),
+                |acc, (j, m)| if m > acc.1 { (j, m) } else { acc },
+            );
+            if scale > 0.0 && predicates::is_pivot(&r[p], scale, tol) && m > 0.0 {
+                inv.push(F::one().div(&r[p]));
+                basis.extend_from_slice(r);
+                pivots.push(p);
+                chosen.push(i);
+            }
+        }
+        chosen
+    }
 }
 
 /// [`solve`] for `k` right-hand sides at once (`rhs` row-major `n x k`,
@@ -187,6 +238,132 @@ impl AffineHull {
 /// coordinates share one unit (forces in N).
 pub fn affine_hull(pts: &[f64], dim: usize, tol: &Tolerances) -> AffineHull {
     affine_hull_raw(pts, dim, tol)
+}
+
+/// The affine hull of points in 3-D, as [`affine_hull`] decides it (the
+/// centred points scaled by their largest coordinate, singular values
+/// below `tol.rank` of the largest dropped), without heap allocation: a
+/// Householder QR reduces the points to a 3 x 3 triangle with the same
+/// singular values, whose fixed-size SVD lives on the stack. `None` for
+/// more than 64 points (then [`affine_hull`]).
+pub fn affine_hull3(pts: &[[f64; 3]], tol: &Tolerances) -> Option<Hull3> {
+    const MAX: usize = 64;
+    let n = pts.len();
+    if n == 0 || n > MAX {
+        return None;
+    }
+    let mut origin = [0.0; 3];
+    for p in pts {
+        for (o, x) in origin.iter_mut().zip(p) {
+            *o += x / n as f64;
+        }
+    }
+    let scale = pts
+        .iter()
+        .flatten()
+        .fold(0.0f64, |m, x| m.max(x.abs()))
+        .max(1e-300);
+    let mut a = [[0.0f64; 3]; MAX];
+    for (row, p) in a.iter_mut().zip(pts) {
+        for j in 0..3 {
+            row[j] = (p[j] - origin[j]) / scale;
+        }
+    }
+    let a = &mut a[..n];
+    for j in 0..3.min(n) {
+        let norm = a[j..].iter().map(|r| r[j] * r[j]).sum::<f64>().sqrt();
+        if norm == 0.0 {
+            continue;
+        }
+        let alpha = if a[j][j] > 0.0 { -norm } else { norm };
+        // v = x - alpha e_j on rows j.., H = I - 2 v v^T / (v^T v).
+        let v0 = a[j][j] - alpha;
+        let vtv = v0 * v0 + a[j + 1..].iter().map(|r| r[j] * r[j]).sum::<f64>();
+        if vtv == 0.0 {
+            continue;
+        }
+        for c in j..3 {
+            let dot = v0 * a[j][c] + a[j + 1..].iter().map(|r| r[j] * r[c]).sum::<f64>();
+            let f = 2.0 * dot / vtv;
+            if c == j {
+                continue;
+            }
+            a[j][c] -= f * v0;
+            for r in a[j + 1..].iter_mut() {
+                r[c] -= f * r[j];
+            }
+        }
+        a[j][j] = alpha;
+        for r in a[j + 1..].iter_mut() {
+            r[j] = 0.0;
+        }
+    }
+    let mut rmat = nalgebra::Matrix3::<f64>::zeros();
+    for i in 0..3.min(n) {
+        for j in i..3 {
+            rmat[(i, j)] = a[i][j];
+        }
+    }
+    let svd = rmat.svd(false, true);
+    let v_t = svd.v_t?;
+    let sv = svd.singular_values;
+    let max = sv.iter().fold(0.0f64, |m, &x| m.max(x));
+    let rel = tol.rank.max(1e-12);
+    let mut h = Hull3 {
+        origin,
+        basis: [[0.0; 3]; 3],
+        dim: 0,
+        normals: [[0.0; 3]; 3],
+        n_normals: 0,
+    };
+    for (i, &s) in sv.iter().enumerate() {
+        let v = [v_t[(i, 0)], v_t[(i, 1)], v_t[(i, 2)]];
+        if max > 0.0 && s > rel * max.max(1e-300) && s > 1e-14 {
+            h.basis[h.dim] = v;
+            h.dim += 1;
+        } else {
+            h.normals[h.n_normals] = v;
+            h.n_normals += 1;
+        }
+    }
+    Some(h)
+}
+
+/// The affine hull of [`affine_hull3`]: `dim` basis directions and
+/// `3 - dim` normals, orthonormal.
+#[derive(Debug, Clone, Copy)]
+pub struct Hull3 {
+    /// The points' centroid.
+    pub origin: [f64; 3],
+    /// `basis[..dim]` span the hull.
+    pub basis: [[f64; 3]; 3],
+    /// Dimension of the hull.
+    pub dim: usize,
+    /// `normals[..n_normals]` are its normals.
+    pub normals: [[f64; 3]; 3],
+    /// `3 - dim`.
+    pub n_normals: usize,
+}
+
+impl Hull3 {
+    /// From the general routine's result (3-D points).
+    pub fn from_general(h: &AffineHull) -> Hull3 {
+        let col = |m: &DMatrix<f64>, c: usize| [m[(0, c)], m[(1, c)], m[(2, c)]];
+        let mut out = Hull3 {
+            origin: [h.origin[0], h.origin[1], h.origin[2]],
+            basis: [[0.0; 3]; 3],
+            dim: h.basis.ncols(),
+            normals: [[0.0; 3]; 3],
+            n_normals: h.normals.ncols(),
+        };
+        for c in 0..out.dim {
+            out.basis[c] = col(&h.basis, c);
+        }
+        for c in 0..out.n_normals {
+            out.normals[c] = col(&h.normals, c);
+        }
+        out
+    }
 }
 
 /// [`affine_hull`] for points whose coordinates need not share a scale (a
@@ -364,4 +541,64 @@ fn split_by_singular_values(
     }
     let pick = |idx: &[usize]| DMatrix::from_fn(dim, idx.len(), |r, c| v_t[(idx[c], r)]);
     (pick(&big), pick(&small))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The stack-only 3-D affine hull makes the general routine's rank
+    /// decision and spans the same space, on full, flat, collinear and
+    /// coincident point sets (some with rounding-sized thickness).
+    #[test]
+    fn affine_hull3_agrees_with_the_general_hull() {
+        let tol = Tolerances::default();
+        let mut seed = 99u64;
+        let mut unit = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for trial in 0..400 {
+            let n = 1 + trial % 12;
+            let dim = trial % 4; // 0: a point, 1: a line, 2: a plane, 3: full
+            let dirs: Vec<[f64; 3]> = (0..3).map(|_| [unit(), unit(), unit()]).collect();
+            let base = [100.0 * unit(), 100.0 * unit(), 100.0 * unit()];
+            let noise = if trial % 8 == 7 { 1e-13 } else { 0.0 };
+            let pts: Vec<[f64; 3]> = (0..n)
+                .map(|_| {
+                    let mut p = base;
+                    for d in dirs.iter().take(dim) {
+                        let t = 300.0 * unit();
+                        for k in 0..3 {
+                            p[k] += t * d[k];
+                        }
+                    }
+                    p.map(|x| x + noise * unit())
+                })
+                .collect();
+            let flat: Vec<f64> = pts.iter().flatten().copied().collect();
+            let general = affine_hull(&flat, 3, &tol);
+            let fast = affine_hull3(&pts, &tol).unwrap();
+            assert_eq!(fast.dim, general.dim(), "trial {trial}: {pts:?}");
+            // Each fast basis direction lies in the general span.
+            for b in &fast.basis[..fast.dim] {
+                let mut rest = *b;
+                for c in 0..general.dim() {
+                    let g = [
+                        general.basis[(0, c)],
+                        general.basis[(1, c)],
+                        general.basis[(2, c)],
+                    ];
+                    let d = dot3(rest, g);
+                    for k in 0..3 {
+                        rest[k] -= d * g[k];
+                    }
+                }
+                assert!(dot3(rest, rest).sqrt() < 1e-6, "trial {trial}");
+            }
+        }
+        assert!(affine_hull3(&[[0.0; 3]; 65], &tol).is_none());
+    }
 }

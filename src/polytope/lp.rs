@@ -70,6 +70,15 @@ pub struct Bank {
 }
 
 impl Bank {
+    /// Room for `n` saved vertices of a simplex in `k` variables on `m` rows.
+    pub fn reserve(&mut self, n: usize, k: usize, m: usize) {
+        self.basis.reserve(n * k);
+        self.binv.reserve(n * k * k);
+        self.z.reserve(n * k);
+        self.slack.reserve(n * m);
+        self.since.reserve(n);
+    }
+
     /// Forget every saved vertex (keeping the memory).
     pub fn clear(&mut self) {
         self.basis.clear();
@@ -78,6 +87,16 @@ impl Bank {
         self.slack.clear();
         self.since.clear();
     }
+}
+
+/// Phase 1's lists, kept between starts.
+#[derive(Debug, Clone, Default)]
+struct Phase1 {
+    basis: Vec<usize>,
+    c: Vec<f64>,
+    cand: Vec<usize>,
+    rows: Vec<f64>,
+    independent: crate::polytope::linalg::IndependentRows<f64>,
 }
 
 /// The simplex state on one polytope.
@@ -104,6 +123,8 @@ pub struct Simplex {
     since_refactor: usize,
     /// Pivots made so far (for tuning and tests).
     pub pivots: usize,
+    /// Phase 1's working memory.
+    phase1: Phase1,
     /// The caller's tolerances: `zero` for phase 1's infeasibility and a
     /// start's feasibility (relative to the offsets), `rank` for a start's
     /// independent rows.
@@ -117,6 +138,44 @@ impl Simplex {
             tol: *tol,
             ..Simplex::default()
         }
+    }
+
+    /// Room for problems of up to `k` variables and `m` rows: no
+    /// allocation in [`Simplex::start_towards`] and the solves after it.
+    pub fn reserve(&mut self, k: usize, m: usize) {
+        for v in [&mut self.a, &mut self.at] {
+            v.reserve(k * m);
+        }
+        for v in [&mut self.b, &mut self.slack, &mut self.ad] {
+            v.reserve(m);
+        }
+        self.in_basis.reserve(m);
+        for v in [&mut self.z, &mut self.y, &mut self.d, &mut self.r] {
+            v.reserve(k);
+        }
+        self.basis.reserve(k);
+        self.binv.reserve(k * k);
+        self.work.reserve(2 * (k + 1) * (k + 1));
+        // Phase 1 works on k + 1 variables and m + 2 k + 1 rows.
+        let (n1, m1) = (k + 1, m + 2 * k + 1);
+        for v in [&mut self.a, &mut self.at] {
+            v.reserve(n1 * m1);
+        }
+        for v in [&mut self.b, &mut self.slack, &mut self.ad] {
+            v.reserve(m1);
+        }
+        self.in_basis.reserve(m1);
+        for v in [&mut self.z, &mut self.y, &mut self.d, &mut self.r] {
+            v.reserve(n1);
+        }
+        self.basis.reserve(n1);
+        self.binv.reserve(n1 * n1);
+        let p1 = &mut self.phase1;
+        p1.basis.reserve(n1);
+        p1.c.reserve(n1);
+        p1.cand.reserve(n1);
+        p1.rows.reserve(n1 * k);
+        p1.independent.reserve(k, k);
     }
 
     /// Dimension of `z`.
@@ -275,35 +334,64 @@ impl Simplex {
             Some((i, v)) if v > 0.0 => i,
             _ => s_row,
         };
-        let mut basis: Vec<usize> = (0..k).map(|j| m + 2 * j).collect();
-        basis.push(first);
-        self.set_basis(&basis)?;
-        let mut c = vec![0.0; n];
-        c[k] = -1.0;
-        let s = -self.maximize(&c)?;
+        // Taken out of `self` while it works (restored below and on every
+        // early return): no allocation once they have grown.
+        let mut p1 = std::mem::take(&mut self.phase1);
+        let result = self.phase1_vertex(k, a, b, first, s_row, &mut p1);
+        self.phase1 = p1;
+        result
+    }
+
+    /// The rest of phase 1 from the corner basis: maximise `-s`, then a
+    /// vertex of the original rows from the optimum's basis.
+    fn phase1_vertex(
+        &mut self,
+        k: usize,
+        a: &[f64],
+        b: &[f64],
+        first: usize,
+        s_row: usize,
+        p1: &mut Phase1,
+    ) -> Result<(), LpError> {
+        let (m, n) = (b.len(), k + 1);
+        p1.basis.clear();
+        p1.basis.extend((0..k).map(|j| m + 2 * j));
+        p1.basis.push(first);
+        self.set_basis(&p1.basis)?;
+        p1.c.clear();
+        p1.c.resize(n, 0.0);
+        p1.c[k] = -1.0;
+        let s = -self.maximize(&p1.c)?;
         let scale = b.iter().fold(1.0f64, |x, v| x.max(v.abs()));
         if s > self.tol.zero * scale {
             return Err(LpError::Infeasible);
         }
         // A vertex of the original polytope: k independent original rows of
         // the phase-1 basis (box rows there mean the box is too small).
-        let cand: Vec<usize> = self.basis.iter().copied().filter(|&i| i < m).collect();
+        p1.cand.clear();
+        p1.cand
+            .extend(self.basis.iter().copied().filter(|&i| i < m));
         if self.basis.iter().any(|&i| i >= m && i < s_row) {
             return Err(LpError::Unbounded);
         }
-        let rows: Vec<f64> = cand
-            .iter()
-            .flat_map(|&i| a[i * k..(i + 1) * k].iter().copied())
-            .collect();
-        let pick = crate::polytope::linalg::independent_rows(&rows, k, 0..cand.len(), k, &self.tol);
+        p1.rows.clear();
+        p1.rows.extend(
+            p1.cand
+                .iter()
+                .flat_map(|&i| a[i * k..(i + 1) * k].iter().copied()),
+        );
+        let pick = p1
+            .independent
+            .find(&p1.rows, k, 0..p1.cand.len(), k, &self.tol);
         if pick.len() < k {
             return Err(LpError::Stalled);
         }
-        let basis: Vec<usize> = pick.iter().map(|&p| cand[p]).collect();
+        p1.basis.clear();
+        p1.basis.extend(pick.iter().map(|&p| p1.cand[p]));
         self.reset(k, m);
         self.a.copy_from_slice(a);
         self.b.copy_from_slice(b);
-        self.set_basis(&basis)
+        self.set_basis(&p1.basis)
     }
 
     /// A vertex from the feasible origin: k moves, each along a direction

@@ -110,6 +110,15 @@ impl HRep {
         self.eq_b.clear();
     }
 
+    /// Make `self` a copy of `other`, reusing its memory.
+    pub fn copy_from(&mut self, other: &HRep) {
+        self.dim = other.dim;
+        self.a.clone_from(&other.a);
+        self.b.clone_from(&other.b);
+        self.eq_a.clone_from(&other.eq_a);
+        self.eq_b.clone_from(&other.eq_b);
+    }
+
     /// Room for `rows` more inequalities and `eqs` more equalities.
     pub fn reserve(&mut self, rows: usize, eqs: usize) {
         self.a.reserve(rows * self.dim);
@@ -391,6 +400,12 @@ impl VRep {
         self.pts.clear();
     }
 
+    /// Make `self` a copy of `other`, reusing its memory.
+    pub fn copy_from(&mut self, other: &VRep) {
+        self.dim = other.dim;
+        self.pts.clone_from(&other.pts);
+    }
+
     /// Room for `n` more points.
     pub fn reserve(&mut self, n: usize) {
         self.pts.reserve(n * self.dim);
@@ -502,6 +517,27 @@ impl Polytope {
             incidence: Incidence::new(),
             exact: false,
         }
+    }
+
+    /// The empty set in dimension `dim` with room for `vertices` vertices
+    /// (each on up to `per_vertex` facets) and `facets` facets.
+    pub fn with_capacity(dim: usize, vertices: usize, facets: usize, per_vertex: usize) -> Self {
+        let mut p = Polytope::empty(dim);
+        p.h.reserve(facets, dim);
+        p.v.reserve(vertices);
+        p.incidence.reserve(vertices, vertices * per_vertex);
+        p
+    }
+
+    /// Make `self` a copy of `other`, reusing its memory (no allocation
+    /// when it has room).
+    pub fn copy_from(&mut self, other: &Polytope) {
+        self.dim = other.dim;
+        self.aff_dim = other.aff_dim;
+        self.h.copy_from(&other.h);
+        self.v.copy_from(&other.v);
+        self.incidence.copy_from(&other.incidence);
+        self.exact = other.exact;
     }
 
     /// Make `self` the empty set in dimension `dim`, keeping its memory.

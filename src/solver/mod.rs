@@ -9,12 +9,14 @@ pub mod lifted;
 pub mod per_leg;
 pub mod problem;
 pub mod project;
+pub mod realtime;
 pub mod report;
 pub mod verify;
 
 use nalgebra::Vector3;
 
 pub use problem::Problem;
+pub use realtime::{Capacity, Output, Solver};
 
 use crate::config::Config;
 use crate::kinematics::Workspace;
@@ -52,6 +54,17 @@ pub enum SolveStatus {
     /// Lower-dimensional (two stance legs, a pinched torque box): the
     /// polytope lies in the affine hull given by its equalities.
     Degenerate,
+}
+
+impl SolveStatus {
+    /// The status of a solved polytope.
+    pub fn of(p: &Polytope) -> SolveStatus {
+        match p.status() {
+            Status::Empty => SolveStatus::Empty,
+            Status::Full => SolveStatus::Ok,
+            Status::Flat(_) => SolveStatus::Degenerate,
+        }
+    }
 }
 
 /// The FFP of one configuration, with what a report needs beside it.
@@ -105,11 +118,7 @@ pub fn solve_problem(
     model: &Model,
 ) -> Result<Solution, PolytopeError> {
     let done = |polytope: Polytope, reason: Option<String>, fallback: Option<String>| {
-        let status = match polytope.status() {
-            Status::Empty => SolveStatus::Empty,
-            Status::Full => SolveStatus::Ok,
-            Status::Flat(_) => SolveStatus::Degenerate,
-        };
+        let status = SolveStatus::of(&polytope);
         let reason = reason.or_else(|| {
             (status == SolveStatus::Empty).then(|| {
                 "no stance forces balance the robot within the torque limits and friction cones"
@@ -153,18 +162,36 @@ pub fn solve_problem(
         )));
     }
     let (p, fallback) = match method {
-        Method::Lifted => match project::solve_projection(problem, tol) {
-            Ok(p) => (p, None),
-            // A projection whose result fails its checks is redone by
-            // vertex enumeration (with its own checks and exact fallback),
-            // and the report says so.
-            Err(PolytopeError::Numerical(why)) => (lifted::solve_dd(problem, tol)?, Some(why)),
-            Err(e) => return Err(e),
-        },
+        Method::Lifted => {
+            let mut p = Polytope::empty(3);
+            let fallback = project::with_thread_scratch(|s| lifted_into(problem, tol, s, &mut p))?;
+            (p, fallback)
+        }
         Method::LiftedDd => (lifted::solve_dd(problem, tol)?, None),
         Method::PerLeg => (per_leg::solve_per_leg(problem, tol)?, None),
     };
     Ok(done(p, None, fallback))
+}
+
+/// The default method into `out` on the buffers `s`: the projection, and
+/// when its result fails its checks, the polytope redone by vertex
+/// enumeration (with its own checks and exact fallback; this allocates).
+/// Returns why the projection was not used, if it was not. Both
+/// [`solve`] and [`Solver`] take this path.
+pub(crate) fn lifted_into(
+    problem: &Problem,
+    tol: &Tolerances,
+    s: &mut project::Scratch,
+    out: &mut Polytope,
+) -> Result<Option<String>, PolytopeError> {
+    match project::solve_projection_in(problem, tol, s, out) {
+        Ok(()) => Ok(None),
+        Err(PolytopeError::Numerical(why)) => {
+            out.copy_from(&lifted::solve_dd(problem, tol)?);
+            Ok(Some(why))
+        }
+        Err(e) => Err(e),
+    }
 }
 
 /// Whether two solutions describe the same polytope: same status, facet and

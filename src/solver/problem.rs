@@ -14,7 +14,7 @@ use crate::polytope::HRep;
 use crate::robot::Model;
 
 /// One leg's statics: `tau = g - J^T lambda` within `[lo, hi]`.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 pub struct LegStatics {
     /// Model leg index.
     pub leg: usize,
@@ -112,7 +112,7 @@ impl LegStatics {
 }
 
 /// Everything a solve needs, extracted from an evaluated model.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 pub struct Problem {
     /// Total mass (kg).
     pub mass: f64,
@@ -152,6 +152,14 @@ pub enum ForceRows {
 impl Problem {
     /// Build from a workspace on which [`crate::statics::evaluate`] ran for `config`.
     pub fn new(model: &Model, ws: &Workspace, config: &Config) -> Problem {
+        let mut p = Problem::default();
+        p.update(model, ws, config);
+        p
+    }
+
+    /// [`Problem::new`] into `self`, reusing its lists: no allocation once
+    /// they hold as many stance legs and extra bounds as `config`.
+    pub fn update(&mut self, model: &Model, ws: &Workspace, config: &Config) {
         let leg = |l: usize| {
             let joints = model.legs()[l].joints;
             let lim = |k: usize, s: usize| config.torque_limits[joints[k]][s];
@@ -170,22 +178,21 @@ impl Problem {
                 mu: config.mu[l],
             }
         };
-        let unsupported_free_leg = (0..model.legs().len()).find(|&l| {
+        self.unsupported_free_leg = (0..model.legs().len()).find(|&l| {
             config.role(l) == LegRole::Free && {
                 let s = leg(l);
                 (0..3).any(|k| s.g[k] < s.lo[k] || s.g[k] > s.hi[k])
             }
         });
-        Problem {
-            mass: ws.mass(),
-            com: ws.com(),
-            gravity: config.gravity,
-            manip: leg(config.manip_leg),
-            stance: config.stance_legs.iter().map(|&l| leg(l)).collect(),
-            unsupported_free_leg,
-            extra: config.extra_force_halfspaces.clone(),
-            pyramid_faces: config.pyramid_faces,
-        }
+        self.mass = ws.mass();
+        self.com = ws.com();
+        self.gravity = config.gravity;
+        self.manip = leg(config.manip_leg);
+        self.stance.clear();
+        self.stance
+            .extend(config.stance_legs.iter().map(|&l| leg(l)));
+        self.extra.clone_from(&config.extra_force_halfspaces);
+        self.pyramid_faces = config.pyramid_faces;
     }
 
     /// Rows `a . f <= b` on the manipulating foot's force `f = -lambda_0`:

@@ -21,8 +21,6 @@
 //! found so far either widen it or prove an equality; a polygon then grows
 //! edge by edge, a segment from its two ends.
 
-use nalgebra::DMatrix;
-
 use super::problem::{ForceRows, Problem};
 use crate::polytope::assemble::{self, Prune, Row};
 use crate::polytope::hull3::{self, Mesh};
@@ -138,6 +136,57 @@ pub struct Scratch {
     found_ids: Vec<usize>,
     /// The facet merge's sort buffer.
     sorted: Vec<u128>,
+    /// Whether the last projection merged near-coplanar facets (a path
+    /// that allocates).
+    merged: bool,
+}
+
+impl Scratch {
+    /// Room for a projection of up to `rows` LP rows (in 6 coordinates)
+    /// whose FFP has up to `vertices` vertices and `facets` facets:
+    /// generous sizes for the mesh (every support point, dead faces
+    /// included) and the bank (one saved optimum per LP solve).
+    pub fn reserve(&mut self, rows: usize, vertices: usize, facets: usize) {
+        let queries = 2 * (vertices + facets) + 16;
+        let points = vertices + queries;
+        let faces = 8 * points;
+        let o = &mut self.oracle;
+        o.lp.reserve(6, rows);
+        o.bank.reserve(queries, 6, rows);
+        o.fmap.reserve(18);
+        o.c.reserve(6);
+        self.mesh.reserve(points, faces, facets);
+        for v in [&mut self.stack, &mut self.born, &mut self.apex] {
+            v.reserve(faces);
+        }
+        self.done.reserve(faces);
+        self.ids.reserve(points);
+        self.planes_of.reserve(points);
+        self.plane_list.reserve(3 * points);
+        self.confirmed.reserve(queries);
+        self.lp_rows.reserve(6 * rows);
+        self.lp_offsets.reserve(rows);
+        self.found.reserve(16);
+        self.found_ids.reserve(16);
+        self.sorted.reserve(vertices.max(facets));
+    }
+}
+
+impl Scratch {
+    /// Whether the last projection on these buffers merged near-coplanar
+    /// facets (the merge allocates).
+    pub fn merged(&self) -> bool {
+        self.merged
+    }
+}
+
+/// Run `f` on this thread's projection buffers (fresh ones for a
+/// re-entrant call).
+pub fn with_thread_scratch<R>(f: impl FnOnce(&mut Scratch) -> R) -> R {
+    SCRATCH.with(|cell| match cell.try_borrow_mut() {
+        Ok(mut scratch) => f(&mut scratch),
+        Err(_) => f(&mut Scratch::default()),
+    })
 }
 
 thread_local! {
@@ -147,11 +196,7 @@ thread_local! {
 /// The FFP by incremental projection, merged for reporting.
 pub fn solve_projection(problem: &Problem, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
     let mut out = Polytope::empty(3);
-    SCRATCH.with(|cell| match cell.try_borrow_mut() {
-        Ok(mut scratch) => solve_projection_in(problem, tol, &mut scratch, &mut out),
-        // Only a re-entrant call finds it taken; it gets fresh buffers.
-        Err(_) => solve_projection_in(problem, tol, &mut Scratch::default(), &mut out),
-    })?;
+    with_thread_scratch(|s| solve_projection_in(problem, tol, s, &mut out))?;
     Ok(out)
 }
 
@@ -167,6 +212,7 @@ pub fn solve_projection_in(
     s: &mut Scratch,
     out: &mut Polytope,
 ) -> Result<(), PolytopeError> {
+    s.merged = false;
     solve_lift(problem, tol, s, out)
 }
 
@@ -215,7 +261,7 @@ fn solve_lift(
     let f0 = [red.x0[0], red.x0[1], red.x0[2]];
     if k == 0 {
         let p = VRep::from_points(3, [f0]);
-        *out = assemble::assemble(&p, &[], &[Vec::new()], no_prune(), tol);
+        out.copy_from(&assemble::assemble(&p, &[], &[Vec::new()], no_prune(), tol));
         return Ok(());
     }
     let o = &mut s.oracle;
@@ -261,10 +307,12 @@ fn solve_rows(
         Err(e) => return Err(lp_error(e)),
     }
     project(s, scale, tol, out)?;
-    // Moved out and back: `merge_close_in` returns its input, memory
-    // and all, when nothing merges.
-    let p = std::mem::replace(out, Polytope::empty(3));
-    *out = clean::merge_close_in(p, tol, &mut s.sorted);
+    // Copied in when facets merge (which allocates the merged one), so
+    // that `out` keeps its memory for the next solve.
+    if let Some(m) = clean::merged(out, tol, &mut s.sorted) {
+        out.copy_from(&m);
+        s.merged = true;
+    }
     Ok(())
 }
 
@@ -326,25 +374,38 @@ fn project_from(
         .fold(1.0f64, |m, x| m.max(x.abs()))
         .max(scale.min(1e6));
     let conf = tol.zero * fscale * 10.0;
-    let hull = loop {
-        // Four points that are far from coplanar (normalised volume 1e-6,
-        // a thousand times the rank tolerance) span 3-D: no SVD needed.
-        if pts.len() == 4 && well_spread(pts) {
+    // Four points that are far from coplanar (normalised volume 1e-6, a
+    // thousand times the rank tolerance) span 3-D: no SVD needed. When the
+    // tetrahedron's queries met in few points (two along one vertex, say),
+    // the normal of their largest triangle, both ways, usually finds the
+    // depth they missed, still without the SVD (which allocates).
+    for _ in 0..3 {
+        if spread_tetrahedron(pts) {
             return project_3d(s, pts, ids, conf, tol, out);
         }
-        let flat: Vec<f64> = pts.iter().flatten().copied().collect();
-        let hull = linalg::affine_hull(&flat, 3, tol);
-        if hull.dim() == 3 {
+        let (dirs, count) = missing_directions(pts);
+        for &d in &dirs[..count] {
+            for u in [d, d.map(|x| -x)] {
+                let (_, x, id) = o.support(u)?;
+                pts.push(x);
+                ids.push(id);
+            }
+        }
+    }
+    if spread_tetrahedron(pts) {
+        return project_3d(s, pts, ids, conf, tol, out);
+    }
+    let hull = loop {
+        let hull = linalg::affine_hull3(pts, tol).unwrap_or_else(|| {
+            let flat: Vec<f64> = pts.iter().flatten().copied().collect();
+            linalg::Hull3::from_general(&linalg::affine_hull(&flat, 3, tol))
+        });
+        if hull.dim == 3 {
             break hull;
         }
         let mut widened = false;
-        for c in 0..hull.normals.ncols() {
-            let w = [
-                hull.normals[(0, c)],
-                hull.normals[(1, c)],
-                hull.normals[(2, c)],
-            ];
-            let base = linalg::dot3(w, [hull.origin[0], hull.origin[1], hull.origin[2]]);
+        for &w in &hull.normals[..hull.n_normals] {
+            let base = linalg::dot3(w, hull.origin);
             for s in [1.0, -1.0] {
                 let u = [s * w[0], s * w[1], s * w[2]];
                 let (v, x, id) = o.support(u)?;
@@ -359,24 +420,25 @@ fn project_from(
             break hull;
         }
     };
-    match hull.dim() {
+    match hull.dim {
         3 => project_3d(s, pts, ids, conf, tol, out),
         2 => {
-            *out = project_2d(o, pts.clone(), &hull.basis, &hull.origin, conf, tol)?;
+            let (e1, e2) = (hull.basis[0], hull.basis[1]);
+            out.copy_from(&project_2d(o, pts.clone(), e1, e2, hull.origin, conf, tol)?);
             Ok(())
         }
         _ => {
             // A segment or a point: its extreme points along the span.
             let mut ends = Vec::new();
-            if hull.dim() == 1 {
-                let e = [hull.basis[(0, 0)], hull.basis[(1, 0)], hull.basis[(2, 0)]];
+            if hull.dim == 1 {
+                let e = hull.basis[0];
                 ends.push(o.support(e)?.1);
                 ends.push(o.support([-e[0], -e[1], -e[2]])?.1);
             } else {
                 ends.push(pts[0]);
             }
             let v = VRep::from_points(3, ends.iter().map(|p| &p[..]));
-            *out = crate::polytope::convert::v_to_h(&v, tol)?;
+            out.copy_from(&crate::polytope::convert::v_to_h(&v, tol)?);
             Ok(())
         }
     }
@@ -400,6 +462,54 @@ fn well_spread(p: &[[f64; 3]]) -> bool {
         .fold(0.0f64, f64::max)
         .sqrt();
     longest > 0.0 && vol > 1e-6 * longest * longest * longest
+}
+
+/// Whether some four of the points are a well-shaped tetrahedron
+/// ([`well_spread`]), chosen as the mesh chooses its first one.
+fn spread_tetrahedron(p: &[[f64; 3]]) -> bool {
+    if p.len() == 4 {
+        return well_spread(p);
+    }
+    hull3::initial_tetrahedron(p).is_some_and(|t| well_spread(&t.map(|i| p[i])))
+}
+
+/// Unit directions the points do not yet span, found without an SVD:
+/// the three axes when they all coincide, two normals of their line when
+/// they are collinear, the normal of their widest triangle otherwise
+/// (relative thresholds 1e-9 of their extent).
+fn missing_directions(p: &[[f64; 3]]) -> ([[f64; 3]; 3], usize) {
+    let axes = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    let a = p[0];
+    let norm2 = |v: [f64; 3]| linalg::dot3(v, v);
+    let far = |key: &dyn Fn([f64; 3]) -> f64| {
+        p.iter()
+            .copied()
+            .map(|x| (key(x), x))
+            .fold((0.0f64, a), |m, c| if c.0 > m.0 { c } else { m })
+    };
+    let (d2, b) = far(&|x| norm2(linalg::sub3(x, a)));
+    let extent = p.iter().flatten().fold(1e-300f64, |m, x| m.max(x.abs()));
+    if d2.sqrt() <= 1e-9 * extent {
+        return (axes, 3);
+    }
+    let line = linalg::sub3(b, a);
+    let (c2, c) = far(&|x| norm2(linalg::cross3(line, linalg::sub3(x, a))));
+    let unit = |v: [f64; 3]| {
+        let inv = 1.0 / norm2(v).sqrt();
+        v.map(|x| x * inv)
+    };
+    if c2.sqrt() <= 1e-9 * extent * d2.sqrt() {
+        // Two normals of the line: against the axis least along it.
+        let l = unit(line);
+        let least = (0..3)
+            .min_by(|&i, &j| l[i].abs().total_cmp(&l[j].abs()))
+            .unwrap_or(0);
+        let n1 = unit(linalg::cross3(l, axes[least]));
+        let n2 = linalg::cross3(l, n1);
+        return ([n1, n2, [0.0; 3]], 2);
+    }
+    let n = unit(linalg::cross3(line, linalg::sub3(c, a)));
+    ([n, [0.0; 3], [0.0; 3]], 1)
 }
 
 /// Whether `a` and `b` agree within `eps` in every coordinate.
@@ -595,14 +705,12 @@ fn project_3d(
 fn project_2d(
     o: &mut Oracle,
     pts: Vec<[f64; 3]>,
-    basis: &DMatrix<f64>,
-    origin: &[f64],
+    e1: [f64; 3],
+    e2: [f64; 3],
+    org: [f64; 3],
     conf: f64,
     tol: &Tolerances,
 ) -> Result<Polytope, PolytopeError> {
-    let e1 = [basis[(0, 0)], basis[(1, 0)], basis[(2, 0)]];
-    let e2 = [basis[(0, 1)], basis[(1, 1)], basis[(2, 1)]];
-    let org = [origin[0], origin[1], origin[2]];
     let to2 = |p: &[f64; 3]| {
         let d = linalg::sub3(*p, org);
         [linalg::dot3(d, e1), linalg::dot3(d, e2)]

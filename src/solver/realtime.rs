@@ -1,0 +1,272 @@
+//! The FFP inside a control loop: [`Solver`] owns every buffer a solve
+//! needs, sized once by [`Capacity`], and writes into a caller-owned
+//! [`Output`]. After construction a solve of a full-dimensional FFP with
+//! three stance feet makes no heap allocation (the counting-allocator test
+//! covers 10^5 random configurations); the rare paths that still allocate
+//! say so in the output ([`Output::merged`], [`Output::fallback`]) or are
+//! named where they are (other stance sets than three feet spanning a
+//! triangle, flat FFPs, error messages).
+//!
+//! The same code as [`super::solve`]: both go through [`super::lifted_into`],
+//! so the CLI, the sweep and this object give the same polytope.
+//!
+//! Bounded work: the projection makes at most 20 000 LP solves (then it
+//! refuses with a numerical error), each LP at most `50 (k + m) + 100` pivots
+//! ([`crate::polytope::lp::Simplex`]), the mesh at most one insertion per
+//! solve; on ANYmal about one LP per vertex, three pivots each.
+
+use nalgebra::Vector3;
+
+use super::problem::Problem;
+use super::project::Scratch;
+use super::{SolveStatus, lifted_into};
+use crate::config::Config;
+use crate::kinematics::Workspace;
+use crate::polytope::{Polytope, PolytopeError};
+use crate::robot::Model;
+use crate::statics;
+use crate::tolerance::Tolerances;
+
+/// The sizes a [`Solver`] allocates for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Capacity {
+    /// Most vertices of an FFP (ANYmal: 20-60).
+    pub vertices: usize,
+    /// Most facets of an FFP (ANYmal: 12-40).
+    pub facets: usize,
+    /// Most rows of the lift's LP: `6 + extra + 3 (6 + pyramid faces)`
+    /// for three stance feet (ANYmal with 8 faces: 48).
+    pub lp_rows: usize,
+}
+
+impl Default for Capacity {
+    /// Four times the largest FFP seen on ANYmal, pyramids up to 16 faces.
+    fn default() -> Self {
+        Capacity {
+            vertices: 256,
+            facets: 256,
+            lp_rows: 6 + 16 + 3 * (6 + 16),
+        }
+    }
+}
+
+/// What a [`Solver::solve`] concluded.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Status {
+    /// A full-dimensional FFP in [`Output::polytope`].
+    Ok,
+    /// No feasible force ([`Output::empty_reason`] says why).
+    Empty,
+    /// A flat FFP (its equalities in the polytope's H-representation).
+    Degenerate,
+    /// The problem or its FFP is larger than the solver's [`Capacity`]:
+    /// nothing trustworthy in the output.
+    Overflow,
+    /// The configuration does not fit the model, or the solve's checks
+    /// failed and so did the fallback: [`Solver::error`] says why. Nothing
+    /// trustworthy in the output.
+    Failed,
+}
+
+/// Why an FFP is empty.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EmptyReason {
+    /// No stance forces balance the robot within the torque limits and
+    /// friction cones.
+    NoBalance,
+    /// This leg (model index) neither stands nor manipulates and cannot
+    /// hold its own weight within its torque limits.
+    FreeLegCannotHold(usize),
+}
+
+/// A solve's result, owned by the caller and reused from cycle to cycle.
+#[derive(Debug, Clone)]
+pub struct Output {
+    /// The status of the last solve.
+    pub status: Status,
+    /// The FFP (forces the foot applies, N), near-coplanar facets merged;
+    /// meaningful for [`Status::Ok`] and [`Status::Degenerate`].
+    pub polytope: Polytope,
+    /// Why it is empty, for [`Status::Empty`].
+    pub empty_reason: Option<EmptyReason>,
+    /// Whether the projection's checks failed and the polytope was
+    /// recomputed by vertex enumeration (which allocates).
+    pub fallback: bool,
+    /// Whether near-coplanar facets were merged (which allocates; about
+    /// one solve in 10^5 on random ANYmal configurations).
+    pub merged: bool,
+    /// Total mass (kg).
+    pub mass: f64,
+    /// Centre of mass, world (m).
+    pub com: Vector3<f64>,
+}
+
+impl Output {
+    /// An output with room for `capacity`'s polytope.
+    pub fn new(capacity: &Capacity) -> Output {
+        Output {
+            status: Status::Failed,
+            polytope: Polytope::with_capacity(3, capacity.vertices, capacity.facets, 8),
+            empty_reason: None,
+            fallback: false,
+            merged: false,
+            mass: 0.0,
+            com: Vector3::zeros(),
+        }
+    }
+}
+
+/// The real-time FFP solver of one robot model.
+pub struct Solver {
+    model: Model,
+    ws: Workspace,
+    problem: Problem,
+    scratch: Box<Scratch>,
+    tol: Tolerances,
+    capacity: Capacity,
+    error: Option<PolytopeError>,
+    fallback: Option<String>,
+}
+
+impl Solver {
+    /// A solver for `model` with the default tolerances, every buffer
+    /// allocated for `capacity`.
+    pub fn new(model: &Model, capacity: Capacity) -> Solver {
+        Solver::with_tolerances(model, capacity, Tolerances::default())
+    }
+
+    /// [`Solver::new`] with other tolerances.
+    pub fn with_tolerances(model: &Model, capacity: Capacity, tol: Tolerances) -> Solver {
+        let mut problem = Problem::default();
+        problem.stance.reserve(model.legs().len());
+        problem.extra.reserve(16);
+        let mut scratch = Box::<Scratch>::default();
+        scratch.reserve(capacity.lp_rows, capacity.vertices, capacity.facets);
+        Solver {
+            model: model.clone(),
+            ws: Workspace::new(model),
+            problem,
+            scratch,
+            tol,
+            capacity,
+            error: None,
+            fallback: None,
+        }
+    }
+
+    /// The model.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// The capacity the solver was made for.
+    pub fn capacity(&self) -> &Capacity {
+        &self.capacity
+    }
+
+    /// Why the last solve returned [`Status::Failed`] or
+    /// [`Status::Overflow`] (`None` after a solve that did not).
+    pub fn error(&self) -> Option<&PolytopeError> {
+        self.error.as_ref()
+    }
+
+    /// Why the last solve's projection failed its checks, when
+    /// [`Output::fallback`] is set.
+    pub fn fallback_reason(&self) -> Option<&str> {
+        self.fallback.as_deref()
+    }
+
+    /// The FFP of `config` into `out`. Never panics on a configuration
+    /// that fits the model; one that does not is [`Status::Failed`].
+    pub fn solve(&mut self, config: &Config, out: &mut Output) -> Status {
+        self.error = None;
+        self.fallback = None;
+        out.empty_reason = None;
+        out.fallback = false;
+        out.merged = false;
+        out.status = self.solve_into(config, out);
+        out.status
+    }
+
+    fn solve_into(&mut self, config: &Config, out: &mut Output) -> Status {
+        if let Err(why) = fits(&self.model, config) {
+            self.error = Some(PolytopeError::Numerical(why));
+            return Status::Failed;
+        }
+        let rows = 6
+            + config.extra_force_halfspaces.len()
+            + config.stance_legs.len() * (6 + config.pyramid_faces);
+        if rows > self.capacity.lp_rows || config.extra_force_halfspaces.len() > 16 {
+            self.error = Some(PolytopeError::TooLarge(format!(
+                "{rows} LP rows, the solver's capacity is {}",
+                self.capacity.lp_rows
+            )));
+            return Status::Overflow;
+        }
+        statics::evaluate(&self.model, &mut self.ws, config);
+        self.problem.update(&self.model, &self.ws, config);
+        out.mass = self.problem.mass;
+        out.com = self.problem.com;
+        if let Some(l) = self.problem.unsupported_free_leg {
+            out.polytope.reset_empty(3);
+            out.empty_reason = Some(EmptyReason::FreeLegCannotHold(l));
+            return Status::Empty;
+        }
+        match lifted_into(
+            &self.problem,
+            &self.tol,
+            &mut self.scratch,
+            &mut out.polytope,
+        ) {
+            Ok(fallback) => {
+                out.fallback = fallback.is_some();
+                out.merged = self.scratch.merged();
+                self.fallback = fallback;
+            }
+            Err(e) => {
+                self.error = Some(e);
+                return Status::Failed;
+            }
+        }
+        let p = &out.polytope;
+        if p.n_vertices() > self.capacity.vertices || p.n_facets() > self.capacity.facets {
+            self.error = Some(PolytopeError::TooLarge(format!(
+                "{} vertices and {} facets, the solver's capacity is {} and {}",
+                p.n_vertices(),
+                p.n_facets(),
+                self.capacity.vertices,
+                self.capacity.facets
+            )));
+            return Status::Overflow;
+        }
+        match SolveStatus::of(p) {
+            SolveStatus::Ok => Status::Ok,
+            SolveStatus::Degenerate => Status::Degenerate,
+            SolveStatus::Empty => {
+                out.empty_reason = Some(EmptyReason::NoBalance);
+                Status::Empty
+            }
+        }
+    }
+}
+
+/// Whether `config`'s lists fit `model` (the solve indexes them by joint
+/// and leg); the message names the first that does not.
+fn fits(model: &Model, config: &Config) -> Result<(), String> {
+    let (nq, nl) = (model.nq(), model.legs().len());
+    let lens = [
+        ("q", config.q.len(), nq),
+        ("torque_limits", config.torque_limits.len(), nq),
+        ("mu", config.mu.len(), nl),
+        ("contact_normals", config.contact_normals.len(), nl),
+    ];
+    for (name, len, want) in lens {
+        if len != want {
+            return Err(format!("config.{name} has {len} entries, the model {want}"));
+        }
+    }
+    if config.manip_leg >= nl || config.stance_legs.iter().any(|&l| l >= nl) {
+        return Err(format!("config names a leg past the model's {nl}"));
+    }
+    Ok(())
+}

@@ -1,0 +1,196 @@
+//! Issue #21: the real-time solver object. It gives the polytope the
+//! free-function solve gives (same code path) and, after construction,
+//! allocates nothing.
+
+use ffp::solver::realtime::{Capacity, EmptyReason, Output, Solver, Status};
+use ffp::solver::{self, Method, SolveStatus};
+use ffp::tolerance::Tolerances;
+use ffp::{Case, Workspace};
+
+use crate::alloc::allocations;
+use crate::ffp_random::random_config;
+use crate::util::{self, Rng};
+
+/// Facet planes and vertices equal within `eps` (relative to max(1, |x|)),
+/// in the same order.
+fn same_polytope(
+    a: &ffp::polytope::Polytope,
+    b: &ffp::polytope::Polytope,
+    eps: f64,
+) -> Result<(), String> {
+    if a.status() != b.status() || a.n_facets() != b.n_facets() || a.n_vertices() != b.n_vertices()
+    {
+        return Err(format!(
+            "{:?} {} facets {} vertices vs {:?} {} {}",
+            a.status(),
+            a.n_facets(),
+            a.n_vertices(),
+            b.status(),
+            b.n_facets(),
+            b.n_vertices()
+        ));
+    }
+    let close = |x: f64, y: f64| (x - y).abs() <= eps * x.abs().max(1.0);
+    for ((na, oa), (nb, ob)) in a.h.rows().zip(b.h.rows()) {
+        if !na.iter().zip(nb).all(|(x, y)| close(*x, *y)) || !close(oa, ob) {
+            return Err(format!("facet {na:?} {oa} vs {nb:?} {ob}"));
+        }
+    }
+    for (x, y) in a.v.points().zip(b.v.points()) {
+        if !x.iter().zip(y).all(|(p, q)| close(*p, *q)) {
+            return Err(format!("vertex {x:?} vs {y:?}"));
+        }
+    }
+    Ok(())
+}
+
+fn status_of(s: SolveStatus) -> Status {
+    match s {
+        SolveStatus::Ok => Status::Ok,
+        SolveStatus::Empty => Status::Empty,
+        SolveStatus::Degenerate => Status::Degenerate,
+    }
+}
+
+#[test]
+fn the_solver_gives_the_free_solve_s_polytope_on_every_reference_case() {
+    let tol = Tolerances::default();
+    for path in util::case_paths() {
+        let case = Case::load(&path).unwrap();
+        let mut ws = Workspace::new(&case.model);
+        let want = solver::solve(&case.model, &mut ws, &case.config, Method::Lifted, &tol).unwrap();
+        let mut s = Solver::new(&case.model, Capacity::default());
+        let mut out = Output::new(s.capacity());
+        let status = s.solve(&case.config, &mut out);
+        assert_eq!(status, status_of(want.status), "{}", path.display());
+        same_polytope(&out.polytope, &want.polytope, 1e-9)
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        assert_eq!(out.fallback, want.fallback.is_some());
+        assert!((out.mass - want.mass).abs() < 1e-12);
+        if status == Status::Empty {
+            assert!(out.empty_reason.is_some());
+        }
+        // Solving again into the same output gives the same polytope.
+        let again = out.polytope.clone();
+        s.solve(&case.config, &mut out);
+        same_polytope(&out.polytope, &again, 0.0).unwrap();
+    }
+}
+
+/// 10^5 random configurations of ANYmal B and C (any leg manipulating,
+/// tilted bases, mu and pyramid faces varied): not one heap allocation in
+/// `Solver::solve` after construction but in the rare solves whose
+/// projection failed its checks and was redone by vertex enumeration, or
+/// whose facets needed merging (both counted apart), and every 100th
+/// answer checked against the free solve (1000 configurations, 1e-9).
+#[test]
+fn no_allocation_in_1e5_random_solves_and_the_same_polytopes() {
+    let tol = Tolerances::default();
+    let bases = [util::case("b01_nominal_LF"), util::case("c01_nominal_LF")];
+    let mut solvers: Vec<(Solver, Output)> = bases
+        .iter()
+        .map(|b| {
+            let s = Solver::new(&b.model, Capacity::default());
+            let out = Output::new(s.capacity());
+            (s, out)
+        })
+        .collect();
+    let mut cases = bases.clone();
+    let mut ws: Vec<Workspace> = bases.iter().map(|b| Workspace::new(&b.model)).collect();
+    let mut rng = Rng::new(21);
+    let (mut allocated, mut counts, mut compared) = (0u64, [0usize; 5], 0);
+    let (mut fallbacks, mut merges) = (0usize, 0usize);
+    for n in 0..100_000usize {
+        let r = n % 2;
+        random_config(&mut cases[r], &mut rng);
+        let (s, out) = &mut solvers[r];
+        let before = allocations();
+        let status = s.solve(&cases[r].config, out);
+        allocated += allocations() - before;
+        counts[status as usize] += 1;
+        if out.fallback || out.merged {
+            // The projection's checks failed and the vertex enumeration
+            // redid it, or near-coplanar facets were merged (both checked,
+            // both allocating): counted apart.
+            fallbacks += usize::from(out.fallback);
+            merges += usize::from(out.merged);
+            allocated -= allocations() - before;
+        }
+        if n % 100 == 0 {
+            let want = solver::solve(
+                &cases[r].model,
+                &mut ws[r],
+                &cases[r].config,
+                Method::Lifted,
+                &tol,
+            )
+            .unwrap_or_else(|e| panic!("config {n}: {e}"));
+            assert_eq!(status, status_of(want.status), "config {n}");
+            same_polytope(&out.polytope, &want.polytope, 1e-9)
+                .unwrap_or_else(|e| panic!("config {n}: {e}"));
+            compared += 1;
+        }
+    }
+    eprintln!(
+        "statuses (ok, empty, degenerate, overflow, failed): {counts:?}, {fallbacks} fallbacks, {merges} merges"
+    );
+    assert_eq!(
+        allocated, 0,
+        "allocations in 10^5 solves; statuses {counts:?}"
+    );
+    assert_eq!(compared, 1000);
+    assert_eq!(counts[Status::Failed as usize], 0, "{counts:?}");
+    assert_eq!(counts[Status::Overflow as usize], 0, "{counts:?}");
+    assert!(counts[Status::Ok as usize] > 50_000, "{counts:?}");
+    // Rare: a planar grouping the checks reject (issue #21's note).
+    assert!(
+        fallbacks + merges <= 100,
+        "{fallbacks} fallbacks, {merges} merges"
+    );
+}
+
+#[test]
+fn overflow_and_misfit_are_statuses_not_panics() {
+    let case = util::case("b17_roll_p02_LF");
+    // Room for fewer facets than the FFP has.
+    let cap = Capacity {
+        vertices: 8,
+        facets: 8,
+        lp_rows: 64,
+    };
+    let mut s = Solver::new(&case.model, cap);
+    let mut out = Output::new(s.capacity());
+    assert_eq!(s.solve(&case.config, &mut out), Status::Overflow);
+    assert!(
+        s.error().unwrap().to_string().contains("capacity"),
+        "{:?}",
+        s.error()
+    );
+    // Too many LP rows for the capacity.
+    let mut big = case.config.clone();
+    big.pyramid_faces = 64;
+    let mut s = Solver::new(&case.model, Capacity::default());
+    let mut out = Output::new(s.capacity());
+    assert_eq!(s.solve(&big, &mut out), Status::Overflow);
+    // A configuration for another model.
+    let mut short = case.config.clone();
+    short.q.pop();
+    assert_eq!(s.solve(&short, &mut out), Status::Failed);
+    assert!(
+        s.error().unwrap().to_string().contains("config.q"),
+        "{:?}",
+        s.error()
+    );
+    // And the solver still works afterwards.
+    assert_eq!(s.solve(&case.config, &mut out), Status::Ok);
+    assert!(s.error().is_none());
+    // An empty FFP says why.
+    let weak = util::case("b26_empty_tiny_torque");
+    let mut s = Solver::new(&weak.model, Capacity::default());
+    let st = s.solve(&weak.config, &mut out);
+    assert_eq!(st, Status::Empty);
+    assert!(matches!(
+        out.empty_reason,
+        Some(EmptyReason::NoBalance | EmptyReason::FreeLegCannotHold(_))
+    ));
+}
