@@ -383,11 +383,51 @@ fn negative_rays_and_absurd_options() {
             vec!["bench", case, "--max-seconds", "1e300"],
             "--max-seconds",
         ),
+        (vec!["bench", case, "--random", "0"], "--random"),
     ] {
         let out = util::ffp(&util::root(), &args);
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
         assert!(err.contains(needle), "{args:?}: {err}");
+    }
+}
+
+/// Issue #21: `ffp bench --random N` times the real-time solver on N
+/// seeded random configurations and accounts for every one of them.
+#[test]
+fn bench_random_times_the_real_time_solver() {
+    let case = util::root().join("tests/cases/b01_nominal_LF.json");
+    let args = ["bench", case.to_str().unwrap(), "--random", "300", "--json"];
+    let runs: Vec<serde_json::Value> = (0..2)
+        .map(|_| {
+            let out = util::ffp(&util::root(), &args);
+            assert!(
+                out.status.success(),
+                "{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            serde_json::from_slice(&out.stdout).unwrap()
+        })
+        .collect();
+    let v = &runs[0];
+    let count = |k: &str| v[k].as_u64().unwrap();
+    let total: u64 = ["ok", "empty", "degenerate", "overflow", "failed"]
+        .iter()
+        .map(|k| count(k))
+        .sum();
+    assert_eq!(total, 300, "{v}");
+    assert!(count("ok") > 200, "{v}");
+    let (median, max) = (
+        v["median_us"].as_f64().unwrap(),
+        v["max_us"].as_f64().unwrap(),
+    );
+    assert!(
+        median > 0.0 && max >= v["p999_us"].as_f64().unwrap() && max >= median,
+        "{v}"
+    );
+    // Seeded: the same configurations, so the same statuses.
+    for k in ["ok", "empty", "fallbacks", "merges"] {
+        assert_eq!(runs[0][k], runs[1][k], "{k}");
     }
 }
 

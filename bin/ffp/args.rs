@@ -414,6 +414,14 @@ pub struct BenchArgs {
     /// Methods to time (repeatable); default: all.
     #[arg(long, value_enum)]
     pub method: Vec<MethodArg>,
+    /// Instead: time the real-time solver (`ffp::solver::Solver`, the
+    /// default method) on this many random configurations around each
+    /// case (joint angles +-0.6 rad within their limits, base roll and
+    /// pitch +-0.4 rad, any yaw, any leg manipulating, mu 0.3-1, 4, 6 or
+    /// 8 pyramid faces; seeded, so repeatable) and print the median, p99,
+    /// p99.9 and largest time with the statuses (1 to 10^7).
+    #[arg(long, value_name = "N")]
+    pub random: Option<usize>,
 }
 
 pub use ffp::config::parse_vec3;

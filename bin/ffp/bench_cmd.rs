@@ -25,6 +25,9 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         );
     }
     let cases = cases::load_all(&args.cases)?;
+    if let Some(n) = args.random {
+        return random(&cases, n, args.json);
+    }
     let methods: Vec<MethodArg> = if args.method.is_empty() {
         // "both" is a check, not a method of its own.
         MethodArg::value_variants()
@@ -86,6 +89,94 @@ pub fn run(args: &BenchArgs) -> Result<()> {
                     method_name(m),
                     times.len()
                 )?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// `--random N`: the real-time solver on N random configurations per case.
+fn random(cases: &[ffp::Case], n: usize, json: bool) -> Result<()> {
+    use ffp::solver::realtime::{Capacity, Output, Solver, Status};
+    use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+    if !(1..=10_000_000).contains(&n) {
+        anyhow::bail!("--random: must be in 1..=10000000, got {n}");
+    }
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    for case in cases {
+        let model = &case.model;
+        let mut solver = Solver::new(model, Capacity::default());
+        let mut result = Output::new(solver.capacity());
+        // SplitMix64, seeded: the same configurations on every run.
+        let mut state = 0x2021_u64;
+        let mut unit = move || {
+            state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+            let mut z = state;
+            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut c = case.config.clone();
+        let nl = model.legs().len();
+        let mut times = Vec::with_capacity(n);
+        let mut statuses = [0usize; 5];
+        let (mut fallbacks, mut merges) = (0usize, 0usize);
+        // Refused configurations: counted, the first one's reason shown.
+        let mut first_failure: Option<String> = None;
+        for _ in 0..n {
+            for (k, q) in c.q.iter_mut().enumerate() {
+                let [lo, hi] = model.joints()[k].position_limits;
+                *q = (case.config.q[k] + 1.2 * unit() - 0.6).clamp(lo, hi);
+            }
+            let t = case.config.world_from_base.translation.vector;
+            let (r, p, y) = (0.8 * unit() - 0.4, 0.8 * unit() - 0.4, 6.2 * unit() - 3.1);
+            c.world_from_base = Isometry3::from_parts(
+                Translation3::from(t),
+                UnitQuaternion::from_euler_angles(r, p, y),
+            );
+            c.manip_leg = ((unit() * nl as f64) as usize).min(nl - 1);
+            c.stance_legs.clear();
+            c.stance_legs.extend((0..nl).filter(|&l| l != c.manip_leg));
+            let mu = 0.3 + 0.7 * unit();
+            c.mu.iter_mut().for_each(|m| *m = mu);
+            c.pyramid_faces = [4, 6, 8][((unit() * 3.0) as usize).min(2)];
+            let start = Instant::now();
+            let status = solver.solve(&c, &mut result);
+            times.push(start.elapsed().as_secs_f64() * 1e6);
+            statuses[status as usize] += 1;
+            fallbacks += usize::from(result.fallback);
+            merges += usize::from(result.merged);
+            if status == Status::Failed && first_failure.is_none() {
+                first_failure = solver.error().map(|e| e.to_string());
+            }
+        }
+        times.sort_by(f64::total_cmp);
+        let q = |f: f64| times[((times.len() - 1) as f64 * f).round() as usize];
+        let (median, p99, p999, max) = (q(0.5), q(0.99), q(0.999), q(1.0));
+        if json {
+            let v = serde_json::json!({
+                "case": case.name, "random": n, "median_us": median, "p99_us": p99,
+                "p999_us": p999, "max_us": max, "max_over_median": max / median,
+                "ok": statuses[0], "empty": statuses[1], "degenerate": statuses[2],
+                "overflow": statuses[3], "failed": statuses[4], "first_failure": first_failure,
+                "fallbacks": fallbacks, "merges": merges,
+            });
+            writeln!(out, "{v}")?;
+        } else {
+            writeln!(
+                out,
+                "{}: {n} random configurations, real-time solver: median {median:.1} us, p99 {p99:.1}, p99.9 {p999:.1}, max {max:.1} ({:.1}x median); ok {}, empty {}, degenerate {}, overflow {}, failed {}; {fallbacks} fallbacks, {merges} merges",
+                case.name,
+                max / median,
+                statuses[0],
+                statuses[1],
+                statuses[2],
+                statuses[3],
+                statuses[4]
+            )?;
+            if let Some(why) = &first_failure {
+                writeln!(out, "  first refusal: {why}")?;
             }
         }
     }
