@@ -23,6 +23,7 @@ use crate::config::Config;
 use crate::kinematics::Workspace;
 use crate::polytope::linalg;
 use crate::robot::Model;
+use crate::solver::realtime::Status as RtStatus;
 use crate::solver::{self, Method, Solution};
 use crate::tolerance::Tolerances;
 
@@ -50,6 +51,11 @@ pub struct Scenario {
     pub control_hz: f64,
     /// Device rate (Hz; the paper's 100).
     pub device_hz: f64,
+    /// Feed the bound from a real-time solve of the configuration every
+    /// device cycle ([`crate::solver::Solver`]) instead of the polytope
+    /// solved once before the run: the outputs are the same, and the run
+    /// times every solve.
+    pub online: bool,
 }
 
 impl Default for Scenario {
@@ -65,6 +71,7 @@ impl Default for Scenario {
             device_mass: 0.5,
             control_hz: 400.0,
             device_hz: 100.0,
+            online: false,
         }
     }
 }
@@ -98,6 +105,9 @@ pub struct Run {
     pub exit: Option<(f64, usize)>,
     /// Largest ratio `a . f / b` over facets and samples (<= s with the bound).
     pub worst_ratio: f64,
+    /// With [`Scenario::online`], each device cycle's solve time (us);
+    /// empty otherwise.
+    pub online_us: Vec<f64>,
 }
 
 /// The replay's result.
@@ -204,6 +214,7 @@ fn simulate(
     poly: &ForcePolytope,
     ffp: &crate::polytope::Polytope,
     bounded: bool,
+    mut online: Option<Online<'_>>,
 ) -> Run {
     let mut bound = Bound::new(*settings);
     let mut out = Output::default();
@@ -222,10 +233,23 @@ fn simulate(
         samples: Vec::with_capacity(steps),
         exit: None,
         worst_ratio: f64::NEG_INFINITY,
+        online_us: Vec::new(),
     };
+    // The polytope the bound sees: the one solved before the run, or the
+    // last good real-time solve.
+    let mut live = poly.clone();
     for i in 0..steps {
         let t = i as f64 * dt;
         if i % per_device == 0 {
+            if let Some(o) = online.as_mut() {
+                let start = std::time::Instant::now();
+                let status = o.solver.solve(o.config, o.out);
+                let good = matches!(status, RtStatus::Ok | RtStatus::Degenerate);
+                if good && let Ok(p) = force_polytope(&o.out.polytope) {
+                    live = p;
+                }
+                run.online_us.push(start.elapsed().as_secs_f64() * 1e6);
+            }
             hand.advance(t, dt * per_device as f64, &device_force);
             let (p, v) = (hand.position, hand.velocity);
             // Both runs render the contact force (gripper pressed); only
@@ -235,7 +259,7 @@ fn simulate(
                 position: p,
                 velocity: v,
                 gripper: true,
-                source: Source::Polytope(if bounded { poly } else { &empty }),
+                source: Source::Polytope(if bounded { &live } else { &empty }),
                 foot_error,
                 // No stance feet: the CoM bound stays off (see `replay`).
                 com: [0.0; 2],
@@ -285,6 +309,24 @@ fn simulate(
         });
     }
     run
+}
+
+/// The real-time solver a run feeds the bound from ([`Scenario::online`]).
+struct Online<'a> {
+    solver: &'a mut crate::solver::Solver,
+    out: &'a mut crate::solver::Output,
+    config: &'a Config,
+}
+
+fn online<'a>(
+    rt: &'a mut Option<(crate::solver::Solver, crate::solver::Output)>,
+    config: &'a Config,
+) -> Option<Online<'a>> {
+    rt.as_mut().map(|(solver, out)| Online {
+        solver,
+        out,
+        config,
+    })
 }
 
 /// Which limits make facet `a . f <= b`: relax each stance foot's friction,
@@ -383,8 +425,28 @@ pub fn replay(
     let limit = crate::solver::report::ray_max(&ffp.polytope, &sc.push, ffp.slack()).unwrap_or(0.0);
     // The experiment is about the force bound: no stance feet are passed,
     // so the CoM bound (whose default model is a rough one) stays off.
-    let free = simulate(&sc, settings, &poly, &ffp.polytope, false);
-    let bounded = simulate(&sc, settings, &poly, &ffp.polytope, true);
+    let mut rt = sc.online.then(|| {
+        let solver =
+            crate::solver::Solver::with_tolerances(model, crate::solver::Capacity::default(), *tol);
+        let out = crate::solver::Output::new(solver.capacity());
+        (solver, out)
+    });
+    let free = simulate(
+        &sc,
+        settings,
+        &poly,
+        &ffp.polytope,
+        false,
+        online(&mut rt, cfg),
+    );
+    let bounded = simulate(
+        &sc,
+        settings,
+        &poly,
+        &ffp.polytope,
+        true,
+        online(&mut rt, cfg),
+    );
     let cause = free
         .exit
         .and_then(|(_, k)| cause(model, cfg, ffp.polytope.h.normal(k), tol));

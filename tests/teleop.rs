@@ -99,3 +99,34 @@ fn cli_writes_csv_and_picture() {
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("--shrink"));
 }
+
+/// Issue #21: `--online` feeds the bound from a real-time solve every
+/// device cycle; the configuration does not move, so both runs' samples
+/// are exactly those of the polytope solved once, and every cycle solved.
+#[test]
+fn the_online_bound_gives_the_same_run_as_the_solved_once_polytope() {
+    let case = ffp::Case::load(&util::root().join("data/cases/anymal_b_nominal_LF.json")).unwrap();
+    let settings = Settings::default();
+    let sc = Scenario {
+        duration: 4.0,
+        ..Scenario::default()
+    };
+    let tol = Tolerances::default();
+    let once = teleop::replay(&case.model, &case.config, &sc, &settings, &tol).unwrap();
+    let online = Scenario { online: true, ..sc };
+    let live = teleop::replay(&case.model, &case.config, &online, &settings, &tol).unwrap();
+    for (a, b) in [(&once.free, &live.free), (&once.bounded, &live.bounded)] {
+        assert_eq!(a.samples.len(), b.samples.len());
+        for (x, y) in a.samples.iter().zip(&b.samples) {
+            assert_eq!(
+                (x.command, x.force, x.device_force),
+                (y.command, y.force, y.device_force)
+            );
+        }
+        assert!(a.online_us.is_empty());
+        // One solve per device cycle (100 Hz for 4 s).
+        assert_eq!(b.online_us.len(), 400);
+        assert!(b.online_us.iter().all(|&t| t > 0.0 && t.is_finite()));
+    }
+    assert_eq!(teleop::csv(&once), teleop::csv(&live));
+}

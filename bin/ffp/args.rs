@@ -198,6 +198,12 @@ pub struct TeleopArgs {
     /// One JSON object instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Feed the bound from a real-time solve every device cycle (the
+    /// allocation-free `ffp::solver::Solver`) instead of the polytope
+    /// solved once before the run; the CSV and the report are the same,
+    /// plus the solves' times.
+    #[arg(long)]
+    pub online: bool,
 }
 
 /// Arguments of `ffp sweep`.

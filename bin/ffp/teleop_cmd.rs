@@ -42,6 +42,7 @@ pub fn run(args: &TeleopArgs) -> Result<()> {
         wall_distance: args.wall_distance,
         hand_speed: args.hand_speed,
         duration: args.duration,
+        online: args.online,
         ..Scenario::default()
     };
     let settings = Settings {
@@ -76,6 +77,19 @@ pub fn run(args: &TeleopArgs) -> Result<()> {
         .iter()
         .map(|s| (s.device_force.iter().map(|x| x * x).sum::<f64>()).sqrt())
         .fold(0.0f64, f64::max);
+    // The real-time solves' times (both runs), when --online.
+    let mut times: Vec<f64> = r
+        .free
+        .online_us
+        .iter()
+        .chain(&r.bounded.online_us)
+        .copied()
+        .collect();
+    times.sort_by(f64::total_cmp);
+    let online = (!times.is_empty()).then(|| {
+        let q = |f: f64| times[((times.len() - 1) as f64 * f).round() as usize];
+        (times.len(), q(0.5), q(0.99), q(1.0))
+    });
     let facet =
         |k: usize| -> Vec<f64> { r.ffp.polytope.h.normal(k).iter().map(|x| x + 0.0).collect() };
     if args.json {
@@ -89,6 +103,7 @@ pub fn run(args: &TeleopArgs) -> Result<()> {
             "free": {"exit": exit, "cause": r.cause, "worst_ratio": r.free.worst_ratio},
             "bounded": {"exit": r.bounded.exit.map(|(t, k)| json!({"t_s": t, "facet": k})),
                         "worst_ratio": r.bounded.worst_ratio, "max_device_force_n": max_dev},
+            "online": online.map(|(n, med, p99, max)| json!({"solves": n, "median_us": med, "p99_us": p99, "max_us": max})),
         });
         println!("{v}");
         return Ok(());
@@ -130,5 +145,10 @@ pub fn run(args: &TeleopArgs) -> Result<()> {
         },
         max_dev
     );
+    if let Some((n, med, p99, max)) = online {
+        println!(
+            "online    {n} real-time solves (one per device cycle, both runs): median {med:.1} us, p99 {p99:.1} us, max {max:.1} us"
+        );
+    }
     Ok(())
 }

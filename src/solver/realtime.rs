@@ -7,7 +7,7 @@
 //! named where they are (other stance sets than three feet spanning a
 //! triangle, flat FFPs, error messages).
 //!
-//! The same code as [`super::solve`]: both go through [`super::lifted_into`],
+//! The same code as [`super::solve`]: both go through the crate's `lifted_into`,
 //! so the CLI, the sweep and this object give the same polytope.
 //!
 //! Bounded work: the projection makes at most 20 000 LP solves (then it
