@@ -82,12 +82,17 @@ impl CellData {
 
     /// The cell of a solution.
     pub fn from_solution(s: &Solution) -> CellData {
-        let status = match s.status {
+        CellData::from_polytope(s.status, &s.polytope)
+    }
+
+    /// [`CellData::from_solution`] from a status and its polytope (what the
+    /// real-time solver's output holds).
+    pub fn from_polytope(status: SolveStatus, p: &crate::polytope::Polytope) -> CellData {
+        let status = match status {
             SolveStatus::Ok => CellStatus::Ok,
             SolveStatus::Empty => return CellData::without_polytope(CellStatus::Empty),
             SolveStatus::Degenerate => CellStatus::Degenerate,
         };
-        let p = &s.polytope;
         // Each facet's vertices, from one pass over the incidence lists.
         let mut on: Vec<Vec<usize>> = vec![Vec::new(); p.n_facets()];
         for (v, fs) in p.incidence.iter().enumerate() {

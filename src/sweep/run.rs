@@ -8,7 +8,8 @@ use rayon::prelude::*;
 use super::place::cell_config;
 use super::spec::Spec;
 use crate::kinematics::Workspace;
-use crate::solver::{self, Method};
+use crate::solver::realtime::{Capacity, Output, Solver, Status};
+use crate::solver::{self, Method, SolveStatus};
 use crate::table::{CellData, Header};
 use crate::tolerance::Tolerances;
 use ffp_lookup::CellStatus;
@@ -54,22 +55,48 @@ pub fn run_cells(
     range
         .into_par_iter()
         .map_init(
-            || Workspace::new(model),
-            |ws, i| {
+            || {
+                // Per worker: the real-time solver (the CLI's and the
+                // controller's code path, its buffers reused cell to cell).
+                let rt = Solver::with_tolerances(model, Capacity::default(), *tol);
+                let out = Output::new(rt.capacity());
+                (Workspace::new(model), rt, out)
+            },
+            |(ws, rt, out), i| {
                 let key = spec.key(i as usize);
                 let cell = match cell_config(spec, ws, &key, &ground, &foot0) {
                     None => CellData::without_polytope(CellStatus::Unreachable),
-                    Some(cfg) => match solver::solve(model, ws, &cfg, Method::Lifted, tol) {
-                        Ok(s) => {
-                            if s.fallback.is_some() {
-                                fallbacks.fetch_add(1, Ordering::Relaxed);
-                            }
-                            CellData::from_solution(&s)
+                    Some(cfg) => {
+                        let status = rt.solve(&cfg, out);
+                        if out.fallback {
+                            fallbacks.fetch_add(1, Ordering::Relaxed);
                         }
-                        // A solve whose result fails its checks is not a
-                        // polytope: the cell says so, with the reason.
-                        Err(e) => CellData::failed(&e.to_string()),
-                    },
+                        match status {
+                            Status::Ok => CellData::from_polytope(SolveStatus::Ok, &out.polytope),
+                            Status::Degenerate => {
+                                CellData::from_polytope(SolveStatus::Degenerate, &out.polytope)
+                            }
+                            Status::Empty => CellData::without_polytope(CellStatus::Empty),
+                            // Larger than the default capacity (pyramids of
+                            // many faces): the same solve on growing buffers.
+                            Status::Overflow => {
+                                match solver::solve(model, ws, &cfg, Method::Lifted, tol) {
+                                    Ok(s) => {
+                                        if s.fallback.is_some() {
+                                            fallbacks.fetch_add(1, Ordering::Relaxed);
+                                        }
+                                        CellData::from_solution(&s)
+                                    }
+                                    Err(e) => CellData::failed(&e.to_string()),
+                                }
+                            }
+                            // A solve whose result fails its checks is not a
+                            // polytope: the cell says so, with the reason.
+                            Status::Failed => CellData::failed(
+                                &rt.error().map(|e| e.to_string()).unwrap_or_default(),
+                            ),
+                        }
+                    }
                 };
                 let n = done.fetch_add(1, Ordering::Relaxed) + 1;
                 progress(n);
