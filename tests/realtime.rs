@@ -194,3 +194,28 @@ fn overflow_and_misfit_are_statuses_not_panics() {
         Some(EmptyReason::NoBalance | EmptyReason::FreeLegCannotHold(_))
     ));
 }
+
+/// A configuration whose projection fails its checks (found by the random
+/// test): by default the solver redoes it by vertex enumeration, as the
+/// free solve does; with the exact fallback off it refuses at once.
+#[test]
+fn without_the_exact_fallback_a_failed_projection_is_refused() {
+    let case = Case::load(&util::root().join("tests/configs/random_fallback.json")).unwrap();
+    let mut s = Solver::new(&case.model, Capacity::default());
+    let mut out = Output::new(s.capacity());
+    assert_eq!(s.solve(&case.config, &mut out), Status::Ok);
+    assert!(out.fallback && s.fallback_reason().is_some());
+    let n = out.polytope.n_facets();
+    assert!(n > 0);
+    s.set_exact_fallback(false);
+    assert_eq!(s.solve(&case.config, &mut out), Status::Failed);
+    assert!(
+        s.error().unwrap().to_string().contains("numerical trouble"),
+        "{:?}",
+        s.error()
+    );
+    // Back on: the same answer as before.
+    s.set_exact_fallback(true);
+    assert_eq!(s.solve(&case.config, &mut out), Status::Ok);
+    assert_eq!(out.polytope.n_facets(), n);
+}

@@ -428,6 +428,11 @@ pub struct BenchArgs {
     /// p99.9 and largest time with the statuses (1 to 10^7).
     #[arg(long, value_name = "N")]
     pub random: Option<usize>,
+    /// With --random: refuse a solve whose projection fails its checks
+    /// instead of redoing it by vertex enumeration
+    /// (`Solver::set_exact_fallback(false)`, the bounded-time choice).
+    #[arg(long, requires = "random")]
+    pub no_fallback: bool,
 }
 
 pub use ffp::config::parse_vec3;

@@ -26,7 +26,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     }
     let cases = cases::load_all(&args.cases)?;
     if let Some(n) = args.random {
-        return random(&cases, n, args.json);
+        return random(&cases, n, args.json, !args.no_fallback);
     }
     let methods: Vec<MethodArg> = if args.method.is_empty() {
         // "both" is a check, not a method of its own.
@@ -96,7 +96,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
 }
 
 /// `--random N`: the real-time solver on N random configurations per case.
-fn random(cases: &[ffp::Case], n: usize, json: bool) -> Result<()> {
+fn random(cases: &[ffp::Case], n: usize, json: bool, fallback: bool) -> Result<()> {
     use ffp::solver::realtime::{Capacity, Output, Solver, Status};
     use nalgebra::{Isometry3, Translation3, UnitQuaternion};
     if !(1..=10_000_000).contains(&n) {
@@ -107,6 +107,7 @@ fn random(cases: &[ffp::Case], n: usize, json: bool) -> Result<()> {
     for case in cases {
         let model = &case.model;
         let mut solver = Solver::new(model, Capacity::default());
+        solver.set_exact_fallback(fallback);
         let mut result = Output::new(solver.capacity());
         // SplitMix64, seeded: the same configurations on every run.
         let mut state = 0x2021_u64;

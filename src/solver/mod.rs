@@ -164,7 +164,8 @@ pub fn solve_problem(
     let (p, fallback) = match method {
         Method::Lifted => {
             let mut p = Polytope::empty(3);
-            let fallback = project::with_thread_scratch(|s| lifted_into(problem, tol, s, &mut p))?;
+            let fallback =
+                project::with_thread_scratch(|s| lifted_into(problem, tol, s, &mut p, true))?;
             (p, fallback)
         }
         Method::LiftedDd => (lifted::solve_dd(problem, tol)?, None),
@@ -183,10 +184,11 @@ pub(crate) fn lifted_into(
     tol: &Tolerances,
     s: &mut project::Scratch,
     out: &mut Polytope,
+    fallback: bool,
 ) -> Result<Option<String>, PolytopeError> {
     match project::solve_projection_in(problem, tol, s, out) {
         Ok(()) => Ok(None),
-        Err(PolytopeError::Numerical(why)) => {
+        Err(PolytopeError::Numerical(why)) if fallback => {
             out.copy_from(&lifted::solve_dd(problem, tol)?);
             Ok(Some(why))
         }

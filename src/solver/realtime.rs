@@ -126,6 +126,7 @@ pub struct Solver {
     capacity: Capacity,
     error: Option<PolytopeError>,
     fallback: Option<String>,
+    exact_fallback: bool,
 }
 
 impl Solver {
@@ -151,6 +152,7 @@ impl Solver {
             capacity,
             error: None,
             fallback: None,
+            exact_fallback: true,
         }
     }
 
@@ -168,6 +170,16 @@ impl Solver {
     /// [`Status::Overflow`] (`None` after a solve that did not).
     pub fn error(&self) -> Option<&PolytopeError> {
         self.error.as_ref()
+    }
+
+    /// Whether a projection that fails its checks is redone by vertex
+    /// enumeration (the default: every answer the free solve gives), or
+    /// refused at once as [`Status::Failed`]. The redo takes milliseconds
+    /// and allocates; about 6 configurations in 10^5 need it (BENCHMARKS.md).
+    /// A controller that keeps its last polytope on a refusal bounds its
+    /// worst case by turning it off.
+    pub fn set_exact_fallback(&mut self, on: bool) {
+        self.exact_fallback = on;
     }
 
     /// Why the last solve's projection failed its checks, when
@@ -217,6 +229,7 @@ impl Solver {
             &self.tol,
             &mut self.scratch,
             &mut out.polytope,
+            self.exact_fallback,
         ) {
             Ok(fallback) => {
                 out.fallback = fallback.is_some();
