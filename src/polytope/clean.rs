@@ -14,14 +14,7 @@ use crate::tolerance::Tolerances;
 /// `p` with near-coplanar facets and near-coincident vertices merged (`p`
 /// itself when nothing merges).
 pub fn merge_close(p: Polytope, tol: &Tolerances) -> Polytope {
-    merge_close_in(p, tol, &mut Vec::new())
-}
-
-/// [`merge_close`] with its sort buffer in `sorted`: when nothing merges
-/// (most results) it allocates nothing once the buffer is large enough
-/// and returns `p` itself, its memory included.
-pub fn merge_close_in(p: Polytope, tol: &Tolerances, sorted: &mut Vec<u128>) -> Polytope {
-    merged(&p, tol, sorted).unwrap_or(p)
+    merged(&p, tol, &mut Vec::new()).unwrap_or(p)
 }
 
 /// The merged polytope, `None` when nothing merges (then `p` is the

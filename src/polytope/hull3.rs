@@ -335,15 +335,9 @@ impl Mesh {
     /// Group the live faces into planar facets: region growing from the
     /// largest triangles; a neighbour joins when its far vertex is within
     /// `thresh` of the seed's unit plane.
-    /// Returns the group of every face (`NONE` for dead faces) and the count.
-    pub fn planar_groups(&self, thresh: f64) -> (Vec<usize>, usize) {
-        let mut b = Buffers::default();
-        let n = self.planar_groups_in(thresh, &mut b);
-        (b.group, n)
-    }
-
-    /// [`Mesh::planar_groups`] into `b.group` (and `b`'s other buffers).
-    fn planar_groups_in(&self, thresh: f64, b: &mut Buffers) -> usize {
+    /// Writes the group of every face (`NONE` for dead faces) into
+    /// `b.group` and returns the count.
+    fn planar_groups(&self, thresh: f64, b: &mut Buffers) -> usize {
         let nf = self.faces.len();
         // Largest first, the lower face index among equals: one integer key
         // per face, the area's bits complemented (non-negative floats order
@@ -434,7 +428,7 @@ impl Mesh {
     }
 
     fn build_polytope(&self, thresh: f64, b: &mut Buffers, out: &mut Polytope) {
-        let ngroups = self.planar_groups_in(thresh, b);
+        let ngroups = self.planar_groups(thresh, b);
         let group = &b.group;
         // Each group's normal is its largest triangle's (the most accurate
         // one; an area-weighted sum would let slivers tilt it).

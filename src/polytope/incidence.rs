@@ -22,28 +22,6 @@ impl Incidence {
         Incidence::default()
     }
 
-    /// No vertices, with room for `vertices` lists of `entries` indices in all.
-    pub fn with_capacity(vertices: usize, entries: usize) -> Self {
-        Incidence {
-            start: Vec::with_capacity(vertices + 1),
-            facets: Vec::with_capacity(entries),
-        }
-    }
-
-    /// From compressed rows: vertex `v`'s facets are
-    /// `facets[start[v]..start[v + 1]]`. `None` unless `start` begins at 0,
-    /// never decreases and ends at `facets.len()` (or both are empty).
-    pub fn from_parts(start: Vec<usize>, facets: Vec<usize>) -> Option<Self> {
-        let ok = if start.is_empty() {
-            facets.is_empty()
-        } else {
-            start[0] == 0
-                && start.windows(2).all(|w| w[0] <= w[1])
-                && start[start.len() - 1] == facets.len()
-        };
-        ok.then_some(Incidence { start, facets })
-    }
-
     /// Room for `vertices` more lists of `entries` more indices in all.
     pub fn reserve(&mut self, vertices: usize, entries: usize) {
         self.start.reserve(vertices + 1);
@@ -104,14 +82,6 @@ impl Incidence {
         }
         self.facets.extend(facets);
         self.start.push(self.facets.len());
-    }
-
-    /// Append one facet to the last vertex's list.
-    pub fn push_to_last(&mut self, facet: usize) {
-        if let Some(end) = self.start.last_mut() {
-            self.facets.push(facet);
-            *end = self.facets.len();
-        }
     }
 
     /// Vertex `v`'s facets, `None` past the last vertex.
@@ -212,8 +182,7 @@ mod tests {
         assert_eq!(inc.get(3), None);
         inc.remove(0);
         assert_eq!(inc.iter().collect::<Vec<_>>(), vec![&[][..], &[1, 2, 3]]);
-        inc.push([4]);
-        inc.push_to_last(5);
+        inc.push([4, 5]);
         assert_eq!(&inc[2], &[4, 5]);
         let cap = (inc.start.capacity(), inc.facets.capacity());
         inc.clear();

@@ -143,20 +143,7 @@ impl Simplex {
     /// Room for problems of up to `k` variables and `m` rows: no
     /// allocation in [`Simplex::start_towards`] and the solves after it.
     pub fn reserve(&mut self, k: usize, m: usize) {
-        for v in [&mut self.a, &mut self.at] {
-            v.reserve(k * m);
-        }
-        for v in [&mut self.b, &mut self.slack, &mut self.ad] {
-            v.reserve(m);
-        }
-        self.in_basis.reserve(m);
-        for v in [&mut self.z, &mut self.y, &mut self.d, &mut self.r] {
-            v.reserve(k);
-        }
-        self.basis.reserve(k);
-        self.binv.reserve(k * k);
-        self.work.reserve(2 * (k + 1) * (k + 1));
-        // Phase 1 works on k + 1 variables and m + 2 k + 1 rows.
+        // Phase 1 is the larger problem: k + 1 variables, m + 2 k + 1 rows.
         let (n1, m1) = (k + 1, m + 2 * k + 1);
         for v in [&mut self.a, &mut self.at] {
             v.reserve(n1 * m1);
@@ -170,6 +157,7 @@ impl Simplex {
         }
         self.basis.reserve(n1);
         self.binv.reserve(n1 * n1);
+        self.work.reserve(2 * n1 * n1);
         let p1 = &mut self.phase1;
         p1.basis.reserve(n1);
         p1.c.reserve(n1);
