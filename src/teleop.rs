@@ -426,8 +426,13 @@ pub fn replay(
     // The experiment is about the force bound: no stance feet are passed,
     // so the CoM bound (whose default model is a rough one) stays off.
     let mut rt = sc.online.then(|| {
-        let solver =
+        let mut solver =
             crate::solver::Solver::with_tolerances(model, crate::solver::Capacity::default(), *tol);
+        // Cold solves, so that a run is the solved-once polytope's to the
+        // bit: the scripted wall makes the run jump on a 1e-17 change of
+        // the command, and a warm start's polytope is the same only to
+        // rounding.
+        solver.set_warm_start(false);
         let out = crate::solver::Output::new(solver.capacity());
         (solver, out)
     });

@@ -60,6 +60,7 @@ fn the_solver_gives_the_free_solve_s_polytope_on_every_reference_case() {
         let mut ws = Workspace::new(&case.model);
         let want = solver::solve(&case.model, &mut ws, &case.config, Method::Lifted, &tol).unwrap();
         let mut s = Solver::new(&case.model, Capacity::default());
+        s.set_warm_start(false);
         let mut out = Output::new(s.capacity());
         let status = s.solve(&case.config, &mut out);
         assert_eq!(status, status_of(want.status), "{}", path.display());
@@ -90,7 +91,10 @@ fn no_allocation_in_1e5_random_solves_and_the_same_polytopes() {
     let mut solvers: Vec<(Solver, Output)> = bases
         .iter()
         .map(|b| {
-            let s = Solver::new(&b.model, Capacity::default());
+            let mut s = Solver::new(&b.model, Capacity::default());
+            // Cold solves, compared in order with the free solve (the
+            // warm start has its own tests below).
+            s.set_warm_start(false);
             let out = Output::new(s.capacity());
             (s, out)
         })
@@ -218,4 +222,166 @@ fn without_the_exact_fallback_a_failed_projection_is_refused() {
     s.set_exact_fallback(true);
     assert_eq!(s.solve(&case.config, &mut out), Status::Ok);
     assert_eq!(out.polytope.n_facets(), n);
+}
+
+/// Facet planes and vertices equal within `eps` (relative to max(1, |x|))
+/// as sets: each of `a`'s has one of `b`'s that close, and the counts agree.
+fn same_polytope_unordered(
+    a: &ffp::polytope::Polytope,
+    b: &ffp::polytope::Polytope,
+    eps: f64,
+) -> Result<(), String> {
+    if a.status() != b.status() || a.n_facets() != b.n_facets() || a.n_vertices() != b.n_vertices()
+    {
+        return Err(format!(
+            "{:?} {} facets {} vertices vs {:?} {} {}",
+            a.status(),
+            a.n_facets(),
+            a.n_vertices(),
+            b.status(),
+            b.n_facets(),
+            b.n_vertices()
+        ));
+    }
+    let close = |x: f64, y: f64| (x - y).abs() <= eps * x.abs().max(1.0);
+    let mut used = vec![false; b.n_facets()];
+    for (na, oa) in a.h.rows() {
+        let m = b.h.rows().enumerate().position(|(j, (nb, ob))| {
+            !used[j] && na.iter().zip(nb).all(|(x, y)| close(*x, *y)) && close(oa, ob)
+        });
+        match m {
+            Some(j) => used[j] = true,
+            None => return Err(format!("facet {na:?} {oa} has no match")),
+        }
+    }
+    let mut used = vec![false; b.n_vertices()];
+    for x in a.v.points() {
+        let m =
+            b.v.points()
+                .enumerate()
+                .position(|(j, y)| !used[j] && x.iter().zip(y).all(|(p, q)| close(*p, *q)));
+        match m {
+            Some(j) => used[j] = true,
+            None => return Err(format!("vertex {x:?} has no match")),
+        }
+    }
+    Ok(())
+}
+
+/// One step of a walk: the base moves 1 mm and turns 0.01 rad (random
+/// directions and axis), every joint by up to 0.01 rad within its limits.
+fn walk_step(case: &mut Case, rng: &mut Rng) {
+    use nalgebra::{Translation3, Unit, UnitQuaternion, Vector3};
+    let unit = |rng: &mut Rng| {
+        let v = Vector3::new(
+            rng.range(-1.0, 1.0),
+            rng.range(-1.0, 1.0),
+            rng.range(-1.0, 1.0),
+        );
+        Unit::new_normalize(v + Vector3::new(1e-9, 0.0, 0.0))
+    };
+    let c = &mut case.config;
+    let t = unit(rng).into_inner() * 1e-3;
+    let r = UnitQuaternion::from_axis_angle(&unit(rng), 0.01);
+    let pose = c.world_from_base;
+    c.world_from_base.translation = Translation3::from(pose.translation.vector + t);
+    c.world_from_base.rotation = r * pose.rotation;
+    for (k, q) in c.q.iter_mut().enumerate() {
+        let [lo, hi] = case.model.joints()[k].position_limits;
+        *q = (*q + rng.range(-0.01, 0.01)).clamp(lo, hi);
+    }
+}
+
+/// Issue #21, part 2: along walks of small steps (1 mm, 0.01 rad) from the
+/// reference cases of both robots, the warm-started solver gives the cold
+/// solve's polytope (facets and vertices within 1e-9 as sets), takes the
+/// warm path on most steps, and allocates nothing.
+#[test]
+fn warm_starts_give_the_cold_polytope_along_small_step_walks() {
+    let mut rng = Rng::new(2112);
+    let (mut steps, mut warm, mut allocated) = (0usize, 0usize, 0u64);
+    let mut misses = std::collections::BTreeMap::new();
+    let (mut same_shape, mut last_shape) = (0usize, (0, 0));
+    for name in [
+        "b01_nominal_LF",
+        "b17_roll_p02_LF",
+        "c01_nominal_LF",
+        "b05_nominal_LF_m4",
+        "b09_shift_LF_raise_fwd",
+        "b29_near_singular_LF",
+    ] {
+        let mut case = util::case(name);
+        let mut hot = Solver::new(&case.model, Capacity::default());
+        hot.set_warm_start(true);
+        let mut cold = Solver::new(&case.model, Capacity::default());
+        let (mut a, mut b) = (Output::new(hot.capacity()), Output::new(cold.capacity()));
+        for n in 0..300 {
+            let before = allocations();
+            let sa = hot.solve(&case.config, &mut a);
+            if !a.merged && !a.fallback {
+                allocated += allocations() - before;
+            }
+            let sb = cold.solve(&case.config, &mut b);
+            assert_eq!(sa, sb, "{name} step {n}");
+            same_polytope_unordered(&a.polytope, &b.polytope, 1e-9)
+                .unwrap_or_else(|e| panic!("{name} step {n} (warm {}): {e}", a.warm));
+            assert!(!b.warm);
+            steps += 1;
+            let shape = (b.polytope.n_facets(), b.polytope.n_vertices());
+            same_shape += usize::from(shape == last_shape);
+            last_shape = shape;
+            warm += usize::from(a.warm);
+            if let Some(m) = hot.warm_miss() {
+                *misses.entry(format!("{m:?}")).or_insert(0usize) += 1;
+            }
+            walk_step(&mut case, &mut rng);
+        }
+    }
+    eprintln!(
+        "{warm} of {steps} steps warm; cold because: {misses:?}; {same_shape} with the last step's facet and vertex counts"
+    );
+    assert_eq!(allocated, 0);
+    // About half the steps change the FFP's facet or vertex count (a
+    // warm start cannot keep those); most of the others are warm.
+    assert!(
+        warm * 10 >= same_shape * 7,
+        "{warm} of {steps} steps warm, {same_shape} kept the counts"
+    );
+    assert!(warm * 10 >= steps * 3, "{warm} of {steps} steps warm");
+}
+
+/// A warm start never outlives a change of legs or a refusal: after a
+/// solve with another manipulating leg, or an empty FFP, the next solve is
+/// cold, and repeating a configuration is warm with the same polytope.
+#[test]
+fn warm_starts_follow_the_legs_and_the_status() {
+    let case = util::case("b01_nominal_LF");
+    let mut s = Solver::new(&case.model, Capacity::default());
+    let mut out = Output::new(s.capacity());
+    // Off by default.
+    assert_eq!(s.solve(&case.config, &mut out), Status::Ok);
+    assert_eq!(s.solve(&case.config, &mut out), Status::Ok);
+    assert!(!out.warm);
+    s.set_warm_start(true);
+    assert_eq!(s.solve(&case.config, &mut out), Status::Ok);
+    assert!(!out.warm);
+    let first = out.polytope.clone();
+    assert_eq!(s.solve(&case.config, &mut out), Status::Ok);
+    assert!(out.warm);
+    same_polytope(&out.polytope, &first, 1e-9).unwrap();
+    // Another manipulating leg: cold.
+    let mut other = case.config.clone();
+    other.manip_leg = 3;
+    other.stance_legs = vec![0, 1, 2];
+    assert_eq!(s.solve(&other, &mut out), Status::Ok);
+    assert!(!out.warm);
+    // An FFP made empty (tiny torque limits), then the first again: cold.
+    let mut weak = case.config.clone();
+    weak.torque_limits
+        .iter_mut()
+        .for_each(|l| *l = [-0.01, 0.01]);
+    assert_eq!(s.solve(&weak, &mut out), Status::Empty);
+    assert_eq!(s.solve(&case.config, &mut out), Status::Ok);
+    assert!(!out.warm);
+    same_polytope(&out.polytope, &first, 0.0).unwrap();
 }

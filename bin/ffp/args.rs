@@ -433,6 +433,17 @@ pub struct BenchArgs {
     /// (`Solver::set_exact_fallback(false)`, the bounded-time choice).
     #[arg(long, requires = "random")]
     pub no_fallback: bool,
+    /// Instead: time the real-time solver along a walk of this many small
+    /// steps from each case (each step moves the base 1 mm and turns it
+    /// 0.01 rad, random direction and axis, and every joint by up to 0.01
+    /// rad within its limits; seeded), warm-started (`Solver`'s default)
+    /// and cold, and print both with how many steps were warm (1 to 10^7).
+    #[arg(long, value_name = "N", conflicts_with = "random")]
+    pub walk: Option<usize>,
+    /// With --walk: scale the step (0.1: 0.1 mm and 0.001 rad; 0: the same
+    /// configuration again and again), 0 to 100.
+    #[arg(long, default_value_t = 1.0, requires = "walk")]
+    pub step_scale: f64,
 }
 
 pub use ffp::config::parse_vec3;

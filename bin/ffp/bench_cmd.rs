@@ -28,6 +28,9 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     if let Some(n) = args.random {
         return random(&cases, n, args.json, !args.no_fallback);
     }
+    if let Some(n) = args.walk {
+        return walk(&cases, n, args.step_scale, args.json);
+    }
     let methods: Vec<MethodArg> = if args.method.is_empty() {
         // "both" is a check, not a method of its own.
         MethodArg::value_variants()
@@ -182,4 +185,118 @@ fn random(cases: &[ffp::Case], n: usize, json: bool, fallback: bool) -> Result<(
         }
     }
     Ok(())
+}
+
+/// SplitMix64 in [0, 1), seeded: the same sequence on every run.
+fn uniform(seed: u64) -> impl FnMut() -> f64 {
+    let mut state = seed;
+    move || {
+        state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// `--walk N`: the real-time solver along a walk of small steps, warm and
+/// cold on the same configurations.
+fn walk(cases: &[ffp::Case], n: usize, scale: f64, json: bool) -> Result<()> {
+    use ffp::solver::realtime::{Capacity, Output, Solver};
+    use nalgebra::{Translation3, Unit, UnitQuaternion, Vector3};
+    if !(1..=10_000_000).contains(&n) {
+        anyhow::bail!("--walk: must be in 1..=10000000, got {n}");
+    }
+    if !(0.0..=100.0).contains(&scale) {
+        anyhow::bail!("--step-scale: must be in [0, 100], got {scale}");
+    }
+    let (mm, rad) = (scale, 0.01 * scale);
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    for case in cases {
+        let model = &case.model;
+        let mut unit = uniform(0x2112);
+        let mut direction = move || {
+            let v = Vector3::new(2.0 * unit() - 1.0, 2.0 * unit() - 1.0, 2.0 * unit() - 1.0);
+            Unit::new_normalize(v + Vector3::new(1e-9, 0.0, 0.0))
+        };
+        let mut joints = uniform(0x4224);
+        let mut configs = Vec::with_capacity(n);
+        let mut c = case.config.clone();
+        for _ in 0..n {
+            configs.push(c.clone());
+            let pose = c.world_from_base;
+            c.world_from_base.translation =
+                Translation3::from(pose.translation.vector + direction().into_inner() * 1e-3 * mm);
+            c.world_from_base.rotation =
+                UnitQuaternion::from_axis_angle(&direction(), rad) * pose.rotation;
+            for (k, q) in c.q.iter_mut().enumerate() {
+                let [lo, hi] = model.joints()[k].position_limits;
+                *q = (*q + rad * (2.0 * joints() - 1.0)).clamp(lo, hi);
+            }
+        }
+        let mut report = Vec::new();
+        for warm in [true, false] {
+            let mut solver = Solver::new(model, Capacity::default());
+            solver.set_warm_start(warm);
+            let mut result = Output::new(solver.capacity());
+            let mut times = Vec::with_capacity(n);
+            let (mut hits, mut ok) = (0usize, 0usize);
+            for c in &configs {
+                let start = Instant::now();
+                let status = if warm {
+                    walk_warm(&mut solver, c, &mut result)
+                } else {
+                    walk_cold(&mut solver, c, &mut result)
+                };
+                times.push(start.elapsed().as_secs_f64() * 1e6);
+                ok += usize::from(status == ffp::solver::realtime::Status::Ok);
+                hits += usize::from(result.warm);
+            }
+            times.sort_by(f64::total_cmp);
+            let q = |f: f64| times[((times.len() - 1) as f64 * f).round() as usize];
+            report.push((warm, q(0.5), q(0.99), q(1.0), hits, ok));
+        }
+        for (warm, median, p99, max, hits, ok) in report {
+            let mode = if warm { "warm" } else { "cold" };
+            if json {
+                let v = serde_json::json!({
+                    "case": case.name, "walk": n, "step_mm": mm, "step_rad": rad,
+                    "mode": mode, "median_us": median,
+                    "p99_us": p99, "max_us": max, "warm_steps": hits, "ok": ok,
+                });
+                writeln!(out, "{v}")?;
+            } else {
+                writeln!(
+                    out,
+                    "{}: {n} steps of {mm} mm / {rad} rad, {mode}: median {median:.1} us, p99 {p99:.1}, max {max:.1}; {hits} warm, {ok} ok",
+                    case.name
+                )?;
+            }
+        }
+    }
+    Ok(())
+}
+
+// Two functions, never inlined, so that an instruction count (callgrind's
+// --toggle-collect) can take the warm or the cold solves of a walk alone
+// (the black boxes keep the linker from folding the two into one).
+#[inline(never)]
+fn walk_warm(
+    solver: &mut ffp::solver::realtime::Solver,
+    c: &ffp::Config,
+    out: &mut ffp::solver::realtime::Output,
+) -> ffp::solver::realtime::Status {
+    std::hint::black_box(1u8);
+    solver.solve(c, out)
+}
+
+#[inline(never)]
+fn walk_cold(
+    solver: &mut ffp::solver::realtime::Solver,
+    c: &ffp::Config,
+    out: &mut ffp::solver::realtime::Output,
+) -> ffp::solver::realtime::Status {
+    std::hint::black_box(2u8);
+    solver.solve(c, out)
 }

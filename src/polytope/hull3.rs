@@ -108,6 +108,7 @@ impl Mesh {
         }
         b.normals.reserve(facets);
         b.best_area.reserve(facets);
+        b.best_face.reserve(facets);
         b.on_groups.reserve(points);
         for v in [&mut b.last, &mut b.index, &mut b.filled] {
             v.reserve(points);
@@ -427,6 +428,28 @@ impl Mesh {
         Ok(checked?)
     }
 
+    /// After [`Mesh::polytope_into`]: the face whose plane output facet
+    /// `g` took (its group's largest).
+    pub fn facet_face(&self, g: usize) -> usize {
+        self.buffers.best_face.get(g).copied().unwrap_or(NONE)
+    }
+
+    /// After [`Mesh::polytope_into`]: the faces grouped into output facet
+    /// `g`, in face order.
+    pub fn facet_faces(&self, g: usize) -> &[usize] {
+        let b = &self.buffers;
+        match (b.start.get(g), b.start.get(g + 1)) {
+            (Some(&s), Some(&e)) => &b.members[s..e],
+            _ => &[],
+        }
+    }
+
+    /// After [`Mesh::polytope_into`]: the output vertex point `x` became
+    /// ([`NONE`] when it is no vertex).
+    pub fn vertex_of_point(&self, x: usize) -> usize {
+        self.buffers.index.get(x).copied().unwrap_or(NONE)
+    }
+
     fn build_polytope(&self, thresh: f64, b: &mut Buffers, out: &mut Polytope) {
         let ngroups = self.planar_groups(thresh, b);
         let group = &b.group;
@@ -436,6 +459,8 @@ impl Mesh {
         b.normals.resize(ngroups, [0.0; 3]);
         b.best_area.clear();
         b.best_area.resize(ngroups, -1.0);
+        b.best_face.clear();
+        b.best_face.resize(ngroups, NONE);
         for (f, face) in self.faces.iter().enumerate() {
             if !face.alive {
                 continue;
@@ -444,6 +469,7 @@ impl Mesh {
             let area = dot3(face.n, face.n);
             if area > b.best_area[gi] {
                 b.best_area[gi] = area;
+                b.best_face[gi] = f;
                 b.normals[gi] = face.n;
             }
         }
@@ -557,6 +583,7 @@ struct Buffers {
     stack: Vec<usize>,
     normals: Vec<[f64; 3]>,
     best_area: Vec<f64>,
+    best_face: Vec<usize>,
     start: Vec<usize>,
     members: Vec<usize>,
     fill: Vec<usize>,

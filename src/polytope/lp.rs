@@ -30,7 +30,7 @@ pub const REFACTOR_EVERY: usize = 48;
 
 /// Multipliers below this times the objective's size count as zero
 /// (~4500 eps: the updated multipliers' rounding over a few dozen pivots).
-const MULTIPLIER_ZERO: f64 = 1e-12;
+pub(crate) const MULTIPLIER_ZERO: f64 = 1e-12;
 /// Rows whose `a . d` is below this times `|d|` do not block a move (~45000
 /// eps: the direction's rounding after a Sherman-Morrison update).
 const RATIO_ZERO: f64 = 1e-11;
@@ -77,6 +77,12 @@ impl Bank {
         self.z.reserve(n * k);
         self.slack.reserve(n * m);
         self.since.reserve(n);
+    }
+
+    /// The basis (tight rows) of saved vertex `id` of a simplex in `k`
+    /// variables.
+    pub fn basis(&self, id: usize, k: usize) -> &[usize] {
+        &self.basis[id * k..(id + 1) * k]
     }
 
     /// Forget every saved vertex (keeping the memory).

@@ -12,6 +12,7 @@ pub mod project;
 pub mod realtime;
 pub mod report;
 pub mod verify;
+pub mod warm;
 
 use nalgebra::Vector3;
 

@@ -78,10 +78,22 @@ impl LegStatics {
         pyramid_faces: usize,
         mut emit: impl FnMut(Vector3<f64>, f64),
     ) {
+        self.for_each_fcp_row_pruned_indexed(pyramid_faces, |_, a, b| emit(a, b));
+    }
+
+    /// [`LegStatics::for_each_fcp_row_pruned`] with each row's index in
+    /// [`LegStatics::fcp_rows`] (torque rows 0-5, pyramid face `k` at
+    /// `6 + k`): a name for the row that pruning does not shift, by which a
+    /// warm start finds its saved bases' rows again.
+    pub fn for_each_fcp_row_pruned_indexed(
+        &self,
+        pyramid_faces: usize,
+        mut emit: impl FnMut(usize, Vector3<f64>, f64),
+    ) {
         let m = pyramid_faces;
         if m < 3 || self.mu <= 0.0 {
-            for (a, b) in self.fcp_rows(m) {
-                emit(a, b);
+            for (i, (a, b)) in self.fcp_rows(m).into_iter().enumerate() {
+                emit(i, a, b);
             }
             return;
         }
@@ -100,13 +112,13 @@ impl LegStatics {
                     a.dot(&r) < -1e-12 * a.norm() * r.norm()
                 })
         };
-        for (a, b) in self.torque_rows() {
+        for (i, (a, b)) in self.torque_rows().into_iter().enumerate() {
             if !holds_cone(&a, b) {
-                emit(a, b);
+                emit(i, a, b);
             }
         }
         for k in 0..m {
-            emit(pyramid.face(k), 0.0);
+            emit(6 + k, pyramid.face(k), 0.0);
         }
     }
 }
@@ -262,8 +274,26 @@ impl Problem {
         fmap: &mut [f64; 18],
         feasibility: f64,
     ) -> ForceRows {
+        self.force_coordinate_rows_keyed(normals, offsets, fmap, feasibility, &mut Vec::new())
+    }
+
+    /// [`Problem::force_coordinate_rows`], with a key per written row in
+    /// `keys`, increasing: the manipulating leg's rows by their index in
+    /// [`Problem::manip_rows`], stance slot `s`'s as `(s + 1) << 16` plus
+    /// the row's index in [`LegStatics::fcp_rows`]. The same physical row
+    /// has the same key from one configuration to the next, whichever rows
+    /// pruning dropped.
+    pub fn force_coordinate_rows_keyed(
+        &self,
+        normals: &mut Vec<f64>,
+        offsets: &mut Vec<f64>,
+        fmap: &mut [f64; 18],
+        feasibility: f64,
+        keys: &mut Vec<u32>,
+    ) -> ForceRows {
         normals.clear();
         offsets.clear();
+        keys.clear();
         let [s1, s2, s3] = self.stance.as_slice() else {
             return ForceRows::NotServed;
         };
@@ -323,7 +353,7 @@ impl Problem {
                 fmap[r * 6 + j] = cinv[(j, r)];
             }
         }
-        let mut push = |n: Vector6<f64>, off: f64, an: f64, scale: f64| {
+        let mut push = |key: u32, n: Vector6<f64>, off: f64, an: f64, scale: f64| {
             let n = cinv * n;
             let nz = n.norm();
             if nz.partial_cmp(&(1e-12 * an)) != Some(std::cmp::Ordering::Greater) {
@@ -334,19 +364,25 @@ impl Problem {
             let inv = 1.0 / nz;
             normals.extend(n.iter().map(|x| x * inv));
             offsets.push(off * inv);
+            keys.push(key);
             true
         };
         let mut feasible = true;
+        let mut key = 0;
         self.for_each_manip_row(|a, bound| {
             let n = Vector6::new(a[0], a[1], a[2], 0.0, 0.0, 0.0);
-            feasible &= push(n, bound, a.norm(), 0.0);
+            feasible &= push(key, n, bound, a.norm(), 0.0);
+            key += 1;
         });
-        for ((s, (l, lambda0)), nmat) in self.stance.iter().zip(&maps).zip(&internal) {
-            s.for_each_fcp_row_pruned(self.pyramid_faces, |a, bound| {
+        for (slot, ((s, (l, lambda0)), nmat)) in
+            self.stance.iter().zip(&maps).zip(&internal).enumerate()
+        {
+            let base = (slot as u32 + 1) << 16;
+            s.for_each_fcp_row_pruned_indexed(self.pyramid_faces, |i, a, bound| {
                 let (nf, nt) = (l.transpose() * a, nmat.transpose() * a);
                 let n = Vector6::new(nf[0], nf[1], nf[2], nt[0], nt[1], nt[2]);
                 let off = bound - a.dot(lambda0);
-                feasible &= push(n, off, a.norm(), lambda0.norm());
+                feasible &= push(base + i as u32, n, off, a.norm(), lambda0.norm());
             });
         }
         if feasible {

@@ -22,6 +22,7 @@
 //! edge by edge, a segment from its two ends.
 
 use super::problem::{ForceRows, Problem};
+use super::warm::{Cold, Miss, Warm};
 use crate::polytope::assemble::{self, Prune, Row};
 use crate::polytope::hull3::{self, Mesh};
 use crate::polytope::lp::{Bank, LpError, Simplex};
@@ -39,6 +40,8 @@ struct Oracle {
     c: Vec<f64>,
     /// Every optimum found, to answer later queries without a solve.
     bank: Bank,
+    /// Per saved optimum: the direction it maximises.
+    dirs: Vec<[f64; 3]>,
     /// LP solves made (for tests and tuning).
     queries: usize,
 }
@@ -70,6 +73,7 @@ impl Oracle {
                 .sum::<f64>();
         }
         let id = self.lp.save(&mut self.bank);
+        self.dirs.push(u);
         Ok((linalg::dot3(u, f), f, id))
     }
 
@@ -78,13 +82,17 @@ impl Oracle {
     /// make, without making it. Otherwise the saved optimum with the fewest
     /// negative multipliers, to start the solve from (fewer pivots than
     /// the first corner; figures in BENCHMARKS.md).
-    fn known_support(&mut self, u: [f64; 3], known: &[(usize, [f64; 3])]) -> Result<f64, usize> {
+    fn known_support(
+        &mut self,
+        u: [f64; 3],
+        known: &[(usize, [f64; 3])],
+    ) -> Result<(f64, usize), usize> {
         self.objective(u);
         let (mut best, mut from) = ((usize::MAX, f64::NEG_INFINITY), known[0].0);
         for &(id, x) in known {
             let (count, least) = self.lp.negative_multipliers(&self.bank, id, &self.c);
             if count == 0 {
-                return Ok(linalg::dot3(u, x));
+                return Ok((linalg::dot3(u, x), id));
             }
             if count < best.0 || (count == best.0 && least > best.1) {
                 (best, from) = ((count, least), id);
@@ -139,6 +147,23 @@ pub struct Scratch {
     /// Whether the last projection merged near-coplanar facets (a path
     /// that allocates).
     merged: bool,
+    /// The LP rows' keys ([`Problem::force_coordinate_rows_keyed`]).
+    keys: Vec<u32>,
+    /// Per confirmed plane: the bank index of the optimum that confirmed it.
+    confirmed_id: Vec<usize>,
+    /// Per mesh face: the bank index that confirmed its plane (`NONE`: none).
+    face_cert: Vec<usize>,
+    /// Whether the last projection was the full-dimensional one (whose
+    /// structure a warm start can reuse).
+    from_3d: bool,
+    /// The last solve's structure, for a warm start.
+    warm: Warm,
+    /// Whether solves keep their structure and start from the last one's.
+    keep_warm: bool,
+    /// Whether the last solve was warm.
+    warm_used: bool,
+    /// Why the last solve was not warm, when it tried.
+    warm_miss: Option<Miss>,
 }
 
 impl Scratch {
@@ -153,6 +178,7 @@ impl Scratch {
         let o = &mut self.oracle;
         o.lp.reserve(6, rows);
         o.bank.reserve(queries, 6, rows);
+        o.dirs.reserve(queries);
         o.fmap.reserve(18);
         o.c.reserve(6);
         self.mesh.reserve(points, faces, facets);
@@ -169,6 +195,10 @@ impl Scratch {
         self.found.reserve(16);
         self.found_ids.reserve(16);
         self.sorted.reserve(vertices.max(facets));
+        self.keys.reserve(rows);
+        self.confirmed_id.reserve(queries);
+        self.face_cert.reserve(faces);
+        self.warm.reserve(vertices, facets);
     }
 }
 
@@ -177,6 +207,30 @@ impl Scratch {
     /// facets (the merge allocates).
     pub fn merged(&self) -> bool {
         self.merged
+    }
+
+    /// Whether solves on these buffers start from the last one's structure
+    /// when it still holds (off by default; see [`super::warm`]). The
+    /// polytope is the cold solve's, within its tolerances, with facets in
+    /// the earlier solve's order.
+    pub fn set_warm_start(&mut self, on: bool) {
+        self.keep_warm = on;
+        self.warm.invalidate();
+    }
+
+    /// Whether the last projection on these buffers was a warm start.
+    pub fn warm_used(&self) -> bool {
+        self.warm_used
+    }
+
+    /// Why the last projection tried a warm start and made the cold solve.
+    pub fn warm_miss(&self) -> Option<Miss> {
+        self.warm_miss
+    }
+
+    /// Forget the last solve's structure: the next solve is cold.
+    pub fn forget_warm(&mut self) {
+        self.warm.invalidate();
     }
 }
 
@@ -213,7 +267,14 @@ pub fn solve_projection_in(
     out: &mut Polytope,
 ) -> Result<(), PolytopeError> {
     s.merged = false;
-    solve_lift(problem, tol, s, out)
+    s.warm_used = false;
+    s.warm_miss = None;
+    s.from_3d = false;
+    let result = solve_lift(problem, tol, s, out);
+    if result.is_err() || !s.from_3d || s.merged {
+        s.warm.invalidate();
+    }
+    result
 }
 
 /// The lift's rows in LP coordinates `z` (force coordinates when the
@@ -227,7 +288,13 @@ fn solve_lift(
 ) -> Result<(), PolytopeError> {
     let (normals, offsets) = (&mut s.lp_rows, &mut s.lp_offsets);
     let mut fmap = [0.0; 18];
-    match problem.force_coordinate_rows(normals, offsets, &mut fmap, tol.feasibility) {
+    match problem.force_coordinate_rows_keyed(
+        normals,
+        offsets,
+        &mut fmap,
+        tol.feasibility,
+        &mut s.keys,
+    ) {
         ForceRows::Empty => {
             out.reset_empty(3);
             return Ok(());
@@ -240,6 +307,17 @@ fn solve_lift(
             // LP's tie rules take a repeated row as a degenerate vertex.
             // The general path's pass shows in a solve's profile
             // (BENCHMARKS.md).
+            if s.keep_warm {
+                match s.warm.solve(normals, offsets, &s.keys, &fmap, tol, out) {
+                    Ok(()) => {
+                        s.warm_used = true;
+                        s.from_3d = true;
+                        merge_into(out, tol, s);
+                        return Ok(());
+                    }
+                    Err(miss) => s.warm_miss = Some(miss),
+                }
+            }
             let o = &mut s.oracle;
             o.fmap.clear();
             o.fmap.extend_from_slice(&fmap);
@@ -248,6 +326,19 @@ fn solve_lift(
             let (normals, offsets) = (std::mem::take(normals), std::mem::take(offsets));
             let result = solve_rows(6, &normals, &offsets, tol, s, out);
             (s.lp_rows, s.lp_offsets) = (normals, offsets);
+            if result.is_ok() && s.keep_warm && s.from_3d && !s.merged {
+                let cold = Cold {
+                    mesh: &s.mesh,
+                    ids: &s.ids,
+                    face_cert: &s.face_cert,
+                    bank: &s.oracle.bank,
+                    lp: &s.oracle.lp,
+                    fmap: &s.oracle.fmap,
+                    dirs: &s.oracle.dirs,
+                    keys: &s.keys,
+                };
+                s.warm.store(out, &cold);
+            }
             return result;
         }
         ForceRows::NotServed => {}
@@ -288,6 +379,7 @@ fn solve_rows(
     o.c.clear();
     o.c.resize(k, 0.0);
     o.bank.clear();
+    o.dirs.clear();
     o.queries = 0;
     let scale = offsets.iter().fold(1.0f64, |m, x| m.max(x.abs()));
     // The first vertex up the first query's objective (see `project`).
@@ -307,13 +399,18 @@ fn solve_rows(
         Err(e) => return Err(lp_error(e)),
     }
     project(s, scale, tol, out)?;
-    // Copied in when facets merge (which allocates the merged one), so
-    // that `out` keeps its memory for the next solve.
+    merge_into(out, tol, s);
+    Ok(())
+}
+
+/// Near-coplanar facets merged for reporting, copied into `out` when any
+/// merge (which allocates the merged one), so that `out` keeps its memory
+/// for the next solve.
+fn merge_into(out: &mut Polytope, tol: &Tolerances, s: &mut Scratch) {
     if let Some(m) = clean::merged(out, tol, &mut s.sorted) {
         out.copy_from(&m);
         s.merged = true;
     }
-    Ok(())
 }
 
 fn no_prune() -> Prune {
@@ -588,10 +685,16 @@ fn project_3d(
         apex,
         planes_of,
         plane_list,
+        confirmed_id,
+        face_cert,
+        from_3d,
         ..
     } = s;
     start_mesh(mesh, ids, found, found_ids, conf)?;
     confirmed.clear();
+    confirmed_id.clear();
+    face_cert.clear();
+    face_cert.resize(mesh.faces.len(), hull3::NONE);
     stack.clear();
     stack.extend((0..mesh.faces.len()).filter(|&f| mesh.faces[f].alive));
     done.clear();
@@ -622,7 +725,13 @@ fn project_3d(
             hull3::NONE => (&plane_list[0..0], 0),
             q => (&plane_list[planes_of[q].0..planes_of[q].1], born[f]),
         };
-        if of_apex.iter().any(|&c| on(c)) || (later..confirmed.len()).any(on) {
+        if let Some(c) = of_apex
+            .iter()
+            .copied()
+            .find(|&c| on(c))
+            .or_else(|| (later..confirmed.len()).find(|&c| on(c)))
+        {
+            face_cert[f] = confirmed_id[c];
             done[f] = true;
             continue;
         }
@@ -635,8 +744,10 @@ fn project_3d(
         // support value without a solve.
         let known = face.v.map(|x| (ids[x], mesh.p[x]));
         let from = match o.known_support(un, &known) {
-            Ok(value) if value <= off + conf => {
+            Ok((value, id)) if value <= off + conf => {
                 confirmed.push((un, value));
+                confirmed_id.push(id);
+                face_cert[f] = id;
                 done[f] = true;
                 continue;
             }
@@ -650,6 +761,8 @@ fn project_3d(
         let (value, x, id) = o.solve_objective(un)?;
         if value <= off + conf {
             confirmed.push((un, value));
+            confirmed_id.push(id);
+            face_cert[f] = id;
             done[f] = true;
             continue;
         }
@@ -665,6 +778,8 @@ fn project_3d(
         // `conf` (per coordinate) of a point more than `sqrt(3) conf`
         // above it: the scan is needed only for points just beyond.
         if value <= off + 4.0 * conf && mesh.p.iter().any(|p| close(p, &x, conf)) {
+            // The LP's optimum along the normal is this face's certificate.
+            face_cert[f] = id;
             done[f] = true;
             continue;
         }
@@ -682,6 +797,7 @@ fn project_3d(
         let Some(seed) = seed else {
             mesh.pop_point();
             ids.pop();
+            face_cert[f] = id;
             done[f] = true;
             continue;
         };
@@ -693,11 +809,14 @@ fn project_3d(
         planes_of.push((from, plane_list.len()));
         let new = mesh.insert(q, seed);
         done.resize(mesh.faces.len(), false);
+        face_cert.resize(mesh.faces.len(), hull3::NONE);
         born.resize(mesh.faces.len(), confirmed.len());
         apex.resize(mesh.faces.len(), q);
         stack.extend(new);
     }
-    mesh.polytope_into(conf, tol, out)
+    mesh.polytope_into(conf, tol, out)?;
+    *from_3d = true;
+    Ok(())
 }
 
 /// The flat case with a 2-D affine hull: a polygon grown edge by edge in the

@@ -95,6 +95,9 @@ pub struct Output {
     /// Whether near-coplanar facets were merged (which allocates; about
     /// one solve in 10^5 on random ANYmal configurations).
     pub merged: bool,
+    /// Whether the polytope came from the previous solve's structure (a
+    /// warm start, [`Solver::set_warm_start`]) rather than a projection.
+    pub warm: bool,
     /// Total mass (kg).
     pub mass: f64,
     /// Centre of mass, world (m).
@@ -110,6 +113,7 @@ impl Output {
             empty_reason: None,
             fallback: false,
             merged: false,
+            warm: false,
             mass: 0.0,
             com: Vector3::zeros(),
         }
@@ -127,6 +131,9 @@ pub struct Solver {
     error: Option<PolytopeError>,
     fallback: Option<String>,
     exact_fallback: bool,
+    /// The legs and pyramid of the last solve (a warm start needs the
+    /// same): manipulating leg, pyramid faces, then the stance legs.
+    last_legs: Vec<usize>,
 }
 
 impl Solver {
@@ -153,6 +160,7 @@ impl Solver {
             error: None,
             fallback: None,
             exact_fallback: true,
+            last_legs: Vec::with_capacity(model.legs().len() + 2),
         }
     }
 
@@ -182,6 +190,32 @@ impl Solver {
         self.exact_fallback = on;
     }
 
+    /// Whether a solve starts from the previous solve's structure (off by
+    /// default): when the configuration moved a little, the same FFP
+    /// vertices (the same LP bases, repaired by a few dual simplex pivots
+    /// where a degenerate vertex split) and facets, confirmed on the new
+    /// rows by the LP's own feasibility and optimality tests, without a
+    /// projection ([`crate::solver::warm`]); otherwise, or when anything
+    /// fails a test, the cold solve. The polytope is the cold solve's
+    /// within its tolerances (not to the bit); its facets keep the
+    /// previous solve's order. Off, every solve is cold and gives exactly
+    /// the free solve's polytope, in its order.
+    ///
+    /// Worth it for small steps: on ANYmal B, 0.1 mm / 0.001 rad steps
+    /// are about 85% warm and three times faster (median 33 us against
+    /// 96 us); at 1 mm / 0.01 rad half the steps change the FFP's
+    /// structure, and the failed attempts make the median slower than
+    /// cold (figures in BENCHMARKS.md, `ffp bench --walk`).
+    pub fn set_warm_start(&mut self, on: bool) {
+        self.scratch.set_warm_start(on);
+    }
+
+    /// Why the last solve tried a warm start and solved cold instead
+    /// (`None` after a warm solve or one that did not try).
+    pub fn warm_miss(&self) -> Option<super::warm::Miss> {
+        self.scratch.warm_miss()
+    }
+
     /// Why the last solve's projection failed its checks, when
     /// [`Output::fallback`] is set.
     pub fn fallback_reason(&self) -> Option<&str> {
@@ -196,8 +230,26 @@ impl Solver {
         out.empty_reason = None;
         out.fallback = false;
         out.merged = false;
+        out.warm = false;
         out.status = self.solve_into(config, out);
+        if out.status != Status::Ok {
+            self.scratch.forget_warm();
+        }
         out.status
+    }
+
+    /// Whether `config` has the legs and pyramid of the last solve; then
+    /// remembers them.
+    fn same_legs(&mut self, config: &Config) -> bool {
+        let legs = [config.manip_leg, config.pyramid_faces]
+            .into_iter()
+            .chain(config.stance_legs.iter().copied());
+        let same = legs.clone().eq(self.last_legs.iter().copied());
+        if !same {
+            self.last_legs.clear();
+            self.last_legs.extend(legs);
+        }
+        same
     }
 
     fn solve_into(&mut self, config: &Config, out: &mut Output) -> Status {
@@ -214,6 +266,9 @@ impl Solver {
                 self.capacity.lp_rows
             )));
             return Status::Overflow;
+        }
+        if !self.same_legs(config) {
+            self.scratch.forget_warm();
         }
         statics::evaluate(&self.model, &mut self.ws, config);
         self.problem.update(&self.model, &self.ws, config);
@@ -234,6 +289,7 @@ impl Solver {
             Ok(fallback) => {
                 out.fallback = fallback.is_some();
                 out.merged = self.scratch.merged();
+                out.warm = self.scratch.warm_used();
                 self.fallback = fallback;
             }
             Err(e) => {

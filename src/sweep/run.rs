@@ -58,7 +58,12 @@ pub fn run_cells(
             || {
                 // Per worker: the real-time solver (the CLI's and the
                 // controller's code path, its buffers reused cell to cell).
-                let rt = Solver::with_tolerances(model, Capacity::default(), *tol);
+                let mut rt = Solver::with_tolerances(model, Capacity::default(), *tol);
+                // Cold solves: a warm start's polytope is the cold one's
+                // within tolerance but not to the bit, and which cells a
+                // worker saw before depends on the thread count; the
+                // table's bytes must not.
+                rt.set_warm_start(false);
                 let out = Output::new(rt.capacity());
                 (Workspace::new(model), rt, out)
             },

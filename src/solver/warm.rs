@@ -1,0 +1,702 @@
+//! Warm start from the previous solve: when the configuration moved a
+//! little, the FFP usually keeps its combinatorial structure (which lift
+//! vertex each FFP vertex is, which vertices lie on which facet), and the
+//! new polytope follows from the old bases without a projection.
+//!
+//! After a cold solve the structure is kept: per FFP vertex the LP basis it
+//! was found at (its six tight rows, named by key so that pruning, which
+//! shifts row indices, does not confuse them), per facet the triangle whose
+//! plane the cold solve took and the basis that confirmed the plane, and the
+//! vertex-facet incidence. A warm solve refactors each basis on the new rows
+//! and accepts the result only with the certificate the cold solve has:
+//!
+//! - every vertex basis is primal feasible (within the LP's tolerance), so
+//!   each vertex is a point of the new FFP;
+//! - every facet's plane is a supporting plane of the FFP: its certifying
+//!   basis is primal feasible and dual feasible for the plane's normal (all
+//!   multipliers non-negative, the LP's optimality test), and its support
+//!   value is within the grouping tolerance of the plane;
+//! - every facet's vertices lie on its plane within the grouping tolerance,
+//!   and every other vertex lies clearly below it (16 times that), so the
+//!   cold solve would group the same triangles into the same facets.
+//!
+//! The vertices then lie in the FFP and the facets contain it, so the
+//! polytope is between the two; the vertex-facet incidence is the one the
+//! previous solve's checks passed (each facet closed by its edges, each
+//! vertex on three facets), now confirmed by the distances, so no vertex
+//! or facet is missing and the polytope is the FFP. When any test fails the
+//! caller makes the cold solve. Facets come out in the previous solve's
+//! order (a cold solve may order them otherwise).
+//!
+//! Why not a crate: the bases are the LP's own, 6 x 6, refactored dozens of
+//! times a cycle; a small LU on the stack is what it takes.
+
+use crate::polytope::hull3::{Mesh, NONE};
+use crate::polytope::lp::{Bank, MULTIPLIER_ZERO, Simplex};
+use crate::polytope::{Incidence, Polytope, linalg};
+use crate::tolerance::Tolerances;
+
+/// Number of LP variables the warm start serves (three stance feet).
+const K: usize = 6;
+
+/// Non-incident vertices must lie this many grouping tolerances below a
+/// facet: closer, the cold solve might group the triangles otherwise.
+const MARGIN: f64 = 16.0;
+
+/// An LU factorisation with partial pivoting of a 6 x 6 basis: `P B = L U`,
+/// row `r` of `P B` being row `perm[r]` of `B`. Fixed-size rows, so that
+/// every loop runs over whole rows and unrolls.
+#[derive(Debug, Clone, Copy)]
+struct Lu {
+    /// `U`, zero below the diagonal.
+    u: [[f64; K]; K],
+    /// `L` below the diagonal (its unit diagonal implied), zero elsewhere.
+    l: [[f64; K]; K],
+    perm: [usize; K],
+}
+
+/// Pivots below this (rows are unit vectors) make the basis singular.
+const SINGULAR: f64 = 1e-12;
+
+impl Lu {
+    const ZERO: Lu = Lu {
+        u: [[0.0; K]; K],
+        l: [[0.0; K]; K],
+        perm: [0; K],
+    };
+
+    /// Factor the rows `idx` of `rows` (row-major, `K` each) into `self`;
+    /// `false` when they are singular.
+    fn factor(&mut self, rows: &[f64], idx: &[usize; K]) -> bool {
+        for (r, &i) in idx.iter().enumerate() {
+            let Some(row) = rows.get(i * K..(i + 1) * K) else {
+                return false;
+            };
+            self.u[r].copy_from_slice(row);
+            self.l[r] = [0.0; K];
+            self.perm[r] = r;
+        }
+        let (u, l) = (&mut self.u, &mut self.l);
+        for c in 0..K {
+            let mut p = c;
+            let mut best = u[c][c].abs();
+            for (r, row) in u.iter().enumerate().skip(c + 1) {
+                if row[c].abs() > best {
+                    best = row[c].abs();
+                    p = r;
+                }
+            }
+            if best < SINGULAR {
+                return false;
+            }
+            u.swap(p, c);
+            l.swap(p, c);
+            self.perm.swap(p, c);
+            let pivot = u[c];
+            let inv = 1.0 / pivot[c];
+            for r in c + 1..K {
+                let f = u[r][c] * inv;
+                l[r][c] = f;
+                for (x, y) in u[r].iter_mut().zip(&pivot) {
+                    *x -= f * y;
+                }
+                u[r][c] = 0.0;
+            }
+        }
+        true
+    }
+
+    /// `z` with `B z = b` (`b` in the order of the factored rows).
+    fn solve(&self, b: &[f64; K]) -> [f64; K] {
+        let mut w: [f64; K] = std::array::from_fn(|r| b[self.perm[r]]);
+        for r in 1..K {
+            let s: f64 = self.l[r].iter().zip(&w).map(|(a, x)| a * x).sum();
+            w[r] -= s;
+        }
+        for r in (0..K).rev() {
+            let s: f64 = self.u[r]
+                .iter()
+                .zip(&w)
+                .skip(r + 1)
+                .map(|(a, x)| a * x)
+                .sum();
+            w[r] = (w[r] - s) / self.u[r][r];
+        }
+        w
+    }
+
+    /// `y` with `B^T y = c`: the multipliers of the factored rows.
+    fn solve_transposed(&self, c: &[f64; K]) -> [f64; K] {
+        // U^T s = c (U^T lower triangular), column by column of U.
+        let mut s = *c;
+        for r in 0..K {
+            s[r] /= self.u[r][r];
+            let sr = s[r];
+            for (x, a) in s.iter_mut().zip(&self.u[r]).skip(r + 1) {
+                *x -= a * sr;
+            }
+        }
+        // L^T t = s (unit upper triangular).
+        for r in (1..K).rev() {
+            let sr = s[r];
+            for (x, a) in s.iter_mut().zip(&self.l[r]).take(r) {
+                *x -= a * sr;
+            }
+        }
+        let mut y = [0.0; K];
+        for (r, &p) in self.perm.iter().enumerate() {
+            y[p] = s[r];
+        }
+        y
+    }
+}
+
+/// Why a warm start did not confirm the kept structure (the cold solve
+/// then runs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Miss {
+    /// No structure kept (first solve, other legs, an earlier refusal).
+    NoStructure,
+    /// A basis names a row the new problem does not have (pruned).
+    RowGone,
+    /// A basis is singular on the new rows.
+    Singular,
+    /// A vertex basis is infeasible on the new rows: the FFP lost that
+    /// vertex.
+    Infeasible,
+    /// A facet's plane triangle has shrunk to a sliver.
+    Sliver,
+    /// A facet's vertices are no longer on one plane: it broke.
+    OffPlane,
+    /// A facet's certificate is no longer optimal along its normal.
+    NotOptimal,
+    /// Another vertex came within the grouping margin of a facet.
+    NearPlane,
+}
+
+/// Most pivots a repair makes before giving up (the cold solve then runs):
+/// a small step needs one or two.
+const PIVOTS: usize = 24;
+
+/// The LP's rows `a z <= b` (unit rows, `K` each) as the repairs read them.
+struct Rows<'a> {
+    a: &'a [f64],
+    b: &'a [f64],
+    /// Slack below `-feasible` is a violation (the LP's start test).
+    feasible: f64,
+}
+
+impl Rows<'_> {
+    fn row(&self, i: usize) -> &[f64] {
+        &self.a[i * K..(i + 1) * K]
+    }
+
+    fn dot(&self, i: usize, z: &[f64; K]) -> f64 {
+        self.row(i).iter().zip(z).map(|(a, x)| a * x).sum()
+    }
+
+    /// The basis `idx`'s factorisation (into `lu`) and vertex.
+    fn point(&self, idx: &[usize; K], lu: &mut Lu) -> Option<[f64; K]> {
+        lu.factor(self.a, idx)
+            .then(|| lu.solve(&idx.map(|i| self.b[i])))
+    }
+
+    /// The most violated row at `z`, if any.
+    fn violated(&self, z: &[f64; K]) -> Option<usize> {
+        let mut worst = None;
+        let mut most = -self.feasible;
+        for (i, (row, &bi)) in self.a.chunks_exact(K).zip(self.b).enumerate() {
+            let az: f64 = row.iter().zip(z).map(|(a, x)| a * x).sum();
+            if bi - az < most {
+                most = bi - az;
+                worst = Some(i);
+            }
+        }
+        worst
+    }
+
+    /// Dual simplex from `idx`, dual feasible for `c`, to a primal feasible
+    /// basis (then optimal for `c`); `idx` becomes it.
+    fn dual_repair(
+        &self,
+        idx: &mut [usize; K],
+        c: &[f64; K],
+        lu: &mut Lu,
+    ) -> Result<[f64; K], Miss> {
+        let cscale = c.iter().fold(0.0f64, |m, x| m.max(x.abs())).max(1e-300);
+        for _ in 0..PIVOTS {
+            let z = self.point(idx, lu).ok_or(Miss::Singular)?;
+            let Some(r) = self.violated(&z) else {
+                return Ok(z);
+            };
+            let y = lu.solve_transposed(c);
+            if y.iter().any(|&v| v < -MULTIPLIER_ZERO * cscale) {
+                return Err(Miss::Infeasible);
+            }
+            // Row r enters with multiplier t; row j leaves where y - t w
+            // first reaches zero (w: r's row in the basis rows).
+            let mut w = [0.0; K];
+            w.copy_from_slice(self.row(r));
+            let w = lu.solve_transposed(&w);
+            let mut leave = None;
+            let mut best = f64::INFINITY;
+            for j in 0..K {
+                if w[j] > 1e-9 {
+                    let t = y[j].max(0.0) / w[j];
+                    if t < best {
+                        best = t;
+                        leave = Some(j);
+                    }
+                }
+            }
+            let j = leave.ok_or(Miss::Infeasible)?;
+            idx[j] = r;
+        }
+        Err(Miss::Infeasible)
+    }
+
+    /// Primal simplex from `idx`, primal feasible, to a basis optimal for
+    /// `c`; `idx` becomes it.
+    fn primal_optimum(
+        &self,
+        idx: &mut [usize; K],
+        c: &[f64; K],
+        lu: &mut Lu,
+    ) -> Result<[f64; K], Miss> {
+        let cscale = c.iter().fold(0.0f64, |m, x| m.max(x.abs())).max(1e-300);
+        for _ in 0..PIVOTS {
+            let z = self.point(idx, lu).ok_or(Miss::Singular)?;
+            let y = lu.solve_transposed(c);
+            let (j, yj) = y
+                .iter()
+                .copied()
+                .enumerate()
+                .fold(
+                    (0, f64::INFINITY),
+                    |m, (j, v)| if v < m.1 { (j, v) } else { m },
+                );
+            if yj >= -MULTIPLIER_ZERO * cscale {
+                return Ok(z);
+            }
+            // Row j leaves: move along d (B d = -e_j), up the objective.
+            let mut e = [0.0; K];
+            e[j] = -1.0;
+            let d = lu.solve(&e);
+            let mut enter = None;
+            let mut best = f64::INFINITY;
+            for i in 0..self.b.len() {
+                if idx.contains(&i) {
+                    continue;
+                }
+                let ad = self.dot(i, &d);
+                if ad > 1e-11 {
+                    let t = (self.b[i] - self.dot(i, &z)).max(0.0) / ad;
+                    if t < best {
+                        best = t;
+                        enter = Some(i);
+                    }
+                }
+            }
+            idx[j] = enter.ok_or(Miss::NotOptimal)?;
+        }
+        Err(Miss::NotOptimal)
+    }
+}
+
+/// What a cold solve leaves for [`Warm::store`].
+#[derive(Clone, Copy)]
+pub(crate) struct Cold<'a> {
+    /// The hull, after its polytope was built.
+    pub mesh: &'a Mesh,
+    /// Per mesh point: the bank index of its optimum.
+    pub ids: &'a [usize],
+    /// Per mesh face: the bank index that confirmed its plane ([`NONE`]:
+    /// none).
+    pub face_cert: &'a [usize],
+    /// The saved optima, and the LP they belong to.
+    pub bank: &'a Bank,
+    pub lp: &'a Simplex,
+    /// `f = fmap z` (3 x 6, row-major).
+    pub fmap: &'a [f64],
+    /// Per bank index: the direction it maximises.
+    pub dirs: &'a [[f64; 3]],
+    /// The LP rows' keys.
+    pub keys: &'a [u32],
+}
+
+/// The structure of the last cold solve, and the warm solve's work space.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Warm {
+    /// Whether the structure below describes the last solve's FFP.
+    valid: bool,
+    /// Row keys per basis: the vertices' (in output order), then the
+    /// facet certificates that are no vertex's.
+    bases: Vec<[u32; K]>,
+    /// Number of vertices.
+    nv: usize,
+    /// Per vertex: the direction whose LP found it (its basis is optimal
+    /// there), for the dual repair.
+    dirs: Vec<[f64; 3]>,
+    /// Per vertex: its bank index in the cold solve (while storing).
+    vid: Vec<usize>,
+    /// Per facet: the output vertices of the triangle whose plane it takes,
+    /// in the mesh's order (so the normal is the cold solve's).
+    tri: Vec<[usize; 3]>,
+    /// Per facet: the basis confirming its plane.
+    cert: Vec<usize>,
+    /// The vertices of each facet (CSR).
+    fstart: Vec<usize>,
+    fverts: Vec<usize>,
+    incidence: Incidence,
+    /// Work: per basis its factorisation and point `z`.
+    lu: Vec<Lu>,
+    z: Vec<[f64; K]>,
+    pts: Vec<[f64; 3]>,
+    /// The points' coordinates by column.
+    px: Vec<f64>,
+    py: Vec<f64>,
+    pz: Vec<f64>,
+}
+
+impl Warm {
+    /// Room for `vertices` vertices and `facets` facets (each basis and
+    /// list once, the incidence at three facets per vertex and more).
+    pub(crate) fn reserve(&mut self, vertices: usize, facets: usize) {
+        let bases = vertices + facets;
+        self.bases.reserve(bases);
+        self.dirs.reserve(vertices);
+        self.vid.reserve(vertices);
+        self.lu.reserve(bases);
+        self.z.reserve(bases);
+        self.pts.reserve(vertices);
+        for col in [&mut self.px, &mut self.py, &mut self.pz] {
+            col.reserve(vertices);
+        }
+        self.tri.reserve(facets);
+        self.cert.reserve(facets);
+        self.fstart.reserve(facets + 1);
+        self.fverts.reserve(8 * vertices);
+        self.incidence.reserve(vertices, 8 * vertices);
+    }
+
+    /// Forget the structure (the next solve is cold).
+    pub(crate) fn invalidate(&mut self) {
+        self.valid = false;
+    }
+
+    /// Keep the structure of the cold solve that just wrote `out`. Without
+    /// a certificate for some facet (or a facet whose plane triangle has a
+    /// corner that is no vertex) nothing is kept and the next solve is cold.
+    #[inline(never)]
+    pub(crate) fn store(&mut self, out: &Polytope, cold: &Cold<'_>) {
+        let Cold {
+            mesh,
+            ids,
+            face_cert,
+            bank,
+            lp,
+            fmap,
+            dirs,
+            keys,
+        } = *cold;
+        if fmap.len() != 3 * K || lp.dim() != K {
+            self.valid = false;
+            return;
+        }
+        self.valid = false;
+        let (nv, nf) = (out.n_vertices(), out.n_facets());
+        let key_basis = |id: usize| -> Option<[u32; K]> {
+            let b = bank.basis(id, K);
+            let mut k = [0u32; K];
+            for (kj, &i) in k.iter_mut().zip(b) {
+                *kj = *keys.get(i)?;
+            }
+            k.sort_unstable();
+            Some(k)
+        };
+        self.bases.clear();
+        self.dirs.clear();
+        self.vid.clear();
+        for x in 0..mesh.p.len() {
+            let j = mesh.vertex_of_point(x);
+            if j == NONE {
+                continue;
+            }
+            let Some(b) = ids.get(x).and_then(|&id| key_basis(id)) else {
+                return;
+            };
+            let Some(&dir) = ids.get(x).and_then(|&id| dirs.get(id)) else {
+                return;
+            };
+            if j != self.bases.len() {
+                return;
+            }
+            self.bases.push(b);
+            self.dirs.push(dir);
+            self.vid.push(ids[x]);
+        }
+        if self.bases.len() != nv {
+            return;
+        }
+        self.nv = nv;
+        // Facet -> vertices, from the incidence.
+        self.fstart.clear();
+        self.fstart.resize(nf + 1, 0);
+        for v in 0..nv {
+            for &f in &out.incidence[v] {
+                self.fstart[f + 1] += 1;
+            }
+        }
+        for f in 0..nf {
+            self.fstart[f + 1] += self.fstart[f];
+        }
+        self.fverts.clear();
+        self.fverts.resize(self.fstart[nf], 0);
+        // Each facet's list in vertex order; `cert` counts the entries
+        // made so far (it is refilled below).
+        self.cert.clear();
+        self.cert.resize(nf, 0);
+        for v in 0..nv {
+            for &f in &out.incidence[v] {
+                self.fverts[self.fstart[f] + self.cert[f]] = v;
+                self.cert[f] += 1;
+            }
+        }
+        self.tri.clear();
+        self.tri.resize(nf, [0; 3]);
+        self.cert.clear();
+        for g in 0..nf {
+            let face = mesh.facet_face(g);
+            let Some(corners) = mesh.faces.get(face).map(|f| f.v) else {
+                return;
+            };
+            let t = corners.map(|x| mesh.vertex_of_point(x));
+            if t.contains(&NONE) {
+                return;
+            }
+            self.tri[g] = t;
+            // The largest face's certificate, else any member's.
+            let id = std::iter::once(face)
+                .chain(mesh.facet_faces(g).iter().copied())
+                .map(|f| face_cert.get(f).copied().unwrap_or(NONE))
+                .find(|&id| id != NONE);
+            let Some(b) = id.and_then(key_basis) else {
+                return;
+            };
+            let own = &self.fverts[self.fstart[g]..self.fstart[g + 1]];
+            // A vertex's basis optimal along the facet's normal certifies
+            // it without a basis of its own (one factorisation fewer per
+            // warm solve); else the one that confirmed it.
+            let n = out.h.normal(g);
+            let u = [n[0], n[1], n[2]];
+            let c: [f64; K] = std::array::from_fn(|j| (0..3).map(|r| u[r] * fmap[r * K + j]).sum());
+            let optimal = own
+                .iter()
+                .copied()
+                .find(|&v| lp.negative_multipliers(bank, self.vid[v], &c).0 == 0);
+            let at = match optimal.or_else(|| own.iter().copied().find(|&v| self.bases[v] == b)) {
+                Some(v) => v,
+                None => {
+                    self.bases.push(b);
+                    self.bases.len() - 1
+                }
+            };
+            self.cert.push(at);
+        }
+        self.incidence.copy_from(&out.incidence);
+        self.valid = true;
+    }
+
+    /// The FFP of the rows `normals z <= offsets` (unit rows, named by
+    /// `keys`, increasing) under `f = fmap z`, from the kept structure,
+    /// into `out`; why not (with `out` unspecified) when the structure
+    /// cannot be confirmed and the cold solve must run.
+    #[inline(never)]
+    pub(crate) fn solve(
+        &mut self,
+        normals: &[f64],
+        offsets: &[f64],
+        keys: &[u32],
+        fmap: &[f64; 18],
+        tol: &Tolerances,
+        out: &mut Polytope,
+    ) -> Result<(), Miss> {
+        if !self.valid || normals.len() != K * offsets.len() || keys.len() != offsets.len() {
+            return Err(Miss::NoStructure);
+        }
+        let scale = offsets.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+        let rows = Rows {
+            a: normals,
+            b: offsets,
+            feasible: tol.zero * scale,
+        };
+        let in_z = |u: &[f64; 3]| -> [f64; K] {
+            std::array::from_fn(|j| (0..3).map(|r| u[r] * fmap[r * K + j]).sum())
+        };
+        self.lu.resize(self.bases.len(), Lu::ZERO);
+        self.z.resize(self.bases.len(), [0.0; K]);
+        for (n, (b, lu)) in self.bases.iter_mut().zip(self.lu.iter_mut()).enumerate() {
+            let mut idx = [0usize; K];
+            for (i, key) in idx.iter_mut().zip(b.iter()) {
+                *i = keys.binary_search(key).map_err(|_| Miss::RowGone)?;
+            }
+            let z = rows.point(&idx, lu).ok_or(Miss::Singular)?;
+            self.z[n] = if rows.violated(&z).is_none() {
+                z
+            } else if n < self.nv {
+                // A degenerate vertex of the lift (more tight rows than
+                // variables: a foot at zero force) splits when the rows
+                // move, and its old basis may now be infeasible; dual
+                // simplex pivots along the direction that found the
+                // vertex lead to the basis now optimal there.
+                let c = in_z(&self.dirs[n]);
+                let z = rows.dual_repair(&mut idx, &c, lu)?;
+                *b = idx.map(|i| keys[i]);
+                b.sort_unstable();
+                z
+            } else {
+                return Err(Miss::Infeasible);
+            };
+        }
+        let to_f = |z: &[f64; K]| -> [f64; 3] {
+            std::array::from_fn(|r| (0..K).map(|j| fmap[r * K + j] * z[j]).sum())
+        };
+        self.pts.clear();
+        self.pts.extend(self.z[..self.nv].iter().map(to_f));
+        for (c, col) in [&mut self.px, &mut self.py, &mut self.pz]
+            .into_iter()
+            .enumerate()
+        {
+            col.clear();
+            col.extend(self.pts.iter().map(|p| p[c]));
+        }
+        // The cold solve's grouping tolerance, from the points' extent.
+        let fscale = self
+            .pts
+            .iter()
+            .flatten()
+            .fold(1.0f64, |m, x| m.max(x.abs()))
+            .max(scale.min(1e6));
+        let conf = tol.zero * fscale * 10.0;
+        let margin = MARGIN * conf;
+        out.dim = 3;
+        out.aff_dim = 3;
+        out.exact = false;
+        out.h.reset(3);
+        let nf = self.tri.len();
+        for g in 0..nf {
+            let [a, b, c] = self.tri[g].map(|v| self.pts[v]);
+            let n = linalg::cross3(linalg::sub3(b, a), linalg::sub3(c, a));
+            let len = linalg::dot3(n, n).sqrt();
+            // A facet that has shrunk to a sliver is the cold solve's call.
+            if len.partial_cmp(&(1e-9 * fscale * fscale)) != Some(std::cmp::Ordering::Greater) {
+                return Err(Miss::Sliver);
+            }
+            let un = n.map(|x| x / len);
+            let own = &self.fverts[self.fstart[g]..self.fstart[g + 1]];
+            let off = own
+                .iter()
+                .map(|&v| linalg::dot3(un, self.pts[v]))
+                .fold(f64::NEG_INFINITY, f64::max);
+            if own
+                .iter()
+                .any(|&v| off - linalg::dot3(un, self.pts[v]) > conf)
+            {
+                return Err(Miss::OffPlane);
+            }
+            // The plane supports the FFP: its certificate is optimal along
+            // the normal (in z: c = fmap^T un) and reaches the plane.
+            let cz = in_z(&un);
+            let cert = self.cert[g];
+            let y = self.lu[cert].solve_transposed(&cz);
+            let cscale = cz.iter().fold(0.0f64, |m, x| m.max(x.abs())).max(1e-300);
+            let zc = if y.iter().all(|&v| v >= -MULTIPLIER_ZERO * cscale) {
+                self.z[cert]
+            } else {
+                // Primal simplex pivots from the old certificate to the
+                // basis optimal along the new normal; kept as this facet's
+                // own certificate (a vertex's basis stays the vertex's).
+                let b = &self.bases[cert];
+                let mut idx = [0usize; K];
+                for (i, key) in idx.iter_mut().zip(b) {
+                    *i = keys.binary_search(key).map_err(|_| Miss::RowGone)?;
+                }
+                let mut lu = Lu::ZERO;
+                let z = rows.primal_optimum(&mut idx, &cz, &mut lu)?;
+                let own_slot = if cert >= self.nv {
+                    cert
+                } else {
+                    self.bases.push([0; K]);
+                    self.lu.push(lu);
+                    self.z.push(z);
+                    self.cert[g] = self.bases.len() - 1;
+                    self.bases.len() - 1
+                };
+                self.bases[own_slot] = idx.map(|i| keys[i]);
+                self.bases[own_slot].sort_unstable();
+                self.lu[own_slot] = lu;
+                self.z[own_slot] = z;
+                z
+            };
+            let value: f64 = cz.iter().zip(&zc).map(|(a, b)| a * b).sum();
+            if value > off + conf {
+                return Err(Miss::NotOptimal);
+            }
+            // Every other vertex clearly below: the facet's own are the
+            // only ones within the margin (a count over coordinate
+            // columns, which vectorises).
+            let floor = off - margin;
+            let near = self
+                .px
+                .iter()
+                .zip(&self.py)
+                .zip(&self.pz)
+                .filter(|&((x, y), z)| un[0] * x + un[1] * y + un[2] * z >= floor)
+                .count();
+            if near != own.len() {
+                return Err(Miss::NearPlane);
+            }
+            out.h.push(&un, off);
+        }
+        out.v.reset(3);
+        for p in &self.pts {
+            out.v.push(p);
+        }
+        out.incidence.copy_from(&self.incidence);
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lu_solves_both_ways() {
+        // A fixed well-conditioned 6 x 6 with pivoting needed (zero (0,0)).
+        let mut rows = [0.0f64; 36];
+        for r in 0..6 {
+            for c in 0..6 {
+                rows[r * 6 + c] =
+                    ((r * 7 + c * 3) % 11) as f64 - 5.0 + if r == c { 9.0 } else { 0.0 };
+            }
+        }
+        rows[0] = 0.0;
+        let idx = [0, 1, 2, 3, 4, 5];
+        let mut lu = Lu::ZERO;
+        assert!(lu.factor(&rows, &idx), "regular");
+        let b = [1.0, -2.0, 0.5, 3.0, -1.0, 2.5];
+        let z = lu.solve(&b);
+        for r in 0..6 {
+            let bz: f64 = (0..6).map(|c| rows[r * 6 + c] * z[c]).sum();
+            assert!((bz - b[r]).abs() < 1e-12, "row {r}: {bz} vs {}", b[r]);
+        }
+        let y = lu.solve_transposed(&b);
+        for c in 0..6 {
+            let ty: f64 = (0..6).map(|r| rows[r * 6 + c] * y[r]).sum();
+            assert!((ty - b[c]).abs() < 1e-12, "column {c}: {ty} vs {}", b[c]);
+        }
+        // A repeated row is singular.
+        assert!(!lu.factor(&rows, &[0, 1, 2, 3, 4, 4]));
+    }
+}
