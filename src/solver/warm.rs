@@ -17,8 +17,9 @@
 //!   multipliers non-negative, the LP's optimality test), and its support
 //!   value is within the grouping tolerance of the plane;
 //! - every facet's vertices lie on its plane within the grouping tolerance,
-//!   and every other vertex lies clearly below it (16 times that), so the
-//!   cold solve would group the same triangles into the same facets.
+//!   and every other vertex lies clearly below it (16 times that, and
+//!   five times the report's merge distance), so the cold solve would
+//!   group the same triangles into the same facets and merge none.
 //!
 //! The vertices then lie in the FFP and the facets contain it, so the
 //! polytope is between the two; the vertex-facet incidence is the one the
@@ -174,6 +175,26 @@ pub enum Miss {
     NearPlane,
 }
 
+/// Rows per key group in the key table: a leg's 6 torque rows and up to
+/// 64 pyramid faces, or the manipulating leg's 6 rows and up to 16 extra.
+const GROUP: usize = 80;
+/// Key groups: the manipulating leg and three stance slots.
+const GROUPS: usize = 4;
+/// "No such row" in the key table.
+const NO_ROW: u16 = u16::MAX;
+
+/// The key table's entry for a row key, if the key fits it.
+fn slot_of(key: u32) -> Option<usize> {
+    let (group, local) = ((key >> 16) as usize, (key & 0xffff) as usize);
+    (group < GROUPS && local < GROUP).then_some(group * GROUP + local)
+}
+
+/// The row a key names this solve, if any.
+fn row_of(table: &[u16], key: u32) -> Option<usize> {
+    let row = *table.get(slot_of(key)?)?;
+    (row != NO_ROW).then_some(row as usize)
+}
+
 /// Most pivots a repair makes before giving up (the cold solve then runs):
 /// a small step needs one or two.
 const PIVOTS: usize = 24;
@@ -203,16 +224,21 @@ impl Rows<'_> {
 
     /// The most violated row at `z`, if any.
     fn violated(&self, z: &[f64; K]) -> Option<usize> {
-        let mut worst = None;
-        let mut most = -self.feasible;
-        for (i, (row, &bi)) in self.a.chunks_exact(K).zip(self.b).enumerate() {
-            let az: f64 = row.iter().zip(z).map(|(a, x)| a * x).sum();
-            if bi - az < most {
-                most = bi - az;
-                worst = Some(i);
-            }
+        // Fixed-size rows: the six-term products unroll (this scan, once
+        // per basis, was the largest part of a warm solve).
+        let (rows, _) = self.a.as_chunks::<K>();
+        let slack = |(r, &bi): (&[f64; K], &f64)| {
+            bi - (r[0] * z[0] + r[1] * z[1] + r[2] * z[2] + r[3] * z[3] + r[4] * z[4] + r[5] * z[5])
+        };
+        let least = rows
+            .iter()
+            .zip(self.b)
+            .map(slack)
+            .fold(f64::INFINITY, f64::min);
+        if least >= -self.feasible {
+            return None;
         }
-        worst
+        rows.iter().zip(self.b).map(slack).position(|v| v == least)
     }
 
     /// Dual simplex from `idx`, dual feasible for `c`, to a primal feasible
@@ -348,8 +374,13 @@ pub(crate) struct Warm {
     fstart: Vec<usize>,
     fverts: Vec<usize>,
     incidence: Incidence,
-    /// Work: per basis its factorisation and point `z`.
+    /// Work: the row of each key this solve ([`row_of`]).
+    slot: Vec<u16>,
+    /// Work: per basis its factorisation and point `z`, the points by
+    /// coordinate column and each one's least slack.
     lu: Vec<Lu>,
+    zt: [Vec<f64>; K],
+    least: Vec<f64>,
     z: Vec<[f64; K]>,
     pts: Vec<[f64; 3]>,
     /// The points' coordinates by column.
@@ -367,6 +398,11 @@ impl Warm {
         self.dirs.reserve(vertices);
         self.vid.reserve(vertices);
         self.lu.reserve(bases);
+        self.slot.reserve(GROUPS * GROUP);
+        self.least.reserve(bases);
+        for col in &mut self.zt {
+            col.reserve(bases);
+        }
         self.z.reserve(bases);
         self.pts.reserve(vertices);
         for col in [&mut self.px, &mut self.py, &mut self.pz] {
@@ -533,17 +569,73 @@ impl Warm {
         let in_z = |u: &[f64; 3]| -> [f64; K] {
             std::array::from_fn(|j| (0..3).map(|r| u[r] * fmap[r * K + j]).sum())
         };
-        self.lu.resize(self.bases.len(), Lu::ZERO);
-        self.z.resize(self.bases.len(), [0.0; K]);
-        for (n, (b, lu)) in self.bases.iter_mut().zip(self.lu.iter_mut()).enumerate() {
+        // Key -> row, by table (a binary search per basis row was a
+        // tenth of a warm solve).
+        self.slot.clear();
+        self.slot.resize(GROUPS * GROUP, NO_ROW);
+        for (i, &key) in keys.iter().enumerate() {
+            match slot_of(key) {
+                Some(at) => self.slot[at] = i as u16,
+                None => return Err(Miss::RowGone),
+            }
+        }
+        let nb = self.bases.len();
+        self.lu.resize(nb, Lu::ZERO);
+        self.z.resize(nb, [0.0; K]);
+        for ((b, lu), z) in self
+            .bases
+            .iter()
+            .zip(self.lu.iter_mut())
+            .zip(self.z.iter_mut())
+        {
             let mut idx = [0usize; K];
             for (i, key) in idx.iter_mut().zip(b.iter()) {
-                *i = keys.binary_search(key).map_err(|_| Miss::RowGone)?;
+                *i = row_of(&self.slot, *key).ok_or(Miss::RowGone)?;
             }
-            let z = rows.point(&idx, lu).ok_or(Miss::Singular)?;
-            self.z[n] = if rows.violated(&z).is_none() {
-                z
-            } else if n < self.nv {
+            *z = rows.point(&idx, lu).ok_or(Miss::Singular)?;
+        }
+        // Primal feasibility of every basis at once: per row, its slack at
+        // all the points, which runs along the points' coordinate columns
+        // and vectorises (a scan per basis was the largest part of a warm
+        // solve).
+        for (j, col) in self.zt.iter_mut().enumerate() {
+            col.clear();
+            col.extend(self.z.iter().map(|z| z[j]));
+        }
+        self.least.clear();
+        self.least.resize(nb, f64::INFINITY);
+        let [z0, z1, z2, z3, z4, z5] = &self.zt;
+        let (z0, z1, z2, z3, z4, z5) = (
+            &z0[..nb],
+            &z1[..nb],
+            &z2[..nb],
+            &z3[..nb],
+            &z4[..nb],
+            &z5[..nb],
+        );
+        let least = &mut self.least[..nb];
+        let (arows, _) = normals.as_chunks::<K>();
+        for (r, &bi) in arows.iter().zip(offsets) {
+            for v in 0..nb {
+                let slack = bi
+                    - (r[0] * z0[v]
+                        + r[1] * z1[v]
+                        + r[2] * z2[v]
+                        + r[3] * z3[v]
+                        + r[4] * z4[v]
+                        + r[5] * z5[v]);
+                least[v] = if slack < least[v] { slack } else { least[v] };
+            }
+        }
+        for (n, (b, lu)) in self.bases.iter_mut().zip(self.lu.iter_mut()).enumerate() {
+            if self.least[n] >= -rows.feasible {
+                continue;
+            }
+            let mut idx = [0usize; K];
+            for (i, key) in idx.iter_mut().zip(b.iter()) {
+                *i = row_of(&self.slot, *key).ok_or(Miss::RowGone)?;
+            }
+            self.z[n] = if n < self.nv {
                 // A degenerate vertex of the lift (more tight rows than
                 // variables: a foot at zero force) splits when the rows
                 // move, and its old basis may now be infeasible; dual
@@ -578,7 +670,15 @@ impl Warm {
             .fold(1.0f64, |m, x| m.max(x.abs()))
             .max(scale.min(1e6));
         let conf = tol.zero * fscale * 10.0;
-        let margin = MARGIN * conf;
+        // Also wide enough that no two facets or vertices are close enough
+        // for the report's merge (`clean::merged`: normals within
+        // `facet_normal` per component and offsets within `facet_offset`
+        // times the scale put a vertex of one facet within 4 times that
+        // of the other's plane; two vertices that close put one within 3
+        // times that of a facet of the other): a warm polytope never needs
+        // the merge, and the caller skips it.
+        let merge = tol.facet_normal.max(tol.facet_offset) * fscale;
+        let margin = (MARGIN * conf).max(5.0 * merge);
         out.dim = 3;
         out.aff_dim = 3;
         out.exact = false;
@@ -619,7 +719,7 @@ impl Warm {
                 let b = &self.bases[cert];
                 let mut idx = [0usize; K];
                 for (i, key) in idx.iter_mut().zip(b) {
-                    *i = keys.binary_search(key).map_err(|_| Miss::RowGone)?;
+                    *i = row_of(&self.slot, *key).ok_or(Miss::RowGone)?;
                 }
                 let mut lu = Lu::ZERO;
                 let z = rows.primal_optimum(&mut idx, &cz, &mut lu)?;
