@@ -310,10 +310,9 @@ fn solve_lift(
             if s.keep_warm {
                 match s.warm.solve(normals, offsets, &s.keys, &fmap, tol, out) {
                     Ok(()) => {
-                        // No merge pass: the warm start's margin test
-                        // leaves nothing to merge (see `warm`).
                         s.warm_used = true;
                         s.from_3d = true;
+                        merge_into(out, tol, s);
                         return Ok(());
                     }
                     Err(miss) => s.warm_miss = Some(miss),

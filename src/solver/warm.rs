@@ -17,9 +17,10 @@
 //!   multipliers non-negative, the LP's optimality test), and its support
 //!   value is within the grouping tolerance of the plane;
 //! - every facet's vertices lie on its plane within the grouping tolerance,
-//!   and every other vertex lies clearly below it (16 times that, and
-//!   five times the report's merge distance), so the cold solve would
-//!   group the same triangles into the same facets and merge none.
+//!   and every other vertex lies clearly below it (4 times that), so the
+//!   cold solve would group the same triangles into the same facets (the
+//!   report's merge of near-coplanar facets then runs as after a cold
+//!   solve).
 //!
 //! The vertices then lie in the FFP and the facets contain it, so the
 //! polytope is between the two; the vertex-facet incidence is the one the
@@ -41,8 +42,12 @@ use crate::tolerance::Tolerances;
 const K: usize = 6;
 
 /// Non-incident vertices must lie this many grouping tolerances below a
-/// facet: closer, the cold solve might group the triangles otherwise.
-const MARGIN: f64 = 16.0;
+/// facet: closer, the cold solve might group the triangles otherwise (it
+/// groups within one, on the same plane up to rounding). Wider refuses
+/// most steps of a symmetric stance, whose split degree-4 vertices leave
+/// edges of 1e-5 N (16: 28 of 200 sway steps of ANYmal B's nominal stance
+/// warm, 4: 144).
+const MARGIN: f64 = 4.0;
 
 /// An LU factorisation with partial pivoting of a 6 x 6 basis: `P B = L U`,
 /// row `r` of `P B` being row `perm[r]` of `B`. Fixed-size rows, so that
@@ -670,15 +675,7 @@ impl Warm {
             .fold(1.0f64, |m, x| m.max(x.abs()))
             .max(scale.min(1e6));
         let conf = tol.zero * fscale * 10.0;
-        // Also wide enough that no two facets or vertices are close enough
-        // for the report's merge (`clean::merged`: normals within
-        // `facet_normal` per component and offsets within `facet_offset`
-        // times the scale put a vertex of one facet within 4 times that
-        // of the other's plane; two vertices that close put one within 3
-        // times that of a facet of the other): a warm polytope never needs
-        // the merge, and the caller skips it.
-        let merge = tol.facet_normal.max(tol.facet_offset) * fscale;
-        let margin = (MARGIN * conf).max(5.0 * merge);
+        let margin = MARGIN * conf;
         out.dim = 3;
         out.aff_dim = 3;
         out.exact = false;
