@@ -384,6 +384,11 @@ fn negative_rays_and_absurd_options() {
             "--max-seconds",
         ),
         (vec!["bench", case, "--random", "0"], "--random"),
+        (vec!["bench", case, "--walk", "0"], "--walk"),
+        (
+            vec!["bench", case, "--walk", "5", "--step-scale", "-1"],
+            "--step-scale",
+        ),
     ] {
         let out = util::ffp(&util::root(), &args);
         let err = String::from_utf8_lossy(&out.stderr);
@@ -429,6 +434,40 @@ fn bench_random_times_the_real_time_solver() {
     for k in ["ok", "empty", "fallbacks", "merges"] {
         assert_eq!(runs[0][k], runs[1][k], "{k}");
     }
+}
+
+/// Issue #21: `ffp bench --walk N` solves the same N walk steps warm and
+/// cold; standing still (`--step-scale 0`) every solve after the first is
+/// warm, and a cold run never is.
+#[test]
+fn bench_walk_times_warm_and_cold_solves() {
+    let case = util::root().join("tests/cases/b17_roll_p02_LF.json");
+    let c = case.to_str().unwrap();
+    let lines = |args: &[&str]| -> Vec<serde_json::Value> {
+        let out = util::ffp(&util::root(), args);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8_lossy(&out.stdout)
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect()
+    };
+    let still = lines(&["bench", c, "--walk", "40", "--step-scale", "0", "--json"]);
+    assert_eq!(still.len(), 2);
+    let by_mode =
+        |v: &[serde_json::Value], m: &str| v.iter().find(|x| x["mode"] == m).cloned().unwrap();
+    assert_eq!(by_mode(&still, "warm")["warm_steps"], 39);
+    assert_eq!(by_mode(&still, "cold")["warm_steps"], 0);
+    let walk = lines(&["bench", c, "--walk", "40", "--json"]);
+    let (w, k) = (by_mode(&walk, "warm"), by_mode(&walk, "cold"));
+    assert_eq!(w["ok"], 40);
+    assert_eq!(k["ok"], 40);
+    assert_eq!(w["step_mm"], 1.0);
+    let hits = w["warm_steps"].as_u64().unwrap();
+    assert!(hits > 0 && hits < 40, "{w}");
 }
 
 /// `ffp convert`: a cddlib `.ine` cube to its vertices and back, the

@@ -442,7 +442,12 @@ pub struct BenchArgs {
     pub walk: Option<usize>,
     /// With --walk: scale the step (0.1: 0.1 mm and 0.001 rad; 0: the same
     /// configuration again and again), 0 to 100.
-    #[arg(long, default_value_t = 1.0, requires = "walk")]
+    #[arg(
+        long,
+        default_value_t = 1.0,
+        requires = "walk",
+        allow_negative_numbers = true
+    )]
     pub step_scale: f64,
 }
 
