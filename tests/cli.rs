@@ -470,6 +470,53 @@ fn bench_walk_times_warm_and_cold_solves() {
     assert!(hits > 0 && hits < 40, "{w}");
 }
 
+/// `ffp solve --write-lift`: the lift as a cddlib `.ine` file (12
+/// variables, the six equilibrium equalities as linearity rows) that the
+/// `.ine` reader takes back with every row; one case only.
+#[test]
+fn solve_writes_the_lift_for_other_tools() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = util::root().join("tests/cases/b17_roll_p02_LF.json");
+    let lift = dir.path().join("lift.ine");
+    let out = util::ffp(
+        dir.path(),
+        &[
+            "solve",
+            case.to_str().unwrap(),
+            "--write-lift",
+            lift.to_str().unwrap(),
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let h = ffp::polytope::cdd::read_ine(&std::fs::read_to_string(&lift).unwrap()).unwrap();
+    assert_eq!(h.dim(), 12);
+    assert_eq!(h.n_eq(), 6);
+    // 6 manipulating-leg rows and the case's extra force bounds, 3 x (6
+    // torque + 8 pyramid faces + the unilateral row) stance rows.
+    let extra = ffp::Case::load(&case)
+        .unwrap()
+        .config
+        .extra_force_halfspaces
+        .len();
+    assert_eq!(h.len(), 6 + extra + 3 * 15);
+    let two = util::ffp(
+        dir.path(),
+        &[
+            "solve",
+            case.to_str().unwrap(),
+            case.to_str().unwrap(),
+            "--write-lift",
+            lift.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(two.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&two.stderr).contains("--write-lift"));
+}
+
 /// `ffp convert`: a cddlib `.ine` cube to its vertices and back, the
 /// written `.ext` read by the same reader; an unbounded input and a
 /// missing file fail naming the file, and leave an existing output intact.

@@ -397,6 +397,13 @@ pub struct SolveArgs {
     /// before the extension.
     #[arg(long, value_name = "OUT.svg|OUT.png")]
     pub plot: Option<PathBuf>,
+    /// Also write the lift the FFP is the projection of, `{(f, lambda)}`
+    /// with the torque boxes, friction pyramids and the six equilibrium
+    /// equalities (unpruned, as the paper builds it), as a cddlib `.ine`
+    /// file (one case only): for other tools' lift-and-project
+    /// (`scripts/cdd_side_by_side.py`).
+    #[arg(long, value_name = "LIFT.ine")]
+    pub write_lift: Option<PathBuf>,
 }
 
 /// Arguments of `ffp bench`.

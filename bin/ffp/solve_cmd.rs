@@ -32,6 +32,17 @@ pub fn method_name(m: MethodArg) -> &'static str {
 
 pub fn run(args: &SolveArgs) -> Result<()> {
     let cases = cases::load_all(&args.cases)?;
+    if let Some(path) = &args.write_lift {
+        let [case] = cases.as_slice() else {
+            anyhow::bail!("--write-lift takes one case, got {}", cases.len());
+        };
+        let mut ws = Workspace::new(&case.model);
+        ffp::statics::evaluate(&case.model, &mut ws, &case.config);
+        let problem = ffp::solver::Problem::new(&case.model, &ws, &case.config);
+        let text = ffp::polytope::cdd::write_ine(&problem.lifted_hrep());
+        ffp::table::write_atomic(path, text.as_bytes())
+            .map_err(|e| anyhow::anyhow!("{}: cannot write: {e}", path.display()))?;
+    }
     let tol = Tolerances::default();
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
