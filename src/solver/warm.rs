@@ -50,14 +50,12 @@ const K: usize = 6;
 const MARGIN: f64 = 4.0;
 
 /// An LU factorisation with partial pivoting of a 6 x 6 basis: `P B = L U`,
-/// row `r` of `P B` being row `perm[r]` of `B`. Fixed-size rows, so that
-/// every loop runs over whole rows and unrolls.
+/// row `r` of `P B` being row `perm[r]` of `B`, both factors in one
+/// fixed-size matrix (`U` on and above the diagonal, `L` below it, its unit
+/// diagonal implied).
 #[derive(Debug, Clone, Copy)]
 struct Lu {
-    /// `U`, zero below the diagonal.
-    u: [[f64; K]; K],
-    /// `L` below the diagonal (its unit diagonal implied), zero elsewhere.
-    l: [[f64; K]; K],
+    m: [[f64; K]; K],
     perm: [usize; K],
 }
 
@@ -66,47 +64,54 @@ const SINGULAR: f64 = 1e-12;
 
 impl Lu {
     const ZERO: Lu = Lu {
-        u: [[0.0; K]; K],
-        l: [[0.0; K]; K],
+        m: [[0.0; K]; K],
         perm: [0; K],
     };
 
     /// Factor the rows `idx` of `rows` (row-major, `K` each) into `self`;
     /// `false` when they are singular.
     fn factor(&mut self, rows: &[f64], idx: &[usize; K]) -> bool {
+        let (all, _) = rows.as_chunks::<K>();
         for (r, &i) in idx.iter().enumerate() {
-            let Some(row) = rows.get(i * K..(i + 1) * K) else {
+            let Some(row) = all.get(i) else {
                 return false;
             };
-            self.u[r].copy_from_slice(row);
-            self.l[r] = [0.0; K];
+            self.m[r] = *row;
             self.perm[r] = r;
         }
-        let (u, l) = (&mut self.u, &mut self.l);
+        let m = &mut self.m;
         for c in 0..K {
             let mut p = c;
-            let mut best = u[c][c].abs();
-            for (r, row) in u.iter().enumerate().skip(c + 1) {
-                if row[c].abs() > best {
-                    best = row[c].abs();
+            let mut best = m[c][c].abs();
+            for r in c + 1..K {
+                if m[r][c].abs() > best {
+                    best = m[r][c].abs();
                     p = r;
                 }
             }
             if best < SINGULAR {
                 return false;
             }
-            u.swap(p, c);
-            l.swap(p, c);
-            self.perm.swap(p, c);
-            let pivot = u[c];
+            if p != c {
+                m.swap(p, c);
+                self.perm.swap(p, c);
+            }
+            // The pivot row with its first c + 1 entries zeroed: every
+            // update runs over a whole row (unrolled) and leaves the
+            // multipliers stored left of the diagonal alone.
+            let mut pivot = m[c];
             let inv = 1.0 / pivot[c];
-            for r in c + 1..K {
-                let f = u[r][c] * inv;
-                l[r][c] = f;
-                for (x, y) in u[r].iter_mut().zip(&pivot) {
+            for (j, x) in pivot.iter_mut().enumerate() {
+                if j <= c {
+                    *x = 0.0;
+                }
+            }
+            for row in m.iter_mut().skip(c + 1) {
+                let f = row[c] * inv;
+                for (x, y) in row.iter_mut().zip(&pivot) {
                     *x -= f * y;
                 }
-                u[r][c] = 0.0;
+                row[c] = f;
             }
         }
         true
@@ -114,39 +119,37 @@ impl Lu {
 
     /// `z` with `B z = b` (`b` in the order of the factored rows).
     fn solve(&self, b: &[f64; K]) -> [f64; K] {
+        let m = &self.m;
         let mut w: [f64; K] = std::array::from_fn(|r| b[self.perm[r]]);
         for r in 1..K {
-            let s: f64 = self.l[r].iter().zip(&w).map(|(a, x)| a * x).sum();
-            w[r] -= s;
+            for j in 0..r {
+                w[r] -= m[r][j] * w[j];
+            }
         }
         for r in (0..K).rev() {
-            let s: f64 = self.u[r]
-                .iter()
-                .zip(&w)
-                .skip(r + 1)
-                .map(|(a, x)| a * x)
-                .sum();
-            w[r] = (w[r] - s) / self.u[r][r];
+            for j in r + 1..K {
+                w[r] -= m[r][j] * w[j];
+            }
+            w[r] /= m[r][r];
         }
         w
     }
 
     /// `y` with `B^T y = c`: the multipliers of the factored rows.
     fn solve_transposed(&self, c: &[f64; K]) -> [f64; K] {
+        let m = &self.m;
         // U^T s = c (U^T lower triangular), column by column of U.
         let mut s = *c;
         for r in 0..K {
-            s[r] /= self.u[r][r];
-            let sr = s[r];
-            for (x, a) in s.iter_mut().zip(&self.u[r]).skip(r + 1) {
-                *x -= a * sr;
+            s[r] /= m[r][r];
+            for j in r + 1..K {
+                s[j] -= m[r][j] * s[r];
             }
         }
         // L^T t = s (unit upper triangular).
         for r in (1..K).rev() {
-            let sr = s[r];
-            for (x, a) in s.iter_mut().zip(&self.l[r]).take(r) {
-                *x -= a * sr;
+            for j in 0..r {
+                s[j] -= m[r][j] * s[r];
             }
         }
         let mut y = [0.0; K];
