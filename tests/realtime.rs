@@ -11,13 +11,8 @@ use crate::alloc::allocations;
 use crate::ffp_random::random_config;
 use crate::util::{self, Rng};
 
-/// Facet planes and vertices equal within `eps` (relative to max(1, |x|)),
-/// in the same order.
-fn same_polytope(
-    a: &ffp::polytope::Polytope,
-    b: &ffp::polytope::Polytope,
-    eps: f64,
-) -> Result<(), String> {
+/// The same status and facet and vertex counts.
+fn same_counts(a: &ffp::polytope::Polytope, b: &ffp::polytope::Polytope) -> Result<(), String> {
     if a.status() != b.status() || a.n_facets() != b.n_facets() || a.n_vertices() != b.n_vertices()
     {
         return Err(format!(
@@ -30,6 +25,17 @@ fn same_polytope(
             b.n_vertices()
         ));
     }
+    Ok(())
+}
+
+/// Facet planes and vertices equal within `eps` (relative to max(1, |x|)),
+/// in the same order.
+fn same_polytope(
+    a: &ffp::polytope::Polytope,
+    b: &ffp::polytope::Polytope,
+    eps: f64,
+) -> Result<(), String> {
+    same_counts(a, b)?;
     let close = |x: f64, y: f64| (x - y).abs() <= eps * x.abs().max(1.0);
     for ((na, oa), (nb, ob)) in a.h.rows().zip(b.h.rows()) {
         if !na.iter().zip(nb).all(|(x, y)| close(*x, *y)) || !close(oa, ob) {
@@ -231,18 +237,7 @@ fn same_polytope_unordered(
     b: &ffp::polytope::Polytope,
     eps: f64,
 ) -> Result<(), String> {
-    if a.status() != b.status() || a.n_facets() != b.n_facets() || a.n_vertices() != b.n_vertices()
-    {
-        return Err(format!(
-            "{:?} {} facets {} vertices vs {:?} {} {}",
-            a.status(),
-            a.n_facets(),
-            a.n_vertices(),
-            b.status(),
-            b.n_facets(),
-            b.n_vertices()
-        ));
-    }
+    same_counts(a, b)?;
     let close = |x: f64, y: f64| (x - y).abs() <= eps * x.abs().max(1.0);
     let mut used = vec![false; b.n_facets()];
     for (na, oa) in a.h.rows() {

@@ -59,8 +59,9 @@ typedef struct FfpSolveInfo {
 extern "C" {
 #endif // __cplusplus
 
-// The message of the last failed call on this thread ("" if none); valid
-// until the next call on this thread.
+// The message of the last failed call on this thread ("" if none), the
+// same as `ffp_last_error`'s (one buffer serves both APIs); valid until
+// the next call on this thread.
 const char *ffp_solver_last_error(void);
 
 // Open a case file (JSON, `docs/case-format.md`): the robot model and the

@@ -18,7 +18,6 @@
 //! projection by vertex enumeration or merge facets are the exception the
 //! Rust solver names) and never unwind into C. One solver per thread.
 
-use std::cell::RefCell;
 use std::ffi::{CStr, c_char, c_int};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
@@ -75,49 +74,10 @@ pub struct FfpSolveInfo {
     pub mass: f64,
 }
 
-/// Longest message kept (bytes, without the NUL).
-const ERROR_CAPACITY: usize = 511;
-
-/// The last error's message, NUL-terminated, in a buffer made once per
-/// thread: a failing call writes into it and allocates nothing.
-struct ErrorBuffer {
-    bytes: [u8; ERROR_CAPACITY + 1],
-    len: usize,
-}
-
-impl std::fmt::Write for ErrorBuffer {
-    fn write_str(&mut self, s: &str) -> std::fmt::Result {
-        for ch in s.chars() {
-            if ch.len_utf8() > ERROR_CAPACITY - self.len {
-                break;
-            }
-            let mut buf = [0u8; 4];
-            let enc = ch.encode_utf8(&mut buf).as_bytes();
-            // A NUL inside the message would cut it short in C.
-            let enc: &[u8] = if ch == '\0' { b" " } else { enc };
-            self.bytes[self.len..self.len + enc.len()].copy_from_slice(enc);
-            self.len += enc.len();
-        }
-        self.bytes[self.len] = 0;
-        Ok(())
-    }
-}
-
-thread_local! {
-    static LAST_ERROR: RefCell<ErrorBuffer> = const {
-        RefCell::new(ErrorBuffer { bytes: [0; ERROR_CAPACITY + 1], len: 0 })
-    };
-}
-
-/// `status`, with `msg` as this thread's last error.
+/// `status`, with `msg` as this thread's last error (the look-up API's
+/// buffer: a failing call allocates nothing).
 fn fail(status: FfpSolverStatus, msg: std::fmt::Arguments<'_>) -> FfpSolverStatus {
-    LAST_ERROR.with(|e| {
-        if let Ok(mut e) = e.try_borrow_mut() {
-            e.len = 0;
-            e.bytes[0] = 0;
-            let _ = std::fmt::Write::write_fmt(&mut *e, msg);
-        }
-    });
+    ffp_lookup_c::record_error(msg);
     status
 }
 
@@ -130,15 +90,12 @@ fn guard(f: impl FnOnce() -> FfpSolverStatus) -> FfpSolverStatus {
     })
 }
 
-/// The message of the last failed call on this thread ("" if none); valid
-/// until the next call on this thread.
+/// The message of the last failed call on this thread ("" if none), the
+/// same as `ffp_last_error`'s (one buffer serves both APIs); valid until
+/// the next call on this thread.
 #[unsafe(no_mangle)]
 pub extern "C" fn ffp_solver_last_error() -> *const c_char {
-    LAST_ERROR.with(|e| match e.try_borrow() {
-        // Points into this thread's buffer, which lives as long as the thread.
-        Ok(b) => b.bytes.as_ptr().cast(),
-        Err(_) => c"".as_ptr(),
-    })
+    ffp_lookup_c::ffp_last_error()
 }
 
 /// A real-time solver with its robot and the configuration it solves

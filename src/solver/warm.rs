@@ -197,6 +197,15 @@ fn slot_of(key: u32) -> Option<usize> {
     (group < GROUPS && local < GROUP).then_some(group * GROUP + local)
 }
 
+/// The rows a basis's keys name this solve.
+fn basis_rows(table: &[u16], keys: &[u32; K]) -> Result<[usize; K], Miss> {
+    let mut idx = [0usize; K];
+    for (i, &key) in idx.iter_mut().zip(keys) {
+        *i = row_of(table, key).ok_or(Miss::RowGone)?;
+    }
+    Ok(idx)
+}
+
 /// The row a key names this solve, if any.
 fn row_of(table: &[u16], key: u32) -> Option<usize> {
     let row = *table.get(slot_of(key)?)?;
@@ -596,10 +605,7 @@ impl Warm {
             .zip(self.lu.iter_mut())
             .zip(self.z.iter_mut())
         {
-            let mut idx = [0usize; K];
-            for (i, key) in idx.iter_mut().zip(b.iter()) {
-                *i = row_of(&self.slot, *key).ok_or(Miss::RowGone)?;
-            }
+            let idx = basis_rows(&self.slot, b)?;
             *z = rows.point(&idx, lu).ok_or(Miss::Singular)?;
         }
         // Primal feasibility of every basis at once: per row, its slack at
@@ -639,10 +645,7 @@ impl Warm {
             if self.least[n] >= -rows.feasible {
                 continue;
             }
-            let mut idx = [0usize; K];
-            for (i, key) in idx.iter_mut().zip(b.iter()) {
-                *i = row_of(&self.slot, *key).ok_or(Miss::RowGone)?;
-            }
+            let mut idx = basis_rows(&self.slot, b)?;
             self.z[n] = if n < self.nv {
                 // A degenerate vertex of the lift (more tight rows than
                 // variables: a foot at zero force) splits when the rows
@@ -717,10 +720,7 @@ impl Warm {
                 // basis optimal along the new normal; kept as this facet's
                 // own certificate (a vertex's basis stays the vertex's).
                 let b = &self.bases[cert];
-                let mut idx = [0usize; K];
-                for (i, key) in idx.iter_mut().zip(b) {
-                    *i = row_of(&self.slot, *key).ok_or(Miss::RowGone)?;
-                }
+                let mut idx = basis_rows(&self.slot, b)?;
                 let mut lu = Lu::ZERO;
                 let z = rows.primal_optimum(&mut idx, &cz, &mut lu)?;
                 let own_slot = if cert >= self.nv {

@@ -154,6 +154,13 @@ fn from_bound(s: bound::Status) -> FfpStatus {
     }
 }
 
+/// Make `msg` this thread's last error message, as a failing call does
+/// (no allocation): for the C API that links this one (`ffp-capi`, the
+/// real-time solver), so that one buffer and [`ffp_last_error`] serve both.
+pub fn record_error(msg: std::fmt::Arguments<'_>) {
+    fail_fmt(FfpStatus::Ok, msg);
+}
+
 /// The message of the last failed call on this thread ("" if none); valid
 /// until the next call on this thread.
 #[unsafe(no_mangle)]
