@@ -380,3 +380,43 @@ fn warm_starts_follow_the_legs_and_the_status() {
     assert!(!out.warm);
     same_polytope(&out.polytope, &first, 0.0).unwrap();
 }
+
+/// The warm start on inputs it was not tuned on: 1000 random configurations
+/// (any leg manipulating, tilted bases, mu and pyramid faces varied) of
+/// ANYmal B, ANYmal C and the synthetic Unitree-style quadruped, each
+/// followed by 10 walk steps; every warm answer is the cold one (1e-9, as
+/// sets), and every warm refusal fell back to it.
+#[test]
+fn warm_starts_agree_with_cold_from_random_configurations() {
+    let mut rng = Rng::new(1313);
+    let bases = [
+        util::case("b01_nominal_LF"),
+        util::case("c01_nominal_LF"),
+        Case::load(&util::root().join("tests/robots/quad_nominal_RL.json")).unwrap(),
+    ];
+    let (mut steps, mut warm) = (0usize, 0usize);
+    for n in 0..1000 {
+        let mut case = bases[n % 3].clone();
+        random_config(&mut case, &mut rng);
+        let mut hot = Solver::new(&case.model, Capacity::default());
+        hot.set_warm_start(true);
+        let mut cold = Solver::new(&case.model, Capacity::default());
+        let (mut a, mut b) = (Output::new(hot.capacity()), Output::new(cold.capacity()));
+        for k in 0..11 {
+            let sa = hot.solve(&case.config, &mut a);
+            let sb = cold.solve(&case.config, &mut b);
+            assert_eq!(sa, sb, "config {n} step {k}");
+            if sa == Status::Ok {
+                same_polytope_unordered(&a.polytope, &b.polytope, 1e-9)
+                    .unwrap_or_else(|e| panic!("config {n} step {k} (warm {}): {e}", a.warm));
+            }
+            steps += 1;
+            warm += usize::from(a.warm);
+            walk_step(&mut case, &mut rng);
+        }
+    }
+    eprintln!("{warm} of {steps} steps warm");
+    // Warm starts happen (the first solve of each walk is cold; 3960 of
+    // 11000 measured).
+    assert!(warm * 5 > steps, "{warm} of {steps}");
+}
