@@ -112,15 +112,8 @@ fn random(cases: &[ffp::Case], n: usize, json: bool, fallback: bool) -> Result<(
         let mut solver = Solver::new(model, Capacity::default());
         solver.set_exact_fallback(fallback);
         let mut result = Output::new(solver.capacity());
-        // SplitMix64, seeded: the same configurations on every run.
-        let mut state = 0x2021_u64;
-        let mut unit = move || {
-            state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
-            let mut z = state;
-            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-        };
+        // Seeded: the same configurations on every run.
+        let mut unit = uniform(0x2021);
         let mut c = case.config.clone();
         let nl = model.legs().len();
         let mut times = Vec::with_capacity(n);

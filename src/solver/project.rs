@@ -124,7 +124,9 @@ fn lp_error(e: LpError) -> PolytopeError {
 pub struct Scratch {
     oracle: Oracle,
     mesh: Mesh,
-    confirmed: Vec<([f64; 3], f64)>,
+    /// Confirmed planes: unit normal, offset, and the bank index of the
+    /// optimum that confirmed it.
+    confirmed: Vec<([f64; 3], f64, usize)>,
     stack: Vec<usize>,
     done: Vec<bool>,
     ids: Vec<usize>,
@@ -149,8 +151,6 @@ pub struct Scratch {
     merged: bool,
     /// The LP rows' keys ([`Problem::force_coordinate_rows_keyed`]).
     keys: Vec<u32>,
-    /// Per confirmed plane: the bank index of the optimum that confirmed it.
-    confirmed_id: Vec<usize>,
     /// Per mesh face: the bank index that confirmed its plane (`NONE`: none).
     face_cert: Vec<usize>,
     /// Whether the last projection was the full-dimensional one (whose
@@ -196,7 +196,6 @@ impl Scratch {
         self.found_ids.reserve(16);
         self.sorted.reserve(vertices.max(facets));
         self.keys.reserve(rows);
-        self.confirmed_id.reserve(queries);
         self.face_cert.reserve(faces);
         self.warm.reserve(vertices, facets);
     }
@@ -685,14 +684,12 @@ fn project_3d(
         apex,
         planes_of,
         plane_list,
-        confirmed_id,
         face_cert,
         from_3d,
         ..
     } = s;
     start_mesh(mesh, ids, found, found_ids, conf)?;
     confirmed.clear();
-    confirmed_id.clear();
     face_cert.clear();
     face_cert.resize(mesh.faces.len(), hull3::NONE);
     stack.clear();
@@ -716,7 +713,7 @@ fn project_3d(
         // was made can hold it only if they hold its apex (the point whose
         // insertion made it), so only those and the later ones are tried.
         let on = |c: usize| {
-            let (n, b) = confirmed[c];
+            let (n, b, _) = confirmed[c];
             face.v
                 .iter()
                 .all(|&x| (linalg::dot3(n, mesh.p[x]) - b).abs() <= conf)
@@ -731,7 +728,7 @@ fn project_3d(
             .find(|&c| on(c))
             .or_else(|| (later..confirmed.len()).find(|&c| on(c)))
         {
-            face_cert[f] = confirmed_id[c];
+            face_cert[f] = confirmed[c].2;
             done[f] = true;
             continue;
         }
@@ -745,8 +742,7 @@ fn project_3d(
         let known = face.v.map(|x| (ids[x], mesh.p[x]));
         let from = match o.known_support(un, &known) {
             Ok((value, id)) if value <= off + conf => {
-                confirmed.push((un, value));
-                confirmed_id.push(id);
+                confirmed.push((un, value, id));
                 face_cert[f] = id;
                 done[f] = true;
                 continue;
@@ -760,8 +756,7 @@ fn project_3d(
         // known_support left the objective for `un` in place.
         let (value, x, id) = o.solve_objective(un)?;
         if value <= off + conf {
-            confirmed.push((un, value));
-            confirmed_id.push(id);
+            confirmed.push((un, value, id));
             face_cert[f] = id;
             done[f] = true;
             continue;
@@ -803,7 +798,7 @@ fn project_3d(
         };
         let from = plane_list.len();
         plane_list.extend((0..confirmed.len()).filter(|&c| {
-            let (n, b) = confirmed[c];
+            let (n, b, _) = confirmed[c];
             (linalg::dot3(n, x) - b).abs() <= conf
         }));
         planes_of.push((from, plane_list.len()));

@@ -33,6 +33,7 @@
 //! Why not a crate: the bases are the LP's own, 6 x 6, refactored dozens of
 //! times a cycle; a small LU on the stack is what it takes.
 
+use crate::polytope::assemble::Csr;
 use crate::polytope::hull3::{Mesh, NONE};
 use crate::polytope::lp::{Bank, MULTIPLIER_ZERO, Simplex};
 use crate::polytope::{Incidence, Polytope, linalg};
@@ -387,9 +388,10 @@ pub(crate) struct Warm {
     tri: Vec<[usize; 3]>,
     /// Per facet: the basis confirming its plane.
     cert: Vec<usize>,
-    /// The vertices of each facet (CSR).
-    fstart: Vec<usize>,
-    fverts: Vec<usize>,
+    /// The vertices of each facet (the incidence's transpose) and the
+    /// transpose's fill pointers.
+    fverts: Csr,
+    fill: Vec<usize>,
     incidence: Incidence,
     /// Work: the row of each key this solve ([`row_of`]).
     slot: Vec<u16>,
@@ -427,8 +429,8 @@ impl Warm {
         }
         self.tri.reserve(facets);
         self.cert.reserve(facets);
-        self.fstart.reserve(facets + 1);
-        self.fverts.reserve(8 * vertices);
+        self.fverts.reserve(facets, 8 * vertices);
+        self.fill.reserve(facets + 1);
         self.incidence.reserve(vertices, 8 * vertices);
     }
 
@@ -492,29 +494,9 @@ impl Warm {
             return;
         }
         self.nv = nv;
-        // Facet -> vertices, from the incidence.
-        self.fstart.clear();
-        self.fstart.resize(nf + 1, 0);
-        for v in 0..nv {
-            for &f in &out.incidence[v] {
-                self.fstart[f + 1] += 1;
-            }
-        }
-        for f in 0..nf {
-            self.fstart[f + 1] += self.fstart[f];
-        }
-        self.fverts.clear();
-        self.fverts.resize(self.fstart[nf], 0);
-        // Each facet's list in vertex order; `cert` counts the entries
-        // made so far (it is refilled below).
-        self.cert.clear();
-        self.cert.resize(nf, 0);
-        for v in 0..nv {
-            for &f in &out.incidence[v] {
-                self.fverts[self.fstart[f] + self.cert[f]] = v;
-                self.cert[f] += 1;
-            }
-        }
+        // Facet -> vertices, in vertex order.
+        self.fverts
+            .transpose_into(&out.incidence, nf, &mut self.fill);
         self.tri.clear();
         self.tri.resize(nf, [0; 3]);
         self.cert.clear();
@@ -536,7 +518,7 @@ impl Warm {
             let Some(b) = id.and_then(key_basis) else {
                 return;
             };
-            let own = &self.fverts[self.fstart[g]..self.fstart[g + 1]];
+            let own = self.fverts.row(g);
             // A vertex's basis optimal along the facet's normal certifies
             // it without a basis of its own (one factorisation fewer per
             // warm solve); else the one that confirmed it.
@@ -696,7 +678,7 @@ impl Warm {
                 return Err(Miss::Sliver);
             }
             let un = n.map(|x| x / len);
-            let own = &self.fverts[self.fstart[g]..self.fstart[g + 1]];
+            let own = self.fverts.row(g);
             let off = own
                 .iter()
                 .map(|&v| linalg::dot3(un, self.pts[v]))
