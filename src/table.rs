@@ -167,8 +167,28 @@ fn f32_up(x: f64) -> f32 {
     if f64::from(y) < x { y.next_up() } else { y }
 }
 
-/// The table's bytes. `cells` in index order (first axis slowest).
+/// The table's bytes. `cells` in index order (first axis slowest); every
+/// grid box without a bound ([`encode_with_bounds`]).
 pub fn encode(header: &Header, cells: &[CellData]) -> Result<Vec<u8>, String> {
+    encode_with_bounds(header, cells, &[])
+}
+
+/// [`encode`] with the grid boxes' bound codes, one `(absolute,
+/// relative)` pair per cell (the box whose lower corner it is; see
+/// [`ffp_lookup::format::bound_of_code`]), from the sweep's calibration;
+/// an empty `bounds` writes none.
+pub fn encode_with_bounds(
+    header: &Header,
+    cells: &[CellData],
+    bounds: &[(u8, u8)],
+) -> Result<Vec<u8>, String> {
+    if !bounds.is_empty() && bounds.len() != cells.len() {
+        return Err(format!(
+            "{} box bounds given for {} cells",
+            bounds.len(),
+            cells.len()
+        ));
+    }
     if header.axes.is_empty() || header.axes.len() > MAX_AXES {
         return Err(format!(
             "a table needs 1 to {MAX_AXES} axes, got {}",
@@ -205,14 +225,17 @@ pub fn encode(header: &Header, cells: &[CellData]) -> Result<Vec<u8>, String> {
     let mut first: u64 = 0;
     for (i, c) in cells.iter().enumerate() {
         let n = c.equalities.len() + c.facets.len();
-        if n > u16::MAX as usize || c.equalities.len() > u8::MAX as usize {
+        // The equalities share a byte with the status (3 at most in 3-D).
+        if n > u16::MAX as usize || c.equalities.len() > 15 {
             return Err(format!("cell {i} has {n} rows, more than a table holds"));
         }
         let first32 =
             u32::try_from(first).map_err(|_| "more rows than a table holds".to_string())?;
-        out.push(c.status as u8);
-        out.push(c.equalities.len() as u8);
-        out.extend_from_slice(&(n as u16).to_le_bytes());
+        let none = ffp_lookup::format::NO_BOUND;
+        let (abs, rel) = bounds.get(i).copied().unwrap_or((none, none));
+        out.push(c.status as u8 | (c.equalities.len() as u8) << 4);
+        out.push(abs);
+        out.push(rel);
         out.extend_from_slice(&first32.to_le_bytes());
         first += n as u64;
     }

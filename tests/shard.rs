@@ -155,7 +155,17 @@ fn cli_shards_from_slurm_variables_merge_to_the_table_and_resume_works() {
         );
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     }
-    let o = util::ffp(d, &["merge", "parts", "--out", "merged.ffpt"]);
+    let o = util::ffp(
+        d,
+        &[
+            "merge",
+            "parts",
+            "--out",
+            "merged.ffpt",
+            "--spec",
+            "spec.toml",
+        ],
+    );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(std::fs::read(d.join("merged.ffpt")).unwrap(), full);
     // Bad shard arguments name the problem.
@@ -273,7 +283,18 @@ fn cluster_scripts_run_by_hand() {
         );
         assert!(o.status.success());
     }
-    let o = util::ffp(d, &["merge", "k8s", "--out", "k8s.ffpt", "--quiet"]);
+    let o = util::ffp(
+        d,
+        &[
+            "merge",
+            "k8s",
+            "--out",
+            "k8s.ffpt",
+            "--quiet",
+            "--spec",
+            "spec.toml",
+        ],
+    );
     assert!(o.status.success());
     assert_eq!(std::fs::read(d.join("k8s.ffpt")).unwrap(), full);
 }

@@ -200,8 +200,105 @@ fn interpolated_margin_is_the_worst_corner_and_check_reports_rates() {
     assert!(mid <= a.min(b) + 1e-12);
     let rep = sweep::check(&spec, &t, 40, &Tolerances::default());
     assert!(rep.keys > 0 && rep.forces > 0);
-    assert_eq!(rep.rates.len(), 8);
-    assert_eq!(rep.margin_errors.len(), 4);
+    assert_eq!(rep.rates.len(), 10);
+    assert_eq!(rep.margin_errors.len(), 5);
+}
+
+/// The bounded blend on the small grid (3 x 2 x 2 x 2 x 2 points, 8 boxes):
+/// exact on grid points, below the blend by its box's bound in between,
+/// never feasible where the exact FFP is not (at keys the calibration did
+/// not use), and refused where the table has no bounds.
+#[test]
+fn bounded_blend_is_below_the_blend_by_its_bound_and_never_false_feasible() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = Spec::load(&util::small_spec(dir.path())).unwrap();
+    assert_eq!(spec.box_samples, sweep::spec::DEFAULT_BOX_SAMPLES);
+    let tol = Tolerances::default();
+    let r = sweep::run(&spec, &tol, &|_| {});
+    let plain = encode(&r.header, &r.cells).unwrap();
+    let t0 = Table::from_bytes(&plain).unwrap();
+    let cal = sweep::calibrate(&spec, &t0, spec.box_samples, &tol);
+    assert_eq!(cal.boxes, 8);
+    assert_eq!(cal.solves, 8 * spec.box_samples);
+    // The coarse grid's boxes are large: some errors pass the largest
+    // code, and the bounds run to newtons.
+    assert!(cal.bounded >= 3, "{cal:?}");
+    for &(e, r) in &cal.bounds {
+        assert!(
+            (0.1..=12.5).contains(&e) && (0.0..=0.025).contains(&r),
+            "{e} {r}"
+        );
+    }
+    let bytes = ffp::table::encode_with_bounds(&r.header, &r.cells, &cal.codes).unwrap();
+    // The bounds take no bytes: the cell entry lost its row count for them.
+    assert_eq!(bytes.len(), plain.len());
+    let t = Table::from_bytes(&bytes).unwrap();
+    let f = [5.0, -3.0, -40.0];
+    for i in 0..spec.n_cells() {
+        let key = spec.key(i);
+        match (t.margin(&key, &f), t.margin_bounded(&key, &f)) {
+            (Ok(a), Ok(b)) => assert_eq!(a.value, b.value),
+            (a, b) => assert_eq!(a.is_ok(), b.is_ok()),
+        }
+    }
+    let mut s = 99u64;
+    let mut unit = move || {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut compared = 0;
+    for _ in 0..300 {
+        let key: Vec<f64> = spec
+            .axes
+            .iter()
+            .map(|a| a.lo + (a.hi - a.lo) * unit())
+            .collect();
+        let g = [
+            200.0 * unit() - 100.0,
+            200.0 * unit() - 100.0,
+            -150.0 * unit(),
+        ];
+        let Ok(blend) = t.margin_blend(&key, &g) else {
+            continue;
+        };
+        let (bx, psi) = t.box_of(&key).unwrap();
+        match (t.margin_bounded(&key, &g), t.box_bounds(bx)) {
+            (Ok(b), Some((e, r))) => {
+                let want = blend.value - psi * (e + r * (g[0].abs() + g[1].abs() + g[2].abs()));
+                assert!((b.value - want).abs() < 1e-9 && b.value <= blend.value);
+                compared += 1;
+            }
+            (Err(ffp_lookup::QueryError::NoBound), None) => {}
+            (a, b) => panic!("{a:?} with bounds {b:?}"),
+        }
+    }
+    assert!(compared > 100, "{compared}");
+    // Against exact solves at keys of its own: no false-feasible answer.
+    // (On this coarse grid half the boxes have no bound and refuse, so it
+    // refuses about as much as the simplex query; on the bundled grid about
+    // half as much: BENCHMARKS.md.)
+    let rep = sweep::check::check_seeded(&spec, &t, 300, 12345, &tol);
+    let rate = |mode: &str, sh: f64| {
+        rep.rates
+            .iter()
+            .find(|x| x.mode == mode && x.shrink == sh)
+            .unwrap()
+            .clone()
+    };
+    for sh in [1.0, 0.8] {
+        let b = rate("bounded", sh);
+        assert_eq!(b.false_feasible, 0, "shrink {sh}");
+        assert!(b.false_infeasible < rep.forces, "{b:?}");
+    }
+    // Without calibration: the grid points answer, the boxes refuse.
+    let key: Vec<f64> = spec.axes.iter().map(|a| 0.5 * (a.lo + a.hi)).collect();
+    assert_eq!(
+        t0.margin_bounded(&key, &f),
+        Err(ffp_lookup::QueryError::NoBound)
+    );
+    assert!(t0.margin_bounded(&spec.key(0), &f).is_ok());
 }
 
 #[test]

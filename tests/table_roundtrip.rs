@@ -239,7 +239,7 @@ fn small_table() -> (Vec<u8>, usize, usize) {
     let bytes = encode(&header, &cells).unwrap();
     // Rows, then an empty failures section (its u32 count) and the checksum.
     let rows_at = bytes.len() - 4 - 4 - n_rows * 10;
-    (bytes, rows_at - 3 * 8, rows_at)
+    (bytes, rows_at - 3 * ffp_lookup::format::CELL_LEN, rows_at)
 }
 
 /// `bytes` with `edit` applied and a correct checksum again.
@@ -260,9 +260,10 @@ fn crafted_tables_with_valid_checksums_are_refused() {
     // The axis count sits before its one axis (4 + 1 + 8 + 8 + 4 bytes) and
     // the two u64 counts.
     let axis_count_at = cells_at - 16 - 25 - 4;
-    let cell = |i: usize| cells_at + 8 * i;
+    // Entries of 7 bytes: status and equalities, two bound codes, first row.
+    let cell = |i: usize| cells_at + 7 * i;
     let first_rows_of_cell2 =
-        u32::from_le_bytes(good[cell(2) + 4..cell(2) + 8].try_into().unwrap());
+        u32::from_le_bytes(good[cell(2) + 3..cell(2) + 7].try_into().unwrap());
     type Edit = fn(&mut Vec<u8>, usize, usize, usize, u32);
     type Want = fn(&LoadError) -> bool;
     let cases: [(&str, Edit, Want); 9] = [
@@ -273,23 +274,23 @@ fn crafted_tables_with_valid_checksums_are_refused() {
         ),
         (
             "more equalities than rows",
-            |b, _, c, _, _| b[c + 1] = 200,
-            |e| matches!(e, LoadError::BadCell(0)),
+            |b, _, c, _, _| b[c + 7] |= 0xf0,
+            |e| matches!(e, LoadError::BadCell(1)),
         ),
         (
             "an empty cell with rows",
-            |b, _, c, _, _| b[c + 8 + 2] = 1,
+            |b, _, c, _, f| b[c + 14 + 3..c + 14 + 7].copy_from_slice(&(f + 1).to_le_bytes()),
             |e| matches!(e, LoadError::BadCell(1)),
         ),
         (
             "overlapping row ranges",
-            |b, _, c, _, _| b[c + 16 + 4..c + 16 + 8].copy_from_slice(&0u32.to_le_bytes()),
-            |e| matches!(e, LoadError::BadCell(2)),
+            |b, _, c, _, _| b[c + 14 + 3..c + 14 + 7].copy_from_slice(&0u32.to_le_bytes()),
+            |e| matches!(e, LoadError::BadCell(1)),
         ),
         (
             "a row range past the rows",
-            |b, _, c, _, f| b[c + 16 + 4..c + 16 + 8].copy_from_slice(&(f + 1000).to_le_bytes()),
-            |e| matches!(e, LoadError::BadCell(2)),
+            |b, _, c, _, f| b[c + 14 + 3..c + 14 + 7].copy_from_slice(&(f + 1000).to_le_bytes()),
+            |e| matches!(e, LoadError::BadCell(1)),
         ),
         (
             "a non-unit normal",
@@ -327,7 +328,9 @@ fn crafted_tables_with_valid_checksums_are_refused() {
         matches!(Table::from_bytes(&longer), Err(LoadError::BadLength { .. })),
         "longer"
     );
-    // A row count that leaves rows no cell owns (and a length to match).
+    // A row count one larger (and a length to match): the last cell's rows
+    // run to the row count, so it owns the extra row (a cell's row count is
+    // where the next cell's rows start).
     let orphan = crafted(&good, |b| {
         let at = cells_at - 8;
         let n = u64::from_le_bytes(b[at..at + 8].try_into().unwrap());
@@ -338,10 +341,9 @@ fn crafted_tables_with_valid_checksums_are_refused() {
             good[rows_at..rows_at + 10].iter().copied(),
         );
     });
-    assert!(
-        matches!(Table::from_bytes(&orphan), Err(LoadError::BadField(_))),
-        "orphan rows"
-    );
+    let rows = |t: &Table<'_>| t.cell(2).unwrap().facets().count();
+    let t = Table::from_bytes(&good).unwrap();
+    assert_eq!(rows(&Table::from_bytes(&orphan).unwrap()), rows(&t) + 1);
     // A reason for a cell that did not fail, and a failed cell without one.
     let mut reason = Vec::new();
     reason.extend_from_slice(&1u32.to_le_bytes());
@@ -356,7 +358,7 @@ fn crafted_tables_with_valid_checksums_are_refused() {
         matches!(Table::from_bytes(&stray), Err(LoadError::BadField(_))),
         "stray reason"
     );
-    let silent = crafted(&good, |b| b[cells_at + 8] = 4);
+    let silent = crafted(&good, |b| b[cells_at + 7] = 4);
     assert!(
         matches!(Table::from_bytes(&silent), Err(LoadError::BadField(_))),
         "failed without reason"

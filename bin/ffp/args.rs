@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand};
+use ffp::sweep::check::DEFAULT_SEED as DEFAULT_CHECK_SEED;
 
 /// Feasible force polytope of a legged robot's foot.
 ///
@@ -252,6 +253,12 @@ pub struct MergeArgs {
     /// The table to write (through a temporary file and a rename).
     #[arg(long, value_name = "TABLE")]
     pub out: PathBuf,
+    /// The spec the parts were swept from: with it the merge calibrates
+    /// the grid boxes' error bounds (`box_samples` solves per box), as an
+    /// unsplit sweep does, and writes the same bytes; without it the table
+    /// has no box bounds.
+    #[arg(long, value_name = "SPEC.toml")]
+    pub spec: Option<PathBuf>,
     /// No summary on stderr.
     #[arg(long)]
     pub quiet: bool,
@@ -269,6 +276,10 @@ pub struct CheckArgs {
     /// Random keys (1 to 10^7).
     #[arg(long, default_value_t = 1000)]
     pub samples: usize,
+    /// Seed of the random keys and forces (the default is the one the
+    /// figures in BENCHMARKS.md use; another seed gives a fresh test).
+    #[arg(long, default_value_t = DEFAULT_CHECK_SEED)]
+    pub seed: u64,
     /// One JSON object instead of text.
     #[arg(long)]
     pub json: bool,

@@ -23,7 +23,7 @@ pub fn run(args: &CheckArgs) -> Result<()> {
             args.spec.display()
         );
     }
-    let r = sweep::check(&spec, &t, args.samples, &Tolerances::default());
+    let r = sweep::check::check_seeded(&spec, &t, args.samples, args.seed, &Tolerances::default());
     if args.json {
         let rates: Vec<_> = r
             .rates

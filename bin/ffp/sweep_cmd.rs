@@ -116,7 +116,8 @@ pub fn run(args: &SweepArgs) -> Result<()> {
         // Parts read from an earlier run do not say how they were solved.
         Some(dir) => (checkpointed(&spec, &tol, dir, args)?, None),
     };
-    let bytes = table::encode(&spec.header(), &cells)
+    let solved = t.elapsed().as_secs_f64();
+    let (bytes, cal) = calibrated(&spec, &spec.header(), &cells, &tol)
         .map_err(|e| anyhow::anyhow!("{}: {e}", args.spec.display()))?;
     table::write_atomic(&args.out, &bytes)
         .with_context(|| format!("{}: cannot write", args.out.display()))?;
@@ -124,12 +125,54 @@ pub fn run(args: &SweepArgs) -> Result<()> {
         summary(
             &args.out,
             &cells,
-            Some(t.elapsed().as_secs_f64()),
+            Some(solved),
             Some(bytes.len()),
             fallbacks,
         );
+        calibration_summary(&cal, t.elapsed().as_secs_f64() - solved);
     }
     Ok(())
+}
+
+/// The table's bytes with the grid boxes' error bounds: encoded once
+/// without, calibrated on that table (the bounds are of the blend the
+/// stored, rounded rows give), encoded again with them.
+fn calibrated(
+    spec: &Spec,
+    header: &Header,
+    cells: &[CellData],
+    tol: &Tolerances,
+) -> Result<(Vec<u8>, sweep::Calibration), String> {
+    let plain = table::encode(header, cells)?;
+    if spec.box_samples == 0 {
+        return Ok((plain, sweep::Calibration::default()));
+    }
+    let t = ffp_lookup::Table::from_bytes(&plain).map_err(|e| e.to_string())?;
+    let cal = sweep::calibrate(spec, &t, spec.box_samples, tol);
+    let bytes = table::encode_with_bounds(header, cells, &cal.codes)?;
+    Ok((bytes, cal))
+}
+
+/// One line on stderr: boxes calibrated, their bounds.
+fn calibration_summary(cal: &sweep::Calibration, secs: f64) {
+    if cal.boxes == 0 {
+        return;
+    }
+    let quantiles = |mut b: Vec<f64>| {
+        b.sort_by(f64::total_cmp);
+        let at = |q: f64| {
+            b.get(((b.len() as f64 - 1.0) * q).round() as usize)
+                .copied()
+                .unwrap_or(0.0)
+        };
+        [at(0.5), at(0.9), at(1.0)]
+    };
+    let e = quantiles(cal.bounds.iter().map(|b| b.0).collect());
+    let r = quantiles(cal.bounds.iter().map(|b| 100.0 * b.1).collect());
+    eprintln!(
+        "box bounds: {} of {} grid boxes bounded ({} exact solves in {secs:.2} s); absolute median {:.2} N, p90 {:.2} N, max {:.2} N; relative median {:.1}%, p90 {:.1}%, max {:.1}%",
+        cal.bounded, cal.boxes, cal.solves, e[0], e[1], e[2], r[0], r[1], r[2]
+    );
 }
 
 /// A sweep in parts saved under `dir`; parts already there are reused.
@@ -199,7 +242,25 @@ pub fn merge(args: &MergeArgs) -> Result<()> {
     let n_parts = parts.len();
     let (header, cells): (Header, Vec<CellData>) =
         shard::merge(parts).map_err(anyhow::Error::msg)?;
-    let bytes = table::encode(&header, &cells).map_err(anyhow::Error::msg)?;
+    // The box bounds need solves, so the robot: from the spec, which must
+    // be the one the parts were swept from.
+    let (bytes, cal) = match &args.spec {
+        Some(path) => {
+            let spec = Spec::load(path)?;
+            if spec.header() != header {
+                bail!(
+                    "{}: the parts were swept from another spec or URDF",
+                    path.display()
+                );
+            }
+            calibrated(&spec, &header, &cells, &Tolerances::default())
+                .map_err(anyhow::Error::msg)?
+        }
+        None => (
+            table::encode(&header, &cells).map_err(anyhow::Error::msg)?,
+            sweep::Calibration::default(),
+        ),
+    };
     table::write_atomic(&args.out, &bytes)
         .with_context(|| format!("{}: cannot write", args.out.display()))?;
     if !args.quiet {
@@ -208,6 +269,12 @@ pub fn merge(args: &MergeArgs) -> Result<()> {
             t.elapsed().as_secs_f64()
         );
         summary(&args.out, &cells, None, Some(bytes.len()), None);
+        if args.spec.is_none() {
+            eprintln!(
+                "no --spec: the grid boxes have no error bounds (margin_bounded answers only on grid points)"
+            );
+        }
+        calibration_summary(&cal, t.elapsed().as_secs_f64());
     }
     Ok(())
 }

@@ -10,7 +10,7 @@ spec:
       containers:
         - name: merge
           image: registry.example.org/ffp:latest
-          command: ["ffp", "merge", "/parts", "--out", "/parts/anymal_b_lf.ffpt"]
+          command: ["ffp", "merge", "/parts", "--out", "/parts/anymal_b_lf.ffpt", "--spec", "/ffp/data/sweeps/anymal_b_lf.toml"]
           volumeMounts:
             - {name: parts, mountPath: /parts}
       volumes:

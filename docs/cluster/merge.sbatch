@@ -9,6 +9,9 @@ set -euo pipefail
 FFP=${FFP:-ffp}
 PARTS=${PARTS:-parts}
 TABLE=${TABLE:-anymal_b_lf.ffpt}
-# merge checks that the parts are of one spec and cover it exactly once.
-"$FFP" merge "$PARTS" --out "$TABLE"
+SPEC=${SPEC:-data/sweeps/anymal_b_lf.toml}
+# merge checks that the parts are of one spec and cover it exactly once;
+# with the spec it also calibrates the grid boxes' error bounds (a few
+# exact solves per box), as the unsplit sweep does.
+"$FFP" merge "$PARTS" --out "$TABLE" --spec "$SPEC"
 "$FFP" dump "$TABLE"

@@ -13,7 +13,7 @@
 //! endianness tag (was it written by a writer that honours the byte order?),
 //! then the version (can this reader understand the rest?).
 //!
-//! After the preamble (version 2):
+//! After the preamble (version 3):
 //!
 //! | field | encoding |
 //! |---|---|
@@ -24,7 +24,7 @@
 //! | axes | `u32` count (1..=[`MAX_AXES`]); each: `u32` length + UTF-8 name, `f64` lo, `f64` hi, `u32` count (>= 1) |
 //! | cells | `u64` count (the product of the axis counts, first axis slowest) |
 //! | rows | `u64` count |
-//! | cell table | per cell [`CELL_LEN`] bytes: `u8` status ([`CellStatus`]), `u8` equalities, `u16` rows, `u32` first row |
+//! | cell table | per cell [`CELL_LEN`] bytes: `u8` status ([`CellStatus`], bits 0-3) and equalities (bits 4-7); the absolute and the relative bound code of the grid box whose lower corner the cell is (`u8` each: [`bound_of_code`], [`relative_of_code`]); `u32` first row (a cell's rows run to the next cell's first row, the last cell's to the row count) |
 //! | rows | per row [`ROW_LEN`] bytes: unit normal as three `i16` (times [`NORMAL_SCALE`]), `f32` offset (N) |
 //! | failures | `u32` count; each: `u64` cell index (ascending, a [`CellStatus::Failed`] cell), `u32` length + UTF-8 reason (at most [`MAX_REASON`] bytes) |
 //! | checksum | `u32` CRC-32 (IEEE) of every byte before it |
@@ -34,13 +34,19 @@
 //! Cells own consecutive row ranges in index order. Every failed cell has
 //! exactly one reason, and every reason names a failed cell.
 //!
-//! Version 2 added the `Failed` status and the failures section.
+//! Version 2 added the `Failed` status and the failures section. Version 3
+//! packed status and equalities into one byte, dropped the row count (the
+//! next cell's first row says it) and gave the two bytes to the box
+//! bounds of `Table::margin_bounded`: by how much the barycentric blend of
+//! a grid box's corner margins may overstate the exact margin, as the
+//! sweep's calibration solves inside the box measured it (an absolute
+//! part in newtons and a part per newton of the force).
 
 /// First eight bytes of every table.
 pub const MAGIC: [u8; 8] = *b"FFPTABLE";
 
 /// Version of the layout after the preamble. A reader accepts exactly this.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 
 /// Longest stored failure reason (bytes of UTF-8).
 pub const MAX_REASON: usize = 1024;
@@ -61,7 +67,7 @@ pub const CONVENTIONS: &str = "ffp-model/1";
 pub const MAX_AXES: usize = 8;
 
 /// Bytes per cell entry.
-pub const CELL_LEN: usize = 8;
+pub const CELL_LEN: usize = 7;
 
 /// Bytes per row (facet or equality).
 pub const ROW_LEN: usize = 10;
@@ -71,6 +77,63 @@ pub const NORMAL_SCALE: f64 = 32767.0;
 
 /// Stored normals must have length within this of 1 (after scaling back).
 pub const NORMAL_TOLERANCE: f64 = 1e-3;
+
+/// Newtons per step of a box bound code: code `c <= MAX_BOUND_CODE` is a
+/// bound of `c * BOUND_STEP` N.
+pub const BOUND_STEP: f64 = 0.05;
+
+/// Largest code that is a bound (12.5 N).
+pub const MAX_BOUND_CODE: u8 = 250;
+
+/// The code of a box without a bound: a corner or a calibration solve
+/// without a full-dimensional polytope, an error past the largest code, a
+/// cell on the grid's upper faces (it is no box's lower corner), or a
+/// table written without calibration.
+pub const NO_BOUND: u8 = 255;
+
+/// The bound (N) a box bound code stands for; `None` for [`NO_BOUND`] and
+/// the other codes past [`MAX_BOUND_CODE`].
+pub fn bound_of_code(c: u8) -> Option<f64> {
+    (c <= MAX_BOUND_CODE).then(|| f64::from(c) * BOUND_STEP)
+}
+
+/// Newtons per newton of the force's 1-norm per step of a relative bound
+/// code.
+pub const RELATIVE_STEP: f64 = 0.0005;
+
+/// The bound per newton of the force's 1-norm a relative bound code stands
+/// for (at most 0.125); `None` past [`MAX_BOUND_CODE`].
+pub fn relative_of_code(c: u8) -> Option<f64> {
+    (c <= MAX_BOUND_CODE).then(|| f64::from(c) * RELATIVE_STEP)
+}
+
+/// The smallest relative code of at least `r`;
+/// [`NO_BOUND`] past the largest code or for a NaN.
+pub fn code_of_relative(r: f64) -> u8 {
+    code_of_step(r, RELATIVE_STEP)
+}
+
+/// The smallest code whose bound is at least `e` N (`e` rounded up);
+/// [`NO_BOUND`] for an `e` past the largest code or not a number.
+pub fn code_of_bound(e: f64) -> u8 {
+    code_of_step(e, BOUND_STEP)
+}
+
+fn code_of_step(e: f64, step: f64) -> u8 {
+    if e.is_nan() {
+        return NO_BOUND;
+    }
+    let steps = (e.max(0.0) / step).ceil();
+    if steps.is_nan() || steps > f64::from(MAX_BOUND_CODE) {
+        return NO_BOUND;
+    }
+    // Rounding of the division may put the step one below e.
+    let mut c = steps as u8;
+    if f64::from(c) * step < e && c < MAX_BOUND_CODE {
+        c += 1;
+    }
+    if f64::from(c) * step < e { NO_BOUND } else { c }
+}
 
 /// What a cell holds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -293,6 +356,28 @@ mod tests {
         let mut b = good;
         b[8..12].copy_from_slice(&7u32.to_le_bytes());
         assert_eq!(Preamble::parse(&b), Err(LoadError::UnsupportedVersion(7)));
+    }
+
+    #[test]
+    fn bound_codes_round_up() {
+        assert_eq!(code_of_bound(0.0), 0);
+        assert_eq!(code_of_bound(-1.0), 0);
+        assert_eq!(code_of_bound(f64::NAN), NO_BOUND);
+        assert_eq!(code_of_bound(12.5), MAX_BOUND_CODE);
+        assert_eq!(code_of_bound(12.5001), NO_BOUND);
+        assert_eq!(bound_of_code(NO_BOUND), None);
+        assert_eq!(bound_of_code(251), None);
+        // Up to 12.37 N and 0.124 N/N, below the largest codes.
+        for i in 0..19_600 {
+            let e = f64::from(i) * 0.000_631;
+            let c = code_of_bound(e);
+            let b = bound_of_code(c).unwrap_or(f64::NAN);
+            assert!(b >= e && b < e + BOUND_STEP + 1e-12, "{e} -> {c} -> {b}");
+            let r = e / 100.0;
+            let c = code_of_relative(r);
+            let b = relative_of_code(c).unwrap_or(f64::NAN);
+            assert!(b >= r && b < r + RELATIVE_STEP + 1e-12, "{r} -> {c} -> {b}");
+        }
     }
 
     #[test]

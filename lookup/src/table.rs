@@ -4,10 +4,21 @@
 
 use crate::format::{
     CELL_LEN, CONVENTIONS, CellStatus, LoadError, MAX_AXES, MAX_REASON, NORMAL_SCALE,
-    NORMAL_TOLERANCE, PREAMBLE_LEN, Preamble, ROW_LEN, le_u32,
+    NORMAL_TOLERANCE, PREAMBLE_LEN, Preamble, ROW_LEN, bound_of_code, le_u32, relative_of_code,
 };
 use crate::grid::{self, GridError};
 pub use crate::grid::{Axis, SimplexCells};
+
+/// A cell table entry, decoded.
+#[derive(Debug, Clone, Copy)]
+struct Entry {
+    status: u8,
+    n_eq: u8,
+    abs_code: u8,
+    rel_code: u8,
+    first: u64,
+    rows: u64,
+}
 
 /// A checked table.
 #[derive(Debug, Clone, Copy)]
@@ -235,12 +246,14 @@ impl<'a> Table<'a> {
         // cell's or leaves rows no cell owns.
         let mut next_row: u64 = 0;
         for i in 0..n_cells {
-            let (status, n_eq, n, first) = t.cell_entry(i).ok_or(LoadError::BadCell(i))?;
-            let status = CellStatus::from_code(status).ok_or(LoadError::BadCell(i))?;
-            let end = u64::from(first) + u64::from(n);
-            let bad = end > n_rows
-                || u64::from(first) != next_row
-                || n_eq as u16 > n
+            let e = t.cell_entry(i).ok_or(LoadError::BadCell(i))?;
+            let status = CellStatus::from_code(e.status).ok_or(LoadError::BadCell(i))?;
+            let (n, n_eq) = (e.rows, u64::from(e.n_eq));
+            let end = e.first + n;
+            let bad = e.first != next_row
+                || end > n_rows
+                || n_eq > n
+                || n > u64::from(u16::MAX)
                 || match status {
                     CellStatus::Ok => n == 0 || n_eq != 0,
                     CellStatus::Degenerate => n_eq == 0,
@@ -257,10 +270,10 @@ impl<'a> Table<'a> {
         // Every failed cell has its reason, every reason a failed cell: the
         // (distinct) listed cells all failed, and as many failed as listed.
         let failed = (0..n_cells)
-            .filter(|&i| t.cell_entry(i).map(|e| e.0) == Some(CellStatus::Failed as u8))
+            .filter(|&i| t.cell_entry(i).map(|e| e.status) == Some(CellStatus::Failed as u8))
             .count() as u64;
         for (i, _) in t.failures() {
-            if t.cell_entry(i).map(|e| e.0) != Some(CellStatus::Failed as u8) {
+            if t.cell_entry(i).map(|e| e.status) != Some(CellStatus::Failed as u8) {
                 return Err(LoadError::BadField(
                     "failures (a reason for a cell that did not fail)",
                 ));
@@ -282,22 +295,34 @@ impl<'a> Table<'a> {
         Ok(t)
     }
 
-    fn cell_entry(&self, i: u64) -> Option<(u8, u8, u16, u32)> {
-        let at = self
-            .cells_at
-            .checked_add(usize::try_from(i).ok()?.checked_mul(CELL_LEN)?)?;
-        let s: [u8; CELL_LEN] = self
-            .bytes
-            .get(at..at.checked_add(CELL_LEN)?)?
-            .try_into()
-            .ok()?;
-        let [status, n_eq, r0, r1, f0, f1, f2, f3] = s;
-        Some((
-            status,
-            n_eq,
-            u16::from_le_bytes([r0, r1]),
-            u32::from_le_bytes([f0, f1, f2, f3]),
-        ))
+    /// Cell `i`'s entry; its row count is where the next cell's rows
+    /// start (or the table's row count) minus its first row.
+    fn cell_entry(&self, i: u64) -> Option<Entry> {
+        let raw = |i: u64| -> Option<[u8; CELL_LEN]> {
+            let at = self
+                .cells_at
+                .checked_add(usize::try_from(i).ok()?.checked_mul(CELL_LEN)?)?;
+            self.bytes
+                .get(at..at.checked_add(CELL_LEN)?)?
+                .try_into()
+                .ok()
+        };
+        let first_of = |s: &[u8; CELL_LEN]| u64::from(u32::from_le_bytes([s[3], s[4], s[5], s[6]]));
+        let s = raw(i)?;
+        let first = first_of(&s);
+        let end = if i + 1 < self.n_cells {
+            first_of(&raw(i + 1)?)
+        } else {
+            self.n_rows
+        };
+        Some(Entry {
+            status: s[0] & 0x0f,
+            n_eq: s[0] >> 4,
+            abs_code: s[1],
+            rel_code: s[2],
+            first,
+            rows: end.checked_sub(first)?,
+        })
     }
 
     fn row(&self, j: u64) -> Option<Row> {
@@ -371,15 +396,17 @@ impl<'a> Table<'a> {
 
     /// Cell `i` (`None` past the end).
     pub fn cell(&self, i: u64) -> Option<Cell<'a>> {
-        let (status, n_eq, n, first) = self.cell_entry(i)?;
-        let status = CellStatus::from_code(status)?;
-        let at = self
-            .rows_at
-            .checked_add((first as usize).checked_mul(ROW_LEN)?)?;
-        let rows = self.bytes.get(at..at.checked_add(n as usize * ROW_LEN)?)?;
+        let e = self.cell_entry(i)?;
+        let status = CellStatus::from_code(e.status)?;
+        let first = usize::try_from(e.first).ok()?;
+        let n = usize::try_from(e.rows).ok()?;
+        let at = self.rows_at.checked_add(first.checked_mul(ROW_LEN)?)?;
+        let rows = self
+            .bytes
+            .get(at..at.checked_add(n.checked_mul(ROW_LEN)?)?)?;
         Some(Cell {
             status,
-            n_eq: n_eq as usize,
+            n_eq: usize::from(e.n_eq),
             rows,
         })
     }
@@ -479,6 +506,74 @@ impl<'a> Table<'a> {
         })
     }
 
+    /// A conservative margin between grid points that gives away less
+    /// than [`Table::margin_simplex`]: the barycentric blend of
+    /// [`Table::margin_blend`] minus the grid box's error bound,
+    ///
+    /// `sum_j w_j m_j(f) - psi(x) (e + r |f|_1)`.
+    ///
+    /// `e` (N) and `r` (N per newton of the force's 1-norm: the blend's
+    /// error grows with the force, as the corners' facets turn) are the
+    /// box's bounds. The sweep's calibration measured by how much the blend
+    /// overstated the exact margin at exact solves inside the box and
+    /// stored the pair (with a safety factor) that covered it.
+    /// `psi(x) = max_k 4 x_k (1 - x_k)` over the key's fractions `x_k` in
+    /// the box is the shape of a piecewise-linear interpolant's error: 0 on
+    /// grid points (where the stored polytope answers exactly), 1 at the
+    /// box's centre. A corner without a polytope answers with its status,
+    /// like [`Table::margin_simplex`]; a box without bounds (a calibration
+    /// solve inside it found no full polytope, an error past the largest
+    /// code, or a table made without calibration) is
+    /// [`QueryError::NoBound`], except on a grid point.
+    pub fn margin_bounded(&self, key: &[f64], f: &[f64; 3]) -> Result<Answer, QueryError> {
+        check_force(f)?;
+        let sc = self.simplex_cells(key)?;
+        let mut sum = 0.0;
+        for (&i, &w) in sc.cells().iter().zip(sc.weights()) {
+            sum += w * self.cell(i).ok_or(QueryError::Corrupt)?.margin(f)?;
+        }
+        let (bx, psi) = self.box_of(key)?;
+        if psi > 0.0 {
+            let (e, r) = self.box_bounds(bx).ok_or(QueryError::NoBound)?;
+            let norm1 = abs(f[0]) + abs(f[1]) + abs(f[2]);
+            sum -= psi * (e + r * norm1);
+        }
+        Ok(Answer {
+            value: sum,
+            cell: sc.lower,
+            clamped: sc.clamped,
+        })
+    }
+
+    /// The grid box around `key` (the cell at its lower corner; a key on
+    /// an upper face of the grid belongs to the box below it) and the
+    /// error shape `psi(x) = max_k 4 x_k (1 - x_k)` of
+    /// [`Table::margin_bounded`].
+    pub fn box_of(&self, key: &[f64]) -> Result<(u64, f64), QueryError> {
+        let p = grid::locate(self.axes(), key)?;
+        let mut idx = p.lower;
+        let mut psi: f64 = 0.0;
+        for ((i, t), a) in idx.iter_mut().zip(&p.frac).zip(self.axes()) {
+            let mut x = *t;
+            if a.count >= 2 && *i + 1 >= a.count {
+                *i = a.count - 2;
+                x = 1.0;
+            }
+            psi = psi.max(4.0 * x * (1.0 - x));
+        }
+        Ok((self.index_of(&idx), psi))
+    }
+
+    /// The bounds of the box whose lower corner is cell `i`: the absolute
+    /// one (N) and the one per newton of the force's 1-norm
+    /// ([`Table::margin_bounded`]);
+    /// `None` for a box without bounds, a cell that is no box's lower
+    /// corner, or past the end.
+    pub fn box_bounds(&self, i: u64) -> Option<(f64, f64)> {
+        let e = self.cell_entry(i)?;
+        Some((bound_of_code(e.abs_code)?, relative_of_code(e.rel_code)?))
+    }
+
     /// The cells at the corners of the grid simplex around `key` (see
     /// [`Table::margin_simplex`]), lower corner first; one cell on a grid
     /// point.
@@ -534,6 +629,10 @@ pub enum QueryError {
     KeyLength,
     /// The cell holds no polytope (empty or unreachable).
     NoPolytope(CellStatus),
+    /// The grid box around the key has no error bound
+    /// ([`Table::margin_bounded`]): treat the force as infeasible, or use
+    /// [`Table::margin_simplex`].
+    NoBound,
     /// Internal: a checked table cannot give this.
     Corrupt,
 }
@@ -586,6 +685,11 @@ fn facet_margin(rows: &[u8], f: &[f64; 3]) -> f64 {
     let a = if m[1] < m[0] { m[1] } else { m[0] };
     let b = if m[3] < m[2] { m[3] } else { m[2] };
     if b < a { b } else { a }
+}
+
+/// `|x|` (no_std has no `f64::abs`).
+fn abs(x: f64) -> f64 {
+    if x < 0.0 { -x } else { x }
 }
 
 fn check_force(f: &[f64; 3]) -> Result<(), QueryError> {

@@ -121,6 +121,18 @@ impl Table {
         self.ask(py, key, f, |t, k, f| t.margin_simplex(k, f))
     }
 
+    /// The bounded blend between grid points: the corner margins by
+    /// barycentric weight minus the grid box's calibrated error bound
+    /// (conservative, and closer than `margin_simplex`), as `margin`.
+    fn margin_bounded<'py>(
+        &self,
+        py: Python<'py>,
+        key: &Bound<'_, PyAny>,
+        f: &Bound<'_, PyAny>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        self.ask(py, key, f, |t, k, f| t.margin_bounded(k, f))
+    }
+
     /// An estimate of the margin between grid points, not a bound (the
     /// simplex's corner margins weighted by the key's barycentric
     /// coordinates), as `margin`.

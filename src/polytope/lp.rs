@@ -677,6 +677,7 @@ impl Simplex {
         // the k-loops of every pivot.
         match self.k {
             6 => self.maximize_k::<6>(c),
+            12 => self.maximize_k::<12>(c),
             7 => self.maximize_k::<7>(c),
             3 => self.maximize_k::<3>(c),
             4 => self.maximize_k::<4>(c),

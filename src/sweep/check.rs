@@ -14,7 +14,8 @@ pub struct CheckReport {
     pub keys: usize,
     /// Forces tested (per mode and shrink).
     pub forces: usize,
-    /// Per mode ("nearest", "simplex", "interpolated", "blend") and shrink (1.0, 0.8).
+    /// Per mode ("nearest", "simplex", "interpolated", "blend", "bounded")
+    /// and shrink (1.0, 0.8).
     pub rates: Vec<Rate>,
     /// Per mode.
     pub margin_errors: Vec<MarginError>,
@@ -23,8 +24,9 @@ pub struct CheckReport {
 /// One query mode's wrong answers at one shrink.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Rate {
-    /// The query: "nearest", "simplex", "interpolated" or "blend" (the
-    /// barycentric estimate, not a bound).
+    /// The query: "nearest", "simplex", "interpolated", "blend" (the
+    /// barycentric estimate, not a bound) or "bounded" (the blend minus
+    /// its calibrated error bound).
     pub mode: String,
     /// The shrink `s` of "inside s * FFP".
     pub shrink: f64,
@@ -37,8 +39,8 @@ pub struct Rate {
 /// One query mode's margin errors.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MarginError {
-    /// The query: "nearest", "simplex", "interpolated" or "blend" (the
-    /// barycentric estimate, not a bound).
+    /// The query: "nearest", "simplex", "interpolated", "blend" or
+    /// "bounded" (see [`Rate::mode`]).
     pub mode: String,
     /// Worst |table margin - exact margin| (N).
     pub worst: f64,
@@ -56,10 +58,24 @@ pub fn check(
     samples: usize,
     tol: &Tolerances,
 ) -> CheckReport {
+    check_seeded(spec, table, samples, DEFAULT_SEED, tol)
+}
+
+/// The seed of [`check`]'s keys and forces.
+pub const DEFAULT_SEED: u64 = 0x0ff5_eed5;
+
+/// [`check`] with another seed of the random keys and forces.
+pub fn check_seeded(
+    spec: &Spec,
+    table: &ffp_lookup::Table<'_>,
+    samples: usize,
+    seed: u64,
+    tol: &Tolerances,
+) -> CheckReport {
     let model = &spec.model;
     let mut ws = Workspace::new(model);
     let (ground, foot0) = spec.nominal_points();
-    let mut seed = 0x0ff5_eed5_u64;
+    let mut seed = seed;
     let mut unit = || {
         seed = seed
             .wrapping_mul(6364136223846793005)
@@ -67,9 +83,9 @@ pub fn check(
         (seed >> 11) as f64 / (1u64 << 53) as f64
     };
     let shrinks = [1.0, 0.8];
-    let modes = ["nearest", "simplex", "interpolated", "blend"];
-    let mut counts = [[0usize; 2]; 8]; // (mode, shrink) x (false feasible, false infeasible)
-    let mut errors = [[0.0f64, f64::NEG_INFINITY]; 4];
+    let modes = ["nearest", "simplex", "interpolated", "blend", "bounded"];
+    let mut counts = [[0usize; 2]; 10]; // (mode, shrink) x (false feasible, false infeasible)
+    let mut errors = [[0.0f64, f64::NEG_INFINITY]; 5];
     let mut report = CheckReport::default();
     let mut attempts = 0;
     while report.keys < samples && attempts < samples * 20 {
@@ -114,6 +130,7 @@ pub fn check(
                 table.margin_simplex(&key, &f),
                 table.margin_interpolated(&key, &f),
                 table.margin_blend(&key, &f),
+                table.margin_bounded(&key, &f),
             ];
             for (e, a) in errors.iter_mut().zip(answers) {
                 if let Ok(m) = a {
@@ -137,7 +154,9 @@ pub fn check(
                         let a = match mi {
                             1 => table.margin_simplex(&key, &scaled),
                             2 => table.margin_interpolated(&key, &scaled),
-                            _ => table.margin_blend(&key, &scaled),
+                            3 => table.margin_blend(&key, &scaled),
+                            // A box without a bound refuses (an error).
+                            _ => table.margin_bounded(&key, &scaled),
                         };
                         a.map(|a| a.value >= 0.0).unwrap_or(false)
                     };

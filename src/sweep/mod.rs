@@ -15,7 +15,9 @@
 //! the same meaning and the same checks (`docs/case-format.md`): `legs = {
 //! FR = "FR_foot", ... }` for robots without ANYmal's leg names, `mu` (one
 //! number or one per stance leg), `contact_normals`, `foot_radius`,
-//! `gravity`, `extra_force_halfspaces`.
+//! `gravity`, `extra_force_halfspaces`. `box_samples = N` (default 8, 0 for
+//! none) sets the exact solves per grid box that calibrate the table's
+//! bounded blend ([`mod@calibrate`]).
 //!
 //! Inverse kinematics: Newton on each leg's 3x3 contact Jacobian, started
 //! from the nominal joint angles, so it stays on the nominal knee branch; a
@@ -25,13 +27,16 @@
 //!
 //! The parts: [`spec`] reads and checks a spec, [`place`] puts a cell's
 //! configuration together by inverse kinematics, [`mod@run`] sweeps cells in
-//! parallel, [`mod@check`] measures a table against exact solves.
+//! parallel, [`mod@calibrate`] bounds the blend's error per grid box,
+//! [`mod@check`] measures a table against exact solves.
 
+pub mod calibrate;
 pub mod check;
 pub mod place;
 pub mod run;
 pub mod spec;
 
+pub use calibrate::{Calibration, calibrate};
 pub use check::{CheckReport, MarginError, Rate, check};
 pub use place::cell_config;
 pub use run::{SweepResult, run, run_cells};

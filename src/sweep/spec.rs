@@ -12,6 +12,12 @@ use crate::kinematics::{self, Workspace};
 use crate::robot::Model;
 use crate::table::{AxisSpec, Header};
 
+/// Calibration solves per grid box when a spec does not say.
+pub const DEFAULT_BOX_SAMPLES: usize = 8;
+
+/// Most calibration solves per grid box a spec may ask for.
+pub const MAX_BOX_SAMPLES: i64 = 1000;
+
 /// The axes a spec may use.
 pub const AXIS_NAMES: [&str; 6] = ["foot_x", "foot_y", "foot_z", "base_height", "roll", "pitch"];
 
@@ -39,6 +45,8 @@ struct RawSpec {
     gravity: Option<[f64; 3]>,
     #[serde(default)]
     extra_force_halfspaces: Option<Vec<config::RawHalfspace>>,
+    #[serde(default)]
+    box_samples: Option<i64>,
     nominal: RawNominal,
     axis: Vec<RawAxis>,
 }
@@ -76,6 +84,10 @@ pub struct Spec {
     pub nominal: Config,
     /// The grid axes.
     pub axes: Vec<AxisSpec>,
+    /// Exact solves per grid box that calibrate the bounded blend's error
+    /// (`box_samples`, default [`DEFAULT_BOX_SAMPLES`]; 0: none, and the
+    /// table's `margin_bounded` answers only on grid points).
+    pub box_samples: usize,
     /// What the checks found worth telling but not wrong (mass-less links,
     /// nominal joint angles beyond their URDF limits).
     pub warnings: Vec<String>,
@@ -170,7 +182,20 @@ impl Spec {
         let nominal =
             config::check_input(&input, &model, path, &mut warnings).map_err(spec_field)?;
         let axes = check_axes(path, &raw.axis, &model, nominal.manip_leg)?;
+        let box_samples = match raw.box_samples {
+            None => DEFAULT_BOX_SAMPLES,
+            Some(n @ 0..=MAX_BOX_SAMPLES) => n as usize,
+            Some(n) => {
+                return Err(bad(
+                    path,
+                    "box_samples",
+                    n,
+                    &format!("must be in 0..={MAX_BOX_SAMPLES}"),
+                ));
+            }
+        };
         Ok(Spec {
+            box_samples,
             path: path.to_path_buf(),
             text,
             urdf_path,

@@ -33,6 +33,9 @@ typedef enum FfpStatus {
   FFP_STATUS_PANIC = 9,
   // The cell has no polytope: the solver refused it (`ffp dump` shows why).
   FFP_STATUS_FAILED_CELL = 10,
+  // The grid box around the key has no error bound (`interpolate` 2 of
+  // `ffp_table_margin`): treat the force as infeasible, or ask with 1.
+  FFP_STATUS_NO_BOUND = 11,
 } FfpStatus;
 
 // A haptic bound (opaque).
@@ -161,9 +164,12 @@ enum FfpStatus ffp_table_axis(const struct FfpTable *t,
                               double *hi,
                               uint32_t *count);
 
-// Signed margin (N) of force `f` at `key`: positive inside the FFP. With
-// `interpolate` non-zero, the conservative simplex interpolation between
-// grid points; else the nearest cell. `*clamped` (may be NULL) is set to 1
+// Signed margin (N) of force `f` at `key`: positive inside the FFP.
+// `interpolate` 0: the nearest cell; 2: the bounded blend between grid
+// points (`Table::margin_bounded`: the corners' margins by barycentric
+// weight minus the box's calibrated error bound; `FFP_STATUS_NO_BOUND`
+// where the box has none); any other value: the smallest margin over the
+// grid simplex's corner cells. `*clamped` (may be NULL) is set to 1
 // when the key was outside the grid.
 //
 // # Safety

@@ -46,6 +46,9 @@ pub enum FfpStatus {
     Panic = 9,
     /// The cell has no polytope: the solver refused it (`ffp dump` shows why).
     FailedCell = 10,
+    /// The grid box around the key has no error bound (`interpolate` 2 of
+    /// `ffp_table_margin`): treat the force as infeasible, or ask with 1.
+    NoBound = 11,
 }
 
 /// Longest message [`ffp_last_error`] keeps (bytes, without the NUL);
@@ -121,6 +124,10 @@ fn from_query(e: QueryError) -> FfpStatus {
         ),
         QueryError::NoPolytope(s) => no_polytope(s),
         QueryError::Corrupt => fail(FfpStatus::InvalidTable, "inconsistent table"),
+        QueryError::NoBound => fail(
+            FfpStatus::NoBound,
+            "the grid box around the key has no error bound (a calibration solve inside it found no polytope, or the table was made without calibration)",
+        ),
     }
 }
 
@@ -312,9 +319,12 @@ fn key_len_ok(key_len: usize) -> Result<(), FfpStatus> {
     Ok(())
 }
 
-/// Signed margin (N) of force `f` at `key`: positive inside the FFP. With
-/// `interpolate` non-zero, the conservative simplex interpolation between
-/// grid points; else the nearest cell. `*clamped` (may be NULL) is set to 1
+/// Signed margin (N) of force `f` at `key`: positive inside the FFP.
+/// `interpolate` 0: the nearest cell; 2: the bounded blend between grid
+/// points (`Table::margin_bounded`: the corners' margins by barycentric
+/// weight minus the box's calibrated error bound; `FFP_STATUS_NO_BOUND`
+/// where the box has none); any other value: the smallest margin over the
+/// grid simplex's corner cells. `*clamped` (may be NULL) is set to 1
 /// when the key was outside the grid.
 ///
 /// # Safety
@@ -344,10 +354,10 @@ pub unsafe extern "C" fn ffp_table_margin(
             return fail(FfpStatus::NullPointer, "ffp_table_margin: NULL argument");
         };
         let f = [f[0], f[1], f[2]];
-        let a = if interpolate != 0 {
-            t.table.margin_simplex(key, &f)
-        } else {
-            t.table.margin(key, &f)
+        let a = match interpolate {
+            0 => t.table.margin(key, &f),
+            2 => t.table.margin_bounded(key, &f),
+            _ => t.table.margin_simplex(key, &f),
         };
         match a {
             Ok(a) => {

@@ -40,6 +40,7 @@ fn query_code(e: QueryError) -> i32 {
         QueryError::NoPolytope(_) => 6,
         QueryError::KeyLength => 7,
         QueryError::Corrupt => 3,
+        QueryError::NoBound => 11,
     }
 }
 
