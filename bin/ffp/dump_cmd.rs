@@ -398,6 +398,31 @@ fn summary(args: &DumpArgs, t: &Table<'_>) -> Result<()> {
     let (fmin, fmed, fmax) = stats(&facets);
     let mf = |k: usize| min_force.get(k).copied();
     let (mmin, mmed, mmax) = (mf(0), mf(min_force.len() / 2), min_force.last().copied());
+    // The grid boxes' error bounds (a box per cell below every last index).
+    let boxes = (0..t.n_cells())
+        .filter(|&i| {
+            let mut idx = [0u32; ffp_lookup::format::MAX_AXES];
+            ffp_lookup::grid::grid_index(t.axes(), i, &mut idx).is_ok()
+                && t.axes()
+                    .iter()
+                    .zip(&idx)
+                    .all(|(a, &k)| a.count < 2 || k + 1 < a.count)
+        })
+        .count();
+    let mut bound_e = Vec::new();
+    let mut bound_r = Vec::new();
+    for i in 0..t.n_cells() {
+        if let Some((e, r)) = t.box_bounds(i) {
+            bound_e.push(e);
+            bound_r.push(r);
+        }
+    }
+    let quantiles = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        (v.get(v.len() / 2).copied(), v.last().copied())
+    };
+    let (e_med, e_max) = quantiles(&mut bound_e);
+    let (r_med, r_max) = quantiles(&mut bound_r);
     let sha: String = t.urdf_sha256().iter().map(|b| format!("{b:02x}")).collect();
     let per_cell = t.len() as f64 / t.n_cells() as f64;
     let spec: Option<toml::Table> = t.spec().parse().ok();
@@ -427,6 +452,7 @@ fn summary(args: &DumpArgs, t: &Table<'_>) -> Result<()> {
             "failures": t.failures().map(|(i, why)| json!({"cell": i, "reason": why})).collect::<Vec<_>>(),
             "facets": {"min": fmin, "median": fmed, "max": fmax},
             "min_force_n": {"min": mmin, "median": mmed, "max": mmax, "cells_zero_outside": zero_outside},
+            "box_bounds": {"boxes": boxes, "bounded": bound_e.len(), "absolute_n": {"median": e_med, "max": e_max}, "per_newton": {"median": r_med, "max": r_max}},
         });
         writeln!(out, "{v}")?;
         return Ok(());
@@ -489,6 +515,19 @@ fn summary(args: &DumpArgs, t: &Table<'_>) -> Result<()> {
         _ => writeln!(
             out,
             "min force    no ok cell with f = 0 inside ({zero_outside} with f = 0 outside)"
+        )?,
+    }
+    match (e_med, e_max, r_med, r_max) {
+        (Some(a), Some(b), Some(c), Some(d)) => writeln!(
+            out,
+            "box bounds   {} of {boxes} grid boxes bounded (margin_bounded): e median {a:.2} N, max {b:.2} N; r median {:.2}%, max {:.2}% of |f|_1",
+            bound_e.len(),
+            100.0 * c,
+            100.0 * d
+        )?,
+        _ => writeln!(
+            out,
+            "box bounds   none of {boxes} grid boxes (a table made without calibration, or none could be)"
         )?,
     }
     Ok(())

@@ -120,16 +120,13 @@ pub fn code_of_bound(e: f64) -> u8 {
 }
 
 fn code_of_step(e: f64, step: f64) -> u8 {
-    if e.is_nan() {
+    if e.is_nan() || e > f64::from(MAX_BOUND_CODE) * step {
         return NO_BOUND;
     }
-    let steps = (e.max(0.0) / step).ceil();
-    if steps.is_nan() || steps > f64::from(MAX_BOUND_CODE) {
-        return NO_BOUND;
-    }
-    // Rounding of the division may put the step one below e.
-    let mut c = steps as u8;
-    if f64::from(c) * step < e && c < MAX_BOUND_CODE {
+    // The smallest code at or above e (no `ceil` in core): truncate, then
+    // step up while below (rounding may need one step either way).
+    let mut c = (e.max(0.0) / step) as u8;
+    while f64::from(c) * step < e && c < MAX_BOUND_CODE {
         c += 1;
     }
     if f64::from(c) * step < e { NO_BOUND } else { c }

@@ -313,6 +313,20 @@ pub fn simplex(axes: &[Axis<'_>], key: &[f64]) -> Result<SimplexCells, GridError
     Ok(out)
 }
 
+/// The shape of the bounded blend's error over a grid box
+/// (`Table::margin_bounded`), from the key's fractions on the box's axes
+/// of two or more points: the mean of `4 x (1 - x)`, 0 on grid points and
+/// 1 at the box's centre (a piecewise-linear interpolant's error of a
+/// function curved alike along every axis; the calibration's solves,
+/// divided by it, carry what is not alike).
+pub fn error_shape(fracs: &[f64]) -> f64 {
+    if fracs.is_empty() {
+        return 0.0;
+    }
+    let sum: f64 = fracs.iter().map(|&x| 4.0 * x * (1.0 - x)).sum();
+    sum / fracs.len() as f64
+}
+
 #[cfg(test)]
 #[allow(clippy::unwrap_used, reason = "tests")]
 mod tests {

@@ -517,8 +517,8 @@ impl<'a> Table<'a> {
     /// box's bounds. The sweep's calibration measured by how much the blend
     /// overstated the exact margin at exact solves inside the box and
     /// stored the pair (with a safety factor) that covered it.
-    /// `psi(x) = max_k 4 x_k (1 - x_k)` over the key's fractions `x_k` in
-    /// the box is the shape of a piecewise-linear interpolant's error: 0 on
+    /// `psi` ([`crate::grid::error_shape`] of the key's fractions in the
+    /// box) is the shape of a piecewise-linear interpolant's error: 0 on
     /// grid points (where the stored polytope answers exactly), 1 at the
     /// box's centre. A corner without a polytope answers with its status,
     /// like [`Table::margin_simplex`]; a box without bounds (a calibration
@@ -547,20 +547,28 @@ impl<'a> Table<'a> {
 
     /// The grid box around `key` (the cell at its lower corner; a key on
     /// an upper face of the grid belongs to the box below it) and the
-    /// error shape `psi(x) = max_k 4 x_k (1 - x_k)` of
+    /// error shape `psi` ([`crate::grid::error_shape`]) of
     /// [`Table::margin_bounded`].
     pub fn box_of(&self, key: &[f64]) -> Result<(u64, f64), QueryError> {
         let p = grid::locate(self.axes(), key)?;
         let mut idx = p.lower;
-        let mut psi: f64 = 0.0;
+        let mut fracs = [0.0; MAX_AXES];
+        let mut n = 0;
         for ((i, t), a) in idx.iter_mut().zip(&p.frac).zip(self.axes()) {
+            if a.count < 2 {
+                continue;
+            }
             let mut x = *t;
-            if a.count >= 2 && *i + 1 >= a.count {
+            if *i + 1 >= a.count {
                 *i = a.count - 2;
                 x = 1.0;
             }
-            psi = psi.max(4.0 * x * (1.0 - x));
+            if let Some(f) = fracs.get_mut(n) {
+                *f = x;
+                n += 1;
+            }
         }
+        let psi = grid::error_shape(fracs.get(..n).unwrap_or(&[]));
         Ok((self.index_of(&idx), psi))
     }
 

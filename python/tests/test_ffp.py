@@ -170,6 +170,13 @@ def test_table_queries_equal_the_cells(tmp_path):
         else:
             # The estimate averages the corners the bound takes the least of.
             assert safe["value"] <= about["value"] + 1e-9
+            # The bounded blend is the estimate minus its box's bound.
+            try:
+                bounded = t.margin_bounded(key, f)
+            except ffp.FfpError as e:
+                assert "NoBound" in str(e)
+            else:
+                assert bounded["value"] <= about["value"] + 1e-12
         u = f / np.linalg.norm(f)
         along = a @ u
         # The largest t >= 0 with t u inside: the ray's interval [lo, hi].

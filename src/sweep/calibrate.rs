@@ -1,27 +1,31 @@
 //! The bounded blend's calibration: per grid box, how far the barycentric
 //! blend of the corners' stored margins overstates the exact margin
-//! inside the box (`ffp_lookup::Table::margin_bounded`).
+//! inside the box (`ffp_lookup::Table::margin_bounded`), as a bound
+//! `psi (e + r |f|_1)`.
 //!
 //! At `samples` keys inside each box (deterministic from the box's index,
-//! each fraction in [0.15, 0.85]) the FFP is solved exactly and the blend's
-//! worst overstatement over all forces in that FFP is found by linear
-//! programs: with `t_j` the margin at corner `j` and `(n_l, b_l)` a facet
+//! fractions uniform in the box) the FFP is solved exactly and, for each
+//! candidate `r` of [`RELATIVE_CANDIDATES`], the pulled blend's worst
+//! overstatement over all forces in that FFP is found by linear programs:
+//! with `t_j` the margin at corner `j`, `u >= |f|` and `(n_l, b_l)` a facet
 //! of the exact FFP,
 //!
-//! `max_f  sum_j w_j t_j + n_l . f - b_l  s.t.  t_j <= b_ji - n_ji . f,  f in FFP`,
+//! `max  sum_j w_j t_j - psi r sum_d u_d + n_l . f - b_l  s.t.  t_j <= b_ji - n_ji . f,  f in FFP`,
 //!
 //! one per exact facet (the exact margin is the smallest `b_l - n_l . f`,
-//! so the largest of these is the largest `blend - exact`). A force outside
-//! the exact FFP is then covered too: the blend is concave in the force,
-//! so on the way from the blend's maximiser (checked to lie inside) to any
-//! outside force it falls below its value where the way crosses the FFP's
-//! boundary, where the exact margin is 0. Each sample's overstatement is
-//! divided by the error shape `psi` at its key; the box's bound is the
-//! largest of those times [`SAFETY`], rounded up to the table's step.
+//! so the largest of these is the largest overstatement). A force outside
+//! the exact FFP is then covered too: the pulled blend is concave in the
+//! force, so on the way from its maximiser (checked to lie inside, else its
+//! largest value counts) to any outside force it falls below its value
+//! where the way crosses the FFP's boundary, where the exact margin is 0.
+//! Each sample's overstatement divided by the error shape `psi` at its key
+//! is the `e` it needs; per box, of the candidates' `(e, r)`, the one that
+//! pulls least relative to the corners' facet offsets is kept, times
+//! [`SAFETY`], plus [`FLOOR`] for `e`, rounded up to the table's steps.
 //!
 //! The bound is measured, not proven: between the samples the FFP may bend
-//! more than at them. The safety factor and the check (`ffp check`, whose
-//! keys are not the calibration's) are what stand behind it.
+//! more than at them. The safety factor, the floor and the check (`ffp
+//! check`, whose keys are not the calibration's) are what stand behind it.
 
 use rayon::prelude::*;
 
@@ -42,17 +46,13 @@ pub const SAFETY: f64 = 1.5;
 
 /// The relative bounds (N per newton of the force's 1-norm) a calibration
 /// tries per box, each with the absolute bound it then needs.
-pub const RELATIVE_CANDIDATES: [f64; 4] = [0.002, 0.004, 0.008, 0.015];
+pub const RELATIVE_CANDIDATES: [f64; 6] = [0.002, 0.004, 0.008, 0.015, 0.025, 0.04];
 
 /// Added to every box's absolute bound (N), after the safety factor: the
 /// blend's error where the FFP's boundary passes within a fraction of a
 /// newton of the origin (a small facet turning through it across the box)
 /// is what the samples miss most.
 pub const FLOOR: f64 = 0.1;
-
-/// Fractions of the calibration keys lie in `[FRACTION_LO, 1 - FRACTION_LO]`:
-/// away from the corners, where `psi` is small and the ratio noisy.
-pub const FRACTION_LO: f64 = 0.0;
 
 /// What a calibration found.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -195,18 +195,21 @@ fn calibrate_box(
     let mut need = [0.0f64; RELATIVE_CANDIDATES.len()];
     let mut key = vec![0.0; axes.len()];
     for s in 0..samples {
-        let mut psi: f64 = 0.0;
+        let mut fracs = Vec::with_capacity(axes.len());
         for (k, a) in axes.iter().enumerate() {
             key[k] = if a.count >= 2 {
-                let x = FRACTION_LO
-                    + (1.0 - 2.0 * FRACTION_LO) * unit(lower * 1_000_003 + (s * 16 + k) as u64);
-                psi = psi.max(4.0 * x * (1.0 - x));
+                // Uniform over the box, faces included: kept to the
+                // middle ([0.15, 0.85]), the samples missed the errors
+                // near the faces.
+                let x = unit(lower * 1_000_003 + (s * 16 + k) as u64);
+                fracs.push(x);
                 let step = (a.hi - a.lo) / f64::from(a.count - 1);
                 a.lo + (f64::from(idx[k]) + x) * step
             } else {
                 a.lo
             };
         }
+        let psi = ffp_lookup::grid::error_shape(&fracs);
         let cfg = cell_config(spec, ws, &key, ground, foot0).ok_or(Unbounded::Sample)?;
         if rt.solve(&cfg, out) != Status::Ok {
             return Err(Unbounded::Sample);
