@@ -1,5 +1,5 @@
-//! Table query latency (issue #5): `margin` with nearest and with
-//! interpolated lookup on the bundled ANYmal B table. Goal: p99 <= 1 us.
+//! Table query latency (issue #5): `margin` with nearest, interpolated,
+//! simplex and bounded lookup on the bundled ANYmal B table. Goal: p99 <= 1 us.
 //! Criterion gives the typical time; a second pass times 10^5 single
 //! queries to print the median and p99 (Instant's overhead, ~20 ns, included).
 
@@ -44,7 +44,15 @@ fn lookup(c: &mut Criterion) {
         Spec::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("data/sweeps/anymal_b_lf.toml"))
             .unwrap();
     let r = sweep::run(&spec, &Tolerances::default(), &|_| {});
-    let bytes = encode(&r.header, &r.cells).unwrap();
+    let plain = encode(&r.header, &r.cells).unwrap();
+    // With the grid boxes' bounds, as `ffp sweep` writes it.
+    let cal = sweep::calibrate(
+        &spec,
+        &Table::from_bytes(&plain).unwrap(),
+        spec.box_samples,
+        &Tolerances::default(),
+    );
+    let bytes = ffp::table::encode_with_bounds(&r.header, &r.cells, &cal.codes).unwrap();
     let t = Table::from_bytes(&bytes).unwrap();
     let ks = keys(1024);
     let f = [10.0, -5.0, -60.0];
@@ -67,7 +75,18 @@ fn lookup(c: &mut Criterion) {
             black_box(t.margin_simplex(black_box(&ks[i]), &f))
         })
     });
-    for (name, mode) in [("nearest", 0), ("simplex", 1), ("interpolated", 2)] {
+    c.bench_function("lookup/margin_bounded", |b| {
+        b.iter(|| {
+            i = (i + 1) & 1023;
+            black_box(t.margin_bounded(black_box(&ks[i]), &f))
+        })
+    });
+    for (name, mode) in [
+        ("nearest", 0),
+        ("simplex", 1),
+        ("interpolated", 2),
+        ("bounded", 3),
+    ] {
         let mut times = Vec::with_capacity(100_000);
         for n in 0..100_000 {
             let k = &ks[n & 1023];
@@ -75,7 +94,8 @@ fn lookup(c: &mut Criterion) {
             let a = match mode {
                 0 => t.margin(k, &f),
                 1 => t.margin_simplex(k, &f),
-                _ => t.margin_interpolated(k, &f),
+                2 => t.margin_interpolated(k, &f),
+                _ => t.margin_bounded(k, &f),
             };
             times.push(s.elapsed().as_secs_f64() * 1e9);
             black_box(a).ok();

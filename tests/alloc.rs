@@ -213,6 +213,19 @@ fn bound_update_does_not_allocate() {
     }
     assert_eq!(allocations() - before, 0);
     assert_eq!(ok, 10_000);
+    // The bounded blend's query (boxes with bounds written by hand: the
+    // allocation count, not the calibration, is under test).
+    let bounds = vec![(6u8, 20u8); 3];
+    let bytes = ffp::table::encode_with_bounds(&header, &cells, &bounds).unwrap();
+    let t = ffp_lookup::Table::from_bytes(&bytes).unwrap();
+    let before = allocations();
+    let mut sum = 0.0;
+    for i in 0..10_000 {
+        let f = [0.01 * (i % 97) as f64, -5.0, -40.0];
+        sum += t.margin_bounded(&keys[i % 64], &f).unwrap().value;
+    }
+    assert_eq!(allocations() - before, 0);
+    assert!(sum.is_finite());
 }
 
 /// Issue #21 (in progress): heap allocations per default solve once the
