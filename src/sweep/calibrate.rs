@@ -215,9 +215,11 @@ fn calibrate_box(
             return Err(Unbounded::Sample);
         }
         lp.load(table, &key, &out.polytope)?;
-        for (e, &r) in need.iter_mut().zip(&RELATIVE_CANDIDATES) {
-            let over = lp.overstatement(&out.polytope, r * psi)?;
-            *e = e.max(over / psi);
+        let pulls = RELATIVE_CANDIDATES.map(|r| r * psi);
+        let mut over = [0.0; RELATIVE_CANDIDATES.len()];
+        lp.overstatements(&out.polytope, &pulls, &mut over)?;
+        for (e, o) in need.iter_mut().zip(over) {
+            *e = e.max(o / psi);
         }
     }
     // The pair that refuses least: a force a fraction of the way to a
@@ -291,14 +293,22 @@ impl Lp {
         Ok(())
     }
 
-    /// The largest `blend(f) - pull |f|_1 - exact margin(f)` over `f` in
-    /// the exact FFP `p` (loaded by [`Lp::load`]); or the largest `blend(f)
-    /// - pull |f|_1` if its maximiser lies outside `p`.
-    fn overstatement(&mut self, p: &Polytope, pull: f64) -> Result<f64, Unbounded> {
+    /// Per pull of `pulls`, into `worst`: the largest `blend(f) - pull
+    /// |f|_1 - exact margin(f)` over `f` in the exact FFP `p` (loaded by
+    /// [`Lp::load`]), or the largest `blend(f) - pull |f|_1` if its
+    /// maximiser lies outside `p`.
+    fn overstatements(
+        &mut self,
+        p: &Polytope,
+        pulls: &[f64],
+        worst: &mut [f64],
+    ) -> Result<(), Unbounded> {
         // Coordinates shifted to a point inside every row, so that the
         // origin is feasible and the simplex starts by a crash: the exact
         // FFP's vertex centroid, each t_j one newton below its corner's
-        // margin there.
+        // margin there. The rows do not depend on the pull (only the
+        // objective does), so every candidate is solved on one start, each
+        // from the last optimum.
         let nv = p.n_vertices().max(1) as f64;
         let mut centre = [0.0; 3];
         for v in 0..p.n_vertices() {
@@ -332,47 +342,47 @@ impl Lp {
         let big = 4.0 * depth;
         let j = self.corners.len();
         let k = 3 + j + 3;
-        let base: f64 = self
-            .corners
-            .iter()
-            .zip(&t0)
-            .map(|((w, _), t)| w * t)
-            .sum::<f64>()
-            - pull * (u0[0] + u0[1] + u0[2]);
+        let blend0: f64 = self.corners.iter().zip(&t0).map(|((w, _), t)| w * t).sum();
+        let base = |pull: f64| blend0 - pull * (u0[0] + u0[1] + u0[2]);
         let exact_margin = |f: &[f64; 3], exact: &[([f64; 3], f64)]| {
             exact
                 .iter()
                 .map(|(n, b)| b - dot(n, f))
                 .fold(f64::INFINITY, f64::min)
         };
-        // The blend's maximiser over a box of forces around the centre.
+        worst.iter_mut().for_each(|w| *w = f64::NEG_INFINITY);
+        // The pulled blend's maximiser over a box of forces around the
+        // centre.
         self.rows(k, false, &centre, &t0, &u0, big, depth);
         self.simplex
             .start(k, &self.a, &self.b, 4.0 * big)
             .map_err(|_| Unbounded::Lp)?;
-        self.objective(k, None, pull);
-        let top = self.simplex.maximize(&self.c).map_err(|_| Unbounded::Lp)? + base;
-        let z = self.simplex.vertex();
-        let g = [z[0] + centre[0], z[1] + centre[1], z[2] + centre[2]];
-        let mut worst = f64::NEG_INFINITY;
-        if exact_margin(&g, &self.exact) < 0.0 {
-            worst = top;
+        for (w, &pull) in worst.iter_mut().zip(pulls) {
+            self.objective(k, None, pull);
+            let top = self.simplex.maximize(&self.c).map_err(|_| Unbounded::Lp)? + base(pull);
+            let z = self.simplex.vertex();
+            let g = [z[0] + centre[0], z[1] + centre[1], z[2] + centre[2]];
+            if exact_margin(&g, &self.exact) < 0.0 {
+                *w = top;
+            }
         }
-        // Over the exact FFP, one objective per exact facet.
+        // Over the exact FFP, one objective per exact facet and pull.
         self.rows(k, true, &centre, &t0, &u0, big, depth);
         self.simplex
             .start(k, &self.a, &self.b, 4.0 * big)
             .map_err(|_| Unbounded::Lp)?;
         for l in 0..self.exact.len() {
             let (n, b) = self.exact[l];
-            self.objective(k, Some(&n), pull);
-            let v = self.simplex.maximize(&self.c).map_err(|_| Unbounded::Lp)?;
-            worst = worst.max(v + base + dot(&n, &centre) - b);
+            for (w, &pull) in worst.iter_mut().zip(pulls) {
+                self.objective(k, Some(&n), pull);
+                let v = self.simplex.maximize(&self.c).map_err(|_| Unbounded::Lp)?;
+                *w = w.max(v + base(pull) + dot(&n, &centre) - b);
+            }
         }
-        if !worst.is_finite() {
+        if worst.iter().any(|w| !w.is_finite()) {
             return Err(Unbounded::Lp);
         }
-        Ok(worst)
+        Ok(())
     }
 
     /// Rows of `(f - centre, t - t0, u - u0)`: every corner's facets with
