@@ -99,10 +99,16 @@ fn expected(t: &Table<'_>, n: usize) -> Vec<String> {
             Ok(a) => (0, i32::from(a.clamped), a.value),
             Err(e) => (query_code(e), 0, 0.0),
         };
+        // The bounded blend (`interpolate` 2 in C).
+        let (sb, bounded) = match t.margin_bounded(&key, &f) {
+            Ok(a) => (0, a.value),
+            Err(e) => (query_code(e), 0.0),
+        };
         let b = |x: f64| format!("{:016x}", x.to_bits());
         lines.push(format!(
-            "{st} {sm} {clamped} {} {} {} {} {} {} {} {}",
+            "{st} {sm} {clamped} {} {sb} {} {} {} {} {} {} {} {}",
             b(margin),
+            b(bounded),
             b(out.device_force[0]),
             b(out.device_force[1]),
             b(out.device_force[2]),
@@ -134,8 +140,17 @@ fn c_program_gives_the_rust_answers() {
     let dir = tempfile::tempdir().unwrap();
     // A real table: the bundled ANYmal B sweep.
     let spec = ffp::sweep::Spec::load(&root.join("data/sweeps/anymal_b_lf.toml")).unwrap();
-    let r = ffp::sweep::run(&spec, &ffp::tolerance::Tolerances::default(), &|_| {});
-    let bytes = ffp::table::encode(&r.header, &r.cells).unwrap();
+    let tol = ffp::tolerance::Tolerances::default();
+    let r = ffp::sweep::run(&spec, &tol, &|_| {});
+    // With its grid boxes' bounds, as `ffp sweep` writes it.
+    let plain = ffp::table::encode(&r.header, &r.cells).unwrap();
+    let cal = ffp::sweep::calibrate(
+        &spec,
+        &Table::from_bytes(&plain).unwrap(),
+        spec.box_samples,
+        &tol,
+    );
+    let bytes = ffp::table::encode_with_bounds(&r.header, &r.cells, &cal.codes).unwrap();
     let table = dir.path().join("t.ffpt");
     std::fs::write(&table, &bytes).unwrap();
     let exe = dir.path().join("replay");

@@ -89,8 +89,13 @@ int main(int argc, char **argv) {
     double margin = 0.0;
     int clamped = 0;
     int sm = ffp_table_margin(t, key, n_axes, f, in.interpolate, &margin, &clamped);
-    printf("%d %d %d %016llx %016llx %016llx %016llx %016llx %016llx %016llx %016llx\n", st,
-           sm, clamped, bits(margin), bits(out.device_force[0]), bits(out.device_force[1]),
+    /* The bounded blend. */
+    double bounded = 0.0;
+    int sb = ffp_table_margin(t, key, n_axes, f, 2, &bounded, NULL);
+    if (sb != FFP_STATUS_OK) bounded = 0.0;
+    printf("%d %d %d %016llx %d %016llx %016llx %016llx %016llx %016llx %016llx %016llx %016llx\n",
+           st, sm, clamped, bits(margin), sb, bits(bounded), bits(out.device_force[0]),
+           bits(out.device_force[1]),
            bits(out.device_force[2]), bits(out.foot_offset[0]), bits(out.foot_offset[1]),
            bits(out.foot_offset[2]), bits(out.force_margin));
   }
