@@ -46,7 +46,7 @@ pub const SAFETY: f64 = 1.5;
 
 /// The relative bounds (N per newton of the force's 1-norm) a calibration
 /// tries per box, each with the absolute bound it then needs.
-pub const RELATIVE_CANDIDATES: [f64; 6] = [0.002, 0.004, 0.008, 0.015, 0.025, 0.04];
+pub const RELATIVE_CANDIDATES: [f64; 4] = [0.004, 0.008, 0.015, 0.025];
 
 /// Added to every box's absolute bound (N), after the safety factor: the
 /// blend's error where the FFP's boundary passes within a fraction of a
