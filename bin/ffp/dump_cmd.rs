@@ -400,14 +400,7 @@ fn summary(args: &DumpArgs, t: &Table<'_>) -> Result<()> {
     let (mmin, mmed, mmax) = (mf(0), mf(min_force.len() / 2), min_force.last().copied());
     // The grid boxes' error bounds (a box per cell below every last index).
     let boxes = (0..t.n_cells())
-        .filter(|&i| {
-            let mut idx = [0u32; ffp_lookup::format::MAX_AXES];
-            ffp_lookup::grid::grid_index(t.axes(), i, &mut idx).is_ok()
-                && t.axes()
-                    .iter()
-                    .zip(&idx)
-                    .all(|(a, &k)| a.count < 2 || k + 1 < a.count)
-        })
+        .filter(|&i| ffp_lookup::grid::is_box_lower(t.axes(), i))
         .count();
     let mut bound_e = Vec::new();
     let mut bound_r = Vec::new();

@@ -313,6 +313,18 @@ pub fn simplex(axes: &[Axis<'_>], key: &[f64]) -> Result<SimplexCells, GridError
     Ok(out)
 }
 
+/// Whether cell `cell` is the lower corner of a grid box (below the last
+/// index on every axis of two or more points): the cells that hold a box's
+/// bounds (`Table::margin_bounded`).
+pub fn is_box_lower(axes: &[Axis<'_>], cell: u64) -> bool {
+    let mut idx = [0u32; MAX_AXES];
+    grid_index(axes, cell, &mut idx).is_ok()
+        && axes
+            .iter()
+            .zip(&idx)
+            .all(|(a, &k)| a.count < 2 || k + 1 < a.count)
+}
+
 /// The shape of the bounded blend's error over a grid box
 /// (`Table::margin_bounded`), from the key's fractions on the box's axes
 /// of two or more points: the mean of `4 x (1 - x)`, 0 on grid points and
@@ -353,6 +365,26 @@ mod tests {
                 count: 1,
             },
         ]
+    }
+
+    /// Boxes: below the last index of the axes of 3 and 5 points (2 x 4),
+    /// any index of the single-point axis; the shape is 0 on grid points.
+    #[test]
+    fn box_lower_corners_and_error_shape() {
+        let a = axes();
+        let lowers: Vec<u64> = (0..15).filter(|&i| is_box_lower(&a, i)).collect();
+        let mut want = Vec::new();
+        for i in 0..2u32 {
+            for j in 0..4u32 {
+                want.push(index_of(&a, &[i, j, 0]));
+            }
+        }
+        assert_eq!(lowers, want);
+        assert!(!is_box_lower(&a, 15));
+        assert_eq!(error_shape(&[]), 0.0);
+        assert_eq!(error_shape(&[0.0, 1.0]), 0.0);
+        assert_eq!(error_shape(&[0.5, 0.5]), 1.0);
+        assert_eq!(error_shape(&[0.5, 0.0]), 0.5);
     }
 
     /// Cell index, grid index and key round-trip over every cell.

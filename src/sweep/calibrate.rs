@@ -102,14 +102,7 @@ pub fn calibrate(spec: &Spec, table: &Table<'_>, samples: usize, tol: &Tolerance
     // Lower corners of boxes: every index below the last on axes of two
     // or more points.
     let lowers: Vec<u64> = (0..n)
-        .filter(|&i| {
-            let mut idx = [0u32; ffp_lookup::format::MAX_AXES];
-            ffp_lookup::grid::grid_index(axes, i, &mut idx).is_ok()
-                && axes
-                    .iter()
-                    .zip(&idx)
-                    .all(|(a, &k)| a.count < 2 || k + 1 < a.count)
-        })
+        .filter(|&i| ffp_lookup::grid::is_box_lower(axes, i))
         .collect();
     // A table of a single point per axis has no box to calibrate.
     if axes.iter().all(|a| a.count < 2) {
