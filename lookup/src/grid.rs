@@ -260,7 +260,11 @@ impl SimplexCells {
 /// at a time in order of decreasing fraction), lower corner first; one
 /// cell on a grid point.
 pub fn simplex(axes: &[Axis<'_>], key: &[f64]) -> Result<SimplexCells, GridError> {
-    let p = locate(axes, key)?;
+    Ok(simplex_at(axes, &locate(axes, key)?))
+}
+
+/// [`simplex`] of a key already located ([`locate`]).
+pub fn simplex_at(axes: &[Axis<'_>], p: &Position) -> SimplexCells {
     // Axes by decreasing fraction (insertion sort: at most MAX_AXES).
     let mut order = [0usize; MAX_AXES];
     for (k, o) in order.iter_mut().enumerate() {
@@ -310,7 +314,7 @@ pub fn simplex(axes: &[Axis<'_>], key: &[f64]) -> Result<SimplexCells, GridError
     if let Some(w) = out.weight.get_mut(out.len - 1) {
         *w = above;
     }
-    Ok(out)
+    out
 }
 
 /// Whether cell `cell` is the lower corner of a grid box (below the last

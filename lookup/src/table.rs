@@ -495,15 +495,20 @@ impl<'a> Table<'a> {
     pub fn margin_blend(&self, key: &[f64], f: &[f64; 3]) -> Result<Answer, QueryError> {
         check_force(f)?;
         let sc = self.simplex_cells(key)?;
+        Ok(Answer {
+            value: self.blend(&sc, f)?,
+            cell: sc.lower,
+            clamped: sc.clamped,
+        })
+    }
+
+    /// `sum_j w_j m_j(f)` over the simplex's corner cells.
+    fn blend(&self, sc: &SimplexCells, f: &[f64; 3]) -> Result<f64, QueryError> {
         let mut sum = 0.0;
         for (&i, &w) in sc.cells().iter().zip(sc.weights()) {
             sum += w * self.cell(i).ok_or(QueryError::Corrupt)?.margin(f)?;
         }
-        Ok(Answer {
-            value: sum,
-            cell: sc.lower,
-            clamped: sc.clamped,
-        })
+        Ok(sum)
     }
 
     /// A conservative margin between grid points that gives away less
@@ -527,12 +532,11 @@ impl<'a> Table<'a> {
     /// [`QueryError::NoBound`], except on a grid point.
     pub fn margin_bounded(&self, key: &[f64], f: &[f64; 3]) -> Result<Answer, QueryError> {
         check_force(f)?;
-        let sc = self.simplex_cells(key)?;
-        let mut sum = 0.0;
-        for (&i, &w) in sc.cells().iter().zip(sc.weights()) {
-            sum += w * self.cell(i).ok_or(QueryError::Corrupt)?.margin(f)?;
-        }
-        let (bx, psi) = self.box_of(key)?;
+        // One location for both the simplex and the box.
+        let p = grid::locate(self.axes(), key)?;
+        let sc = grid::simplex_at(self.axes(), &p);
+        let mut sum = self.blend(&sc, f)?;
+        let (bx, psi) = self.box_at(&p);
         if psi > 0.0 {
             let (e, r) = self.box_bounds(bx).ok_or(QueryError::NoBound)?;
             let norm1 = abs(f[0]) + abs(f[1]) + abs(f[2]);
@@ -550,7 +554,11 @@ impl<'a> Table<'a> {
     /// error shape `psi` ([`crate::grid::error_shape`]) of
     /// [`Table::margin_bounded`].
     pub fn box_of(&self, key: &[f64]) -> Result<(u64, f64), QueryError> {
-        let p = grid::locate(self.axes(), key)?;
+        Ok(self.box_at(&grid::locate(self.axes(), key)?))
+    }
+
+    /// [`Table::box_of`] of a located key.
+    fn box_at(&self, p: &grid::Position) -> (u64, f64) {
         let mut idx = p.lower;
         let mut fracs = [0.0; MAX_AXES];
         let mut n = 0;
@@ -569,7 +577,7 @@ impl<'a> Table<'a> {
             }
         }
         let psi = grid::error_shape(fracs.get(..n).unwrap_or(&[]));
-        Ok((self.index_of(&idx), psi))
+        (self.index_of(&idx), psi)
     }
 
     /// The bounds of the box whose lower corner is cell `i`: the absolute

@@ -34,7 +34,7 @@ use super::spec::Spec;
 use crate::kinematics::Workspace;
 use crate::polytope::Polytope;
 use crate::polytope::lp::Simplex;
-use crate::solver::realtime::{Capacity, Output, Solver, Status};
+use crate::solver::realtime::{Output, Solver, Status};
 use crate::tolerance::Tolerances;
 use ffp_lookup::format::{
     NO_BOUND, bound_of_code, code_of_bound, code_of_relative, relative_of_code,
@@ -114,10 +114,8 @@ pub fn calibrate(spec: &Spec, table: &Table<'_>, samples: usize, tol: &Tolerance
         .par_iter()
         .map_init(
             || {
-                let mut rt = Solver::with_tolerances(model, Capacity::default(), *tol);
-                rt.set_warm_start(false);
-                let out = Output::new(rt.capacity());
-                (Workspace::new(model), rt, out, Lp::new(tol))
+                let (ws, rt, out) = super::run::cold_worker(model, tol);
+                (ws, rt, out, Lp::new(tol))
             },
             |(ws, rt, out, lp), &lower| {
                 let r = calibrate_box(

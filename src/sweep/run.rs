@@ -39,6 +39,22 @@ pub fn run(spec: &Spec, tol: &Tolerances, progress: &(dyn Fn(usize) + Sync)) -> 
     }
 }
 
+/// A sweep worker's state: the real-time solver (the CLI's and the
+/// controller's code path, its buffers reused cell to cell), its output
+/// and a kinematics workspace. Cold solves: a warm start's polytope is the
+/// cold one's within tolerance but not to the bit, and which cells a
+/// worker saw before depends on the thread count; the table's bytes must
+/// not.
+pub(crate) fn cold_worker(
+    model: &crate::robot::Model,
+    tol: &Tolerances,
+) -> (Workspace, Solver, Output) {
+    let mut rt = Solver::with_tolerances(model, Capacity::default(), *tol);
+    rt.set_warm_start(false);
+    let out = Output::new(rt.capacity());
+    (Workspace::new(model), rt, out)
+}
+
 /// Sweep the cells `range` (index order, first axis slowest), in parallel;
 /// `fallbacks` counts the solves whose projection fell back (see
 /// [`SweepResult::fallbacks`]).
@@ -55,18 +71,7 @@ pub fn run_cells(
     range
         .into_par_iter()
         .map_init(
-            || {
-                // Per worker: the real-time solver (the CLI's and the
-                // controller's code path, its buffers reused cell to cell).
-                let mut rt = Solver::with_tolerances(model, Capacity::default(), *tol);
-                // Cold solves: a warm start's polytope is the cold one's
-                // within tolerance but not to the bit, and which cells a
-                // worker saw before depends on the thread count; the
-                // table's bytes must not.
-                rt.set_warm_start(false);
-                let out = Output::new(rt.capacity());
-                (Workspace::new(model), rt, out)
-            },
+            || cold_worker(model, tol),
             |(ws, rt, out), i| {
                 let key = spec.key(i as usize);
                 let cell = match cell_config(spec, ws, &key, &ground, &foot0) {
