@@ -80,40 +80,46 @@ impl Lu {
             self.m[r] = *row;
             self.perm[r] = r;
         }
+        // One elimination step per column, each with its bounds known at
+        // compile time, so that every loop unrolls (the generic loop spent
+        // most of its instructions on bookkeeping).
+        self.eliminate::<0>()
+            && self.eliminate::<1>()
+            && self.eliminate::<2>()
+            && self.eliminate::<3>()
+            && self.eliminate::<4>()
+            && self.eliminate::<5>()
+    }
+
+    /// Column `C`'s elimination step: pivot (partial pivoting), then the
+    /// rows below it; `false` for a singular pivot.
+    #[inline(always)]
+    fn eliminate<const C: usize>(&mut self) -> bool {
         let m = &mut self.m;
-        for c in 0..K {
-            let mut p = c;
-            let mut best = m[c][c].abs();
-            for r in c + 1..K {
-                if m[r][c].abs() > best {
-                    best = m[r][c].abs();
-                    p = r;
-                }
+        let mut p = C;
+        let mut best = m[C][C].abs();
+        for r in C + 1..K {
+            let v = m[r][C].abs();
+            if v > best {
+                best = v;
+                p = r;
             }
-            if best < SINGULAR {
-                return false;
+        }
+        if best < SINGULAR {
+            return false;
+        }
+        if p != C {
+            m.swap(p, C);
+            self.perm.swap(p, C);
+        }
+        let pivot = m[C];
+        let inv = 1.0 / pivot[C];
+        for row in m.iter_mut().skip(C + 1) {
+            let f = row[C] * inv;
+            for j in C + 1..K {
+                row[j] -= f * pivot[j];
             }
-            if p != c {
-                m.swap(p, c);
-                self.perm.swap(p, c);
-            }
-            // The pivot row with its first c + 1 entries zeroed: every
-            // update runs over a whole row (unrolled) and leaves the
-            // multipliers stored left of the diagonal alone.
-            let mut pivot = m[c];
-            let inv = 1.0 / pivot[c];
-            for (j, x) in pivot.iter_mut().enumerate() {
-                if j <= c {
-                    *x = 0.0;
-                }
-            }
-            for row in m.iter_mut().skip(c + 1) {
-                let f = row[c] * inv;
-                for (x, y) in row.iter_mut().zip(&pivot) {
-                    *x -= f * y;
-                }
-                row[c] = f;
-            }
+            row[C] = f;
         }
         true
     }
