@@ -14,12 +14,15 @@ use crate::tolerance::Tolerances;
 /// `p` with near-coplanar facets and near-coincident vertices merged (`p`
 /// itself when nothing merges).
 pub fn merge_close(p: Polytope, tol: &Tolerances) -> Polytope {
-    merged(&p, tol, &mut Vec::new()).unwrap_or(p)
+    merged(&p, tol, &mut Default::default()).unwrap_or(p)
 }
 
 /// The merged polytope, `None` when nothing merges (then `p` is the
-/// answer; no allocation once `sorted` is large enough).
-pub fn merged(p: &Polytope, tol: &Tolerances, sorted: &mut Vec<u128>) -> Option<Polytope> {
+/// answer; no allocation once `sorted` is large enough). `sorted` holds
+/// the facets' and the vertices' sort orders of the last call, the start
+/// of this call's sorts: a polytope that moved a little since (a warm
+/// solve) sorts in linear time. The answer does not depend on them.
+pub fn merged(p: &Polytope, tol: &Tolerances, sorted: &mut [Vec<u128>; 2]) -> Option<Polytope> {
     if p.is_empty() || p.aff_dim == 0 {
         return None;
     }
@@ -51,8 +54,9 @@ pub fn merged(p: &Polytope, tol: &Tolerances, sorted: &mut Vec<u128>) -> Option<
     // so, without building the groups.
     let facet_key = |f: usize| p.h.normal(f)[0];
     let vertex_key = |v: usize| p.v.point(v)[0];
-    if !any_pair(nf, facet_key, tol.facet_normal, same_facet, sorted)
-        && !any_pair(nv, vertex_key, close, same_vertex, sorted)
+    let [by_facet, by_vertex] = sorted;
+    if !any_pair(nf, facet_key, tol.facet_normal, same_facet, by_facet)
+        && !any_pair(nv, vertex_key, close, same_vertex, by_vertex)
     {
         return None;
     }
@@ -120,12 +124,21 @@ fn any_pair(
     sorted: &mut Vec<u128>,
 ) -> bool {
     // One integer per item: the key's order (the sign bit flipped maps
-    // `total_key`'s i64 order to u64), then the index.
-    sorted.clear();
-    sorted.extend((0..n).map(|i| {
+    // `total_key`'s i64 order to u64), then the index. Items are listed in
+    // the last call's order when it had as many (the sort then finds one
+    // sorted run if nothing moved past another), else in index order.
+    let packed = |i: usize| {
         let k = super::total_key(key(i)) as u64 ^ (1 << 63);
         (u128::from(k) << 64) | i as u128
-    }));
+    };
+    if sorted.len() == n {
+        for x in sorted.iter_mut() {
+            *x = packed(*x as u64 as usize);
+        }
+    } else {
+        sorted.clear();
+        sorted.extend((0..n).map(packed));
+    }
     sorted.sort_unstable();
     let sorted = &*sorted;
     let item = |a: usize| sorted[a] as u64 as usize;

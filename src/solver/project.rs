@@ -144,8 +144,8 @@ pub struct Scratch {
     /// The first support points and their bank indices.
     found: Vec<[f64; 3]>,
     found_ids: Vec<usize>,
-    /// The facet merge's sort buffer.
-    sorted: Vec<u128>,
+    /// The facet merge's sort buffers (facets, vertices).
+    sorted: [Vec<u128>; 2],
     /// Whether the last projection merged near-coplanar facets (a path
     /// that allocates).
     merged: bool,
@@ -194,7 +194,8 @@ impl Scratch {
         self.lp_offsets.reserve(rows);
         self.found.reserve(16);
         self.found_ids.reserve(16);
-        self.sorted.reserve(vertices.max(facets));
+        self.sorted[0].reserve(facets);
+        self.sorted[1].reserve(vertices);
         self.keys.reserve(rows);
         self.face_cert.reserve(faces);
         self.warm.reserve(vertices, facets);
