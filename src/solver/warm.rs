@@ -204,19 +204,37 @@ fn slot_of(key: u32) -> Option<usize> {
     (group < GROUPS && local < GROUP).then_some(group * GROUP + local)
 }
 
-/// The rows a basis's keys name this solve.
-fn basis_rows(table: &[u16], keys: &[u32; K]) -> Result<[usize; K], Miss> {
+/// A basis as its rows' key-table slots, sorted (slots, unlike row
+/// indices, do not shift when pruning drops other rows; looked up without
+/// decoding the keys each solve).
+type Basis = [u16; K];
+
+/// The rows a basis names this solve.
+fn basis_rows(table: &[u16], basis: &Basis) -> Result<[usize; K], Miss> {
     let mut idx = [0usize; K];
-    for (i, &key) in idx.iter_mut().zip(keys) {
-        *i = row_of(table, key).ok_or(Miss::RowGone)?;
+    for (i, &slot) in idx.iter_mut().zip(basis) {
+        let row = *table.get(usize::from(slot)).ok_or(Miss::RowGone)?;
+        if row == NO_ROW {
+            return Err(Miss::RowGone);
+        }
+        *i = usize::from(row);
     }
     Ok(idx)
 }
 
-/// The row a key names this solve, if any.
-fn row_of(table: &[u16], key: u32) -> Option<usize> {
-    let row = *table.get(slot_of(key)?)?;
-    (row != NO_ROW).then_some(row as usize)
+/// The basis of the rows `idx` (named by `keys`).
+fn basis_of(idx: &[usize; K], keys: &[u32]) -> Result<Basis, Miss> {
+    let mut b = [0u16; K];
+    for (s, &i) in b.iter_mut().zip(idx) {
+        let slot = keys
+            .get(i)
+            .copied()
+            .and_then(slot_of)
+            .ok_or(Miss::RowGone)?;
+        *s = u16::try_from(slot).map_err(|_| Miss::RowGone)?;
+    }
+    b.sort_unstable();
+    Ok(b)
 }
 
 /// Most pivots a repair makes before giving up (the cold solve then runs):
@@ -379,9 +397,10 @@ pub(crate) struct Cold<'a> {
 pub(crate) struct Warm {
     /// Whether the structure below describes the last solve's FFP.
     valid: bool,
-    /// Row keys per basis: the vertices' (in output order), then the
-    /// facet certificates that are no vertex's.
-    bases: Vec<[u32; K]>,
+    /// Per basis its rows' key-table slots ([`slot_of`] of their keys,
+    /// sorted): the vertices' (in output order), then the facet
+    /// certificates that are no vertex's.
+    bases: Vec<Basis>,
     /// Number of vertices.
     nv: usize,
     /// Per vertex: the direction whose LP found it (its basis is optimal
@@ -466,11 +485,11 @@ impl Warm {
         }
         self.valid = false;
         let (nv, nf) = (out.n_vertices(), out.n_facets());
-        let key_basis = |id: usize| -> Option<[u32; K]> {
+        let key_basis = |id: usize| -> Option<Basis> {
             let b = bank.basis(id, K);
-            let mut k = [0u32; K];
+            let mut k = [0u16; K];
             for (kj, &i) in k.iter_mut().zip(b) {
-                *kj = *keys.get(i)?;
+                *kj = u16::try_from(slot_of(*keys.get(i)?)?).ok()?;
             }
             k.sort_unstable();
             Some(k)
@@ -617,16 +636,27 @@ impl Warm {
         );
         let least = &mut self.least[..nb];
         let (arows, _) = normals.as_chunks::<K>();
-        for (r, &bi) in arows.iter().zip(offsets) {
-            for v in 0..nb {
-                let slack = bi
-                    - (r[0] * z0[v]
-                        + r[1] * z1[v]
-                        + r[2] * z2[v]
-                        + r[3] * z3[v]
-                        + r[4] * z4[v]
-                        + r[5] * z5[v]);
-                least[v] = if slack < least[v] { slack } else { least[v] };
+        // Two rows per pass over the points: each point's coordinates are
+        // loaded once for both (the pass is a sixth of a warm solve).
+        let (pairs, last) = arows.as_chunks::<2>();
+        let (bpairs, blast) = offsets.as_chunks::<2>();
+        for ([r, q], [br, bq]) in pairs.iter().zip(bpairs) {
+            let cols = z0.iter().zip(z1).zip(z2).zip(z3).zip(z4).zip(z5);
+            for (l, (((((x0, x1), x2), x3), x4), x5)) in least.iter_mut().zip(cols) {
+                let sr =
+                    br - (r[0] * x0 + r[1] * x1 + r[2] * x2 + r[3] * x3 + r[4] * x4 + r[5] * x5);
+                let sq =
+                    bq - (q[0] * x0 + q[1] * x1 + q[2] * x2 + q[3] * x3 + q[4] * x4 + q[5] * x5);
+                let m = if sq < sr { sq } else { sr };
+                *l = if m < *l { m } else { *l };
+            }
+        }
+        for (r, &bi) in last.iter().zip(blast) {
+            let cols = z0.iter().zip(z1).zip(z2).zip(z3).zip(z4).zip(z5);
+            for (l, (((((x0, x1), x2), x3), x4), x5)) in least.iter_mut().zip(cols) {
+                let slack =
+                    bi - (r[0] * x0 + r[1] * x1 + r[2] * x2 + r[3] * x3 + r[4] * x4 + r[5] * x5);
+                *l = if slack < *l { slack } else { *l };
             }
         }
         for (n, (b, lu)) in self.bases.iter_mut().zip(self.lu.iter_mut()).enumerate() {
@@ -642,8 +672,7 @@ impl Warm {
                 // vertex lead to the basis now optimal there.
                 let c = in_z(&self.dirs[n]);
                 let z = rows.dual_repair(&mut idx, &c, lu)?;
-                *b = idx.map(|i| keys[i]);
-                b.sort_unstable();
+                *b = basis_of(&idx, keys)?;
                 z
             } else {
                 return Err(Miss::Infeasible);
@@ -720,8 +749,7 @@ impl Warm {
                     self.cert[g] = self.bases.len() - 1;
                     self.bases.len() - 1
                 };
-                self.bases[own_slot] = idx.map(|i| keys[i]);
-                self.bases[own_slot].sort_unstable();
+                self.bases[own_slot] = basis_of(&idx, keys)?;
                 self.lu[own_slot] = lu;
                 self.z[own_slot] = z;
                 z
