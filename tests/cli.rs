@@ -438,7 +438,7 @@ fn bench_random_times_the_real_time_solver() {
 
 /// Issue #21: `ffp bench --walk N` solves the same N walk steps warm and
 /// cold; standing still (`--step-scale 0`) every solve after the first is
-/// warm, and a cold run never is.
+/// warm, and a cold run never is; `--hits` replays the warm steps alone.
 #[test]
 fn bench_walk_times_warm_and_cold_solves() {
     let case = util::root().join("tests/cases/b17_roll_p02_LF.json");
@@ -468,6 +468,13 @@ fn bench_walk_times_warm_and_cold_solves() {
     assert_eq!(w["step_mm"], 1.0);
     let hits = w["warm_steps"].as_u64().unwrap();
     assert!(hits > 0 && hits < 40, "{w}");
+    // --hits replays the warm run's warm steps, each after a cold solve
+    // of the step before; those are warm again.
+    let replay = lines(&["bench", c, "--walk", "40", "--hits", "--json"]);
+    assert_eq!(replay.len(), 3);
+    let h = by_mode(&replay, "hits");
+    assert_eq!(h["replayed"].as_u64(), Some(hits), "{h}");
+    assert_eq!(h["warm"].as_u64(), Some(hits), "{h}");
 }
 
 /// `ffp solve --write-lift`: the lift as a cddlib `.ine` file (12

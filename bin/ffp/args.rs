@@ -467,6 +467,12 @@ pub struct BenchArgs {
         allow_negative_numbers = true
     )]
     pub step_scale: f64,
+    /// With --walk: also replay every step the warm run took warm, each
+    /// after a cold solve of the step before, and print how many (the
+    /// replays run in `walk_hit`, so that an instruction count with
+    /// callgrind's `--toggle-collect` takes the warm hits alone).
+    #[arg(long, requires = "walk")]
+    pub hits: bool,
 }
 
 pub use ffp::config::parse_vec3;

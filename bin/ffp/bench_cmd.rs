@@ -29,7 +29,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         return random(&cases, n, args.json, !args.no_fallback);
     }
     if let Some(n) = args.walk {
-        return walk(&cases, n, args.step_scale, args.json);
+        return walk(&cases, n, args.step_scale, args.hits, args.json);
     }
     let methods: Vec<MethodArg> = if args.method.is_empty() {
         // "both" is a check, not a method of its own.
@@ -194,7 +194,7 @@ fn uniform(seed: u64) -> impl FnMut() -> f64 {
 
 /// `--walk N`: the real-time solver along a walk of small steps, warm and
 /// cold on the same configurations.
-fn walk(cases: &[ffp::Case], n: usize, scale: f64, json: bool) -> Result<()> {
+fn walk(cases: &[ffp::Case], n: usize, scale: f64, hits_too: bool, json: bool) -> Result<()> {
     use ffp::solver::realtime::{Capacity, Output, Solver};
     use nalgebra::{Translation3, Unit, UnitQuaternion, Vector3};
     if !(1..=10_000_000).contains(&n) {
@@ -229,6 +229,7 @@ fn walk(cases: &[ffp::Case], n: usize, scale: f64, json: bool) -> Result<()> {
             }
         }
         let mut report = Vec::new();
+        let mut warm_steps = Vec::new();
         for warm in [true, false] {
             let mut solver = Solver::new(model, Capacity::default());
             solver.set_warm_start(warm);
@@ -245,10 +246,49 @@ fn walk(cases: &[ffp::Case], n: usize, scale: f64, json: bool) -> Result<()> {
                 times.push(start.elapsed().as_secs_f64() * 1e6);
                 ok += usize::from(status == ffp::solver::realtime::Status::Ok);
                 hits += usize::from(result.warm);
+                if warm {
+                    warm_steps.push(result.warm);
+                }
             }
             times.sort_by(f64::total_cmp);
             let q = |f: f64| times[((times.len() - 1) as f64 * f).round() as usize];
             report.push((warm, q(0.5), q(0.99), q(1.0), hits, ok));
+        }
+        // The warm hits alone: each hit step again, warm after a cold
+        // solve of the step before (the structure a cold solve keeps).
+        let mut replayed = None;
+        if hits_too {
+            let mut solver = Solver::new(model, Capacity::default());
+            let mut result = Output::new(solver.capacity());
+            let (mut tried, mut hit) = (0usize, 0usize);
+            for (i, pair) in configs.windows(2).enumerate() {
+                if !warm_steps.get(i + 1).copied().unwrap_or(false) {
+                    continue;
+                }
+                // Switching warm start on forgets the structure: the
+                // first solve is cold and keeps its own.
+                solver.set_warm_start(true);
+                walk_cold(&mut solver, &pair[0], &mut result);
+                walk_hit(&mut solver, &pair[1], &mut result);
+                tried += 1;
+                hit += usize::from(result.warm);
+            }
+            replayed = Some((tried, hit));
+        }
+        if let Some((tried, hit)) = replayed {
+            if json {
+                let v = serde_json::json!({
+                    "case": case.name, "walk": n, "step_mm": mm, "step_rad": rad,
+                    "mode": "hits", "replayed": tried, "warm": hit,
+                });
+                writeln!(out, "{v}")?;
+            } else {
+                writeln!(
+                    out,
+                    "{}: {tried} warm steps replayed after a cold solve of the step before, {hit} warm again",
+                    case.name
+                )?;
+            }
         }
         for (warm, median, p99, max, hits, ok) in report {
             let mode = if warm { "warm" } else { "cold" };
@@ -281,6 +321,16 @@ fn walk_warm(
     out: &mut ffp::solver::realtime::Output,
 ) -> ffp::solver::realtime::Status {
     std::hint::black_box(1u8);
+    solver.solve(c, out)
+}
+
+#[inline(never)]
+fn walk_hit(
+    solver: &mut ffp::solver::realtime::Solver,
+    c: &ffp::Config,
+    out: &mut ffp::solver::realtime::Output,
+) -> ffp::solver::realtime::Status {
+    std::hint::black_box(3u8);
     solver.solve(c, out)
 }
 

@@ -135,11 +135,12 @@ fn any_pair(
         for x in sorted.iter_mut() {
             *x = packed(*x as u64 as usize);
         }
+        sort_nearly_sorted(sorted);
     } else {
         sorted.clear();
         sorted.extend((0..n).map(packed));
+        sorted.sort_unstable();
     }
-    sorted.sort_unstable();
     let sorted = &*sorted;
     let item = |a: usize| sorted[a] as u64 as usize;
     (0..n).any(|a| {
@@ -149,6 +150,30 @@ fn any_pair(
             .take_while(|&j| key(j) - ki <= window)
             .any(|j| same(i.max(j), i.min(j)))
     })
+}
+
+/// Sort `v`, which is expected to be nearly sorted: insertion sort while
+/// it moves items past at most `4 len` others in all (a warm solve's
+/// polytope swaps a few neighbours: the general sort starts over after a
+/// single swap), else the general sort.
+fn sort_nearly_sorted(v: &mut [u128]) {
+    let mut budget = 4 * v.len();
+    for i in 1..v.len() {
+        let x = v[i];
+        let mut j = i;
+        while j > 0 && v[j - 1] > x {
+            if budget == 0 {
+                // Put the item back into the hole first.
+                v[j] = x;
+                v.sort_unstable();
+                return;
+            }
+            budget -= 1;
+            v[j] = v[j - 1];
+            j -= 1;
+        }
+        v[j] = x;
+    }
 }
 
 /// Greedy grouping of items `0..n` in order: an item joins the first
@@ -226,4 +251,41 @@ fn rebuild_with_eqs(out: &Polytope, p: &Polytope) -> super::HRep {
         h.push_eq(a, b);
     }
     h
+}
+
+#[cfg(test)]
+mod tests {
+    use super::sort_nearly_sorted;
+
+    #[test]
+    fn nearly_sorted_sort_sorts_anything() {
+        // Sorted, a few swaps, reversed (past the budget), with repeats.
+        let mut seed = 7u64;
+        let mut next = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1);
+            u128::from(seed >> 40)
+        };
+        let sorted: Vec<u128> = (0..200).map(|_| next()).collect::<Vec<_>>();
+        let mut want = sorted.clone();
+        want.sort_unstable();
+        let mut swapped = want.clone();
+        swapped.swap(3, 4);
+        swapped.swap(100, 107);
+        let mut reversed = want.clone();
+        reversed.reverse();
+        let repeats: Vec<u128> = (0..200).map(|i| (i % 7) as u128).collect();
+        let mut repeats_want = repeats.clone();
+        repeats_want.sort_unstable();
+        for (mut v, w) in [
+            (want.clone(), &want),
+            (swapped, &want),
+            (reversed, &want),
+            (sorted, &want),
+            (repeats, &repeats_want),
+            (Vec::new(), &Vec::new()),
+        ] {
+            sort_nearly_sorted(&mut v);
+            assert_eq!(&v, w);
+        }
+    }
 }
