@@ -384,6 +384,10 @@ fn negative_rays_and_absurd_options() {
             "--max-seconds",
         ),
         (vec!["bench", case, "--random", "0"], "--random"),
+        (
+            vec!["bench", case, "--random", "5", "--repeat", "0"],
+            "--repeat",
+        ),
         (vec!["bench", case, "--walk", "0"], "--walk"),
         (
             vec!["bench", case, "--walk", "5", "--step-scale", "-1"],
@@ -434,6 +438,19 @@ fn bench_random_times_the_real_time_solver() {
     for k in ["ok", "empty", "fallbacks", "merges"] {
         assert_eq!(runs[0][k], runs[1][k], "{k}");
     }
+    // --repeat K keeps each configuration's fastest of K solves: the
+    // same configurations and statuses, a tail without the plain solves'
+    // maximum above the whole maximum.
+    let mut repeated = args.to_vec();
+    repeated.extend(["--repeat", "3"]);
+    let out = util::ffp(&util::root(), &repeated);
+    assert!(out.status.success());
+    let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(r["repeat"], 3);
+    for k in ["ok", "empty", "fallbacks", "merges"] {
+        assert_eq!(r[k], v[k], "{k}");
+    }
+    assert!(r["plain_max_us"].as_f64().unwrap() <= r["max_us"].as_f64().unwrap());
 }
 
 /// Issue #21: `ffp bench --walk N` solves the same N walk steps warm and

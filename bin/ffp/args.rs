@@ -451,6 +451,11 @@ pub struct BenchArgs {
     /// (`Solver::set_exact_fallback(false)`, the bounded-time choice).
     #[arg(long, requires = "random")]
     pub no_fallback: bool,
+    /// With --random: solve each configuration this many times and take
+    /// its fastest (1 to 100): a VM's preemptions then stay out of the
+    /// tail, which is the solver's own.
+    #[arg(long, value_name = "K", default_value_t = 1, requires = "random")]
+    pub repeat: usize,
     /// Instead: time the real-time solver along a walk of this many small
     /// steps from each case (each step moves the base 1 mm and turns it
     /// 0.01 rad, random direction and axis, and every joint by up to 0.01

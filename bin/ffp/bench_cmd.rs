@@ -26,7 +26,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     }
     let cases = cases::load_all(&args.cases)?;
     if let Some(n) = args.random {
-        return random(&cases, n, args.json, !args.no_fallback);
+        return random(&cases, n, args.repeat, args.json, !args.no_fallback);
     }
     if let Some(n) = args.walk {
         return walk(&cases, n, args.step_scale, args.hits, args.json);
@@ -99,11 +99,14 @@ pub fn run(args: &BenchArgs) -> Result<()> {
 }
 
 /// `--random N`: the real-time solver on N random configurations per case.
-fn random(cases: &[ffp::Case], n: usize, json: bool, fallback: bool) -> Result<()> {
+fn random(cases: &[ffp::Case], n: usize, repeat: usize, json: bool, fallback: bool) -> Result<()> {
     use ffp::solver::realtime::{Capacity, Output, Solver, Status};
     use nalgebra::{Isometry3, Translation3, UnitQuaternion};
     if !(1..=10_000_000).contains(&n) {
         anyhow::bail!("--random: must be in 1..=10000000, got {n}");
+    }
+    if !(1..=100).contains(&repeat) {
+        anyhow::bail!("--repeat: must be in 1..=100, got {repeat}");
     }
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
@@ -119,6 +122,7 @@ fn random(cases: &[ffp::Case], n: usize, json: bool, fallback: bool) -> Result<(
         let mut times = Vec::with_capacity(n);
         let mut statuses = [0usize; 5];
         let (mut fallbacks, mut merges) = (0usize, 0usize);
+        let mut plain_max = 0.0f64;
         // Refused configurations: counted, the first one's reason shown.
         let mut first_failure: Option<String> = None;
         for _ in 0..n {
@@ -138,9 +142,20 @@ fn random(cases: &[ffp::Case], n: usize, json: bool, fallback: bool) -> Result<(
             let mu = 0.3 + 0.7 * unit();
             c.mu.iter_mut().for_each(|m| *m = mu);
             c.pyramid_faces = [4, 6, 8][((unit() * 3.0) as usize).min(2)];
-            let start = Instant::now();
-            let status = solver.solve(&c, &mut result);
-            times.push(start.elapsed().as_secs_f64() * 1e6);
+            let mut fastest = f64::INFINITY;
+            let mut status = Status::Failed;
+            for _ in 0..repeat {
+                let start = Instant::now();
+                status = solver.solve(&c, &mut result);
+                fastest = fastest.min(start.elapsed().as_secs_f64() * 1e6);
+            }
+            times.push(fastest);
+            // The slowest plain solve (no fallback, no merge, no refusal,
+            // which may come after a failed exact attempt): the tail
+            // without the paths that are known to be slow.
+            if !result.fallback && !result.merged && status != Status::Failed {
+                plain_max = plain_max.max(fastest);
+            }
             statuses[status as usize] += 1;
             fallbacks += usize::from(result.fallback);
             merges += usize::from(result.merged);
@@ -157,15 +172,22 @@ fn random(cases: &[ffp::Case], n: usize, json: bool, fallback: bool) -> Result<(
                 "p999_us": p999, "max_us": max, "max_over_median": max / median,
                 "ok": statuses[0], "empty": statuses[1], "degenerate": statuses[2],
                 "overflow": statuses[3], "failed": statuses[4], "first_failure": first_failure,
-                "fallbacks": fallbacks, "merges": merges,
+                "fallbacks": fallbacks, "merges": merges, "repeat": repeat,
+                "plain_max_us": plain_max, "plain_max_over_median": plain_max / median,
             });
             writeln!(out, "{v}")?;
         } else {
             writeln!(
                 out,
-                "{}: {n} random configurations, real-time solver: median {median:.1} us, p99 {p99:.1}, p99.9 {p999:.1}, max {max:.1} ({:.1}x median); ok {}, empty {}, degenerate {}, overflow {}, failed {}; {fallbacks} fallbacks, {merges} merges",
+                "{}: {n} random configurations{}, real-time solver: median {median:.1} us, p99 {p99:.1}, p99.9 {p999:.1}, max {max:.1} ({:.1}x median; without fallbacks, merges and refusals {plain_max:.1}, {:.1}x); ok {}, empty {}, degenerate {}, overflow {}, failed {}; {fallbacks} fallbacks, {merges} merges",
                 case.name,
+                if repeat > 1 {
+                    format!(" (fastest of {repeat} each)")
+                } else {
+                    String::new()
+                },
                 max / median,
+                plain_max / median,
                 statuses[0],
                 statuses[1],
                 statuses[2],
