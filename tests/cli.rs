@@ -388,6 +388,10 @@ fn negative_rays_and_absurd_options() {
             vec!["bench", case, "--random", "5", "--repeat", "0"],
             "--repeat",
         ),
+        (
+            vec!["bench", case, "--random", "5", "--only", "5"],
+            "--only",
+        ),
         (vec!["bench", case, "--walk", "0"], "--walk"),
         (
             vec!["bench", case, "--walk", "5", "--step-scale", "-1"],
@@ -451,6 +455,18 @@ fn bench_random_times_the_real_time_solver() {
         assert_eq!(r[k], v[k], "{k}");
     }
     assert!(r["plain_max_us"].as_f64().unwrap() <= r["max_us"].as_f64().unwrap());
+    // --only I solves configuration I alone: the slowest one is a plain
+    // solve, ok or empty.
+    let i = r["slowest_plain_index"].as_u64().unwrap();
+    assert!(i < 300 && r["median_index"].as_u64().unwrap() < 300, "{r}");
+    let mut one = args.to_vec();
+    let i = i.to_string();
+    one.extend(["--only", i.as_str()]);
+    let out = util::ffp(&util::root(), &one);
+    assert!(out.status.success());
+    let o: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(o["status"] == "ok" || o["status"] == "empty", "{o}");
+    assert_eq!(o["fallback"], false, "{o}");
 }
 
 /// Issue #21: `ffp bench --walk N` solves the same N walk steps warm and

@@ -456,6 +456,11 @@ pub struct BenchArgs {
     /// tail, which is the solver's own.
     #[arg(long, value_name = "K", default_value_t = 1, requires = "random")]
     pub repeat: usize,
+    /// With --random: solve only configuration I of the N (numbered from
+    /// 0, as the output's `median #` and `slowest #` name them), so that
+    /// callgrind can count that one solve's instructions.
+    #[arg(long, value_name = "I", requires = "random")]
+    pub only: Option<usize>,
     /// Instead: time the real-time solver along a walk of this many small
     /// steps from each case (each step moves the base 1 mm and turns it
     /// 0.01 rad, random direction and axis, and every joint by up to 0.01

@@ -26,7 +26,16 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     }
     let cases = cases::load_all(&args.cases)?;
     if let Some(n) = args.random {
-        return random(&cases, n, args.repeat, args.json, !args.no_fallback);
+        return random(
+            &cases,
+            n,
+            Sample {
+                repeat: args.repeat,
+                only: args.only,
+            },
+            args.json,
+            !args.no_fallback,
+        );
     }
     if let Some(n) = args.walk {
         return walk(&cases, n, args.step_scale, args.hits, args.json);
@@ -98,8 +107,20 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     Ok(())
 }
 
+/// [`ffp::solver::realtime::Status`] in discriminant order.
+const STATUS_NAMES: [&str; 5] = ["ok", "empty", "degenerate", "overflow", "failed"];
+
+/// How `--random` times its configurations.
+struct Sample {
+    /// Solves per configuration (the fastest counts).
+    repeat: usize,
+    /// Only this configuration.
+    only: Option<usize>,
+}
+
 /// `--random N`: the real-time solver on N random configurations per case.
-fn random(cases: &[ffp::Case], n: usize, repeat: usize, json: bool, fallback: bool) -> Result<()> {
+fn random(cases: &[ffp::Case], n: usize, sample: Sample, json: bool, fallback: bool) -> Result<()> {
+    let Sample { repeat, only } = sample;
     use ffp::solver::realtime::{Capacity, Output, Solver, Status};
     use nalgebra::{Isometry3, Translation3, UnitQuaternion};
     if !(1..=10_000_000).contains(&n) {
@@ -107,6 +128,9 @@ fn random(cases: &[ffp::Case], n: usize, repeat: usize, json: bool, fallback: bo
     }
     if !(1..=100).contains(&repeat) {
         anyhow::bail!("--repeat: must be in 1..=100, got {repeat}");
+    }
+    if let Some(i) = only.filter(|&i| i >= n) {
+        anyhow::bail!("--only: must be below --random's {n}, got {i}");
     }
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
@@ -122,10 +146,10 @@ fn random(cases: &[ffp::Case], n: usize, repeat: usize, json: bool, fallback: bo
         let mut times = Vec::with_capacity(n);
         let mut statuses = [0usize; 5];
         let (mut fallbacks, mut merges) = (0usize, 0usize);
-        let mut plain_max = 0.0f64;
+        let (mut plain_max, mut slowest) = (0.0f64, 0usize);
         // Refused configurations: counted, the first one's reason shown.
         let mut first_failure: Option<String> = None;
-        for _ in 0..n {
+        for i in 0..n {
             for (k, q) in c.q.iter_mut().enumerate() {
                 let [lo, hi] = model.joints()[k].position_limits;
                 *q = (case.config.q[k] + 1.2 * unit() - 0.6).clamp(lo, hi);
@@ -142,6 +166,9 @@ fn random(cases: &[ffp::Case], n: usize, repeat: usize, json: bool, fallback: bo
             let mu = 0.3 + 0.7 * unit();
             c.mu.iter_mut().for_each(|m| *m = mu);
             c.pyramid_faces = [4, 6, 8][((unit() * 3.0) as usize).min(2)];
+            if only.is_some_and(|o| o != i) {
+                continue;
+            }
             let mut fastest = f64::INFINITY;
             let mut status = Status::Failed;
             for _ in 0..repeat {
@@ -149,12 +176,14 @@ fn random(cases: &[ffp::Case], n: usize, repeat: usize, json: bool, fallback: bo
                 status = solver.solve(&c, &mut result);
                 fastest = fastest.min(start.elapsed().as_secs_f64() * 1e6);
             }
-            times.push(fastest);
+            times.push((fastest, i));
             // The slowest plain solve (no fallback, no merge, no refusal,
             // which may come after a failed exact attempt): the tail
             // without the paths that are known to be slow.
-            if !result.fallback && !result.merged && status != Status::Failed {
-                plain_max = plain_max.max(fastest);
+            if !result.fallback && !result.merged && status != Status::Failed && fastest > plain_max
+            {
+                plain_max = fastest;
+                slowest = i;
             }
             statuses[status as usize] += 1;
             fallbacks += usize::from(result.fallback);
@@ -163,9 +192,37 @@ fn random(cases: &[ffp::Case], n: usize, repeat: usize, json: bool, fallback: bo
                 first_failure = solver.error().map(|e| e.to_string());
             }
         }
-        times.sort_by(f64::total_cmp);
-        let q = |f: f64| times[((times.len() - 1) as f64 * f).round() as usize];
+        if let Some(o) = only {
+            let (time, _) = times.first().copied().unwrap_or((f64::NAN, o));
+            let status = statuses.iter().position(|&k| k > 0).unwrap_or(4);
+            if json {
+                let v = serde_json::json!({
+                    "case": case.name, "random": n, "only": o, "us": time,
+                    "status": STATUS_NAMES[status], "fallback": fallbacks > 0,
+                    "merged": merges > 0,
+                });
+                writeln!(out, "{v}")?;
+            } else {
+                writeln!(
+                    out,
+                    "{}: random configuration #{o} of {n}: {} in {time:.1} us{}{}",
+                    case.name,
+                    STATUS_NAMES[status],
+                    if fallbacks > 0 {
+                        ", by the exact fallback"
+                    } else {
+                        ""
+                    },
+                    if merges > 0 { ", facets merged" } else { "" },
+                )?;
+            }
+            continue;
+        }
+        times.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let at = |f: f64| times[((times.len() - 1) as f64 * f).round() as usize];
+        let q = |f: f64| at(f).0;
         let (median, p99, p999, max) = (q(0.5), q(0.99), q(0.999), q(1.0));
+        let median_index = at(0.5).1;
         if json {
             let v = serde_json::json!({
                 "case": case.name, "random": n, "median_us": median, "p99_us": p99,
@@ -174,12 +231,13 @@ fn random(cases: &[ffp::Case], n: usize, repeat: usize, json: bool, fallback: bo
                 "overflow": statuses[3], "failed": statuses[4], "first_failure": first_failure,
                 "fallbacks": fallbacks, "merges": merges, "repeat": repeat,
                 "plain_max_us": plain_max, "plain_max_over_median": plain_max / median,
+                "median_index": median_index, "slowest_plain_index": slowest,
             });
             writeln!(out, "{v}")?;
         } else {
             writeln!(
                 out,
-                "{}: {n} random configurations{}, real-time solver: median {median:.1} us, p99 {p99:.1}, p99.9 {p999:.1}, max {max:.1} ({:.1}x median; without fallbacks, merges and refusals {plain_max:.1}, {:.1}x); ok {}, empty {}, degenerate {}, overflow {}, failed {}; {fallbacks} fallbacks, {merges} merges",
+                "{}: {n} random configurations{}, real-time solver: median {median:.1} us, p99 {p99:.1}, p99.9 {p999:.1}, max {max:.1} ({:.1}x median; without fallbacks, merges and refusals {plain_max:.1}, {:.1}x: #{slowest}; a median one: #{median_index}); ok {}, empty {}, degenerate {}, overflow {}, failed {}; {fallbacks} fallbacks, {merges} merges",
                 case.name,
                 if repeat > 1 {
                     format!(" (fastest of {repeat} each)")
