@@ -143,6 +143,9 @@ impl Lu {
     }
 
     /// `y` with `B^T y = c`: the multipliers of the factored rows.
+    // Inlined into the facet loop (one call per facet), whose values then
+    // stay in registers across it.
+    #[inline(always)]
     fn solve_transposed(&self, c: &[f64; K]) -> [f64; K] {
         let m = &self.m;
         // U^T s = c (U^T lower triangular), column by column of U.
