@@ -717,14 +717,16 @@ impl Warm {
             }
             let un = n.map(|x| x / len);
             let own = self.fverts.row(g);
-            let off = own
-                .iter()
-                .map(|&v| linalg::dot3(un, self.pts[v]))
-                .fold(f64::NEG_INFINITY, f64::max);
-            if own
-                .iter()
-                .any(|&v| off - linalg::dot3(un, self.pts[v]) > conf)
-            {
+            // The plane's offset and its lowest own vertex in one pass
+            // (rounding is monotone: `off - low` is the largest of the
+            // vertices' `off - d`).
+            let (mut off, mut low) = (f64::NEG_INFINITY, f64::INFINITY);
+            for &v in own {
+                let d = linalg::dot3(un, self.pts[v]);
+                off = off.max(d);
+                low = low.min(d);
+            }
+            if off - low > conf {
                 return Err(Miss::OffPlane);
             }
             // The plane supports the FFP: its certificate is optimal along
