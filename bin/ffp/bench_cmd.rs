@@ -391,9 +391,10 @@ fn walk(cases: &[ffp::Case], n: usize, scale: f64, hits_too: bool, json: bool) -
     Ok(())
 }
 
-// Two functions, never inlined, so that an instruction count (callgrind's
-// --toggle-collect) can take the warm or the cold solves of a walk alone
-// (the black boxes keep the linker from folding the two into one).
+// Three functions, never inlined, so that an instruction count (callgrind's
+// --toggle-collect) can take a walk's warm solves, its cold solves or its
+// replayed warm hits alone (the black boxes keep the linker from folding
+// them into one).
 #[inline(never)]
 fn walk_warm(
     solver: &mut ffp::solver::realtime::Solver,

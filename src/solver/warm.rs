@@ -489,13 +489,8 @@ impl Warm {
         self.valid = false;
         let (nv, nf) = (out.n_vertices(), out.n_facets());
         let key_basis = |id: usize| -> Option<Basis> {
-            let b = bank.basis(id, K);
-            let mut k = [0u16; K];
-            for (kj, &i) in k.iter_mut().zip(b) {
-                *kj = u16::try_from(slot_of(*keys.get(i)?)?).ok()?;
-            }
-            k.sort_unstable();
-            Some(k)
+            let idx: [usize; K] = bank.basis(id, K).try_into().ok()?;
+            basis_of(&idx, keys).ok()
         };
         self.bases.clear();
         self.dirs.clear();
