@@ -287,6 +287,16 @@ fn walk_step(case: &mut Case, rng: &mut Rng) {
     }
 }
 
+/// Whether the report's merge finds nothing to merge in `p`.
+fn nothing_merges(p: &ffp::polytope::Polytope) -> bool {
+    ffp::polytope::clean::merged(
+        p,
+        &ffp::tolerance::Tolerances::default(),
+        &mut Default::default(),
+    )
+    .is_none()
+}
+
 /// Issue #21, part 2: along walks of small steps (1 mm, 0.01 rad) from the
 /// reference cases of both robots, the warm-started solver gives the cold
 /// solve's polytope (facets and vertices within 1e-9 as sets), takes the
@@ -320,6 +330,9 @@ fn warm_starts_give_the_cold_polytope_along_small_step_walks() {
             assert_eq!(sa, sb, "{name} step {n}");
             same_polytope_unordered(&a.polytope, &b.polytope, 1e-9)
                 .unwrap_or_else(|e| panic!("{name} step {n} (warm {}): {e}", a.warm));
+            // A warm solve may skip the merge's search when its facet pass
+            // showed nothing merges: nothing does.
+            assert!(!a.warm || nothing_merges(&a.polytope), "{name} step {n}");
             assert!(!b.warm);
             steps += 1;
             let shape = (b.polytope.n_facets(), b.polytope.n_vertices());
@@ -409,6 +422,10 @@ fn warm_starts_agree_with_cold_from_random_configurations() {
             if sa == Status::Ok {
                 same_polytope_unordered(&a.polytope, &b.polytope, 1e-9)
                     .unwrap_or_else(|e| panic!("config {n} step {k} (warm {}): {e}", a.warm));
+                assert!(
+                    !a.warm || nothing_merges(&a.polytope),
+                    "config {n} step {k}"
+                );
             }
             steps += 1;
             warm += usize::from(a.warm);

@@ -312,7 +312,11 @@ fn solve_lift(
                     Ok(()) => {
                         s.warm_used = true;
                         s.from_3d = true;
-                        merge_into(out, tol, s);
+                        // The facet pass may have shown that nothing
+                        // merges (then the merge's search is skipped).
+                        if !s.warm.merge_free() {
+                            merge_into(out, tol, s);
+                        }
                         return Ok(());
                     }
                     Err(miss) => s.warm_miss = Some(miss),

@@ -240,6 +240,26 @@ fn basis_of(idx: &[usize; K], keys: &[u32]) -> Result<Basis, Miss> {
     Ok(b)
 }
 
+/// Whether no two of `lists` hold the same items, told by an
+/// order-independent fingerprint of each (sorted into `prints`): equal
+/// fingerprints, even of different lists, say "maybe not", never the
+/// reverse.
+fn distinct_lists<'a>(lists: impl Iterator<Item = &'a [usize]>, prints: &mut Vec<u64>) -> bool {
+    prints.clear();
+    prints.extend(lists.map(|l| {
+        // The splitmix64 finaliser per item (a linear mix would map lists
+        // of equal sums to one fingerprint), summed.
+        l.iter().fold(0u64, |h, &x| {
+            let mut m = (x as u64).wrapping_add(0x9e37_79b9_7f4a_7c15);
+            m = (m ^ (m >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            m = (m ^ (m >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+            h.wrapping_add(m ^ (m >> 31))
+        })
+    }));
+    prints.sort_unstable();
+    prints.windows(2).all(|w| w[0] != w[1])
+}
+
 /// Most pivots a repair makes before giving up (the cold solve then runs):
 /// a small step needs one or two.
 const PIVOTS: usize = 24;
@@ -421,6 +441,14 @@ pub(crate) struct Warm {
     fverts: Csr,
     fill: Vec<usize>,
     incidence: Incidence,
+    /// Whether no two facets have the same vertices and no two vertices
+    /// the same facets (by fingerprint; see [`Warm::merge_free`]).
+    distinct: bool,
+    /// Whether the last warm solve showed that nothing in its polytope
+    /// merges ([`Warm::merge_free`]).
+    merge_free: bool,
+    /// Work: the lists' fingerprints, sorted.
+    prints: Vec<u64>,
     /// Work: the row of each key this solve ([`row_of`]).
     slot: Vec<u16>,
     /// Work: per basis its factorisation and point `z`, the points by
@@ -460,11 +488,37 @@ impl Warm {
         self.fverts.reserve(facets, 8 * vertices);
         self.fill.reserve(facets + 1);
         self.incidence.reserve(vertices, 8 * vertices);
+        self.prints.reserve(vertices.max(facets));
+    }
+
+    /// Whether the last warm solve's polytope has nothing the report's
+    /// merge of near-coplanar facets and near-coincident vertices
+    /// ([`crate::polytope::clean::merged`]) would merge, so that the
+    /// merge's own search can be skipped. Shown by the facet pass: when no
+    /// vertex off a facet lies within `reach` (below) of its plane,
+    ///
+    /// - no facet `r` merges with a facet `f`: the vertices of `r` lie
+    ///   within `conf` of its plane, whose normal is within `facet_normal`
+    ///   of `f`'s per component and offset within `facet_offset * s` (`s`
+    ///   the polytope's scale, at least each coordinate's magnitude), so
+    ///   within `conf + (3 facet_normal + facet_offset) s` of `f`'s plane;
+    ///   they would all be `f`'s own, and `f`'s all `r`'s, and the two
+    ///   facets the same vertices, which the store excluded;
+    /// - no vertex `v` merges with a vertex `u` (each coordinate within
+    ///   `facet_offset * s`): some facet holds `u` and not `v` (their facet
+    ///   lists differ), and `v` is within `conf + 3 facet_offset s` of its
+    ///   plane.
+    ///
+    /// `reach` is twice the larger bound (rounding). `false` after a solve
+    /// that was not warm.
+    pub(crate) fn merge_free(&self) -> bool {
+        self.merge_free
     }
 
     /// Forget the structure (the next solve is cold).
     pub(crate) fn invalidate(&mut self) {
         self.valid = false;
+        self.merge_free = false;
     }
 
     /// Keep the structure of the cold solve that just wrote `out`. Without
@@ -562,6 +616,8 @@ impl Warm {
             self.cert.push(at);
         }
         self.incidence.copy_from(&out.incidence);
+        self.distinct = distinct_lists(self.fverts.rows(), &mut self.prints)
+            && distinct_lists(self.incidence.iter(), &mut self.prints);
         self.valid = true;
     }
 
@@ -579,6 +635,7 @@ impl Warm {
         tol: &Tolerances,
         out: &mut Polytope,
     ) -> Result<(), Miss> {
+        self.merge_free = false;
         if !self.valid || normals.len() != K * offsets.len() || keys.len() != offsets.len() {
             return Err(Miss::NoStructure);
         }
@@ -689,14 +746,22 @@ impl Warm {
             col.extend(self.pts.iter().map(|p| p[c]));
         }
         // The cold solve's grouping tolerance, from the points' extent.
-        let fscale = self
+        let pscale = self
             .pts
             .iter()
             .flatten()
-            .fold(1.0f64, |m, x| m.max(x.abs()))
-            .max(scale.min(1e6));
+            .fold(1.0f64, |m, x| m.max(x.abs()));
+        let fscale = pscale.max(scale.min(1e6));
         let conf = tol.zero * fscale * 10.0;
         let margin = MARGIN * conf;
+        // How near a plane a vertex may come for the merge (see
+        // `merge_free`); the count below runs with the wider of the two
+        // floors, and again with the margin only when that finds more.
+        let reach = 2.0
+            * (conf
+                + (3.0 * tol.facet_normal + tol.facet_offset).max(3.0 * tol.facet_offset) * pscale);
+        let wide = reach.max(margin);
+        let mut merge_free = self.distinct;
         out.dim = 3;
         out.aff_dim = 3;
         out.exact = false;
@@ -761,19 +826,23 @@ impl Warm {
             // Every other vertex clearly below: the facet's own are the
             // only ones within the margin (a count over coordinate
             // columns, which vectorises).
-            let floor = off - margin;
-            let near = self
-                .px
-                .iter()
-                .zip(&self.py)
-                .zip(&self.pz)
-                .filter(|&((x, y), z)| un[0] * x + un[1] * y + un[2] * z >= floor)
-                .count();
-            if near != own.len() {
-                return Err(Miss::NearPlane);
+            let near = |floor: f64| {
+                self.px
+                    .iter()
+                    .zip(&self.py)
+                    .zip(&self.pz)
+                    .filter(|&((x, y), z)| un[0] * x + un[1] * y + un[2] * z >= floor)
+                    .count()
+            };
+            if near(off - wide) != own.len() {
+                if near(off - margin) != own.len() {
+                    return Err(Miss::NearPlane);
+                }
+                merge_free = false;
             }
             out.h.push(&un, off);
         }
+        self.merge_free = merge_free;
         out.v.reset(3);
         for p in &self.pts {
             out.v.push(p);
@@ -786,6 +855,24 @@ impl Warm {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn distinct_lists_tells_equal_sets_from_equal_sums() {
+        let mut prints = Vec::new();
+        // Same sums and lengths, different sets: distinct.
+        let lists: [&[usize]; 3] = [&[0, 3], &[1, 2], &[4, 5, 6]];
+        assert!(distinct_lists(lists.into_iter(), &mut prints));
+        let lists: [&[usize]; 3] = [&[0, 9, 11], &[2, 4, 10], &[4, 6, 12]];
+        assert!(distinct_lists(lists.into_iter(), &mut prints));
+        // The same set twice, in another order: not.
+        let lists: [&[usize]; 3] = [&[2, 4, 10], &[1, 7, 8], &[10, 2, 4]];
+        assert!(!distinct_lists(lists.into_iter(), &mut prints));
+        // Every pair of small sets of a 40-facet polytope's indices.
+        let pairs: Vec<[usize; 2]> = (0..40)
+            .flat_map(|a| (a + 1..40).map(move |b| [a, b]))
+            .collect();
+        assert!(distinct_lists(pairs.iter().map(|p| &p[..]), &mut prints));
+    }
 
     #[test]
     fn lu_solves_both_ways() {
