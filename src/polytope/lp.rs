@@ -770,12 +770,16 @@ impl Simplex {
             // (the row loop vectorises; with K known the column loop unrolls).
             let ad = &mut self.ad[..m];
             let at = &self.at[..k * m];
-            for (i, v) in ad.iter_mut().enumerate() {
-                let mut sum = 0.0;
-                for (j, &dj) in d.iter().enumerate() {
-                    sum += dj * at[j * m + i];
+            if K == 6 {
+                column_products_6(ad, at, d);
+            } else {
+                for (i, v) in ad.iter_mut().enumerate() {
+                    let mut sum = 0.0;
+                    for (j, &dj) in d.iter().enumerate() {
+                        sum += dj * at[j * m + i];
+                    }
+                    *v = sum;
                 }
-                *v = sum;
             }
             // Ratio test; among ties (1e-15 relative) the larger |a . d|
             // (stability), or the lowest index under Bland's rule.
@@ -896,6 +900,35 @@ impl Simplex {
             }
         }
         Ok(Some(inv_den))
+    }
+}
+
+/// `ad[i] = a_i . d` for six columns `at` (column-major, `ad.len()` rows
+/// each): the columns as slices of the rows' length, so the row loop
+/// vectorises (indexing `at[j * m + i]` kept a bounds check per term and
+/// ran scalar, a tenth of a cold solve). The sum in the same order as the
+/// general loop, so the same bits.
+fn column_products_6(ad: &mut [f64], at: &[f64], d: &[f64]) {
+    let m = ad.len();
+    let (Some(c), Some(&[d0, d1, d2, d3, d4, d5])) = (at.get(..6 * m), d.get(..6)) else {
+        return;
+    };
+    let (c0, rest) = c.split_at(m);
+    let (c1, rest) = rest.split_at(m);
+    let (c2, rest) = rest.split_at(m);
+    let (c3, rest) = rest.split_at(m);
+    let (c4, c5) = rest.split_at(m);
+    // Every slice `m` long, so the indexing needs no checks (a six-way zip
+    // kept its iterator bookkeeping).
+    for i in 0..m {
+        let mut sum = 0.0;
+        sum += d0 * c0[i];
+        sum += d1 * c1[i];
+        sum += d2 * c2[i];
+        sum += d3 * c3[i];
+        sum += d4 * c4[i];
+        sum += d5 * c5[i];
+        ad[i] = sum;
     }
 }
 
