@@ -20,7 +20,8 @@
 //!   and every other vertex lies clearly below it (4 times that), so the
 //!   cold solve would group the same triangles into the same facets (the
 //!   report's merge of near-coplanar facets then runs as after a cold
-//!   solve).
+//!   solve, unless the same pass showed it has nothing to merge:
+//!   `Warm::merge_free`).
 //!
 //! The vertices then lie in the FFP and the facets contain it, so the
 //! polytope is between the two; the vertex-facet incidence is the one the
@@ -449,7 +450,7 @@ pub(crate) struct Warm {
     merge_free: bool,
     /// Work: the lists' fingerprints, sorted.
     prints: Vec<u64>,
-    /// Work: the row of each key this solve ([`row_of`]).
+    /// Work: the row of each key this solve (by [`slot_of`]).
     slot: Vec<u16>,
     /// Work: per basis its factorisation and point `z`, the points by
     /// coordinate column and each one's least slack.
