@@ -59,6 +59,9 @@ const MARGIN: f64 = 4.0;
 struct Lu {
     m: [[f64; K]; K],
     perm: [usize; K],
+    /// Whether `perm` is a permutation from a factorisation (the next one
+    /// of the same basis tries its order first: [`Lu::refactor`]).
+    ordered: bool,
 }
 
 /// Pivots below this (rows are unit vectors) make the basis singular.
@@ -68,12 +71,70 @@ impl Lu {
     const ZERO: Lu = Lu {
         m: [[0.0; K]; K],
         perm: [0; K],
+        ordered: false,
     };
+
+    /// [`Lu::factor`] of a basis that moved a little since this `Lu`
+    /// factored it: its rows are taken in the last factorisation's pivot
+    /// order, and each step only checks that its pivot is still the
+    /// largest in its column (partial pivoting's choice, so the same
+    /// arithmetic as a fresh factorisation) instead of searching for it and
+    /// swapping rows. When a check fails, the fresh factorisation.
+    fn refactor(&mut self, rows: &[f64], idx: &[usize; K]) -> bool {
+        if self.ordered {
+            let (all, _) = rows.as_chunks::<K>();
+            let mut loaded = true;
+            for r in 0..K {
+                match idx.get(self.perm[r]).and_then(|&i| all.get(i)) {
+                    Some(row) => self.m[r] = *row,
+                    None => loaded = false,
+                }
+            }
+            if loaded
+                && self.keep::<0>()
+                && self.keep::<1>()
+                && self.keep::<2>()
+                && self.keep::<3>()
+                && self.keep::<4>()
+                && self.keep::<5>()
+            {
+                return true;
+            }
+        }
+        self.factor(rows, idx)
+    }
+
+    /// Column `C`'s elimination step with the pivot where it is: `false`
+    /// when another row's entry is larger (or the pivot singular).
+    #[inline(always)]
+    fn keep<const C: usize>(&mut self) -> bool {
+        let m = &mut self.m;
+        let piv = m[C][C].abs();
+        let mut other = 0.0f64;
+        for row in m.iter().skip(C + 1) {
+            let v = row[C].abs();
+            other = if v > other { v } else { other };
+        }
+        if !(piv >= other && piv >= SINGULAR) {
+            return false;
+        }
+        let pivot = m[C];
+        let inv = 1.0 / pivot[C];
+        for row in m.iter_mut().skip(C + 1) {
+            let f = row[C] * inv;
+            for j in C + 1..K {
+                row[j] -= f * pivot[j];
+            }
+            row[C] = f;
+        }
+        true
+    }
 
     /// Factor the rows `idx` of `rows` (row-major, `K` each) into `self`;
     /// `false` when they are singular.
     fn factor(&mut self, rows: &[f64], idx: &[usize; K]) -> bool {
         let (all, _) = rows.as_chunks::<K>();
+        self.ordered = false;
         for (r, &i) in idx.iter().enumerate() {
             let Some(row) = all.get(i) else {
                 return false;
@@ -84,12 +145,13 @@ impl Lu {
         // One elimination step per column, each with its bounds known at
         // compile time, so that every loop unrolls (the generic loop spent
         // most of its instructions on bookkeeping).
-        self.eliminate::<0>()
+        self.ordered = self.eliminate::<0>()
             && self.eliminate::<1>()
             && self.eliminate::<2>()
             && self.eliminate::<3>()
             && self.eliminate::<4>()
-            && self.eliminate::<5>()
+            && self.eliminate::<5>();
+        self.ordered
     }
 
     /// Column `C`'s elimination step: pivot (partial pivoting), then the
@@ -548,6 +610,11 @@ impl Warm {
             basis_of(&idx, keys).ok()
         };
         self.bases.clear();
+        // The new bases have no pivot order yet (marked, not cleared: the
+        // factorisations' room stays, and is not filled again).
+        for lu in &mut self.lu {
+            lu.ordered = false;
+        }
         self.dirs.clear();
         self.vid.clear();
         for x in 0..mesh.p.len() {
@@ -669,7 +736,11 @@ impl Warm {
             .zip(self.z.iter_mut())
         {
             let idx = basis_rows(&self.slot, b)?;
-            *z = rows.point(&idx, lu).ok_or(Miss::Singular)?;
+            // In the last solve's pivot order when it still holds.
+            if !lu.refactor(rows.a, &idx) {
+                return Err(Miss::Singular);
+            }
+            *z = lu.solve(&idx.map(|i| rows.b[i]));
         }
         // Primal feasibility of every basis at once: per row, its slack at
         // all the points, which runs along the points' coordinate columns
@@ -873,6 +944,52 @@ mod tests {
             .flat_map(|a| (a + 1..40).map(move |b| [a, b]))
             .collect();
         assert!(distinct_lists(pairs.iter().map(|p| &p[..]), &mut prints));
+    }
+
+    #[test]
+    fn refactor_in_the_last_order_matches_a_fresh_factorisation() {
+        let mut rows = [0.0f64; 36];
+        for r in 0..6 {
+            for c in 0..6 {
+                rows[r * 6 + c] =
+                    ((r * 5 + c * 7) % 13) as f64 - 6.0 + if r == c { 2.0 } else { 0.0 };
+            }
+        }
+        let idx = [0, 1, 2, 3, 4, 5];
+        let b = [1.0, -2.0, 0.5, 3.0, -1.0, 2.5];
+        let mut hinted = Lu::ZERO;
+        // Without an order: the fresh factorisation.
+        assert!(hinted.refactor(&rows, &idx));
+        assert!(hinted.ordered);
+        // A small move keeps the pivot order: the same bits as fresh.
+        let moved: Vec<f64> = rows
+            .iter()
+            .enumerate()
+            .map(|(i, x)| x + 1e-6 * (i % 5) as f64)
+            .collect();
+        let perm = hinted.perm;
+        assert!(hinted.refactor(&moved, &idx));
+        assert_eq!(hinted.perm, perm);
+        let mut fresh = Lu::ZERO;
+        assert!(fresh.factor(&moved, &idx));
+        assert_eq!(hinted.solve(&b), fresh.solve(&b));
+        // A move that changes the order (the first pivot row scaled down)
+        // falls back to the fresh factorisation, which solves.
+        let mut swapped = moved.clone();
+        let first = perm[0];
+        for c in 0..6 {
+            swapped[first * 6 + c] *= 1e-3;
+        }
+        assert!(hinted.refactor(&swapped, &idx));
+        assert_ne!(hinted.perm[0], first);
+        let z = hinted.solve(&b);
+        for r in 0..6 {
+            let bz: f64 = (0..6).map(|c| swapped[r * 6 + c] * z[c]).sum();
+            assert!((bz - b[r]).abs() < 1e-9, "row {r}: {bz} vs {}", b[r]);
+        }
+        // A singular basis is refused either way.
+        assert!(!hinted.refactor(&swapped, &[0, 1, 2, 3, 4, 4]));
+        assert!(!hinted.ordered);
     }
 
     #[test]
