@@ -118,15 +118,7 @@ impl Lu {
         if !(piv >= other && piv >= SINGULAR) {
             return false;
         }
-        let pivot = m[C];
-        let inv = 1.0 / pivot[C];
-        for row in m.iter_mut().skip(C + 1) {
-            let f = row[C] * inv;
-            for j in C + 1..K {
-                row[j] -= f * pivot[j];
-            }
-            row[C] = f;
-        }
+        self.below::<C>();
         true
     }
 
@@ -175,6 +167,15 @@ impl Lu {
             m.swap(p, C);
             self.perm.swap(p, C);
         }
+        self.below::<C>();
+        true
+    }
+
+    /// Column `C`'s elimination below its pivot row (both steps' shared
+    /// arithmetic, so a kept order gives a fresh factorisation's bits).
+    #[inline(always)]
+    fn below<const C: usize>(&mut self) {
+        let m = &mut self.m;
         let pivot = m[C];
         let inv = 1.0 / pivot[C];
         for row in m.iter_mut().skip(C + 1) {
@@ -184,7 +185,6 @@ impl Lu {
             }
             row[C] = f;
         }
-        true
     }
 
     /// `z` with `B z = b` (`b` in the order of the factored rows).
