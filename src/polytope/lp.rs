@@ -463,14 +463,7 @@ impl Simplex {
             }
             // `a_i . d` down the columns of the transposed rows (the row
             // loop vectorises; with K known the column loop unrolls).
-            let (ad, at) = (&mut ad[..m], &at[..k * m]);
-            for (i, v) in ad.iter_mut().enumerate() {
-                let mut sum = 0.0;
-                for (j, &dj) in d.iter().enumerate() {
-                    sum += dj * at[j * m + i];
-                }
-                *v = sum;
-            }
+            column_products(&mut ad[..m], &at[..k * m], d);
             // Along d or -d, whichever meets a row first.
             let mut hit: Option<(usize, f64, f64)> = None;
             let signs: &[f64] = if up { &[1.0] } else { &[1.0, -1.0] };
@@ -770,17 +763,7 @@ impl Simplex {
             // (the row loop vectorises; with K known the column loop unrolls).
             let ad = &mut self.ad[..m];
             let at = &self.at[..k * m];
-            if K == 6 {
-                column_products_6(ad, at, d);
-            } else {
-                for (i, v) in ad.iter_mut().enumerate() {
-                    let mut sum = 0.0;
-                    for (j, &dj) in d.iter().enumerate() {
-                        sum += dj * at[j * m + i];
-                    }
-                    *v = sum;
-                }
-            }
+            column_products(ad, at, d);
             // Ratio test; among ties (1e-15 relative) the larger |a . d|
             // (stability), or the lowest index under Bland's rule.
             let (mut ie, mut bt, mut bad) = (usize::MAX, f64::INFINITY, 0.0f64);
@@ -903,32 +886,47 @@ impl Simplex {
     }
 }
 
-/// `ad[i] = a_i . d` for six columns `at` (column-major, `ad.len()` rows
-/// each): the columns as slices of the rows' length, so the row loop
-/// vectorises (indexing `at[j * m + i]` kept a bounds check per term and
-/// ran scalar, a tenth of a cold solve). The sum in the same order as the
-/// general loop, so the same bits.
-fn column_products_6(ad: &mut [f64], at: &[f64], d: &[f64]) {
+/// `ad[i] = a_i . d` for the columns `at` (column-major, `ad.len()` rows
+/// each, `d.len()` columns). Six columns, the solver's case, run as slices
+/// of the rows' length, so the row loop vectorises (indexing
+/// `at[j * m + i]` kept a bounds check per term and ran scalar, a tenth of
+/// a cold solve). Both paths sum in the same order, so the same bits.
+fn column_products(ad: &mut [f64], at: &[f64], d: &[f64]) {
     let m = ad.len();
-    let (Some(c), Some(&[d0, d1, d2, d3, d4, d5])) = (at.get(..6 * m), d.get(..6)) else {
+    if let (Some(c), &[d0, d1, d2, d3, d4, d5]) = (at.get(..6 * m), d) {
+        let (c0, rest) = c.split_at(m);
+        let (c1, rest) = rest.split_at(m);
+        let (c2, rest) = rest.split_at(m);
+        let (c3, rest) = rest.split_at(m);
+        let (c4, c5) = rest.split_at(m);
+        // Every slice `m` long, so the indexing needs no checks (a six-way
+        // zip kept its iterator bookkeeping).
+        for i in 0..m {
+            let mut sum = 0.0;
+            sum += d0 * c0[i];
+            sum += d1 * c1[i];
+            sum += d2 * c2[i];
+            sum += d3 * c3[i];
+            sum += d4 * c4[i];
+            sum += d5 * c5[i];
+            ad[i] = sum;
+        }
         return;
-    };
-    let (c0, rest) = c.split_at(m);
-    let (c1, rest) = rest.split_at(m);
-    let (c2, rest) = rest.split_at(m);
-    let (c3, rest) = rest.split_at(m);
-    let (c4, c5) = rest.split_at(m);
-    // Every slice `m` long, so the indexing needs no checks (a six-way zip
-    // kept its iterator bookkeeping).
-    for i in 0..m {
-        let mut sum = 0.0;
-        sum += d0 * c0[i];
-        sum += d1 * c1[i];
-        sum += d2 * c2[i];
-        sum += d3 * c3[i];
-        sum += d4 * c4[i];
-        sum += d5 * c5[i];
-        ad[i] = sum;
+    }
+    column_products_any(ad, at, d);
+}
+
+/// `column_products` for any number of columns, out of line so the six
+/// columns' loop keeps its registers where it is inlined.
+#[inline(never)]
+fn column_products_any(ad: &mut [f64], at: &[f64], d: &[f64]) {
+    let m = ad.len();
+    // Column by column: each row's sum still runs over j in order from 0.0.
+    ad.fill(0.0);
+    for (col, &dj) in at.chunks_exact(m.max(1)).zip(d) {
+        for (v, &a) in ad.iter_mut().zip(col) {
+            *v += dj * a;
+        }
     }
 }
 
@@ -951,6 +949,32 @@ fn orthogonalise(v: &mut [f64], basis: &[f64]) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn column_products_paths_agree_bit_for_bit() {
+        // The six columns' unrolled loop and the general one must give the
+        // same bits (the tables' bytes depend on it), and both the plain sums.
+        let m = 37;
+        let at: Vec<f64> = (0..6 * m)
+            .map(|i| ((i * 7919) % 1009) as f64 / 97.0 - 5.0)
+            .collect();
+        let d = [0.3, -1.7, 2.9e-3, 11.0, -0.25, 1.0 / 3.0];
+        let (mut fast, mut any) = (vec![0.0; m], vec![0.0; m]);
+        column_products(&mut fast, &at, &d);
+        column_products_any(&mut any, &at, &d);
+        for i in 0..m {
+            let plain = (0..6).fold(0.0, |s, j| s + d[j] * at[j * m + i]);
+            assert_eq!(fast[i].to_bits(), any[i].to_bits(), "row {i}");
+            assert_eq!(fast[i].to_bits(), plain.to_bits(), "row {i}");
+        }
+        // Other column counts go the general way.
+        let mut three = vec![0.0; m];
+        column_products(&mut three, &at[..3 * m], &d[..3]);
+        for (i, v) in three.iter().enumerate() {
+            let plain = (0..3).fold(0.0, |s, j| s + d[j] * at[j * m + i]);
+            assert_eq!(v.to_bits(), plain.to_bits(), "row {i}");
+        }
+    }
 
     fn cube(k: usize) -> (Vec<f64>, Vec<f64>) {
         let mut a = vec![0.0; 2 * k * k];

@@ -736,7 +736,9 @@ impl Warm {
             .zip(self.z.iter_mut())
         {
             let idx = basis_rows(&self.slot, b)?;
-            // In the last solve's pivot order when it still holds.
+            // In the last solve's pivot order when it still holds (the
+            // repairs' `Rows::point` factors afresh: their basis has just
+            // changed a row, and trying the old order there cost 1% more).
             if !lu.refactor(rows.a, &idx) {
                 return Err(Miss::Singular);
             }
