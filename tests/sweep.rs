@@ -202,6 +202,30 @@ fn interpolated_margin_is_the_worst_corner_and_check_reports_rates() {
     assert!(rep.keys > 0 && rep.forces > 0);
     assert_eq!(rep.rates.len(), 10);
     assert_eq!(rep.margin_errors.len(), 5);
+    // Each mode's worst error is where the report says: the table answers
+    // the reported margin there, that far from the exact one.
+    assert!(
+        !rep.margin_errors[0].key.is_empty(),
+        "nearest never answered"
+    );
+    for e in rep.margin_errors.iter().filter(|e| !e.key.is_empty()) {
+        assert_eq!(e.key.len(), spec.axes.len(), "{}", e.mode);
+        let again = match e.mode.as_str() {
+            "nearest" => t.margin(&e.key, &e.force),
+            "simplex" => t.margin_simplex(&e.key, &e.force),
+            "interpolated" => t.margin_interpolated(&e.key, &e.force),
+            "blend" => t.margin_blend(&e.key, &e.force),
+            _ => t.margin_bounded(&e.key, &e.force),
+        }
+        .unwrap()
+        .value;
+        assert_eq!(again, e.table, "{}", e.mode);
+        assert!(
+            ((e.table - e.exact).abs() - e.worst).abs() < 1e-12,
+            "{}",
+            e.mode
+        );
+    }
 }
 
 /// The bounded blend on the small grid (3 x 2 x 2 x 2 x 2 points, 8 boxes):

@@ -38,7 +38,11 @@ pub fn run(args: &CheckArgs) -> Result<()> {
         let errors: Vec<_> = r
             .margin_errors
             .iter()
-            .map(|e| serde_json::json!({"mode": e.mode, "worst_abs_n": e.worst, "worst_optimism_n": e.optimism}))
+            .map(|e| {
+                serde_json::json!({"mode": e.mode, "worst_abs_n": e.worst, "worst_optimism_n": e.optimism,
+                    "worst_at": {"key": e.key, "force_n": e.force, "exact_margin_n": e.exact,
+                        "table_margin_n": e.table}})
+            })
             .collect();
         println!(
             "{}",
@@ -63,6 +67,25 @@ pub fn run(args: &CheckArgs) -> Result<()> {
         println!(
             "  {:<12} worst margin error {:.3} N, worst overstatement {:+.3} N",
             e.mode, e.worst, e.optimism
+        );
+    }
+    // Where the worst errors were, to look at again (`ffp dump --at`).
+    let names: Vec<&str> = spec.axes.iter().map(|a| a.name.as_str()).collect();
+    for e in r.margin_errors.iter().filter(|e| !e.key.is_empty()) {
+        let key: Vec<String> = names
+            .iter()
+            .zip(&e.key)
+            .map(|(n, v)| format!("{n}={v:.4}"))
+            .collect();
+        println!(
+            "  {:<12} worst at {}, force ({:.2}, {:.2}, {:.2}) N: exact margin {:.3} N, table {:.3} N",
+            e.mode,
+            key.join(","),
+            e.force[0],
+            e.force[1],
+            e.force[2],
+            e.exact,
+            e.table
         );
     }
     Ok(())

@@ -47,6 +47,16 @@ pub struct MarginError {
     /// Worst optimism: the largest `table margin - exact margin` (N; <= 0
     /// means the mode never overstated the margin).
     pub optimism: f64,
+    /// Where the worst |error| was: the key (axis order; empty when the
+    /// mode never answered), the force (N), the exact margin and the
+    /// table's (N), so that the case can be looked at again.
+    pub key: Vec<f64>,
+    /// The force of the worst |error| (N).
+    pub force: [f64; 3],
+    /// The exact margin there (N).
+    pub exact: f64,
+    /// The table's margin there (N).
+    pub table: f64,
 }
 
 /// Compare `table` (made from `spec`) with exact solves: `samples` random
@@ -86,6 +96,8 @@ pub fn check_seeded(
     let modes = ["nearest", "simplex", "interpolated", "blend", "bounded"];
     let mut counts = [[0usize; 2]; 10]; // (mode, shrink) x (false feasible, false infeasible)
     let mut errors = [[0.0f64, f64::NEG_INFINITY]; 5];
+    // Per mode: the key, force, exact and table margins of the worst error.
+    let mut worst_at: [(Vec<f64>, [f64; 3], f64, f64); 5] = Default::default();
     let mut report = CheckReport::default();
     let mut attempts = 0;
     while report.keys < samples && attempts < samples * 20 {
@@ -132,9 +144,12 @@ pub fn check_seeded(
                 table.margin_blend(&key, &f),
                 table.margin_bounded(&key, &f),
             ];
-            for (e, a) in errors.iter_mut().zip(answers) {
+            for ((e, at), a) in errors.iter_mut().zip(&mut worst_at).zip(answers) {
                 if let Ok(m) = a {
                     let d = m.value - exact_margin;
+                    if d.abs() > e[0] || at.0.is_empty() {
+                        *at = (key.clone(), f, exact_margin, m.value);
+                    }
                     e[0] = e[0].max(d.abs());
                     e[1] = e[1].max(d);
                 }
@@ -170,11 +185,15 @@ pub fn check_seeded(
             }
         }
     }
-    for (mode, e) in modes.iter().zip(errors) {
+    for ((mode, e), (key, force, exact, table)) in modes.iter().zip(errors).zip(worst_at) {
         report.margin_errors.push(MarginError {
             mode: mode.to_string(),
             worst: e[0],
             optimism: e[1],
+            key,
+            force,
+            exact,
+            table,
         });
     }
     for (mi, mode) in modes.iter().enumerate() {
