@@ -461,8 +461,7 @@ impl Simplex {
                 d[best.0] = 1.0;
                 orthogonalise(d, q);
             }
-            // `a_i . d` down the columns of the transposed rows (the row
-            // loop vectorises; with K known the column loop unrolls).
+            // `a_i . d` down the columns of the transposed rows.
             column_products(&mut ad[..m], &at[..k * m], d);
             // Along d or -d, whichever meets a row first.
             let mut hit: Option<(usize, f64, f64)> = None;
@@ -759,8 +758,7 @@ impl Simplex {
             }
             let dnorm = d.iter().fold(0.0f64, |x, v| x.max(v.abs()));
             let eps_p = RATIO_ZERO * dnorm;
-            // a_i . d for every row at once, from the column-major copy
-            // (the row loop vectorises; with K known the column loop unrolls).
+            // a_i . d for every row at once, from the column-major copy.
             let ad = &mut self.ad[..m];
             let at = &self.at[..k * m];
             column_products(ad, at, d);

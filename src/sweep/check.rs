@@ -95,10 +95,21 @@ pub fn check_seeded(
     let shrinks = [1.0, 0.8];
     let modes = ["nearest", "simplex", "interpolated", "blend", "bounded"];
     let mut counts = [[0usize; 2]; 10]; // (mode, shrink) x (false feasible, false infeasible)
-    let mut errors = [[0.0f64, f64::NEG_INFINITY]; 5];
-    // Per mode: the key, force, exact and table margins of the worst error.
-    let mut worst_at: [(Vec<f64>, [f64; 3], f64, f64); 5] = Default::default();
-    let mut report = CheckReport::default();
+    let mut report = CheckReport {
+        margin_errors: modes
+            .iter()
+            .map(|mode| MarginError {
+                mode: mode.to_string(),
+                worst: 0.0,
+                optimism: f64::NEG_INFINITY,
+                key: Vec::new(),
+                force: [0.0; 3],
+                exact: 0.0,
+                table: 0.0,
+            })
+            .collect(),
+        ..CheckReport::default()
+    };
     let mut attempts = 0;
     while report.keys < samples && attempts < samples * 20 {
         attempts += 1;
@@ -144,14 +155,15 @@ pub fn check_seeded(
                 table.margin_blend(&key, &f),
                 table.margin_bounded(&key, &f),
             ];
-            for ((e, at), a) in errors.iter_mut().zip(&mut worst_at).zip(answers) {
+            for (e, a) in report.margin_errors.iter_mut().zip(answers) {
                 if let Ok(m) = a {
                     let d = m.value - exact_margin;
-                    if d.abs() > e[0] || at.0.is_empty() {
-                        *at = (key.clone(), f, exact_margin, m.value);
+                    if d.abs() > e.worst || e.key.is_empty() {
+                        e.worst = d.abs();
+                        e.key.clone_from(&key);
+                        (e.force, e.exact, e.table) = (f, exact_margin, m.value);
                     }
-                    e[0] = e[0].max(d.abs());
-                    e[1] = e[1].max(d);
+                    e.optimism = e.optimism.max(d);
                 }
             }
             let (cell_index, _) = table.nearest(&key).unwrap_or((0, true));
@@ -184,17 +196,6 @@ pub fn check_seeded(
                 }
             }
         }
-    }
-    for ((mode, e), (key, force, exact, table)) in modes.iter().zip(errors).zip(worst_at) {
-        report.margin_errors.push(MarginError {
-            mode: mode.to_string(),
-            worst: e[0],
-            optimism: e[1],
-            key,
-            force,
-            exact,
-            table,
-        });
     }
     for (mi, mode) in modes.iter().enumerate() {
         for (si, &sh) in shrinks.iter().enumerate() {
