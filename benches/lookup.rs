@@ -52,7 +52,8 @@ fn lookup(c: &mut Criterion) {
         spec.box_samples,
         &Tolerances::default(),
     );
-    let bytes = ffp::table::encode_with_bounds(&r.header, &r.cells, &cal.codes).unwrap();
+    let bytes =
+        ffp::table::encode_with_bounds(&r.header, &r.cells, &cal.codes, &cal.shape).unwrap();
     let t = Table::from_bytes(&bytes).unwrap();
     let ks = keys(1024);
     let f = [10.0, -5.0, -60.0];

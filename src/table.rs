@@ -168,19 +168,23 @@ fn f32_up(x: f64) -> f32 {
 }
 
 /// The table's bytes. `cells` in index order (first axis slowest); every
-/// grid box without a bound ([`encode_with_bounds`]).
+/// grid box without a bound, the axes weighed alike in the error shape
+/// ([`encode_with_bounds`]).
 pub fn encode(header: &Header, cells: &[CellData]) -> Result<Vec<u8>, String> {
-    encode_with_bounds(header, cells, &[])
+    encode_with_bounds(header, cells, &[], &[])
 }
 
 /// [`encode`] with the grid boxes' bound codes, one `(absolute,
 /// relative)` pair per cell (the box whose lower corner it is; see
-/// [`ffp_lookup::format::bound_of_code`]), from the sweep's calibration;
-/// an empty `bounds` writes none.
+/// [`ffp_lookup::format::bound_of_code`]), and the axes' weights in the
+/// bounds' error shape ([`ffp_lookup::grid::error_shape`]), both from the
+/// sweep's calibration; an empty `bounds` writes none, an empty `shape`
+/// weighs the axes alike.
 pub fn encode_with_bounds(
     header: &Header,
     cells: &[CellData],
     bounds: &[(u8, u8)],
+    shape: &[f64],
 ) -> Result<Vec<u8>, String> {
     if !bounds.is_empty() && bounds.len() != cells.len() {
         return Err(format!(
@@ -196,6 +200,25 @@ pub fn encode_with_bounds(
         ));
     }
     let axes: Vec<ffp_lookup::Axis<'_>> = header.axes.iter().map(AxisSpec::as_axis).collect();
+    let even = ffp_lookup::grid::even_weights(&axes);
+    let shape = if shape.is_empty() {
+        &even[..axes.len()]
+    } else {
+        shape
+    };
+    let sum: f64 = shape.iter().sum();
+    let moving = axes.iter().any(|a| a.count >= 2);
+    if shape.len() != axes.len()
+        || shape
+            .iter()
+            .zip(&axes)
+            .any(|(&w, a)| !w.is_finite() || w < 0.0 || (a.count < 2 && w != 0.0))
+        || (moving && (sum - 1.0).abs() > ffp_lookup::format::SHAPE_TOLERANCE)
+    {
+        return Err(format!(
+            "error-shape weights {shape:?}: one per axis, 0 on an axis of one point, the others at least 0 and summing to 1"
+        ));
+    }
     let n_cells: u64 = ffp_lookup::grid::n_cells(&axes).unwrap_or(u64::MAX);
     if n_cells != cells.len() as u64 {
         return Err(format!(
@@ -210,11 +233,12 @@ pub fn encode_with_bounds(
     put_text(&mut out, CONVENTIONS);
     put_text(&mut out, &header.spec);
     out.extend_from_slice(&(header.axes.len() as u32).to_le_bytes());
-    for a in &header.axes {
+    for (a, w) in header.axes.iter().zip(shape) {
         put_text(&mut out, &a.name);
         out.extend_from_slice(&a.lo.to_le_bytes());
         out.extend_from_slice(&a.hi.to_le_bytes());
         out.extend_from_slice(&a.count.to_le_bytes());
+        out.extend_from_slice(&w.to_le_bytes());
     }
     let n_rows: u64 = cells
         .iter()

@@ -216,7 +216,7 @@ fn bound_update_does_not_allocate() {
     // The bounded blend's query (boxes with bounds written by hand: the
     // allocation count, not the calibration, is under test).
     let bounds = vec![(6u8, 20u8); 3];
-    let bytes = ffp::table::encode_with_bounds(&header, &cells, &bounds).unwrap();
+    let bytes = ffp::table::encode_with_bounds(&header, &cells, &bounds, &[]).unwrap();
     let t = ffp_lookup::Table::from_bytes(&bytes).unwrap();
     let before = allocations();
     let mut sum = 0.0;

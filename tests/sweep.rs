@@ -243,20 +243,31 @@ fn bounded_blend_is_below_the_blend_by_its_bound_and_never_false_feasible() {
     let t0 = Table::from_bytes(&plain).unwrap();
     let cal = sweep::calibrate(&spec, &t0, spec.box_samples, &tol);
     assert_eq!(cal.boxes, 8);
-    assert_eq!(cal.solves, 8 * spec.box_samples);
+    // Per box its samples, and four per axis at its edges (two to weigh
+    // the axes, the same two again for the box's bound).
+    assert_eq!(cal.solves, 8 * (spec.box_samples + 4 * 5));
+    assert_eq!(cal.shape.len(), 5);
+    assert!(
+        (cal.shape.iter().sum::<f64>() - 1.0).abs() < 1e-12,
+        "{cal:?}"
+    );
+    let least = sweep::calibrate::MIN_SHARE / 5.0;
+    assert!(cal.shape.iter().all(|&w| w >= least - 1e-12), "{cal:?}");
     // The coarse grid's boxes are large: some errors pass the largest
     // code, and the bounds run to newtons.
     assert!(cal.bounded >= 3, "{cal:?}");
     for &(e, r) in &cal.bounds {
         assert!(
-            (0.1..=12.5).contains(&e) && (0.0..=0.06).contains(&r),
+            (0.0..=12.5).contains(&e) && (0.0..=0.06).contains(&r),
             "{e} {r}"
         );
     }
-    let bytes = ffp::table::encode_with_bounds(&r.header, &r.cells, &cal.codes).unwrap();
+    let bytes =
+        ffp::table::encode_with_bounds(&r.header, &r.cells, &cal.codes, &cal.shape).unwrap();
     // The bounds take no bytes: the cell entry lost its row count for them.
     assert_eq!(bytes.len(), plain.len());
     let t = Table::from_bytes(&bytes).unwrap();
+    assert_eq!(t.shape_weights(), &cal.shape[..]);
     let f = [5.0, -3.0, -40.0];
     for i in 0..spec.n_cells() {
         let key = spec.key(i);

@@ -257,16 +257,16 @@ fn crafted(bytes: &[u8], edit: impl FnOnce(&mut Vec<u8>)) -> Vec<u8> {
 fn crafted_tables_with_valid_checksums_are_refused() {
     let (good, cells_at, rows_at) = small_table();
     assert!(Table::from_bytes(&good).is_ok());
-    // The axis count sits before its one axis (4 + 1 + 8 + 8 + 4 bytes) and
-    // the two u64 counts.
-    let axis_count_at = cells_at - 16 - 25 - 4;
+    // The axis count sits before its one axis (4 + 1 + 8 + 8 + 4 + 8 bytes,
+    // its error-shape weight last) and the two u64 counts.
+    let axis_count_at = cells_at - 16 - 33 - 4;
     // Entries of 7 bytes: status and equalities, two bound codes, first row.
     let cell = |i: usize| cells_at + 7 * i;
     let first_rows_of_cell2 =
         u32::from_le_bytes(good[cell(2) + 3..cell(2) + 7].try_into().unwrap());
     type Edit = fn(&mut Vec<u8>, usize, usize, usize, u32);
     type Want = fn(&LoadError) -> bool;
-    let cases: [(&str, Edit, Want); 9] = [
+    let cases: [(&str, Edit, Want); 12] = [
         (
             "bad status code",
             |b, _, c, _, _| b[c] = 9,
@@ -306,6 +306,21 @@ fn crafted_tables_with_valid_checksums_are_refused() {
             "zero axes",
             |b, _, _, a, _| b[a..a + 4].copy_from_slice(&0u32.to_le_bytes()),
             |e| matches!(e, LoadError::BadField(_)),
+        ),
+        (
+            "a negative error-shape weight",
+            |b, _, c, _, _| b[c - 24..c - 16].copy_from_slice(&(-1.0f64).to_le_bytes()),
+            |e| matches!(e, LoadError::BadField(f) if f.contains("error-shape weight")),
+        ),
+        (
+            "error-shape weights not summing to 1",
+            |b, _, c, _, _| b[c - 24..c - 16].copy_from_slice(&0.5f64.to_le_bytes()),
+            |e| matches!(e, LoadError::BadField(f) if f.contains("sum to 1")),
+        ),
+        (
+            "a NaN error-shape weight",
+            |b, _, c, _, _| b[c - 24..c - 16].copy_from_slice(&f64::NAN.to_le_bytes()),
+            |e| matches!(e, LoadError::BadField(f) if f.contains("error-shape weight")),
         ),
         (
             "a robot name that is not UTF-8",
@@ -363,4 +378,40 @@ fn crafted_tables_with_valid_checksums_are_refused() {
         matches!(Table::from_bytes(&silent), Err(LoadError::BadField(_))),
         "failed without reason"
     );
+}
+
+/// The error-shape weights: written as given and read back, alike when not
+/// given, and the writer refuses weights the reader would.
+#[test]
+fn error_shape_weights_round_trip_and_bad_ones_are_refused() {
+    let (a, _) = util::solve(&util::case("b01_nominal_LF"), Method::Lifted);
+    let cells = vec![CellData::from_solution(&a); 6];
+    // Two axes of 3 and 2 points and one of a single point.
+    let mut header = util::one_axis_header("x", 1.0, 3);
+    let mut y = header.axes[0].clone();
+    y.name = "y".into();
+    y.count = 2;
+    let mut z = header.axes[0].clone();
+    z.name = "z".into();
+    z.count = 1;
+    z.hi = z.lo;
+    header.axes.extend([y, z]);
+    let even = encode(&header, &cells).unwrap();
+    assert_eq!(
+        Table::from_bytes(&even).unwrap().shape_weights(),
+        &[0.5, 0.5, 0.0]
+    );
+    let bytes = ffp::table::encode_with_bounds(&header, &cells, &[], &[0.25, 0.75, 0.0]).unwrap();
+    let t = Table::from_bytes(&bytes).unwrap();
+    assert_eq!(t.shape_weights(), &[0.25, 0.75, 0.0]);
+    for bad in [
+        &[0.25, 0.75][..],
+        &[0.25, 0.5, 0.25],
+        &[0.5, 0.6, 0.0],
+        &[-0.5, 1.5, 0.0],
+        &[f64::NAN, 1.0, 0.0],
+    ] {
+        let err = ffp::table::encode_with_bounds(&header, &cells, &[], bad).unwrap_err();
+        assert!(err.contains("error-shape weights"), "{bad:?}: {err}");
+    }
 }

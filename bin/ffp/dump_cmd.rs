@@ -430,7 +430,8 @@ fn summary(args: &DumpArgs, t: &Table<'_>) -> Result<()> {
         let axes: Vec<_> = t
             .axes()
             .iter()
-            .map(|a| json!({"name": a.name, "lo": a.lo, "hi": a.hi, "count": a.count}))
+            .zip(t.shape_weights())
+            .map(|(a, w)| json!({"name": a.name, "lo": a.lo, "hi": a.hi, "count": a.count, "shape_weight": w}))
             .collect();
         let v = json!({
             "robot": t.robot(),
@@ -468,10 +469,10 @@ fn summary(args: &DumpArgs, t: &Table<'_>) -> Result<()> {
     )?;
     writeln!(out, "conventions  {}", t.conventions())?;
     writeln!(out, "axes")?;
-    for a in t.axes() {
+    for (a, w) in t.axes().iter().zip(t.shape_weights()) {
         writeln!(
             out,
-            "  {:<12} {} .. {} {} ({} points)",
+            "  {:<12} {} .. {} {} ({} points, error-shape weight {w:.3})",
             a.name,
             a.lo,
             a.hi,

@@ -149,7 +149,7 @@ fn calibrated(
     }
     let t = ffp_lookup::Table::from_bytes(&plain).map_err(|e| e.to_string())?;
     let cal = sweep::calibrate(spec, &t, spec.box_samples, tol);
-    let bytes = table::encode_with_bounds(header, cells, &cal.codes)?;
+    let bytes = table::encode_with_bounds(header, cells, &cal.codes, &cal.shape)?;
     Ok((bytes, cal))
 }
 
@@ -170,8 +170,21 @@ fn calibration_summary(cal: &sweep::Calibration, secs: f64) {
     let e = quantiles(cal.bounds.iter().map(|b| b.0).collect());
     let r = quantiles(cal.bounds.iter().map(|b| 100.0 * b.1).collect());
     eprintln!(
-        "box bounds: {} of {} grid boxes bounded ({} exact solves in {secs:.2} s); absolute median {:.2} N, p90 {:.2} N, max {:.2} N; relative median {:.1}%, p90 {:.1}%, max {:.1}%",
-        cal.bounded, cal.boxes, cal.solves, e[0], e[1], e[2], r[0], r[1], r[2]
+        "box bounds: {} of {} grid boxes bounded ({} exact solves in {secs:.2} s); absolute median {:.2} N, p90 {:.2} N, max {:.2} N; relative median {:.1}%, p90 {:.1}%, max {:.1}%; error shape weights {}",
+        cal.bounded,
+        cal.boxes,
+        cal.solves,
+        e[0],
+        e[1],
+        e[2],
+        r[0],
+        r[1],
+        r[2],
+        cal.shape
+            .iter()
+            .map(|w| format!("{w:.3}"))
+            .collect::<Vec<_>>()
+            .join(", ")
     );
 }
 

@@ -13,7 +13,7 @@
 //! endianness tag (was it written by a writer that honours the byte order?),
 //! then the version (can this reader understand the rest?).
 //!
-//! After the preamble (version 3):
+//! After the preamble (version 4):
 //!
 //! | field | encoding |
 //! |---|---|
@@ -21,7 +21,7 @@
 //! | URDF sha256 | 32 bytes |
 //! | conventions | `u32` length, UTF-8 ([`CONVENTIONS`]) |
 //! | sweep spec | `u32` length, UTF-8 (the spec file's text) |
-//! | axes | `u32` count (1..=[`MAX_AXES`]); each: `u32` length + UTF-8 name, `f64` lo, `f64` hi, `u32` count (>= 1) |
+//! | axes | `u32` count (1..=[`MAX_AXES`]); each: `u32` length + UTF-8 name, `f64` lo, `f64` hi, `u32` count (>= 1), `f64` error-shape weight (`crate::grid::error_shape`; 0 on an axis of one point, the others' >= 0 and summing to 1 within [`SHAPE_TOLERANCE`]) |
 //! | cells | `u64` count (the product of the axis counts, first axis slowest) |
 //! | rows | `u64` count |
 //! | cell table | per cell [`CELL_LEN`] bytes: `u8` status ([`CellStatus`], bits 0-3) and equalities (bits 4-7); the absolute and the relative bound code of the grid box whose lower corner the cell is (`u8` each: [`bound_of_code`], [`relative_of_code`]); `u32` first row (a cell's rows run to the next cell's first row, the last cell's to the row count) |
@@ -40,13 +40,16 @@
 //! bounds of `Table::margin_bounded`: by how much the barycentric blend of
 //! a grid box's corner margins may overstate the exact margin, as the
 //! sweep's calibration solves inside the box measured it (an absolute
-//! part in newtons and a part per newton of the force).
+//! part in newtons and a part per newton of the force). Version 4 gave each
+//! axis the weight of its term in the bounds' error shape, so that the
+//! bounds follow the axes along which the FFP bends most (the calibration
+//! measures them; a table without calibration weighs the axes alike).
 
 /// First eight bytes of every table.
 pub const MAGIC: [u8; 8] = *b"FFPTABLE";
 
 /// Version of the layout after the preamble. A reader accepts exactly this.
-pub const FORMAT_VERSION: u32 = 3;
+pub const FORMAT_VERSION: u32 = 4;
 
 /// Longest stored failure reason (bytes of UTF-8).
 pub const MAX_REASON: usize = 1024;
@@ -62,6 +65,9 @@ pub const PREAMBLE_LEN: usize = 16;
 /// numbers follow; stored in the header so that a table is never read under
 /// other conventions.
 pub const CONVENTIONS: &str = "ffp-model/1";
+
+/// How far from 1 the error-shape weights of a table's axes may sum.
+pub const SHAPE_TOLERANCE: f64 = 1e-9;
 
 /// Largest number of grid axes.
 pub const MAX_AXES: usize = 8;

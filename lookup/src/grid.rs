@@ -330,17 +330,31 @@ pub fn is_box_lower(axes: &[Axis<'_>], cell: u64) -> bool {
 }
 
 /// The shape of the bounded blend's error over a grid box
-/// (`Table::margin_bounded`), from the key's fractions on the box's axes
-/// of two or more points: the mean of `4 x (1 - x)`, 0 on grid points and
-/// 1 at the box's centre (a piecewise-linear interpolant's error of a
-/// function curved alike along every axis; the calibration's solves,
-/// divided by it, carry what is not alike).
-pub fn error_shape(fracs: &[f64]) -> f64 {
-    if fracs.is_empty() {
-        return 0.0;
+/// (`Table::margin_bounded`), from the key's fractions `fracs` on the box's
+/// axes of two or more points and those axes' weights (the table's, summing
+/// to 1): `sum_k w_k 4 x_k (1 - x_k)`, 0 on grid points and 1 at the box's
+/// centre. A piecewise-linear interpolant's error of a function whose
+/// curvature along axis `k` is in proportion to `w_k`; the calibration's
+/// solves, divided by it, carry what is not in proportion.
+pub fn error_shape(fracs: &[f64], weights: &[f64]) -> f64 {
+    fracs
+        .iter()
+        .zip(weights)
+        .map(|(&x, &w)| w * 4.0 * x * (1.0 - x))
+        .sum()
+}
+
+/// Equal error-shape weights ([`error_shape`]): `1 / n` on each of the `n`
+/// axes of two or more points, 0 on the others.
+pub fn even_weights(axes: &[Axis<'_>]) -> [f64; MAX_AXES] {
+    let n = axes.iter().filter(|a| a.count >= 2).count();
+    let mut w = [0.0; MAX_AXES];
+    for (x, a) in w.iter_mut().zip(axes) {
+        if a.count >= 2 {
+            *x = 1.0 / n as f64;
+        }
     }
-    let sum: f64 = fracs.iter().map(|&x| 4.0 * x * (1.0 - x)).sum();
-    sum / fracs.len() as f64
+    w
 }
 
 #[cfg(test)]
@@ -385,10 +399,16 @@ mod tests {
         }
         assert_eq!(lowers, want);
         assert!(!is_box_lower(&a, 15));
-        assert_eq!(error_shape(&[]), 0.0);
-        assert_eq!(error_shape(&[0.0, 1.0]), 0.0);
-        assert_eq!(error_shape(&[0.5, 0.5]), 1.0);
-        assert_eq!(error_shape(&[0.5, 0.0]), 0.5);
+        let even = even_weights(&a);
+        assert_eq!(even, [0.5, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        assert_eq!(error_shape(&[], &[]), 0.0);
+        assert_eq!(error_shape(&[0.0, 1.0], &even), 0.0);
+        assert_eq!(error_shape(&[0.5, 0.5], &even), 1.0);
+        assert_eq!(error_shape(&[0.5, 0.0], &even), 0.5);
+        // Weighted: the axis of weight 0.8 at its middle, the other on a
+        // grid line, then the other way round.
+        assert!((error_shape(&[0.5, 0.0], &[0.8, 0.2]) - 0.8).abs() < 1e-15);
+        assert!((error_shape(&[0.0, 0.5], &[0.8, 0.2]) - 0.2).abs() < 1e-15);
     }
 
     /// Cell index, grid index and key round-trip over every cell.

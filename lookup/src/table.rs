@@ -4,7 +4,8 @@
 
 use crate::format::{
     CELL_LEN, CONVENTIONS, CellStatus, LoadError, MAX_AXES, MAX_REASON, NORMAL_SCALE,
-    NORMAL_TOLERANCE, PREAMBLE_LEN, Preamble, ROW_LEN, bound_of_code, le_u32, relative_of_code,
+    NORMAL_TOLERANCE, PREAMBLE_LEN, Preamble, ROW_LEN, SHAPE_TOLERANCE, bound_of_code, le_u32,
+    relative_of_code,
 };
 use crate::grid::{self, GridError};
 pub use crate::grid::{Axis, SimplexCells};
@@ -29,6 +30,8 @@ pub struct Table<'a> {
     conventions: &'a str,
     spec: &'a str,
     axes: [Axis<'a>; MAX_AXES],
+    /// Per axis, its weight in the bounds' error shape.
+    shape: [f64; MAX_AXES],
     n_axes: usize,
     n_cells: u64,
     n_rows: u64,
@@ -157,12 +160,20 @@ impl<'a> Table<'a> {
             hi: 0.0,
             count: 1,
         }; MAX_AXES];
+        let mut shape = [0.0; MAX_AXES];
         let mut product: u64 = 1;
-        for axis in axes.iter_mut().take(n_axes) {
+        for (axis, weight) in axes.iter_mut().zip(&mut shape).take(n_axes) {
             let name = r.text("axis name")?;
             let lo = r.f64()?;
             let hi = r.f64()?;
             let count = r.u32()?;
+            *weight = r.f64()?;
+            // A NaN fails `is_finite`.
+            if !weight.is_finite() || *weight < 0.0 || (count < 2 && *weight != 0.0) {
+                return Err(LoadError::BadField(
+                    "axis error-shape weight (negative, not finite, or on an axis of one point)",
+                ));
+            }
             if !lo.is_finite()
                 || !hi.is_finite()
                 || hi < lo
@@ -180,6 +191,13 @@ impl<'a> Table<'a> {
                 hi,
                 count,
             };
+        }
+        let moving = axes.iter().take(n_axes).any(|a| a.count >= 2);
+        let sum: f64 = shape.iter().sum();
+        if moving && (sum - 1.0).abs() > SHAPE_TOLERANCE {
+            return Err(LoadError::BadField(
+                "axis error-shape weights (they do not sum to 1)",
+            ));
         }
         let n_cells = r.u64()?;
         let n_rows = r.u64()?;
@@ -233,6 +251,7 @@ impl<'a> Table<'a> {
             conventions,
             spec,
             axes,
+            shape,
             n_axes,
             n_cells,
             n_rows,
@@ -372,6 +391,12 @@ impl<'a> Table<'a> {
     /// The grid axes.
     pub fn axes(&self) -> &[Axis<'a>] {
         self.axes.get(..self.n_axes).unwrap_or(&[])
+    }
+
+    /// Per axis (in axis order), its weight in the bounds' error shape
+    /// ([`crate::grid::error_shape`], [`Table::margin_bounded`]).
+    pub fn shape_weights(&self) -> &[f64] {
+        self.shape.get(..self.n_axes).unwrap_or(&[])
     }
 
     /// Number of cells.
@@ -520,12 +545,12 @@ impl<'a> Table<'a> {
     /// `e` (N) and `r` (N per newton of the force's 1-norm: the blend's
     /// error grows with the force, as the corners' facets turn) are the
     /// box's bounds. The sweep's calibration measured by how much the blend
-    /// overstated the exact margin at exact solves inside the box and
-    /// stored the pair (with a safety factor) that covered it.
+    /// overstated the exact margin at exact solves inside the box and at
+    /// the middle of its edges, and stored the pair that covered it.
     /// `psi` ([`crate::grid::error_shape`] of the key's fractions in the
-    /// box) is the shape of a piecewise-linear interpolant's error: 0 on
-    /// grid points (where the stored polytope answers exactly), 1 at the
-    /// box's centre. A corner without a polytope answers with its status,
+    /// box, weighted by the table's [`Table::shape_weights`]) is the shape
+    /// of a piecewise-linear interpolant's error: 0 on grid points (where
+    /// the stored polytope answers exactly), 1 at the box's centre. A corner without a polytope answers with its status,
     /// like [`Table::margin_simplex`]; a box without bounds (a calibration
     /// solve inside it found no full polytope, an error past the largest
     /// code, or a table made without calibration) is
@@ -561,8 +586,14 @@ impl<'a> Table<'a> {
     fn box_at(&self, p: &grid::Position) -> (u64, f64) {
         let mut idx = p.lower;
         let mut fracs = [0.0; MAX_AXES];
+        let mut weights = [0.0; MAX_AXES];
         let mut n = 0;
-        for ((i, t), a) in idx.iter_mut().zip(&p.frac).zip(self.axes()) {
+        for (((i, t), a), w) in idx
+            .iter_mut()
+            .zip(&p.frac)
+            .zip(self.axes())
+            .zip(&self.shape)
+        {
             if a.count < 2 {
                 continue;
             }
@@ -571,12 +602,15 @@ impl<'a> Table<'a> {
                 *i = a.count - 2;
                 x = 1.0;
             }
-            if let Some(f) = fracs.get_mut(n) {
-                *f = x;
+            if let (Some(f), Some(v)) = (fracs.get_mut(n), weights.get_mut(n)) {
+                (*f, *v) = (x, *w);
                 n += 1;
             }
         }
-        let psi = grid::error_shape(fracs.get(..n).unwrap_or(&[]));
+        let psi = grid::error_shape(
+            fracs.get(..n).unwrap_or(&[]),
+            weights.get(..n).unwrap_or(&[]),
+        );
         (self.index_of(&idx), psi)
     }
 

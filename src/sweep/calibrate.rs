@@ -3,8 +3,17 @@
 //! inside the box (`ffp_lookup::Table::margin_bounded`), as a bound
 //! `psi (e + r |f|_1)`.
 //!
-//! At `samples` keys inside each box (deterministic from the box's index,
-//! fractions uniform in the box) the FFP is solved exactly and, for each
+//! The error shape `psi` weighs the grid's axes by how much the blend
+//! overstates along each: first, at the middle of every box's edges
+//! along each axis (the other axes a little inside the box's lower and
+//! upper faces), the overstatement is measured as below with each
+//! candidate's pull in an even shape; each axis's weight is its mean over
+//! the boxes and candidates, shared in proportion, at least [`MIN_SHARE`]
+//! of an even share ([`shape_weights`]).
+//!
+//! Then at `samples` keys inside each box (deterministic from the box's
+//! index, fractions uniform in the box) and at those edge keys again the
+//! FFP is solved exactly and, for each
 //! candidate `r` of [`RELATIVE_CANDIDATES`], the pulled blend's worst
 //! overstatement over all forces in that FFP is found by linear programs:
 //! with `t_j` the margin at corner `j`, `u >= |f|` and `(n_l, b_l)` a facet
@@ -20,12 +29,18 @@
 //! where the way crosses the FFP's boundary, where the exact margin is 0.
 //! Each sample's overstatement divided by the error shape `psi` at its key
 //! is the `e` it needs; per box, of the candidates' `(e, r)`, the one that
-//! pulls least relative to the corners' facet offsets is kept, times
-//! [`SAFETY`], plus [`FLOOR`] for `e`, rounded up to the table's steps.
+//! pulls least relative to the corners' facet offsets is kept, rounded up
+//! to the table's steps.
 //!
 //! The bound is measured, not proven: between the samples the FFP may bend
-//! more than at them. The safety factor, the floor and the check (`ffp
-//! check`, whose keys are not the calibration's) are what stand behind it.
+//! more than at them. The edge keys are where uniform samples missed most:
+//! a key near a box's face has a small `psi` from the other axes, so an
+//! error along one axis there needs the largest `e`. With them the bound
+//! needs no safety factor or floor (earlier tables had 1.5 and 0.1 N and
+//! still gave 6 false-feasible answers in 7 x 10^5 forces at 10^5 keys,
+//! where these give none; BENCHMARKS.md, session 19).
+//! The check (`ffp check`, whose keys are not the calibration's) is what
+//! stands behind it.
 
 use rayon::prelude::*;
 
@@ -41,18 +56,19 @@ use ffp_lookup::format::{
 };
 use ffp_lookup::{CellStatus, Table};
 
-/// The measured overstatement is multiplied by this.
-pub const SAFETY: f64 = 1.5;
-
 /// The relative bounds (N per newton of the force's 1-norm) a calibration
 /// tries per box, each with the absolute bound it then needs.
 pub const RELATIVE_CANDIDATES: [f64; 4] = [0.004, 0.008, 0.015, 0.025];
 
-/// Added to every box's absolute bound (N), after the safety factor: the
-/// blend's error where the FFP's boundary passes within a fraction of a
-/// newton of the origin (a small facet turning through it across the box)
-/// is what the samples miss most.
-pub const FLOOR: f64 = 0.1;
+/// The least weight of an axis in the error shape, as a fraction of an
+/// even share: an axis along which no edge key found the blend
+/// overstating still gets some, so that an error there that the edges
+/// missed still counts at a key off them.
+pub const MIN_SHARE: f64 = 0.25;
+
+/// How far inside the box's faces the edge keys lie (fraction of a step):
+/// on a face itself a key belongs to the neighbouring box.
+pub const EDGE_INSET: f64 = 1.0 / 64.0;
 
 /// What a calibration found.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -70,6 +86,10 @@ pub struct Calibration {
     /// The bounds of the bounded boxes, in box order: absolute (N) and
     /// relative (fraction of the offsets).
     pub bounds: Vec<(f64, f64)>,
+    /// Per axis, its weight in the error shape
+    /// ([`ffp_lookup::grid::error_shape`]; empty when nothing was
+    /// calibrated: the axes weigh alike).
+    pub shape: Vec<f64>,
 }
 
 /// A box's `(absolute, relative)` bound, or why it has none.
@@ -110,29 +130,40 @@ pub fn calibrate(spec: &Spec, table: &Table<'_>, samples: usize, tol: &Tolerance
     }
     let model = &spec.model;
     let (ground, foot0) = spec.nominal_points();
+    let moving = axes.iter().filter(|a| a.count >= 2).count();
+    let worker = || {
+        let (ws, rt, out) = super::run::cold_worker(model, tol);
+        (ws, rt, out, Lp::new(tol))
+    };
+    // The edges' overstatements, then the weights they give.
+    let edges: Vec<Vec<f64>> = lowers
+        .par_iter()
+        .map_init(worker, |(ws, rt, out, lp), &lower| {
+            let mut at = Sampler::new(spec, table, lower, ws, rt, out, lp, &ground, &foot0);
+            edge_overstatements(&mut at, moving).unwrap_or_default()
+        })
+        .collect();
+    let weights = shape_weights(moving, &edges);
+    let mut shape = vec![0.0; axes.len()];
+    let mut next = weights.iter();
+    for (w, a) in shape.iter_mut().zip(axes) {
+        if a.count >= 2 {
+            *w = next.next().copied().unwrap_or(0.0);
+        }
+    }
+    cal.shape = shape;
     let results: Vec<(u64, BoxBounds)> = lowers
         .par_iter()
-        .map_init(
-            || {
-                let (ws, rt, out) = super::run::cold_worker(model, tol);
-                (ws, rt, out, Lp::new(tol))
-            },
-            |(ws, rt, out, lp), &lower| {
-                let r = calibrate_box(
-                    spec, table, lower, samples, ws, rt, out, lp, &ground, &foot0,
-                );
-                (lower, r)
-            },
-        )
+        .map_init(worker, |(ws, rt, out, lp), &lower| {
+            let mut at = Sampler::new(spec, table, lower, ws, rt, out, lp, &ground, &foot0);
+            (lower, calibrate_box(&mut at, samples, &weights))
+        })
         .collect();
     cal.boxes = results.len();
-    cal.solves = results.len() * samples;
+    cal.solves = results.len() * (samples + 4 * moving);
     for (lower, r) in results {
         if let Ok((e, r)) = r {
-            let code = (
-                code_of_bound(SAFETY * e + FLOOR),
-                code_of_relative(SAFETY * r),
-            );
+            let code = (code_of_bound(e), code_of_relative(r));
             if let (Some(e), Some(r)) = (bound_of_code(code.0), relative_of_code(code.1)) {
                 if let Some(c) = cal.codes.get_mut(lower as usize) {
                     *c = code;
@@ -154,61 +185,208 @@ fn unit(seed: u64) -> f64 {
     (z >> 11) as f64 / (1u64 << 53) as f64
 }
 
-#[allow(clippy::too_many_arguments)]
-fn calibrate_box(
-    spec: &Spec,
-    table: &Table<'_>,
+/// Where a box's samples are solved and measured: the box, its grid
+/// index and the workers' buffers.
+struct Sampler<'s, 'w> {
+    spec: &'s Spec,
+    table: &'s Table<'s>,
     lower: u64,
-    samples: usize,
-    ws: &mut Workspace,
-    rt: &mut Solver,
-    out: &mut Output,
-    lp: &mut Lp,
-    ground: &[nalgebra::Vector3<f64>],
-    foot0: &nalgebra::Vector3<f64>,
-) -> BoxBounds {
-    let axes = table.axes();
-    let mut idx = [0u32; ffp_lookup::format::MAX_AXES];
-    ffp_lookup::grid::grid_index(axes, lower, &mut idx).map_err(|_| Unbounded::Corner)?;
-    // Every corner of the box must hold a full polytope.
-    let moving: Vec<usize> = (0..axes.len()).filter(|&k| axes[k].count >= 2).collect();
-    for corner in 0u32..(1u32 << moving.len()) {
-        let mut c = idx;
-        for (b, &k) in moving.iter().enumerate() {
-            c[k] += corner >> b & 1;
-        }
-        let i = ffp_lookup::grid::index_of(axes, &c);
-        if table.cell(i).map(|c| c.status) != Some(CellStatus::Ok) {
-            return Err(Unbounded::Corner);
+    ws: &'w mut Workspace,
+    rt: &'w mut Solver,
+    out: &'w mut Output,
+    lp: &'w mut Lp,
+    ground: &'s [nalgebra::Vector3<f64>],
+    foot0: &'s nalgebra::Vector3<f64>,
+    /// The box's lower corner's grid index.
+    idx: [u32; ffp_lookup::format::MAX_AXES],
+    /// The axes of two or more points.
+    moving: Vec<usize>,
+    key: Vec<f64>,
+}
+
+impl<'s, 'w> Sampler<'s, 'w> {
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        spec: &'s Spec,
+        table: &'s Table<'s>,
+        lower: u64,
+        ws: &'w mut Workspace,
+        rt: &'w mut Solver,
+        out: &'w mut Output,
+        lp: &'w mut Lp,
+        ground: &'s [nalgebra::Vector3<f64>],
+        foot0: &'s nalgebra::Vector3<f64>,
+    ) -> Sampler<'s, 'w> {
+        let axes = table.axes();
+        let mut idx = [0u32; ffp_lookup::format::MAX_AXES];
+        // An index past the end is caught by `corners_full`.
+        let _ = ffp_lookup::grid::grid_index(axes, lower, &mut idx);
+        Sampler {
+            spec,
+            table,
+            lower,
+            ws,
+            rt,
+            out,
+            lp,
+            ground,
+            foot0,
+            idx,
+            moving: (0..axes.len()).filter(|&k| axes[k].count >= 2).collect(),
+            key: vec![0.0; axes.len()],
         }
     }
-    // Per candidate relative bound, the absolute bound it needs.
-    let mut need = [0.0f64; RELATIVE_CANDIDATES.len()];
-    let mut key = vec![0.0; axes.len()];
-    for s in 0..samples {
-        let mut fracs = Vec::with_capacity(axes.len());
+
+    /// The box's corner cells' indices.
+    fn corners(&self) -> impl Iterator<Item = u64> + '_ {
+        (0u32..(1u32 << self.moving.len())).map(move |corner| {
+            let mut c = self.idx;
+            for (b, &k) in self.moving.iter().enumerate() {
+                c[k] += corner >> b & 1;
+            }
+            ffp_lookup::grid::index_of(self.table.axes(), &c)
+        })
+    }
+
+    /// Whether every corner of the box holds a full polytope.
+    fn corners_full(&self) -> bool {
+        self.lower < self.table.n_cells()
+            && self
+                .corners()
+                .all(|i| self.table.cell(i).map(|c| c.status) == Some(CellStatus::Ok))
+    }
+
+    /// Solve at the key of fractions `fracs` (one per moving axis) and,
+    /// per pull of `pulls` (N per newton of `|f|_1`), the blend's worst
+    /// overstatement there into `over` (see [`Lp::overstatements`]).
+    fn overstatements(
+        &mut self,
+        fracs: &[f64],
+        pulls: &[f64],
+        over: &mut [f64],
+    ) -> Result<(), Unbounded> {
+        let axes = self.table.axes();
+        let mut x = fracs.iter();
         for (k, a) in axes.iter().enumerate() {
-            key[k] = if a.count >= 2 {
-                // Uniform over the box, faces included: kept to the
-                // middle ([0.15, 0.85]), the samples missed the errors
-                // near the faces.
-                let x = unit(lower * 1_000_003 + (s * 16 + k) as u64);
-                fracs.push(x);
+            self.key[k] = if a.count >= 2 {
                 let step = (a.hi - a.lo) / f64::from(a.count - 1);
-                a.lo + (f64::from(idx[k]) + x) * step
+                a.lo + (f64::from(self.idx[k]) + x.next().copied().unwrap_or(0.0)) * step
             } else {
                 a.lo
             };
         }
-        let psi = ffp_lookup::grid::error_shape(&fracs);
-        let cfg = cell_config(spec, ws, &key, ground, foot0).ok_or(Unbounded::Sample)?;
-        if rt.solve(&cfg, out) != Status::Ok {
+        let cfg = cell_config(self.spec, self.ws, &self.key, self.ground, self.foot0)
+            .ok_or(Unbounded::Sample)?;
+        if self.rt.solve(&cfg, self.out) != Status::Ok {
             return Err(Unbounded::Sample);
         }
-        lp.load(table, &key, &out.polytope)?;
+        self.lp.load(self.table, &self.key, &self.out.polytope)?;
+        self.lp.overstatements(&self.out.polytope, pulls, over)
+    }
+}
+
+/// The fractions of the box's edge keys along moving axis `b` of `n`:
+/// `b` at its middle, the others [`EDGE_INSET`] inside the lower faces,
+/// then inside the upper ones.
+fn edge_keys(b: usize, n: usize) -> [Vec<f64>; 2] {
+    [EDGE_INSET, 1.0 - EDGE_INSET].map(|x| (0..n).map(|k| if k == b { 0.5 } else { x }).collect())
+}
+
+/// Per moving axis, the blend's worst overstatement at the box's two
+/// edge keys along it, pulled by each of [`RELATIVE_CANDIDATES`] in an
+/// evenly weighed error shape, 0 where it understated, averaged over the
+/// candidates; `None` for a box with a corner or a key without a full
+/// polytope.
+fn edge_overstatements(at: &mut Sampler, moving: usize) -> Option<Vec<f64>> {
+    if !at.corners_full() {
+        return None;
+    }
+    let even = vec![1.0 / moving.max(1) as f64; moving];
+    let mut out = vec![0.0; moving];
+    for (b, o) in out.iter_mut().enumerate() {
+        let mut worst = [0.0f64; RELATIVE_CANDIDATES.len()];
+        for fracs in edge_keys(b, moving) {
+            let psi = ffp_lookup::grid::error_shape(&fracs, &even);
+            let pulls = RELATIVE_CANDIDATES.map(|r| r * psi);
+            let mut over = [0.0; RELATIVE_CANDIDATES.len()];
+            at.overstatements(&fracs, &pulls, &mut over).ok()?;
+            for (w, x) in worst.iter_mut().zip(over) {
+                *w = w.max(x);
+            }
+        }
+        *o = worst.iter().sum::<f64>() / worst.len() as f64;
+    }
+    Some(out)
+}
+
+/// The error shape's weights, one per moving axis, from the boxes' edge
+/// overstatements (`edge_overstatements`; an empty entry: a box
+/// without them): in proportion to each axis's mean over the boxes, at
+/// least [`MIN_SHARE`] of an even share, summing to 1. Even when no box
+/// measured any.
+pub fn shape_weights(moving: usize, edges: &[Vec<f64>]) -> Vec<f64> {
+    let even = vec![1.0 / moving.max(1) as f64; moving];
+    let measured: Vec<&Vec<f64>> = edges.iter().filter(|e| e.len() == moving).collect();
+    if moving == 0 || measured.is_empty() {
+        return even;
+    }
+    let mean: Vec<f64> = (0..moving)
+        .map(|b| measured.iter().map(|e| e[b].max(0.0)).sum::<f64>() / measured.len() as f64)
+        .collect();
+    let total: f64 = mean.iter().sum();
+    if total <= 0.0 || !total.is_finite() {
+        return even;
+    }
+    let least = MIN_SHARE / moving as f64;
+    // Raise the small shares to the least and scale the others down to
+    // make room, until none falls below it (at most once per axis).
+    let mut w: Vec<f64> = mean.iter().map(|m| m / total).collect();
+    for _ in 0..moving {
+        let low: f64 = w.iter().filter(|&&x| x <= least).map(|_| least).sum();
+        let high: f64 = w.iter().filter(|&&x| x > least).sum();
+        if high <= 0.0 {
+            return even;
+        }
+        let scale = (1.0 - low) / high;
+        let next: Vec<f64> = w
+            .iter()
+            .map(|&x| if x <= least { least } else { x * scale })
+            .collect();
+        let done = next.iter().all(|&x| x >= least - 1e-15);
+        w = next;
+        if done {
+            break;
+        }
+    }
+    // Exactly 1 (the reader allows SHAPE_TOLERANCE): the last takes the rest.
+    let head: f64 = w[..moving - 1].iter().sum();
+    w[moving - 1] = 1.0 - head;
+    w
+}
+
+fn calibrate_box(at: &mut Sampler, samples: usize, weights: &[f64]) -> BoxBounds {
+    // Every corner of the box must hold a full polytope.
+    if !at.corners_full() {
+        return Err(Unbounded::Corner);
+    }
+    let n = at.moving.len();
+    // Per candidate relative bound, the absolute bound it needs.
+    let mut need = [0.0f64; RELATIVE_CANDIDATES.len()];
+    let lower = at.lower;
+    let mut keys: Vec<Vec<f64>> = (0..samples)
+        .map(|s| {
+            // Uniform over the box, faces included.
+            (0..n)
+                .map(|b| unit(lower * 1_000_003 + (s * 16 + at.moving[b]) as u64))
+                .collect()
+        })
+        .collect();
+    keys.extend((0..n).flat_map(|b| edge_keys(b, n)));
+    for fracs in &keys {
+        let psi = ffp_lookup::grid::error_shape(fracs, weights);
         let pulls = RELATIVE_CANDIDATES.map(|r| r * psi);
         let mut over = [0.0; RELATIVE_CANDIDATES.len()];
-        lp.overstatements(&out.polytope, &pulls, &mut over)?;
+        at.overstatements(fracs, &pulls, &mut over)?;
         for (e, o) in need.iter_mut().zip(over) {
             *e = e.max(o / psi);
         }
@@ -220,12 +398,8 @@ fn calibrate_box(
     // at least 1 N).
     let mut inv = 0.0;
     let mut count = 0usize;
-    for corner in 0u32..(1u32 << moving.len()) {
-        let mut c = idx;
-        for (b, &k) in moving.iter().enumerate() {
-            c[k] += corner >> b & 1;
-        }
-        if let Some(cell) = table.cell(ffp_lookup::grid::index_of(axes, &c)) {
+    for i in at.corners() {
+        if let Some(cell) = at.table.cell(i) {
             for r in cell.facets() {
                 inv += 1.0 / r.offset.abs().max(1.0);
                 count += 1;
@@ -460,5 +634,50 @@ impl Lp {
         for d in 0..3 {
             self.c[k - 3 + d] = -pull;
         }
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, reason = "tests")]
+mod tests {
+    use super::*;
+
+    fn close(a: &[f64], b: &[f64]) -> bool {
+        a.len() == b.len() && a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-12)
+    }
+
+    /// In proportion to the boxes' mean overstatement, understatements
+    /// and boxes without edges left out, raised to the least share, and
+    /// summing to 1; even when nothing was measured.
+    #[test]
+    fn shape_weights_follow_the_edges() {
+        let edges = vec![
+            vec![0.1, 0.3, 0.6],
+            vec![0.1, 0.3, 0.6],
+            Vec::new(),
+            vec![-5.0, 0.3, 0.6],
+        ];
+        // Means 0.2/3, 0.3, 0.6 of 0.9667; the first below 0.25 / 3.
+        let w = shape_weights(3, &edges);
+        let least = MIN_SHARE / 3.0;
+        let rest = (1.0 - least) / 0.9;
+        assert!(close(&w, &[least, 0.3 * rest, 0.6 * rest]), "{w:?}");
+        assert!((w.iter().sum::<f64>() - 1.0).abs() < 1e-15);
+        // All above the least: plain proportion.
+        let w = shape_weights(2, &[vec![1.0, 3.0]]);
+        assert!(close(&w, &[0.25, 0.75]), "{w:?}");
+        // Nothing measured, or nothing overstated: even.
+        assert!(close(&shape_weights(2, &[]), &[0.5, 0.5]));
+        assert!(close(&shape_weights(2, &[vec![-1.0, 0.0]]), &[0.5, 0.5]));
+        assert!(close(&shape_weights(4, &[Vec::new()]), &[0.25; 4]));
+    }
+
+    /// The edge keys: the axis at its middle, the others just inside the
+    /// lower faces, then the upper ones.
+    #[test]
+    fn edge_keys_lie_on_the_box_edges() {
+        let [lo, hi] = edge_keys(1, 3);
+        assert_eq!(lo, vec![EDGE_INSET, 0.5, EDGE_INSET]);
+        assert_eq!(hi, vec![1.0 - EDGE_INSET, 0.5, 1.0 - EDGE_INSET]);
     }
 }

@@ -150,7 +150,8 @@ fn c_program_gives_the_rust_answers() {
         spec.box_samples,
         &tol,
     );
-    let bytes = ffp::table::encode_with_bounds(&r.header, &r.cells, &cal.codes).unwrap();
+    let bytes =
+        ffp::table::encode_with_bounds(&r.header, &r.cells, &cal.codes, &cal.shape).unwrap();
     let table = dir.path().join("t.ffpt");
     std::fs::write(&table, &bytes).unwrap();
     let exe = dir.path().join("replay");
