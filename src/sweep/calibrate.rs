@@ -131,16 +131,26 @@ pub fn calibrate(spec: &Spec, table: &Table<'_>, samples: usize, tol: &Tolerance
     let model = &spec.model;
     let (ground, foot0) = spec.nominal_points();
     let moving = axes.iter().filter(|a| a.count >= 2).count();
+    let cx = Context {
+        spec,
+        table,
+        ground: &ground,
+        foot0: &foot0,
+    };
     let worker = || {
         let (ws, rt, out) = super::run::cold_worker(model, tol);
-        (ws, rt, out, Lp::new(tol))
+        Worker {
+            ws,
+            rt,
+            out,
+            lp: Lp::new(tol),
+        }
     };
     // The edges' overstatements, then the weights they give.
     let edges: Vec<Vec<f64>> = lowers
         .par_iter()
-        .map_init(worker, |(ws, rt, out, lp), &lower| {
-            let mut at = Sampler::new(spec, table, lower, ws, rt, out, lp, &ground, &foot0);
-            edge_overstatements(&mut at, moving).unwrap_or_default()
+        .map_init(worker, |w, &lower| {
+            edge_overstatements(&mut Sampler::new(&cx, lower, w), moving).unwrap_or_default()
         })
         .collect();
     let weights = shape_weights(moving, &edges);
@@ -154,9 +164,9 @@ pub fn calibrate(spec: &Spec, table: &Table<'_>, samples: usize, tol: &Tolerance
     cal.shape = shape;
     let results: Vec<(u64, BoxBounds)> = lowers
         .par_iter()
-        .map_init(worker, |(ws, rt, out, lp), &lower| {
-            let mut at = Sampler::new(spec, table, lower, ws, rt, out, lp, &ground, &foot0);
-            (lower, calibrate_box(&mut at, samples, &weights))
+        .map_init(worker, |w, &lower| {
+            let r = calibrate_box(&mut Sampler::new(&cx, lower, w), samples, &weights);
+            (lower, r)
         })
         .collect();
     cal.boxes = results.len();
@@ -185,18 +195,30 @@ fn unit(seed: u64) -> f64 {
     (z >> 11) as f64 / (1u64 << 53) as f64
 }
 
-/// Where a box's samples are solved and measured: the box, its grid
-/// index and the workers' buffers.
-struct Sampler<'s, 'w> {
+/// What every box's samples share.
+struct Context<'s> {
     spec: &'s Spec,
     table: &'s Table<'s>,
-    lower: u64,
-    ws: &'w mut Workspace,
-    rt: &'w mut Solver,
-    out: &'w mut Output,
-    lp: &'w mut Lp,
+    /// The stance feet's ground points and the manipulating foot's nominal
+    /// point ([`Spec::nominal_points`]).
     ground: &'s [nalgebra::Vector3<f64>],
     foot0: &'s nalgebra::Vector3<f64>,
+}
+
+/// One thread's solver, linear programs and buffers.
+struct Worker {
+    ws: Workspace,
+    rt: Solver,
+    out: Output,
+    lp: Lp,
+}
+
+/// Where a box's samples are solved and measured: the box, its grid
+/// index and a worker.
+struct Sampler<'s, 'w> {
+    cx: &'s Context<'s>,
+    w: &'w mut Worker,
+    lower: u64,
     /// The box's lower corner's grid index.
     idx: [u32; ffp_lookup::format::MAX_AXES],
     /// The axes of two or more points.
@@ -205,32 +227,15 @@ struct Sampler<'s, 'w> {
 }
 
 impl<'s, 'w> Sampler<'s, 'w> {
-    #[allow(clippy::too_many_arguments)]
-    fn new(
-        spec: &'s Spec,
-        table: &'s Table<'s>,
-        lower: u64,
-        ws: &'w mut Workspace,
-        rt: &'w mut Solver,
-        out: &'w mut Output,
-        lp: &'w mut Lp,
-        ground: &'s [nalgebra::Vector3<f64>],
-        foot0: &'s nalgebra::Vector3<f64>,
-    ) -> Sampler<'s, 'w> {
-        let axes = table.axes();
+    fn new(cx: &'s Context<'s>, lower: u64, w: &'w mut Worker) -> Sampler<'s, 'w> {
+        let axes = cx.table.axes();
         let mut idx = [0u32; ffp_lookup::format::MAX_AXES];
         // An index past the end is caught by `corners_full`.
         let _ = ffp_lookup::grid::grid_index(axes, lower, &mut idx);
         Sampler {
-            spec,
-            table,
+            cx,
+            w,
             lower,
-            ws,
-            rt,
-            out,
-            lp,
-            ground,
-            foot0,
             idx,
             moving: (0..axes.len()).filter(|&k| axes[k].count >= 2).collect(),
             key: vec![0.0; axes.len()],
@@ -244,16 +249,16 @@ impl<'s, 'w> Sampler<'s, 'w> {
             for (b, &k) in self.moving.iter().enumerate() {
                 c[k] += corner >> b & 1;
             }
-            ffp_lookup::grid::index_of(self.table.axes(), &c)
+            ffp_lookup::grid::index_of(self.cx.table.axes(), &c)
         })
     }
 
     /// Whether every corner of the box holds a full polytope.
     fn corners_full(&self) -> bool {
-        self.lower < self.table.n_cells()
+        self.lower < self.cx.table.n_cells()
             && self
                 .corners()
-                .all(|i| self.table.cell(i).map(|c| c.status) == Some(CellStatus::Ok))
+                .all(|i| self.cx.table.cell(i).map(|c| c.status) == Some(CellStatus::Ok))
     }
 
     /// Solve at the key of fractions `fracs` (one per moving axis) and,
@@ -265,7 +270,8 @@ impl<'s, 'w> Sampler<'s, 'w> {
         pulls: &[f64],
         over: &mut [f64],
     ) -> Result<(), Unbounded> {
-        let axes = self.table.axes();
+        let cx = self.cx;
+        let axes = cx.table.axes();
         let mut x = fracs.iter();
         for (k, a) in axes.iter().enumerate() {
             self.key[k] = if a.count >= 2 {
@@ -275,13 +281,14 @@ impl<'s, 'w> Sampler<'s, 'w> {
                 a.lo
             };
         }
-        let cfg = cell_config(self.spec, self.ws, &self.key, self.ground, self.foot0)
+        let w = &mut *self.w;
+        let cfg = cell_config(cx.spec, &mut w.ws, &self.key, cx.ground, cx.foot0)
             .ok_or(Unbounded::Sample)?;
-        if self.rt.solve(&cfg, self.out) != Status::Ok {
+        if w.rt.solve(&cfg, &mut w.out) != Status::Ok {
             return Err(Unbounded::Sample);
         }
-        self.lp.load(self.table, &self.key, &self.out.polytope)?;
-        self.lp.overstatements(&self.out.polytope, pulls, over)
+        w.lp.load(cx.table, &self.key, &w.out.polytope)?;
+        w.lp.overstatements(&w.out.polytope, pulls, over)
     }
 }
 
@@ -399,7 +406,7 @@ fn calibrate_box(at: &mut Sampler, samples: usize, weights: &[f64]) -> BoxBounds
     let mut inv = 0.0;
     let mut count = 0usize;
     for i in at.corners() {
-        if let Some(cell) = at.table.cell(i) {
+        if let Some(cell) = at.cx.table.cell(i) {
             for r in cell.facets() {
                 inv += 1.0 / r.offset.abs().max(1.0);
                 count += 1;
