@@ -206,19 +206,15 @@ pub fn encode_with_bounds(
     } else {
         shape
     };
-    let sum: f64 = shape.iter().sum();
-    let moving = axes.iter().any(|a| a.count >= 2);
-    if shape.len() != axes.len()
-        || shape
-            .iter()
-            .zip(&axes)
-            .any(|(&w, a)| !w.is_finite() || w < 0.0 || (a.count < 2 && w != 0.0))
-        || (moving && (sum - 1.0).abs() > ffp_lookup::format::SHAPE_TOLERANCE)
-    {
+    if shape.len() != axes.len() {
         return Err(format!(
-            "error-shape weights {shape:?}: one per axis, 0 on an axis of one point, the others at least 0 and summing to 1"
+            "error-shape weights {shape:?}: {} for {} axes",
+            shape.len(),
+            axes.len()
         ));
     }
+    ffp_lookup::format::check_shape_weights(shape.iter().zip(&axes).map(|(&w, a)| (w, a.count)))
+        .map_err(|why| format!("error-shape weights {shape:?}: {why}"))?;
     let n_cells: u64 = ffp_lookup::grid::n_cells(&axes).unwrap_or(u64::MAX);
     if n_cells != cells.len() as u64 {
         return Err(format!(

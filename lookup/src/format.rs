@@ -69,6 +69,28 @@ pub const CONVENTIONS: &str = "ffp-model/1";
 /// How far from 1 the error-shape weights of a table's axes may sum.
 pub const SHAPE_TOLERANCE: f64 = 1e-9;
 
+/// Whether the axes' error-shape weights are ones a table may hold, given
+/// as (weight, point count) per axis: finite, at least 0, 0 on an axis of
+/// one point, and summing to 1 within [`SHAPE_TOLERANCE`] when some axis
+/// has two or more points. The reader's check and the writer's.
+pub fn check_shape_weights(axes: impl Iterator<Item = (f64, u32)>) -> Result<(), &'static str> {
+    let (mut sum, mut moving) = (0.0, false);
+    for (w, count) in axes {
+        // A NaN fails `is_finite`.
+        if !w.is_finite() || w < 0.0 || (count < 2 && w != 0.0) {
+            return Err(
+                "axis error-shape weight (negative, not finite, or on an axis of one point)",
+            );
+        }
+        sum += w;
+        moving |= count >= 2;
+    }
+    if moving && (sum - 1.0).abs() > SHAPE_TOLERANCE {
+        return Err("axis error-shape weights (they do not sum to 1)");
+    }
+    Ok(())
+}
+
 /// Largest number of grid axes.
 pub const MAX_AXES: usize = 8;
 
@@ -314,9 +336,28 @@ pub fn le_u32(bytes: &[u8], at: usize) -> Option<u32> {
 }
 
 #[cfg(test)]
-#[allow(clippy::indexing_slicing, reason = "tests")]
+#[allow(clippy::indexing_slicing, clippy::unwrap_used, reason = "tests")]
 mod tests {
     use super::*;
+
+    /// Weights on moving axes summing to 1 pass; a negative, a NaN, one on
+    /// a single-point axis or a wrong sum fails, each with its field.
+    #[test]
+    fn shape_weights_are_checked() {
+        assert!(check_shape_weights([(0.25, 3), (0.75, 2), (0.0, 1)].into_iter()).is_ok());
+        // No moving axis: nothing to sum.
+        assert!(check_shape_weights([(0.0, 1)].into_iter()).is_ok());
+        for bad in [
+            [(-0.25, 3), (1.25, 2), (0.0, 1)],
+            [(f64::NAN, 3), (1.0, 2), (0.0, 1)],
+            [(0.25, 3), (0.5, 2), (0.25, 1)],
+        ] {
+            let why = check_shape_weights(bad.into_iter()).unwrap_err();
+            assert!(why.contains("error-shape weight"), "{bad:?}: {why}");
+        }
+        let why = check_shape_weights([(0.25, 3), (0.5, 2)].into_iter()).unwrap_err();
+        assert!(why.contains("sum to 1"), "{why}");
+    }
 
     #[test]
     fn preamble_round_trip() {

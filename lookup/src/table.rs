@@ -4,7 +4,7 @@
 
 use crate::format::{
     CELL_LEN, CONVENTIONS, CellStatus, LoadError, MAX_AXES, MAX_REASON, NORMAL_SCALE,
-    NORMAL_TOLERANCE, PREAMBLE_LEN, Preamble, ROW_LEN, SHAPE_TOLERANCE, bound_of_code, le_u32,
+    NORMAL_TOLERANCE, PREAMBLE_LEN, Preamble, ROW_LEN, bound_of_code, check_shape_weights, le_u32,
     relative_of_code,
 };
 use crate::grid::{self, GridError};
@@ -168,12 +168,6 @@ impl<'a> Table<'a> {
             let hi = r.f64()?;
             let count = r.u32()?;
             *weight = r.f64()?;
-            // A NaN fails `is_finite`.
-            if !weight.is_finite() || *weight < 0.0 || (count < 2 && *weight != 0.0) {
-                return Err(LoadError::BadField(
-                    "axis error-shape weight (negative, not finite, or on an axis of one point)",
-                ));
-            }
             if !lo.is_finite()
                 || !hi.is_finite()
                 || hi < lo
@@ -192,13 +186,14 @@ impl<'a> Table<'a> {
                 count,
             };
         }
-        let moving = axes.iter().take(n_axes).any(|a| a.count >= 2);
-        let sum: f64 = shape.iter().sum();
-        if moving && (sum - 1.0).abs() > SHAPE_TOLERANCE {
-            return Err(LoadError::BadField(
-                "axis error-shape weights (they do not sum to 1)",
-            ));
-        }
+        check_shape_weights(
+            shape
+                .iter()
+                .zip(&axes)
+                .take(n_axes)
+                .map(|(&w, a)| (w, a.count)),
+        )
+        .map_err(LoadError::BadField)?;
         let n_cells = r.u64()?;
         let n_rows = r.u64()?;
         if n_cells != product {
