@@ -545,8 +545,9 @@ impl<'a> Table<'a> {
     /// `psi` ([`crate::grid::error_shape`] of the key's fractions in the
     /// box, weighted by the table's [`Table::shape_weights`]) is the shape
     /// of a piecewise-linear interpolant's error: 0 on grid points (where
-    /// the stored polytope answers exactly), 1 at the box's centre. A corner without a polytope answers with its status,
-    /// like [`Table::margin_simplex`]; a box without bounds (a calibration
+    /// the stored polytope answers exactly), 1 at the box's centre. A
+    /// corner without a polytope answers with its status, like
+    /// [`Table::margin_simplex`]; a box without bounds (a calibration
     /// solve inside it found no full polytope, an error past the largest
     /// code, or a table made without calibration) is
     /// [`QueryError::NoBound`], except on a grid point.

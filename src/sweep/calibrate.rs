@@ -308,7 +308,7 @@ fn edge_overstatements(at: &mut Sampler, moving: usize) -> Option<Vec<f64>> {
     if !at.corners_full() {
         return None;
     }
-    let even = vec![1.0 / moving.max(1) as f64; moving];
+    let even = even_shares(moving);
     let mut out = vec![0.0; moving];
     for (b, o) in out.iter_mut().enumerate() {
         let mut worst = [0.0f64; RELATIVE_CANDIDATES.len()];
@@ -326,13 +326,19 @@ fn edge_overstatements(at: &mut Sampler, moving: usize) -> Option<Vec<f64>> {
     Some(out)
 }
 
+/// `n` equal error-shape weights (the weights of the `n` moving axes of
+/// [`ffp_lookup::grid::even_weights`]).
+fn even_shares(n: usize) -> Vec<f64> {
+    vec![1.0 / n.max(1) as f64; n]
+}
+
 /// The error shape's weights, one per moving axis, from the boxes' edge
 /// overstatements (`edge_overstatements`; an empty entry: a box
 /// without them): in proportion to each axis's mean over the boxes, at
 /// least [`MIN_SHARE`] of an even share, summing to 1. Even when no box
 /// measured any.
 pub fn shape_weights(moving: usize, edges: &[Vec<f64>]) -> Vec<f64> {
-    let even = vec![1.0 / moving.max(1) as f64; moving];
+    let even = even_shares(moving);
     let measured: Vec<&Vec<f64>> = edges.iter().filter(|e| e.len() == moving).collect();
     if moving == 0 || measured.is_empty() {
         return even;
