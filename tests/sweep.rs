@@ -301,7 +301,9 @@ fn bounded_blend_is_below_the_blend_by_its_bound_and_never_false_feasible() {
         let (bx, psi) = t.box_of(&key).unwrap();
         match (t.margin_bounded(&key, &g), t.box_bounds(bx)) {
             (Ok(b), Some((e, r))) => {
-                let want = blend.value - psi * (e + r * (g[0].abs() + g[1].abs() + g[2].abs()));
+                let c = t.curvature_correction(&key).unwrap();
+                assert!(c >= 0.0);
+                let want = blend.value - c - psi * (e + r * (g[0].abs() + g[1].abs() + g[2].abs()));
                 assert!((b.value - want).abs() < 1e-9 && b.value <= blend.value);
                 compared += 1;
             }

@@ -415,3 +415,77 @@ fn error_shape_weights_round_trip_and_bad_ones_are_refused() {
         assert!(err.contains("error-shape weights"), "{bad:?}: {err}");
     }
 }
+
+/// A table whose cells are boxes with the `+z` facet at offset `q(i, j)`
+/// (grid indices; the other facets far away), on axes of 3 and 4 points
+/// one unit apart.
+fn quadratic_table(q: impl Fn(f64, f64) -> f64, missing: Option<usize>) -> Vec<u8> {
+    let mut header = util::one_axis_header("x", 2.0, 3);
+    let mut y = header.axes[0].clone();
+    y.name = "y".into();
+    (y.hi, y.count) = (3.0, 4);
+    header.axes.push(y);
+    let mut cells = Vec::new();
+    for i in 0..3 {
+        for j in 0..4 {
+            let far = 50.0;
+            let mut facets = vec![([0.0, 0.0, 1.0], q(f64::from(i), f64::from(j)))];
+            for n in [
+                [1.0, 0.0, 0.0],
+                [-1.0, 0.0, 0.0],
+                [0.0, 1.0, 0.0],
+                [0.0, -1.0, 0.0],
+            ] {
+                facets.push((n, far));
+            }
+            facets.push(([0.0, 0.0, -1.0], far));
+            cells.push(CellData {
+                status: CellStatus::Ok,
+                equalities: Vec::new(),
+                facets,
+                reason: None,
+            });
+        }
+    }
+    if let Some(k) = missing {
+        cells[k] = CellData::without_polytope(CellStatus::Unreachable);
+    }
+    encode(&header, &cells).unwrap()
+}
+
+/// The curvature correction is the blend's exact overstatement of a
+/// quadratic zero-force margin (so the corrected blend is exact there),
+/// 0 where the margin is concave and on grid points, and finite and
+/// non-negative next to a cell without polytope.
+#[test]
+fn curvature_correction_removes_a_quadratic_bend() {
+    let q = |i: f64, j: f64| 1.0 + 0.3 * i * i + 0.2 * j * j + 0.1 * i * j - 0.05 * j;
+    let bytes = quadratic_table(q, None);
+    let t = Table::from_bytes(&bytes).unwrap();
+    let concave = quadratic_table(|i, j| 20.0 - 0.3 * i * i - 0.2 * j * j, None);
+    let tc = Table::from_bytes(&concave).unwrap();
+    let holed = quadratic_table(q, Some(2 * 4 + 3));
+    let th = Table::from_bytes(&holed).unwrap();
+    let mut checked = 0;
+    for u in 0..=20 {
+        for v in 0..=30 {
+            let key = [f64::from(u) * 0.1, f64::from(v) * 0.1];
+            let c = t.curvature_correction(&key).unwrap();
+            let blend = t.margin_blend(&key, &[0.0; 3]).unwrap().value;
+            // Offsets are stored as f32.
+            assert!((blend - c - q(key[0], key[1])).abs() < 1e-5, "{key:?}");
+            let (x, y) = (key[0].fract(), key[1].fract());
+            if x == 0.0 && y == 0.0 {
+                assert!(c.abs() < 1e-12, "{key:?}: {c}");
+            } else if x > 0.0 && y > 0.0 {
+                assert!(c > 0.0, "{key:?}: {c}");
+                checked += 1;
+            }
+            assert_eq!(tc.curvature_correction(&key).unwrap(), 0.0);
+            let ch = th.curvature_correction(&key).unwrap();
+            assert!(ch.is_finite() && ch >= 0.0);
+        }
+    }
+    assert!(checked > 300, "{checked}");
+    assert_eq!(t.curvature_correction(&[0.5]), Err(QueryError::KeyLength));
+}

@@ -13,7 +13,7 @@
 //! endianness tag (was it written by a writer that honours the byte order?),
 //! then the version (can this reader understand the rest?).
 //!
-//! After the preamble (version 4):
+//! After the preamble (version 5):
 //!
 //! | field | encoding |
 //! |---|---|
@@ -44,12 +44,16 @@
 //! axis the weight of its term in the bounds' error shape, so that the
 //! bounds follow the axes along which the FFP bends most (the calibration
 //! measures them; a table without calibration weighs the axes alike).
+//! Version 5 kept the layout and changed what the box bounds mean: they
+//! cover the blend after the curvature correction (`crate::curvature`),
+//! which the bounded query subtracts first. A version-4 reader would
+//! apply them without it, overstating the margin, so it must refuse them.
 
 /// First eight bytes of every table.
 pub const MAGIC: [u8; 8] = *b"FFPTABLE";
 
 /// Version of the layout after the preamble. A reader accepts exactly this.
-pub const FORMAT_VERSION: u32 = 4;
+pub const FORMAT_VERSION: u32 = 5;
 
 /// Longest stored failure reason (bytes of UTF-8).
 pub const MAX_REASON: usize = 1024;

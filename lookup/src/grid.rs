@@ -329,6 +329,26 @@ pub fn is_box_lower(axes: &[Axis<'_>], cell: u64) -> bool {
             .all(|(a, &k)| a.count < 2 || k + 1 < a.count)
 }
 
+/// The grid box of a located key (`Table::margin_bounded`): the grid
+/// index of its lower corner and the key's fraction along each axis. A
+/// key on an axis's last point belongs to the box below it, at fraction 1;
+/// an axis of a single point has index and fraction 0.
+pub fn box_corner(axes: &[Axis<'_>], p: &Position) -> ([u32; MAX_AXES], [f64; MAX_AXES]) {
+    let mut idx = p.lower;
+    let mut fracs = [0.0; MAX_AXES];
+    for ((i, x), (a, t)) in idx.iter_mut().zip(&mut fracs).zip(axes.iter().zip(&p.frac)) {
+        if a.count < 2 {
+            continue;
+        }
+        *x = *t;
+        if *i + 1 >= a.count {
+            *i = a.count - 2;
+            *x = 1.0;
+        }
+    }
+    (idx, fracs)
+}
+
 /// The shape of the bounded blend's error over a grid box
 /// (`Table::margin_bounded`), from the key's fractions `fracs` on the box's
 /// axes of two or more points and those axes' weights (the table's, summing

@@ -30,6 +30,7 @@
 
 pub mod bound;
 pub mod com;
+pub mod curvature;
 pub mod format;
 pub mod grid;
 pub mod table;

@@ -533,15 +533,20 @@ impl<'a> Table<'a> {
 
     /// A conservative margin between grid points that gives away less
     /// than [`Table::margin_simplex`]: the barycentric blend of
-    /// [`Table::margin_blend`] minus the grid box's error bound,
+    /// [`Table::margin_blend`] minus the curvature correction `c(x)`
+    /// ([`Table::curvature_correction`]) and the grid box's error bound,
     ///
-    /// `sum_j w_j m_j(f) - psi(x) (e + r |f|_1)`.
+    /// `sum_j w_j m_j(f) - c(x) - psi(x) (e + r |f|_1)`.
     ///
+    /// `c` estimates, from the stored cells around the box, by how much
+    /// the blend overstates the zero force's margin where the FFP bends
+    /// across the box (most where it is thin); the bounds cover the rest.
     /// `e` (N) and `r` (N per newton of the force's 1-norm: the blend's
     /// error grows with the force, as the corners' facets turn) are the
-    /// box's bounds. The sweep's calibration measured by how much the blend
-    /// overstated the exact margin at exact solves inside the box and at
-    /// the middle of its edges, and stored the pair that covered it.
+    /// box's bounds. The sweep's calibration measured by how much the
+    /// corrected blend overstated the exact margin at exact solves inside
+    /// the box and at the middle of its edges, and stored the pair that
+    /// covered it.
     /// `psi` ([`crate::grid::error_shape`] of the key's fractions in the
     /// box, weighted by the table's [`Table::shape_weights`]) is the shape
     /// of a piecewise-linear interpolant's error: 0 on grid points (where
@@ -561,7 +566,7 @@ impl<'a> Table<'a> {
         if psi > 0.0 {
             let (e, r) = self.box_bounds(bx).ok_or(QueryError::NoBound)?;
             let norm1 = abs(f[0]) + abs(f[1]) + abs(f[2]);
-            sum -= psi * (e + r * norm1);
+            sum -= self.correction_at(&p) + psi * (e + r * norm1);
         }
         Ok(Answer {
             value: sum,
@@ -580,26 +585,17 @@ impl<'a> Table<'a> {
 
     /// [`Table::box_of`] of a located key.
     fn box_at(&self, p: &grid::Position) -> (u64, f64) {
-        let mut idx = p.lower;
+        let (idx, x) = grid::box_corner(self.axes(), p);
+        // The fractions and weights of the axes of two or more points.
         let mut fracs = [0.0; MAX_AXES];
         let mut weights = [0.0; MAX_AXES];
         let mut n = 0;
-        for (((i, t), a), w) in idx
-            .iter_mut()
-            .zip(&p.frac)
-            .zip(self.axes())
-            .zip(&self.shape)
-        {
+        for ((t, a), w) in x.iter().zip(self.axes()).zip(&self.shape) {
             if a.count < 2 {
                 continue;
             }
-            let mut x = *t;
-            if *i + 1 >= a.count {
-                *i = a.count - 2;
-                x = 1.0;
-            }
             if let (Some(f), Some(v)) = (fracs.get_mut(n), weights.get_mut(n)) {
-                (*f, *v) = (x, *w);
+                (*f, *v) = (*t, *w);
                 n += 1;
             }
         }

@@ -1,7 +1,7 @@
 //! The bounded blend's calibration: per grid box, how far the barycentric
-//! blend of the corners' stored margins overstates the exact margin
-//! inside the box (`ffp_lookup::Table::margin_bounded`), as a bound
-//! `psi (e + r |f|_1)`.
+//! blend of the corners' stored margins, less the curvature correction
+//! (`ffp_lookup::curvature`), overstates the exact margin inside the box
+//! (`ffp_lookup::Table::margin_bounded`), as a bound `psi (e + r |f|_1)`.
 //!
 //! The error shape `psi` weighs the grid's axes by how much the blend
 //! overstates along each: first, at the middle of every box's edges
@@ -27,7 +27,8 @@
 //! force, so on the way from its maximiser (checked to lie inside, else its
 //! largest value counts) to any outside force it falls below its value
 //! where the way crosses the FFP's boundary, where the exact margin is 0.
-//! Each sample's overstatement divided by the error shape `psi` at its key
+//! The curvature correction at the key does not depend on the force: it
+//! comes off every LP's value. Each sample's overstatement divided by the error shape `psi` at its key
 //! is the `e` it needs; per box, of the candidates' `(e, r)`, the one that
 //! pulls least relative to the corners' facet offsets is kept, rounded up
 //! to the table's steps.
@@ -263,7 +264,8 @@ impl<'s, 'w> Sampler<'s, 'w> {
 
     /// Solve at the key of fractions `fracs` (one per moving axis) and,
     /// per pull of `pulls` (N per newton of `|f|_1`), the blend's worst
-    /// overstatement there into `over` (see [`Lp::overstatements`]).
+    /// overstatement there into `over` (see [`Lp::overstatements`]), less
+    /// the query's curvature correction at the key.
     fn overstatements(
         &mut self,
         fracs: &[f64],
@@ -288,7 +290,14 @@ impl<'s, 'w> Sampler<'s, 'w> {
             return Err(Unbounded::Sample);
         }
         w.lp.load(cx.table, &self.key, &w.out.polytope)?;
-        w.lp.overstatements(&w.out.polytope, pulls, over)
+        w.lp.overstatements(&w.out.polytope, pulls, over)?;
+        // What the bounds must cover is what the query's correction leaves.
+        let c = cx
+            .table
+            .curvature_correction(&self.key)
+            .map_err(|_| Unbounded::Corner)?;
+        over.iter_mut().for_each(|o| *o -= c);
+        Ok(())
     }
 }
 
