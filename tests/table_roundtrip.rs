@@ -487,5 +487,13 @@ fn curvature_correction_removes_a_quadratic_bend() {
         }
     }
     assert!(checked > 300, "{checked}");
+    // The zero force's margin from the offsets alone: the margin of f = 0.
+    for i in 0..th.n_cells() {
+        let c = th.cell(i).unwrap();
+        match c.zero_margin() {
+            Some(m) => assert_eq!(m, c.margin(&[0.0; 3]).unwrap()),
+            None => assert_eq!(i, 2 * 4 + 3),
+        }
+    }
     assert_eq!(t.curvature_correction(&[0.5]), Err(QueryError::KeyLength));
 }

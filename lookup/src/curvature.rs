@@ -28,10 +28,10 @@
 //! the estimate needs holds no full polytope, its term is left out; reader
 //! and calibration compute it alike, so the bounds cover what it misses.
 
+use crate::Axis;
 use crate::format::MAX_AXES;
 use crate::grid::{self, Position};
 use crate::table::{QueryError, Table};
-use crate::{Axis, CellStatus};
 
 /// The excess of a Kuhn simplex's linear interpolant over a quadratic at
 /// fractions `x` (one per axis; see the module's formula): `diag[k]` is
@@ -116,11 +116,7 @@ impl Table<'_> {
         if idx.iter().zip(axes).any(|(&i, a)| i >= a.count.max(1)) {
             return None;
         }
-        let cell = self.cell(grid::index_of(axes, idx))?;
-        if cell.status != CellStatus::Ok {
-            return None;
-        }
-        cell.margin(&[0.0; 3]).ok()
+        self.cell(grid::index_of(axes, idx))?.zero_margin()
     }
 }
 

@@ -102,8 +102,13 @@ fn row_raw(r: &[u8; ROW_LEN]) -> ([f64; 3], f64) {
             f64::from(i16::from_le_bytes([r[2], r[3]])),
             f64::from(i16::from_le_bytes([r[4], r[5]])),
         ],
-        f64::from(f32::from_le_bytes([r[6], r[7], r[8], r[9]])),
+        row_offset(r),
     )
+}
+
+/// The offset alone of a packed row (part of [`row_raw`]'s layout).
+fn row_offset(r: &[u8; ROW_LEN]) -> f64 {
+    f64::from(f32::from_le_bytes([r[6], r[7], r[8], r[9]]))
 }
 
 fn read_row(s: &[u8]) -> Row {
@@ -768,6 +773,26 @@ impl Cell<'_> {
             CellStatus::Ok | CellStatus::Degenerate => Ok(()),
             s => Err(QueryError::NoPolytope(s)),
         }
+    }
+
+    /// The zero force's margin of a full polytope, its smallest facet
+    /// offset (N), read from the offsets alone (the curvature correction
+    /// reads it at up to 21 cells per query); `None` for a cell that holds
+    /// no full polytope.
+    pub fn zero_margin(&self) -> Option<f64> {
+        if self.status != CellStatus::Ok {
+            return None;
+        }
+        let mut m = f64::INFINITY;
+        for r in self.rows.chunks_exact(ROW_LEN).skip(self.n_eq) {
+            if let Ok(r) = <&[u8; ROW_LEN]>::try_from(r) {
+                let b = row_offset(r);
+                if b < m {
+                    m = b;
+                }
+            }
+        }
+        Some(m)
     }
 
     /// Signed margin (N): `min_k (b_k - a_k . f)`, positive inside; for a
