@@ -258,7 +258,7 @@ fn bounded_blend_is_below_the_blend_by_its_bound_and_never_false_feasible() {
     assert!(cal.bounded >= 3, "{cal:?}");
     for &(e, r) in &cal.bounds {
         assert!(
-            (0.0..=16.0).contains(&e) && (0.0..=0.06).contains(&r),
+            (0.0..=12.5).contains(&e) && (0.0..=0.06).contains(&r),
             "{e} {r}"
         );
     }

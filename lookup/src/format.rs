@@ -46,10 +46,8 @@
 //! measures them; a table without calibration weighs the axes alike).
 //! Version 5 kept the layout and changed what the box bounds mean: they
 //! cover the blend after the curvature correction (`crate::curvature`),
-//! which the bounded query subtracts first, and the absolute bound's code
-//! steps by 0.01 N up to 1 N and by 0.1 N past it, up to 16 N
-//! ([`bound_of_code`]; 0.05 N up to 12.5 N before). A version-4 reader
-//! would read both wrongly, overstating the margin, so it must refuse them.
+//! which the bounded query subtracts first. A version-4 reader would
+//! apply them without it, overstating the margin, so it must refuse them.
 
 /// First eight bytes of every table.
 pub const MAGIC: [u8; 8] = *b"FFPTABLE";
@@ -112,19 +110,11 @@ pub const NORMAL_SCALE: f64 = 32767.0;
 /// Stored normals must have length within this of 1 (after scaling back).
 pub const NORMAL_TOLERANCE: f64 = 1e-3;
 
-/// Newtons per step of the fine box bound codes: code `c <= FINE_CODES`
-/// is a bound of `c * FINE_STEP` N. Most boxes' bounds are a fraction of a
-/// newton; a step of 0.05 N (version 4) added 0.025 N to them on average.
-pub const FINE_STEP: f64 = 0.01;
+/// Newtons per step of a box bound code: code `c <= MAX_BOUND_CODE` is a
+/// bound of `c * BOUND_STEP` N.
+pub const BOUND_STEP: f64 = 0.05;
 
-/// The last fine code (1 N).
-pub const FINE_CODES: u8 = 100;
-
-/// Newtons per step of the codes past [`FINE_CODES`]: code `c` is a bound
-/// of `FINE_CODES * FINE_STEP + (c - FINE_CODES) * COARSE_STEP` N.
-pub const COARSE_STEP: f64 = 0.1;
-
-/// Largest code that is a bound (16 N).
+/// Largest code that is a bound (12.5 N).
 pub const MAX_BOUND_CODE: u8 = 250;
 
 /// The code of a box without a bound: a corner or a calibration solve
@@ -136,13 +126,7 @@ pub const NO_BOUND: u8 = 255;
 /// The bound (N) a box bound code stands for; `None` for [`NO_BOUND`] and
 /// the other codes past [`MAX_BOUND_CODE`].
 pub fn bound_of_code(c: u8) -> Option<f64> {
-    if c <= FINE_CODES {
-        Some(f64::from(c) * FINE_STEP)
-    } else if c <= MAX_BOUND_CODE {
-        Some(f64::from(FINE_CODES) * FINE_STEP + f64::from(c - FINE_CODES) * COARSE_STEP)
-    } else {
-        None
-    }
+    (c <= MAX_BOUND_CODE).then(|| f64::from(c) * BOUND_STEP)
 }
 
 /// Newtons per newton of the force's 1-norm per step of a relative bound
@@ -164,23 +148,7 @@ pub fn code_of_relative(r: f64) -> u8 {
 /// The smallest code whose bound is at least `e` N (`e` rounded up);
 /// [`NO_BOUND`] for an `e` past the largest code or not a number.
 pub fn code_of_bound(e: f64) -> u8 {
-    let knee = f64::from(FINE_CODES) * FINE_STEP;
-    if e.is_nan() {
-        return NO_BOUND;
-    }
-    // An estimate at or below the code (truncation), then up while below.
-    let mut c = if e <= knee {
-        (e.max(0.0) / FINE_STEP) as u8
-    } else {
-        FINE_CODES.saturating_add(((e - knee) / COARSE_STEP).min(255.0) as u8)
-    };
-    while c < MAX_BOUND_CODE && bound_of_code(c).is_some_and(|b| b < e) {
-        c += 1;
-    }
-    match bound_of_code(c) {
-        Some(b) if b >= e => c,
-        _ => NO_BOUND,
-    }
+    code_of_step(e, BOUND_STEP)
 }
 
 fn code_of_step(e: f64, step: f64) -> u8 {
@@ -443,26 +411,17 @@ mod tests {
         assert_eq!(code_of_bound(0.0), 0);
         assert_eq!(code_of_bound(-1.0), 0);
         assert_eq!(code_of_bound(f64::NAN), NO_BOUND);
-        assert_eq!(code_of_bound(16.0), MAX_BOUND_CODE);
-        assert_eq!(code_of_bound(16.0001), NO_BOUND);
-        assert_eq!(code_of_bound(1e300), NO_BOUND);
-        assert_eq!(code_of_bound(1.0), FINE_CODES);
-        assert_eq!(code_of_bound(1.0001), FINE_CODES + 1);
+        assert_eq!(code_of_bound(12.5), MAX_BOUND_CODE);
+        assert_eq!(code_of_bound(12.5001), NO_BOUND);
         assert_eq!(bound_of_code(NO_BOUND), None);
         assert_eq!(bound_of_code(251), None);
-        // Codes rise with their bounds.
-        for c in 0..MAX_BOUND_CODE {
-            assert!(bound_of_code(c + 1) > bound_of_code(c), "{c}");
-        }
-        // Up to 15.9 N and 0.124 N/N, below the largest codes: rounded up
-        // by less than a step.
-        for i in 0..25_200 {
+        // Up to 12.37 N and 0.124 N/N, below the largest codes.
+        for i in 0..19_600 {
             let e = f64::from(i) * 0.000_631;
             let c = code_of_bound(e);
             let b = bound_of_code(c).unwrap_or(f64::NAN);
-            let step = if e < 1.0 { FINE_STEP } else { COARSE_STEP };
-            assert!(b >= e && b < e + step + 1e-12, "{e} -> {c} -> {b}");
-            let r = f64::from(i.min(19_600)) * 0.000_631 / 100.0;
+            assert!(b >= e && b < e + BOUND_STEP + 1e-12, "{e} -> {c} -> {b}");
+            let r = e / 100.0;
             let c = code_of_relative(r);
             let b = relative_of_code(c).unwrap_or(f64::NAN);
             assert!(b >= r && b < r + RELATIVE_STEP + 1e-12, "{r} -> {c} -> {b}");

@@ -61,6 +61,16 @@ use ffp_lookup::{CellStatus, Table};
 /// tries per box, each with the absolute bound it then needs.
 pub const RELATIVE_CANDIDATES: [f64; 4] = [0.004, 0.008, 0.015, 0.025];
 
+/// The weight of a candidate's relative bound against its absolute one
+/// when a box's pair is chosen (`calibrate_box`). A force on a facet at
+/// offset `b` has `|f|_1` about 1.5 `b`, but the forces the bounded query
+/// refuses are mostly small ones near a thin facet, where the relative
+/// part costs little: 0.8 refused fewer on the bundled table (5.68% at
+/// shrink 0.8 against 5.88% with 1.5, the worst margin error unchanged;
+/// lower weights refused about as many with 2 N more worst error;
+/// BENCHMARKS.md, session 20).
+pub const RELATIVE_WEIGHT: f64 = 0.8;
+
 /// The least weight of an axis in the error shape, as a fraction of an
 /// even share: an axis along which no edge key found the blend
 /// overstating still gets some, so that an error there that the edges
@@ -415,9 +425,8 @@ fn calibrate_box(at: &mut Sampler, samples: usize, weights: &[f64]) -> BoxBounds
     }
     // The pair that refuses least: a force a fraction of the way to a
     // facet at offset b is refused when the pull passes what is left, so
-    // the cost is the pull relative to b, about e / b + 1.5 r (|f|_1 of a
-    // force on the facet is ~1.5 b), averaged over the corners' facets (b
-    // at least 1 N).
+    // the cost is the pull relative to b, about e / b + RELATIVE_WEIGHT r,
+    // averaged over the corners' facets (b at least 1 N).
     let mut inv = 0.0;
     let mut count = 0usize;
     for i in at.corners() {
@@ -432,7 +441,7 @@ fn calibrate_box(at: &mut Sampler, samples: usize, weights: &[f64]) -> BoxBounds
     let best = RELATIVE_CANDIDATES
         .iter()
         .zip(&need)
-        .map(|(&r, &e)| (r, e, 1.5 * r + e * inv))
+        .map(|(&r, &e)| (r, e, RELATIVE_WEIGHT * r + e * inv))
         .min_by(|x, y| x.2.total_cmp(&y.2))
         .ok_or(Unbounded::Lp)?;
     Ok((best.1, best.0))
