@@ -78,8 +78,12 @@ pub const RELATIVE_WEIGHT: f64 = 0.8;
 pub const MIN_SHARE: f64 = 0.25;
 
 /// How far inside the box's faces the edge keys lie (fraction of a step):
-/// on a face itself a key belongs to the neighbouring box.
-pub const EDGE_INSET: f64 = 1.0 / 64.0;
+/// on a face itself a key belongs to the neighbouring box. The nearer the
+/// face, the larger the need they measure: 0.05 let false-feasible answers
+/// through; with the curvature correction 0.02 gives none on the bundled
+/// grid and three others at 10^4 keys, and refuses less than 1/64
+/// (BENCHMARKS.md, session 20).
+pub const EDGE_INSET: f64 = 0.02;
 
 /// What a calibration found.
 #[derive(Debug, Clone, Default, PartialEq)]
