@@ -30,7 +30,7 @@
 
 use crate::Axis;
 use crate::format::MAX_AXES;
-use crate::grid::{self, Position};
+use crate::grid::{self, BoxCorner};
 use crate::table::{QueryError, Table};
 
 /// The excess of a Kuhn simplex's linear interpolant over a quadratic at
@@ -55,13 +55,15 @@ impl Table<'_> {
     /// [`Table::margin_bounded`] subtracts before the box's bounds. 0 on
     /// grid points.
     pub fn curvature_correction(&self, key: &[f64]) -> Result<f64, QueryError> {
-        Ok(self.correction_at(&grid::locate(self.axes(), key)?))
+        let p = grid::locate(self.axes(), key)?;
+        Ok(self.correction_at(&grid::box_corner(self.axes(), &p)))
     }
 
-    /// [`Table::curvature_correction`] of a located key.
-    pub(crate) fn correction_at(&self, p: &Position) -> f64 {
+    /// [`Table::curvature_correction`] at a box corner
+    /// ([`grid::box_corner`]).
+    pub(crate) fn correction_at(&self, corner: &BoxCorner) -> f64 {
         let axes = self.axes();
-        let (idx, x) = grid::box_corner(axes, p);
+        let (idx, x) = *corner;
         let Some(m00) = self.m0(&idx) else {
             return 0.0;
         };

@@ -329,11 +329,15 @@ pub fn is_box_lower(axes: &[Axis<'_>], cell: u64) -> bool {
             .all(|(a, &k)| a.count < 2 || k + 1 < a.count)
 }
 
+/// A grid box's lower corner (grid index) and a key's fraction along each
+/// axis inside it ([`box_corner`]).
+pub type BoxCorner = ([u32; MAX_AXES], [f64; MAX_AXES]);
+
 /// The grid box of a located key (`Table::margin_bounded`): the grid
 /// index of its lower corner and the key's fraction along each axis. A
 /// key on an axis's last point belongs to the box below it, at fraction 1;
 /// an axis of a single point has index and fraction 0.
-pub fn box_corner(axes: &[Axis<'_>], p: &Position) -> ([u32; MAX_AXES], [f64; MAX_AXES]) {
+pub fn box_corner(axes: &[Axis<'_>], p: &Position) -> BoxCorner {
     let mut idx = p.lower;
     let mut fracs = [0.0; MAX_AXES];
     for ((i, x), (a, t)) in idx.iter_mut().zip(&mut fracs).zip(axes.iter().zip(&p.frac)) {

@@ -567,11 +567,13 @@ impl<'a> Table<'a> {
         let p = grid::locate(self.axes(), key)?;
         let sc = grid::simplex_at(self.axes(), &p);
         let mut sum = self.blend(&sc, f)?;
-        let (bx, psi) = self.box_at(&p);
+        // And one box for both its bounds and the correction.
+        let corner = grid::box_corner(self.axes(), &p);
+        let (bx, psi) = self.box_of_corner(&corner);
         if psi > 0.0 {
             let (e, r) = self.box_bounds(bx).ok_or(QueryError::NoBound)?;
             let norm1 = abs(f[0]) + abs(f[1]) + abs(f[2]);
-            sum -= self.correction_at(&p) + psi * (e + r * norm1);
+            sum -= self.correction_at(&corner) + psi * (e + r * norm1);
         }
         Ok(Answer {
             value: sum,
@@ -585,12 +587,13 @@ impl<'a> Table<'a> {
     /// error shape `psi` ([`crate::grid::error_shape`]) of
     /// [`Table::margin_bounded`].
     pub fn box_of(&self, key: &[f64]) -> Result<(u64, f64), QueryError> {
-        Ok(self.box_at(&grid::locate(self.axes(), key)?))
+        let p = grid::locate(self.axes(), key)?;
+        Ok(self.box_of_corner(&grid::box_corner(self.axes(), &p)))
     }
 
-    /// [`Table::box_of`] of a located key.
-    fn box_at(&self, p: &grid::Position) -> (u64, f64) {
-        let (idx, x) = grid::box_corner(self.axes(), p);
+    /// [`Table::box_of`] of a box corner ([`grid::box_corner`]).
+    fn box_of_corner(&self, corner: &grid::BoxCorner) -> (u64, f64) {
+        let (idx, x) = corner;
         // The fractions and weights of the axes of two or more points.
         let mut fracs = [0.0; MAX_AXES];
         let mut weights = [0.0; MAX_AXES];
@@ -608,7 +611,7 @@ impl<'a> Table<'a> {
             fracs.get(..n).unwrap_or(&[]),
             weights.get(..n).unwrap_or(&[]),
         );
-        (self.index_of(&idx), psi)
+        (self.index_of(idx), psi)
     }
 
     /// The bounds of the box whose lower corner is cell `i`: the absolute
