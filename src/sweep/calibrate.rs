@@ -28,10 +28,10 @@
 //! largest value counts) to any outside force it falls below its value
 //! where the way crosses the FFP's boundary, where the exact margin is 0.
 //! The curvature correction at the key does not depend on the force: it
-//! comes off every LP's value. Each sample's overstatement divided by the error shape `psi` at its key
-//! is the `e` it needs; per box, of the candidates' `(e, r)`, the one that
-//! pulls least relative to the corners' facet offsets is kept, rounded up
-//! to the table's steps.
+//! comes off every LP's value. Each sample's overstatement divided by the
+//! error shape `psi` at its key is the `e` it needs; per box, of the
+//! candidates' `(e, r)`, the one that pulls least relative to the corners'
+//! facet offsets is kept, rounded up to the table's steps.
 //!
 //! The bound is measured, not proven: between the samples the FFP may bend
 //! more than at them. The edge keys are where uniform samples missed most:
