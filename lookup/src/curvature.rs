@@ -42,7 +42,12 @@ pub fn kuhn_excess(x: &[f64], diag: &[f64], cross: impl Fn(usize, usize) -> f64)
         e += 0.5 * a * xk * (1.0 - xk);
         for (l, &xl) in x.iter().enumerate().skip(k + 1) {
             let m = if xk < xl { xk } else { xl };
-            e += cross(k, l) * (m - xk * xl);
+            let w = m - xk * xl;
+            // On a face of the box (a fraction 0 or 1) the pair weighs
+            // nothing: its difference, a cell read, is not needed.
+            if w != 0.0 {
+                e += cross(k, l) * w;
+            }
         }
     }
     e
