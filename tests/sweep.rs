@@ -243,10 +243,13 @@ fn bounded_blend_is_below_the_blend_by_its_bound_and_never_false_feasible() {
     let t0 = Table::from_bytes(&plain).unwrap();
     let cal = sweep::calibrate(&spec, &t0, spec.box_samples, &tol);
     assert_eq!(cal.boxes, 8);
-    // Per box its samples, and four per axis at its edges (two to weigh
-    // the axes, the same two again for the box's bound).
-    assert_eq!(cal.solves, 8 * (spec.box_samples + 4 * 5));
+    // Per box its samples, four per axis at its edges (two to weigh the
+    // axes, the same two again for the box's bound), and two per axis
+    // weighing more than an even share at its faces.
     assert_eq!(cal.shape.len(), 5);
+    let heavy = cal.shape.iter().filter(|&&w| w > 1.0 / 5.0).count();
+    assert!(heavy >= 1, "{cal:?}");
+    assert_eq!(cal.solves, 8 * (spec.box_samples + 4 * 5 + 2 * heavy));
     assert!(
         (cal.shape.iter().sum::<f64>() - 1.0).abs() < 1e-12,
         "{cal:?}"
@@ -302,9 +305,9 @@ fn bounded_blend_is_below_the_blend_by_its_bound_and_never_false_feasible() {
         match (t.margin_bounded(&key, &g), t.box_bounds(bx)) {
             (Ok(b), Some((e, r))) => {
                 let c = t.curvature_correction(&key).unwrap();
-                assert!(c >= 0.0);
-                let want = blend.value - c - psi * (e + r * (g[0].abs() + g[1].abs() + g[2].abs()));
-                assert!((b.value - want).abs() < 1e-9 && b.value <= blend.value);
+                let norm = ffp_lookup::force_norm::force_norm(&g);
+                let want = blend.value - c - psi * (e + r * norm);
+                assert!((b.value - want).abs() < 1e-9, "{} {want}", b.value);
                 compared += 1;
             }
             (Err(ffp_lookup::QueryError::NoBound), None) => {}
@@ -539,4 +542,87 @@ count = 2
     std::fs::write(&p, text.replace("foot_radius = 0.02", "foot_radius = -1.0")).unwrap();
     let e = Spec::load(&p).unwrap_err().to_string();
     assert!(e.contains("`foot_radius`") && e.contains(">= 0"), "{e}");
+}
+
+/// A box with an unreachable corner is calibrated on the keys whose grid
+/// simplex avoids that corner: those answer, the others refuse (the
+/// blend needs the missing corner), and no answer is feasible where the
+/// exact FFP is not.
+#[test]
+fn a_box_with_an_unreachable_corner_answers_where_its_simplex_is_full() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(util::small_spec(dir.path())).unwrap();
+    // The foot out to 0.65 m at a low height: past the leg's reach.
+    let head = &text[..text.find("[[axis]]").unwrap()];
+    let mut text = head.to_string();
+    for (name, lo, hi, count) in [
+        ("foot_x", 0.55, 0.65, 3),
+        ("foot_y", 0.15, 0.25, 2),
+        ("foot_z", -0.52, -0.46, 3),
+        ("roll", 0.0, 0.0, 1),
+        ("pitch", 0.0, 0.0, 1),
+    ] {
+        text += &format!("[[axis]]\nname = \"{name}\"\nlo = {lo}\nhi = {hi}\ncount = {count}\n\n");
+    }
+    let path = dir.path().join("reach.toml");
+    std::fs::write(&path, text).unwrap();
+    let spec = Spec::load(&path).unwrap();
+    let tol = Tolerances::default();
+    let r = sweep::run(&spec, &tol, &|_| {});
+    let plain = encode(&r.header, &r.cells).unwrap();
+    let t0 = Table::from_bytes(&plain).unwrap();
+    let cal = sweep::calibrate(&spec, &t0, spec.box_samples, &tol);
+    let bytes =
+        ffp::table::encode_with_bounds(&r.header, &r.cells, &cal.codes, &cal.shape).unwrap();
+    let t = Table::from_bytes(&bytes).unwrap();
+    let axes = t.axes();
+    // A bounded box with a corner that holds no polytope.
+    let partial = (0..t.n_cells()).find(|&i| {
+        let mut idx = [0u32; 5];
+        ffp_lookup::grid::grid_index(axes, i, &mut idx).unwrap();
+        t.box_bounds(i).is_some()
+            && (0..8u32).any(|c| {
+                let mut j = idx;
+                j[0] += c & 1;
+                j[1] += c >> 1 & 1;
+                j[2] += c >> 2 & 1;
+                let k = ffp_lookup::grid::index_of(axes, &j);
+                t.cell(k).map(|c| c.status) != Some(ffp_lookup::CellStatus::Ok)
+            })
+    });
+    let lower = partial.expect("a bounded box with an unreachable corner");
+    let mut idx = [0u32; 5];
+    ffp_lookup::grid::grid_index(axes, lower, &mut idx).unwrap();
+    let (mut answered, mut refused) = (0, 0);
+    let f = [10.0, -5.0, -60.0];
+    for u in 1..10 {
+        for v in 1..10 {
+            for w in [0.3, 0.7] {
+                let frac = [f64::from(u) / 10.0, w, f64::from(v) / 10.0];
+                let key: Vec<f64> = (0..3)
+                    .map(|k| {
+                        let a = &spec.axes[k];
+                        let step = (a.hi - a.lo) / f64::from(a.count - 1);
+                        a.lo + (f64::from(idx[k]) + frac[k]) * step
+                    })
+                    .chain([0.0, 0.0])
+                    .collect();
+                match (t.margin_blend(&key, &f), t.margin_bounded(&key, &f)) {
+                    (Ok(b), Ok(m)) => {
+                        // Below the corrected blend by the (non-negative) pull.
+                        let c = t.curvature_correction(&key).unwrap();
+                        assert!(m.value <= b.value - c + 1e-9, "{key:?}");
+                        answered += 1;
+                    }
+                    (Err(_), Err(_)) => refused += 1,
+                    (b, m) => panic!("{key:?}: blend {b:?}, bounded {m:?}"),
+                }
+            }
+        }
+    }
+    assert!(answered > 0 && refused > 0, "{answered} {refused}");
+    let rep = sweep::check::check_seeded(&spec, &t, 300, 4321, &tol);
+    for x in rep.rates.iter().filter(|x| x.mode == "bounded") {
+        assert_eq!(x.false_feasible, 0, "{x:?}");
+    }
 }

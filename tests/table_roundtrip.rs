@@ -455,8 +455,9 @@ fn quadratic_table(q: impl Fn(f64, f64) -> f64, missing: Option<usize>) -> Vec<u
 
 /// The curvature correction is the blend's exact overstatement of a
 /// quadratic zero-force margin (so the corrected blend is exact there),
-/// 0 where the margin is concave and on grid points, and finite and
-/// non-negative next to a cell without polytope.
+/// `CONCAVE_SHARE` of the (negative) excess where the margin is concave,
+/// 0 on grid points, and finite and non-negative next to a cell without
+/// polytope (of a convex margin).
 #[test]
 fn curvature_correction_removes_a_quadratic_bend() {
     let q = |i: f64, j: f64| 1.0 + 0.3 * i * i + 0.2 * j * j + 0.1 * i * j - 0.05 * j;
@@ -481,7 +482,18 @@ fn curvature_correction_removes_a_quadratic_bend() {
                 assert!(c > 0.0, "{key:?}: {c}");
                 checked += 1;
             }
-            assert_eq!(tc.curvature_correction(&key).unwrap(), 0.0);
+            // The concave margin's excess is the convex one's, negated.
+            let pc = |i: f64, j: f64| 20.0 - 0.3 * i * i - 0.2 * j * j;
+            let bc = tc.margin_blend(&key, &[0.0; 3]).unwrap().value;
+            let cc = tc.curvature_correction(&key).unwrap();
+            let want = ffp_lookup::curvature::CONCAVE_SHARE * (bc - pc(key[0], key[1]));
+            assert!(
+                cc <= 0.0 && (cc - want).abs() < 1e-5,
+                "{key:?}: {cc} {want}"
+            );
+            if x > 0.0 && y > 0.0 {
+                assert!(cc < 0.0, "{key:?}: {cc}");
+            }
             let ch = th.curvature_correction(&key).unwrap();
             assert!(ch.is_finite() && ch >= 0.0);
         }

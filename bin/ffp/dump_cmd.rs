@@ -514,7 +514,7 @@ fn summary(args: &DumpArgs, t: &Table<'_>) -> Result<()> {
     match (e_med, e_max, r_med, r_max) {
         (Some(a), Some(b), Some(c), Some(d)) => writeln!(
             out,
-            "box bounds   {} of {boxes} grid boxes bounded (margin_bounded): e median {a:.2} N, max {b:.2} N; r median {:.2}%, max {:.2}% of |f|_1",
+            "box bounds   {} of {boxes} grid boxes bounded (margin_bounded): e median {a:.2} N, max {b:.2} N; r median {:.2}%, max {:.2}% of |f| (the force norm)",
             bound_e.len(),
             100.0 * c,
             100.0 * d

@@ -22,9 +22,11 @@
 //! key instead: `A_kk` from the second difference of `m0` along axis `k`
 //! around the box (axes of three points or more), `A_kl` from the mixed
 //! difference over the box's face in axes `k` and `l`.
-//! [`crate::Table::margin_bounded`] subtracts its positive part, a number
-//! that does not depend on the force (so the pulled blend stays concave
-//! in it), and the calibration measures the bounds after it. Where a cell
+//! [`crate::Table::margin_bounded`] subtracts it where it is positive and
+//! [`CONCAVE_SHARE`] of it where it is negative (where `m0` bends the
+//! other way and the blend understates). It is a number that does not
+//! depend on the force (so the pulled blend stays concave in it), and the
+//! calibration measures the bounds after it. Where a cell
 //! the estimate needs holds no full polytope, its term is left out; reader
 //! and calibration compute it alike, so the bounds cover what it misses.
 
@@ -53,10 +55,18 @@ pub fn kuhn_excess(x: &[f64], diag: &[f64], cross: impl Fn(usize, usize) -> f64)
     e
 }
 
+/// The share of a negative excess (the blend understating the zero
+/// force's margin) that the correction gives back. The whole of it
+/// refused fewer forces on the bundled grid but let a false-feasible
+/// answer through on a fresh seed; half gave none on the bundled grid and
+/// three others at 10^4 keys and none on the bundled grid at 10^5
+/// (BENCHMARKS.md, session 21).
+pub const CONCAVE_SHARE: f64 = 0.5;
+
 impl Table<'_> {
-    /// The curvature correction at `key` (N, at least 0): the positive
-    /// part of the blend's estimated overstatement of the zero force's
-    /// margin (see [`crate::curvature`]), which
+    /// The curvature correction at `key` (N): the blend's estimated
+    /// overstatement of the zero force's margin (see [`crate::curvature`])
+    /// where positive, [`CONCAVE_SHARE`] of it where negative, which
     /// [`Table::margin_bounded`] subtracts before the box's bounds. 0 on
     /// grid points.
     pub fn curvature_correction(&self, key: &[f64]) -> Result<f64, QueryError> {
@@ -113,7 +123,7 @@ impl Table<'_> {
             diag.get(..n).unwrap_or(&[]),
             cross,
         );
-        if e > 0.0 { e } else { 0.0 }
+        if e > 0.0 { e } else { CONCAVE_SHARE * e }
     }
 
     /// The zero force's margin at grid point `idx`: the smallest facet

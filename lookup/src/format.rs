@@ -13,7 +13,7 @@
 //! endianness tag (was it written by a writer that honours the byte order?),
 //! then the version (can this reader understand the rest?).
 //!
-//! After the preamble (version 5):
+//! After the preamble (version 6):
 //!
 //! | field | encoding |
 //! |---|---|
@@ -48,12 +48,16 @@
 //! cover the blend after the curvature correction (`crate::curvature`),
 //! which the bounded query subtracts first. A version-4 reader would
 //! apply them without it, overstating the margin, so it must refuse them.
+//! Version 6 kept the layout again: the relative bound is now per newton
+//! of the force norm of `crate::force_norm` (the 1-norm before, up to
+//! 1.7 times larger), and the correction gives back part of a negative
+//! excess; a version-5 reader would pull by the wrong amounts.
 
 /// First eight bytes of every table.
 pub const MAGIC: [u8; 8] = *b"FFPTABLE";
 
 /// Version of the layout after the preamble. A reader accepts exactly this.
-pub const FORMAT_VERSION: u32 = 5;
+pub const FORMAT_VERSION: u32 = 6;
 
 /// Longest stored failure reason (bytes of UTF-8).
 pub const MAX_REASON: usize = 1024;

@@ -31,6 +31,7 @@
 pub mod bound;
 pub mod com;
 pub mod curvature;
+pub mod force_norm;
 pub mod format;
 pub mod grid;
 pub mod table;

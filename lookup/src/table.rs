@@ -541,26 +541,30 @@ impl<'a> Table<'a> {
     /// [`Table::margin_blend`] minus the curvature correction `c(x)`
     /// ([`Table::curvature_correction`]) and the grid box's error bound,
     ///
-    /// `sum_j w_j m_j(f) - c(x) - psi(x) (e + r |f|_1)`.
+    /// `sum_j w_j m_j(f) - c(x) - psi(x) (e + r |f|)`.
     ///
     /// `c` estimates, from the stored cells around the box, by how much
     /// the blend overstates the zero force's margin where the FFP bends
-    /// across the box (most where it is thin); the bounds cover the rest.
-    /// `e` (N) and `r` (N per newton of the force's 1-norm: the blend's
-    /// error grows with the force, as the corners' facets turn) are the
-    /// box's bounds. The sweep's calibration measured by how much the
-    /// corrected blend overstated the exact margin at exact solves inside
-    /// the box and at the middle of its edges, and stored the pair that
-    /// covered it.
+    /// across the box (most where it is thin; where it bends the other
+    /// way, `c` gives back part of what the blend understates); the bounds
+    /// cover the rest. `e` (N) and `r` (N per newton of the force norm
+    /// `|f|`, [`crate::force_norm`]: the blend's error grows with the
+    /// force, as the corners' facets turn) are the box's bounds. The
+    /// sweep's calibration measured by how much the corrected blend
+    /// overstated the exact margin at exact solves inside the box, at the
+    /// middle of its edges and of some of its faces, and stored the pair
+    /// that covered it.
     /// `psi` ([`crate::grid::error_shape`] of the key's fractions in the
     /// box, weighted by the table's [`Table::shape_weights`]) is the shape
     /// of a piecewise-linear interpolant's error: 0 on grid points (where
     /// the stored polytope answers exactly), 1 at the box's centre. A
     /// corner without a polytope answers with its status, like
-    /// [`Table::margin_simplex`]; a box without bounds (a calibration
-    /// solve inside it found no full polytope, an error past the largest
-    /// code, or a table made without calibration) is
-    /// [`QueryError::NoBound`], except on a grid point.
+    /// [`Table::margin_simplex`] (in a box with such a corner, keys whose
+    /// simplex avoids it answer); a box without bounds (no calibration key
+    /// of it had a full simplex, a calibration solve inside it found no
+    /// full polytope, an error past the largest code, or a table made
+    /// without calibration) is [`QueryError::NoBound`], except on a grid
+    /// point.
     pub fn margin_bounded(&self, key: &[f64], f: &[f64; 3]) -> Result<Answer, QueryError> {
         check_force(f)?;
         // One location for both the simplex and the box.
@@ -572,8 +576,8 @@ impl<'a> Table<'a> {
         let (bx, psi) = self.box_of_corner(&corner);
         if psi > 0.0 {
             let (e, r) = self.box_bounds(bx).ok_or(QueryError::NoBound)?;
-            let norm1 = abs(f[0]) + abs(f[1]) + abs(f[2]);
-            sum -= self.correction_at(&corner) + psi * (e + r * norm1);
+            let norm = crate::force_norm::force_norm(f);
+            sum -= self.correction_at(&corner) + psi * (e + r * norm);
         }
         Ok(Answer {
             value: sum,
@@ -735,11 +739,6 @@ fn facet_margin(rows: &[u8], f: &[f64; 3]) -> f64 {
     let a = if m[1] < m[0] { m[1] } else { m[0] };
     let b = if m[3] < m[2] { m[3] } else { m[2] };
     if b < a { b } else { a }
-}
-
-/// `|x|` (no_std has no `f64::abs`).
-fn abs(x: f64) -> f64 {
-    if x < 0.0 { -x } else { x }
 }
 
 fn check_force(f: &[f64; 3]) -> Result<(), QueryError> {

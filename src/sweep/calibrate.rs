@@ -1,7 +1,8 @@
 //! The bounded blend's calibration: per grid box, how far the barycentric
 //! blend of the corners' stored margins, less the curvature correction
 //! (`ffp_lookup::curvature`), overstates the exact margin inside the box
-//! (`ffp_lookup::Table::margin_bounded`), as a bound `psi (e + r |f|_1)`.
+//! (`ffp_lookup::Table::margin_bounded`), as a bound `psi (e + r |f|)`
+//! (`|f|` the force norm of `ffp_lookup::force_norm`).
 //!
 //! The error shape `psi` weighs the grid's axes by how much the blend
 //! overstates along each: first, at the middle of every box's edges
@@ -12,14 +13,15 @@
 //! of an even share ([`shape_weights`]).
 //!
 //! Then at `samples` keys inside each box (deterministic from the box's
-//! index, fractions uniform in the box) and at those edge keys again the
+//! index, fractions uniform in the box), at those edge keys again and at
+//! the middle of the faces across the heaviest axes (`face_keys`) the
 //! FFP is solved exactly and, for each
 //! candidate `r` of [`RELATIVE_CANDIDATES`], the pulled blend's worst
 //! overstatement over all forces in that FFP is found by linear programs:
-//! with `t_j` the margin at corner `j`, `u >= |f|` and `(n_l, b_l)` a facet
-//! of the exact FFP,
+//! with `t_j` the margin at corner `j`, `u >= d . f` for every direction
+//! `d` of the force norm and `(n_l, b_l)` a facet of the exact FFP,
 //!
-//! `max  sum_j w_j t_j - psi r sum_d u_d + n_l . f - b_l  s.t.  t_j <= b_ji - n_ji . f,  f in FFP`,
+//! `max  sum_j w_j t_j - psi r u + n_l . f - b_l  s.t.  t_j <= b_ji - n_ji . f,  f in FFP`,
 //!
 //! one per exact facet (the exact margin is the smallest `b_l - n_l . f`,
 //! so the largest of these is the largest overstatement). A force outside
@@ -31,15 +33,19 @@
 //! comes off every LP's value. Each sample's overstatement divided by the
 //! error shape `psi` at its key is the `e` it needs; per box, of the
 //! candidates' `(e, r)`, the one that pulls least relative to the corners'
-//! facet offsets is kept, rounded up to the table's steps.
+//! facet offsets is kept, rounded up to the table's steps. A box with a
+//! corner that holds no full polytope (an unreachable foot point) is
+//! calibrated on its keys whose grid simplex avoids that corner, when at
+//! least half of them do; the query refuses the other keys, whose blend
+//! needs the missing corner.
 //!
 //! The bound is measured, not proven: between the samples the FFP may bend
-//! more than at them. The edge keys are where uniform samples missed most:
-//! a key near a box's face has a small `psi` from the other axes, so an
-//! error along one axis there needs the largest `e`. With them the bound
-//! needs no safety factor or floor (earlier tables had 1.5 and 0.1 N and
-//! still gave 6 false-feasible answers in 7 x 10^5 forces at 10^5 keys,
-//! where these give none; BENCHMARKS.md, session 19).
+//! more than at them. The edge and face keys are where uniform samples
+//! missed most: a key near a box's face has a small `psi` from the other
+//! axes, so an error along one axis there needs the largest `e`. With them
+//! the bound needs no safety factor or floor (earlier tables had 1.5 and
+//! 0.1 N and still gave 6 false-feasible answers in 7 x 10^5 forces at
+//! 10^5 keys, where these give none; BENCHMARKS.md, session 19).
 //! The check (`ffp check`, whose keys are not the calibration's) is what
 //! stands behind it.
 
@@ -52,24 +58,28 @@ use crate::polytope::Polytope;
 use crate::polytope::lp::Simplex;
 use crate::solver::realtime::{Output, Solver, Status};
 use crate::tolerance::Tolerances;
+use ffp_lookup::force_norm::{DIRECTIONS, force_norm};
 use ffp_lookup::format::{
     NO_BOUND, bound_of_code, code_of_bound, code_of_relative, relative_of_code,
 };
 use ffp_lookup::{CellStatus, Table};
 
-/// The relative bounds (N per newton of the force's 1-norm) a calibration
-/// tries per box, each with the absolute bound it then needs.
-pub const RELATIVE_CANDIDATES: [f64; 4] = [0.004, 0.008, 0.015, 0.025];
+/// The relative bounds (N per newton of the force norm,
+/// [`ffp_lookup::force_norm`]) a calibration tries per box, each with the
+/// absolute bound it then needs. Six rather than four (0.4-2.5% in
+/// steps of about 0.4%): the bundled ANYmal B grid picks mostly 0.8-1.6%,
+/// ANYmal C's grid the smallest, and a coarser set refused more on one of
+/// them (BENCHMARKS.md, session 21).
+pub const RELATIVE_CANDIDATES: [f64; 6] = [0.004, 0.008, 0.012, 0.016, 0.02, 0.025];
 
 /// The weight of a candidate's relative bound against its absolute one
 /// when a box's pair is chosen (`calibrate_box`). A force on a facet at
-/// offset `b` has `|f|_1` about 1.5 `b`, but the forces the bounded query
+/// offset `b` has a norm about `b`, but the forces the bounded query
 /// refuses are mostly small ones near a thin facet, where the relative
-/// part costs little: 0.8 refused fewer on the bundled table (5.68% at
-/// shrink 0.8 against 5.88% with 1.5, the worst margin error unchanged;
-/// lower weights refused about as many with 2 N more worst error;
-/// BENCHMARKS.md, session 20).
-pub const RELATIVE_WEIGHT: f64 = 0.8;
+/// part costs little: 0.5 refused fewer on the bundled table than 0.8
+/// (4.93% at shrink 0.8 against 5.08%) and on the other grids, 0.3 about
+/// as many (BENCHMARKS.md, sessions 20 and 21).
+pub const RELATIVE_WEIGHT: f64 = 0.5;
 
 /// The least weight of an axis in the error shape, as a fraction of an
 /// even share: an axis along which no edge key found the blend
@@ -84,6 +94,29 @@ pub const MIN_SHARE: f64 = 0.25;
 /// grid and three others at 10^4 keys, and refuses less than 1/64
 /// (BENCHMARKS.md, session 20).
 pub const EDGE_INSET: f64 = 0.02;
+
+/// The face keys: the middle of the box's two faces across each axis
+/// whose error-shape weight is above an even share (the axes along which
+/// the FFP bends most; roll and pitch on the bundled grid), one
+/// [`EDGE_INSET`] inside. There the other axes' interpolation errs in
+/// full while the shape counts only their weights, and the uniform
+/// samples rarely come so near a face: without these keys the bundled
+/// grid's bounds gave a false-feasible answer at 10^5 keys and ANYmal C's
+/// grid four, with them none and one; on every axis they refused 0.1-0.2
+/// points more (BENCHMARKS.md, session 21).
+fn face_keys(weights: &[f64]) -> Vec<Vec<f64>> {
+    let n = weights.len();
+    let even = 1.0 / n.max(1) as f64;
+    let mut keys = Vec::new();
+    for (b, &w) in weights.iter().enumerate() {
+        if w > even {
+            for x in [EDGE_INSET, 1.0 - EDGE_INSET] {
+                keys.push((0..n).map(|k| if k == b { x } else { 0.5 }).collect());
+            }
+        }
+    }
+    keys
+}
 
 /// What a calibration found.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -185,7 +218,7 @@ pub fn calibrate(spec: &Spec, table: &Table<'_>, samples: usize, tol: &Tolerance
         })
         .collect();
     cal.boxes = results.len();
-    cal.solves = results.len() * (samples + 4 * moving);
+    cal.solves = results.len() * (samples + 4 * moving + face_keys(&weights).len());
     for (lower, r) in results {
         if let Ok((e, r)) = r {
             let code = (code_of_bound(e), code_of_relative(r));
@@ -277,7 +310,7 @@ impl<'s, 'w> Sampler<'s, 'w> {
     }
 
     /// Solve at the key of fractions `fracs` (one per moving axis) and,
-    /// per pull of `pulls` (N per newton of `|f|_1`), the blend's worst
+    /// per pull of `pulls` (N per newton of the force norm), the blend's worst
     /// overstatement there into `over` (see [`Lp::overstatements`]), less
     /// the query's curvature correction at the key.
     fn overstatements(
@@ -401,10 +434,9 @@ pub fn shape_weights(moving: usize, edges: &[Vec<f64>]) -> Vec<f64> {
 }
 
 fn calibrate_box(at: &mut Sampler, samples: usize, weights: &[f64]) -> BoxBounds {
-    // Every corner of the box must hold a full polytope.
-    if !at.corners_full() {
-        return Err(Unbounded::Corner);
-    }
+    // A box with a corner without a full polytope is calibrated on the
+    // keys whose simplex avoids that corner (the query refuses the others).
+    let full = at.corners_full();
     let n = at.moving.len();
     // Per candidate relative bound, the absolute bound it needs.
     let mut need = [0.0f64; RELATIVE_CANDIDATES.len()];
@@ -418,14 +450,24 @@ fn calibrate_box(at: &mut Sampler, samples: usize, weights: &[f64]) -> BoxBounds
         })
         .collect();
     keys.extend((0..n).flat_map(|b| edge_keys(b, n)));
+    keys.extend(face_keys(weights));
+    let mut used = 0;
     for fracs in &keys {
         let psi = ffp_lookup::grid::error_shape(fracs, weights);
         let pulls = RELATIVE_CANDIDATES.map(|r| r * psi);
         let mut over = [0.0; RELATIVE_CANDIDATES.len()];
-        at.overstatements(fracs, &pulls, &mut over)?;
+        match at.overstatements(fracs, &pulls, &mut over) {
+            Ok(()) => used += 1,
+            Err(Unbounded::Corner) if !full => continue,
+            Err(e) => return Err(e),
+        }
         for (e, o) in need.iter_mut().zip(over) {
             *e = e.max(o / psi);
         }
+    }
+    // Too few keys avoid the missing corners to stand for the box.
+    if 2 * used < keys.len() {
+        return Err(Unbounded::Corner);
     }
     // The pair that refuses least: a force a fraction of the way to a
     // facet at offset b is refused when the pull passes what is left, so
@@ -482,6 +524,9 @@ impl Lp {
         self.corners.clear();
         for (&i, &w) in sc.cells().iter().zip(sc.weights()) {
             let cell = table.cell(i).ok_or(Unbounded::Corner)?;
+            if cell.status != CellStatus::Ok {
+                return Err(Unbounded::Corner);
+            }
             self.corners
                 .push((w, cell.facets().map(|r| (r.normal, r.offset)).collect()));
         }
@@ -494,8 +539,8 @@ impl Lp {
     }
 
     /// Per pull of `pulls`, into `worst`: the largest `blend(f) - pull
-    /// |f|_1 - exact margin(f)` over `f` in the exact FFP `p` (loaded by
-    /// [`Lp::load`]), or the largest `blend(f) - pull |f|_1` if its
+    /// |f| - exact margin(f)` over `f` in the exact FFP `p` (loaded by
+    /// [`Lp::load`]), or the largest `blend(f) - pull |f|` if its
     /// maximiser lies outside `p`.
     fn overstatements(
         &mut self,
@@ -527,8 +572,9 @@ impl Lp {
                     - 1.0
             })
             .collect();
-        // u_d >= |f_d|, shifted by u0_d = |centre_d| + 1.
-        let u0 = centre.map(|c| c.abs() + 1.0);
+        // u >= |f| (the force norm, one row per direction), shifted by
+        // u0 = |centre| + 1.
+        let u0 = force_norm(&centre) + 1.0;
         let reach = (0..p.n_vertices())
             .map(|v| {
                 let x = p.v.point(v);
@@ -541,9 +587,9 @@ impl Lp {
         let depth = 2.0 * reach + t0.iter().fold(0.0f64, |m, t| m.max(t.abs())) + 1.0;
         let big = 4.0 * depth;
         let j = self.corners.len();
-        let k = 3 + j + 3;
+        let k = 3 + j + 1;
         let blend0: f64 = self.corners.iter().zip(&t0).map(|((w, _), t)| w * t).sum();
-        let base = |pull: f64| blend0 - pull * (u0[0] + u0[1] + u0[2]);
+        let base = |pull: f64| blend0 - pull * u0;
         let exact_margin = |f: &[f64; 3], exact: &[([f64; 3], f64)]| {
             exact
                 .iter()
@@ -553,7 +599,7 @@ impl Lp {
         worst.iter_mut().for_each(|w| *w = f64::NEG_INFINITY);
         // The pulled blend's maximiser over a box of forces around the
         // centre.
-        self.rows(k, false, &centre, &t0, &u0, big, depth);
+        self.rows(k, false, &centre, &t0, u0, big, depth);
         self.simplex
             .start(k, &self.a, &self.b, 4.0 * big)
             .map_err(|_| Unbounded::Lp)?;
@@ -567,7 +613,7 @@ impl Lp {
             }
         }
         // Over the exact FFP, one objective per exact facet and pull.
-        self.rows(k, true, &centre, &t0, &u0, big, depth);
+        self.rows(k, true, &centre, &t0, u0, big, depth);
         self.simplex
             .start(k, &self.a, &self.b, 4.0 * big)
             .map_err(|_| Unbounded::Lp)?;
@@ -586,8 +632,9 @@ impl Lp {
     }
 
     /// Rows of `(f - centre, t - t0, u - u0)`: every corner's facets with
-    /// its `t_j`, `t_j >= -depth`, `|f_d| <= u_d <= u0_d + big`, and either
-    /// the exact FFP's facets or the force box `|f_d - centre_d| <= big`.
+    /// its `t_j`, `t_j >= -depth`, `d . f <= u <= u0 + big` for each
+    /// direction `d` of the force norm, and either the exact FFP's facets
+    /// or the force box `|f_d - centre_d| <= big`.
     #[allow(clippy::too_many_arguments)]
     fn rows(
         &mut self,
@@ -595,7 +642,7 @@ impl Lp {
         exact: bool,
         centre: &[f64; 3],
         t0: &[f64],
-        u0: &[f64; 3],
+        u0: f64,
         big: f64,
         depth: f64,
     ) {
@@ -626,21 +673,11 @@ impl Lp {
             );
         }
         let ju = self.corners.len();
-        for d in 0..3 {
-            for s in [1.0, -1.0] {
-                let mut n = [0.0; 3];
-                n[d] = s;
-                // s f_d - u_d <= 0, shifted.
-                push(
-                    &mut self.a,
-                    &mut self.b,
-                    n,
-                    Some((ju + d, -1.0)),
-                    u0[d] - s * centre[d],
-                );
-            }
-            push(&mut self.a, &mut self.b, [0.0; 3], Some((ju + d, 1.0)), big);
+        for d in DIRECTIONS {
+            // d . f - u <= 0, shifted.
+            push(&mut self.a, &mut self.b, d, Some((ju, -1.0)), u0 - dot(&d));
         }
+        push(&mut self.a, &mut self.b, [0.0; 3], Some((ju, 1.0)), big);
         if exact {
             for &(n, off) in &self.exact {
                 push(&mut self.a, &mut self.b, n, None, off - dot(&n));
@@ -656,7 +693,7 @@ impl Lp {
         }
     }
 
-    /// `sum_j w_j t_j - pull sum_d u_d (+ n . f)`.
+    /// `sum_j w_j t_j - pull u (+ n . f)`.
     fn objective(&mut self, k: usize, n: Option<&[f64; 3]>, pull: f64) {
         self.c.clear();
         self.c.resize(k, 0.0);
@@ -666,9 +703,7 @@ impl Lp {
         for (jj, (w, _)) in self.corners.iter().enumerate() {
             self.c[3 + jj] = *w;
         }
-        for d in 0..3 {
-            self.c[k - 3 + d] = -pull;
-        }
+        self.c[k - 1] = -pull;
     }
 }
 
