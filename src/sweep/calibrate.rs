@@ -67,9 +67,9 @@ use ffp_lookup::{CellStatus, Table};
 /// The relative bounds (N per newton of the force norm,
 /// [`ffp_lookup::force_norm`]) a calibration tries per box, each with the
 /// absolute bound it then needs. Six rather than four (0.4-2.5% in
-/// steps of about 0.4%): the bundled ANYmal B grid picks mostly 0.8-1.6%,
-/// ANYmal C's grid the smallest, and a coarser set refused more on one of
-/// them (BENCHMARKS.md, session 21).
+/// steps of about 0.4%): the bundled grid's boxes pick 1.2% at the median,
+/// and a set without the small ones, which refused less there, refused
+/// 4.97% on ANYmal C's grid against 3.71% (BENCHMARKS.md, session 21).
 pub const RELATIVE_CANDIDATES: [f64; 6] = [0.004, 0.008, 0.012, 0.016, 0.02, 0.025];
 
 /// The weight of a candidate's relative bound against its absolute one
@@ -77,8 +77,8 @@ pub const RELATIVE_CANDIDATES: [f64; 6] = [0.004, 0.008, 0.012, 0.016, 0.02, 0.0
 /// offset `b` has a norm about `b`, but the forces the bounded query
 /// refuses are mostly small ones near a thin facet, where the relative
 /// part costs little: 0.5 refused fewer on the bundled table than 0.8
-/// (4.93% at shrink 0.8 against 5.08%) and on the other grids, 0.3 about
-/// as many (BENCHMARKS.md, sessions 20 and 21).
+/// (4.93 / 4.89 / 4.80% at shrink 0.8 on three seeds against 5.00 /
+/// 4.94 / 4.86%), 0.3 about as many (BENCHMARKS.md, sessions 20 and 21).
 pub const RELATIVE_WEIGHT: f64 = 0.5;
 
 /// The least weight of an axis in the error shape, as a fraction of an
