@@ -50,7 +50,7 @@
 //! apply them without it, overstating the margin, so it must refuse them.
 //! Version 6 kept the layout again: the relative bound is now per newton
 //! of the force norm of `crate::force_norm` (the 1-norm before, up to
-//! 1.7 times larger), and the correction gives back part of a negative
+//! 1.73 times larger), and the correction gives back part of a negative
 //! excess; a version-5 reader would pull by the wrong amounts.
 
 /// First eight bytes of every table.

@@ -62,7 +62,7 @@ use ffp_lookup::force_norm::{DIRECTIONS, force_norm};
 use ffp_lookup::format::{
     NO_BOUND, bound_of_code, code_of_bound, code_of_relative, relative_of_code,
 };
-use ffp_lookup::{CellStatus, Table};
+use ffp_lookup::{CellStatus, SimplexCells, Table};
 
 /// The relative bounds (N per newton of the force norm,
 /// [`ffp_lookup::force_norm`]) a calibration tries per box, each with the
@@ -100,10 +100,10 @@ pub const EDGE_INSET: f64 = 0.02;
 /// the FFP bends most; roll and pitch on the bundled grid), one
 /// [`EDGE_INSET`] inside. There the other axes' interpolation errs in
 /// full while the shape counts only their weights, and the uniform
-/// samples rarely come so near a face: without these keys the bundled
-/// grid's bounds gave a false-feasible answer at 10^5 keys and ANYmal C's
-/// grid four, with them none and one; on every axis they refused 0.1-0.2
-/// points more (BENCHMARKS.md, session 21).
+/// samples rarely come so near a face: without these keys ANYmal C's grid
+/// gave 2 and 4 false-feasible answers at 10^5 keys (two seeds), with
+/// them none; on every axis they refused 0.1-0.2 points more on the
+/// bundled grid (BENCHMARKS.md, session 21).
 fn face_keys(weights: &[f64]) -> Vec<Vec<f64>> {
     let n = weights.len();
     let even = 1.0 / n.max(1) as f64;
@@ -330,13 +330,23 @@ impl<'s, 'w> Sampler<'s, 'w> {
                 a.lo
             };
         }
+        // A key whose blend needs a corner without a full polytope (which
+        // the query refuses) is not solved.
+        let sc = cx
+            .table
+            .simplex_cells(&self.key)
+            .map_err(|_| Unbounded::Corner)?;
+        let full = |i: &u64| cx.table.cell(*i).map(|c| c.status) == Some(CellStatus::Ok);
+        if !sc.cells().iter().all(full) {
+            return Err(Unbounded::Corner);
+        }
         let w = &mut *self.w;
         let cfg = cell_config(cx.spec, &mut w.ws, &self.key, cx.ground, cx.foot0)
             .ok_or(Unbounded::Sample)?;
         if w.rt.solve(&cfg, &mut w.out) != Status::Ok {
             return Err(Unbounded::Sample);
         }
-        w.lp.load(cx.table, &self.key, &w.out.polytope)?;
+        w.lp.load(cx.table, &sc, &w.out.polytope)?;
         w.lp.overstatements(&w.out.polytope, pulls, over)?;
         // What the bounds must cover is what the query's correction leaves.
         let c = cx
@@ -517,16 +527,17 @@ impl Lp {
         }
     }
 
-    /// Load the corners of the grid simplex around `key` and the exact
-    /// FFP `p` there.
-    fn load(&mut self, table: &Table<'_>, key: &[f64], p: &Polytope) -> Result<(), Unbounded> {
-        let sc = table.simplex_cells(key).map_err(|_| Unbounded::Corner)?;
+    /// Load the corners of the grid simplex `sc` around a key and the
+    /// exact FFP `p` there.
+    fn load(
+        &mut self,
+        table: &Table<'_>,
+        sc: &SimplexCells,
+        p: &Polytope,
+    ) -> Result<(), Unbounded> {
         self.corners.clear();
         for (&i, &w) in sc.cells().iter().zip(sc.weights()) {
             let cell = table.cell(i).ok_or(Unbounded::Corner)?;
-            if cell.status != CellStatus::Ok {
-                return Err(Unbounded::Corner);
-            }
             self.corners
                 .push((w, cell.facets().map(|r| (r.normal, r.offset)).collect()));
         }
