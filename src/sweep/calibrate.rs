@@ -210,15 +210,17 @@ pub fn calibrate(spec: &Spec, table: &Table<'_>, samples: usize, tol: &Tolerance
         }
     }
     cal.shape = shape;
+    // The same face keys for every box: they follow the weights.
+    let faces = face_keys(&weights);
     let results: Vec<(u64, BoxBounds)> = lowers
         .par_iter()
         .map_init(worker, |w, &lower| {
-            let r = calibrate_box(&mut Sampler::new(&cx, lower, w), samples, &weights);
+            let r = calibrate_box(&mut Sampler::new(&cx, lower, w), samples, &weights, &faces);
             (lower, r)
         })
         .collect();
     cal.boxes = results.len();
-    cal.solves = results.len() * (samples + 4 * moving + face_keys(&weights).len());
+    cal.solves = results.len() * (samples + 4 * moving + faces.len());
     for (lower, r) in results {
         if let Ok((e, r)) = r {
             let code = (code_of_bound(e), code_of_relative(r));
@@ -443,7 +445,14 @@ pub fn shape_weights(moving: usize, edges: &[Vec<f64>]) -> Vec<f64> {
     w
 }
 
-fn calibrate_box(at: &mut Sampler, samples: usize, weights: &[f64]) -> BoxBounds {
+/// The bounds of one box from its samples, edge keys and the face keys
+/// `faces` (`face_keys` of `weights`).
+fn calibrate_box(
+    at: &mut Sampler,
+    samples: usize,
+    weights: &[f64],
+    faces: &[Vec<f64>],
+) -> BoxBounds {
     // A box with a corner without a full polytope is calibrated on the
     // keys whose simplex avoids that corner (the query refuses the others).
     let full = at.corners_full();
@@ -460,7 +469,7 @@ fn calibrate_box(at: &mut Sampler, samples: usize, weights: &[f64]) -> BoxBounds
         })
         .collect();
     keys.extend((0..n).flat_map(|b| edge_keys(b, n)));
-    keys.extend(face_keys(weights));
+    keys.extend(faces.iter().cloned());
     let mut used = 0;
     for fracs in &keys {
         let psi = ffp_lookup::grid::error_shape(fracs, weights);
