@@ -286,7 +286,7 @@ fn bounded_blend_is_below_the_blend_by_its_bound_and_never_false_feasible() {
             .wrapping_add(1442695040888963407);
         (s >> 11) as f64 / (1u64 << 53) as f64
     };
-    let mut compared = 0;
+    let (mut compared, mut negative) = (0, 0);
     for _ in 0..300 {
         let key: Vec<f64> = spec
             .axes
@@ -306,15 +306,25 @@ fn bounded_blend_is_below_the_blend_by_its_bound_and_never_false_feasible() {
             (Ok(b), Some((e, r))) => {
                 let c = t.curvature_correction(&key).unwrap();
                 let norm = ffp_lookup::force_norm::force_norm(&g);
-                let want = blend.value - c - psi * (e + r * norm);
+                let base = blend.value - c - psi * e;
+                let pulled = base - psi * r * norm;
+                // Past the boundary the relative bound only decides the
+                // sign: a negative answer is `base`, at most `pulled / 2`.
+                let want = if pulled >= 0.0 {
+                    pulled
+                } else {
+                    base.min(0.5 * pulled)
+                };
                 assert!((b.value - want).abs() < 1e-9, "{} {want}", b.value);
+                assert_eq!(b.value < 0.0, pulled < 0.0, "{} {pulled}", b.value);
+                negative += usize::from(pulled < 0.0 && base < 0.5 * pulled);
                 compared += 1;
             }
             (Err(ffp_lookup::QueryError::NoBound), None) => {}
             (a, b) => panic!("{a:?} with bounds {b:?}"),
         }
     }
-    assert!(compared > 100, "{compared}");
+    assert!(compared > 100 && negative > 10, "{compared} {negative}");
     // Against exact solves at keys of its own: no false-feasible answer.
     // (On this coarse grid half the boxes have no bound and refuse, so it
     // refuses about as much as the simplex query; on the bundled grid about

@@ -565,6 +565,20 @@ impl<'a> Table<'a> {
     /// full polytope, an error past the largest code, or a table made
     /// without calibration) is [`QueryError::NoBound`], except on a grid
     /// point.
+    ///
+    /// What the value promises: a non-negative answer is a lower bound of
+    /// the exact margin (as far as the calibration measured); a negative
+    /// one says the force is outside the FFP or within the bound's band
+    /// inside it, and its value estimates how far. There the relative
+    /// bound has done its work (the sign), and the force can be far
+    /// larger than any in the FFP, where it would only add to the blend's
+    /// own understatement: a negative answer is the corrected blend less
+    /// `psi(x) e` alone, but at most half the fully pulled value (so the
+    /// sign stays that value's and the answer continuous through 0). At
+    /// 10^4 keys this made the worst margin error 8.60 N instead of
+    /// 10.98 N on the bundled table (BENCHMARKS.md, session 22); the
+    /// calibration bounded only forces inside the FFP, so negative answers
+    /// were estimates before too (overstating by up to 7 N).
     pub fn margin_bounded(&self, key: &[f64], f: &[f64; 3]) -> Result<Answer, QueryError> {
         check_force(f)?;
         // One location for both the simplex and the box.
@@ -577,7 +591,11 @@ impl<'a> Table<'a> {
         if psi > 0.0 {
             let (e, r) = self.box_bounds(bx).ok_or(QueryError::NoBound)?;
             let norm = crate::force_norm::force_norm(f);
-            sum -= self.correction_at(&corner) + psi * (e + r * norm);
+            // The corrected blend less the absolute bound, then less the
+            // relative one: `pulled` decides the sign.
+            let base = sum - self.correction_at(&corner) - psi * e;
+            let pulled = base - psi * r * norm;
+            sum = outside_estimate(base, pulled);
         }
         Ok(Answer {
             value: sum,
@@ -739,6 +757,19 @@ fn facet_margin(rows: &[u8], f: &[f64; 3]) -> f64 {
     let a = if m[1] < m[0] { m[1] } else { m[0] };
     let b = if m[3] < m[2] { m[3] } else { m[2] };
     if b < a { b } else { a }
+}
+
+/// The bounded query's answer ([`Table::margin_bounded`]) from the
+/// corrected blend less the absolute bound (`base`) and less both bounds
+/// (`pulled`): `pulled` when it is not negative, else `base` but at most
+/// `pulled / 2`. `base >= pulled`, so a negative answer lies in `[pulled, pulled /
+/// 2]`: negative exactly when `pulled` is.
+fn outside_estimate(base: f64, pulled: f64) -> f64 {
+    if pulled >= 0.0 {
+        pulled
+    } else {
+        base.min(0.5 * pulled)
+    }
 }
 
 fn check_force(f: &[f64; 3]) -> Result<(), QueryError> {

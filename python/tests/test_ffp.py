@@ -176,7 +176,9 @@ def test_table_queries_equal_the_cells(tmp_path):
             except ffp.FfpError as e:
                 assert "NoBound" in str(e)
             else:
-                assert bounded["value"] <= about["value"] + 1e-12
+                # A negative answer estimates how far outside (not a bound).
+                if bounded["value"] >= 0.0:
+                    assert bounded["value"] <= about["value"] + 1e-12
         u = f / np.linalg.norm(f)
         along = a @ u
         # The largest t >= 0 with t u inside: the ray's interval [lo, hi].
