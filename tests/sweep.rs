@@ -225,7 +225,16 @@ fn interpolated_margin_is_the_worst_corner_and_check_reports_rates() {
             "{}",
             e.mode
         );
+        // The overstatement where the answer said feasible is part of all.
+        assert!(e.optimism_feasible <= e.optimism, "{e:?}");
     }
+    // The simplex query never called a force feasible with a margin its
+    // exact FFP does not have (beyond rounding).
+    let simplex = &rep.margin_errors[1];
+    assert!(
+        simplex.optimism_feasible.is_finite() && simplex.optimism_feasible < 1e-6,
+        "{simplex:?}"
+    );
 }
 
 /// The bounded blend on the small grid (3 x 2 x 2 x 2 x 2 points, 8 boxes):

@@ -40,6 +40,7 @@ pub fn run(args: &CheckArgs) -> Result<()> {
             .iter()
             .map(|e| {
                 serde_json::json!({"mode": e.mode, "worst_abs_n": e.worst, "worst_optimism_n": e.optimism,
+                    "worst_optimism_feasible_n": e.optimism_feasible.is_finite().then_some(e.optimism_feasible),
                     "worst_at": {"key": e.key, "force_n": e.force, "exact_margin_n": e.exact,
                         "table_margin_n": e.table}})
             })
@@ -64,8 +65,15 @@ pub fn run(args: &CheckArgs) -> Result<()> {
         );
     }
     for e in &r.margin_errors {
+        // Where the answer said feasible (>= 0), a conservative query may
+        // not overstate; its negative answers are estimates.
+        let feasible = if e.optimism_feasible.is_finite() {
+            format!("{:+.3} N", e.optimism_feasible)
+        } else {
+            "none".to_string()
+        };
         println!(
-            "  {:<12} worst margin error {:.3} N, worst overstatement {:+.3} N",
+            "  {:<12} worst margin error {:.3} N, worst overstatement {:+.3} N ({feasible} where the answer is >= 0)",
             e.mode, e.worst, e.optimism
         );
     }

@@ -567,7 +567,9 @@ impl<'a> Table<'a> {
     /// point.
     ///
     /// What the value promises: a non-negative answer is a lower bound of
-    /// the exact margin (as far as the calibration measured); a negative
+    /// the exact margin as far as the calibration measured (`ffp check`
+    /// prints the worst overstatement among such answers: +0.17 / +0.00 /
+    /// +0.00 N on the bundled table's three seeds of 10^4 keys); a negative
     /// one says the force is outside the FFP or within the bound's band
     /// inside it, and its value estimates how far. There the relative
     /// bound has done its work (the sign), and the force can be far

@@ -47,6 +47,12 @@ pub struct MarginError {
     /// Worst optimism: the largest `table margin - exact margin` (N; <= 0
     /// means the mode never overstated the margin).
     pub optimism: f64,
+    /// Worst optimism among the answers that are not negative, the ones
+    /// that call a force feasible (N; `-inf` when there were none): what a
+    /// conservative query promises is that this stays <= 0. The bounded
+    /// query's negative answers estimate how far outside a force is and
+    /// may overstate that; this separates the two.
+    pub optimism_feasible: f64,
     /// Where the worst |error| was: the key (axis order; empty when the
     /// mode never answered), the force (N), the exact margin and the
     /// table's (N), so that the case can be looked at again.
@@ -102,6 +108,7 @@ pub fn check_seeded(
                 mode: mode.to_string(),
                 worst: 0.0,
                 optimism: f64::NEG_INFINITY,
+                optimism_feasible: f64::NEG_INFINITY,
                 key: Vec::new(),
                 force: [0.0; 3],
                 exact: 0.0,
@@ -164,6 +171,9 @@ pub fn check_seeded(
                         (e.force, e.exact, e.table) = (f, exact_margin, m.value);
                     }
                     e.optimism = e.optimism.max(d);
+                    if m.value >= 0.0 {
+                        e.optimism_feasible = e.optimism_feasible.max(d);
+                    }
                 }
             }
             let (cell_index, _) = table.nearest(&key).unwrap_or((0, true));
