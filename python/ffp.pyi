@@ -139,6 +139,11 @@ class Table:
         """The conservative margin between grid points, as margin()."""
     def margin_blend(self, key: Sequence[float], f: _Vec3) -> dict[str, Any]:
         """An estimate between grid points (not a bound), as margin()."""
+    def margin_bounded(self, key: Sequence[float], f: _Vec3) -> dict[str, Any]:
+        """The blend less its box's calibrated bound, as margin(): a lower
+        bound when >= 0 (as far as the calibration measured), an estimate of
+        how far outside when negative; FfpError (NoBound) where the box has
+        no bound."""
     def contains(self, key: Sequence[float], f: _Vec3, shrink: float = 1.0) -> bool:
         """Whether f lies in shrink * FFP of the nearest cell."""
     def max_force_along(self, key: Sequence[float], u: _Vec3) -> Optional[float]:

@@ -764,8 +764,8 @@ fn facet_margin(rows: &[u8], f: &[f64; 3]) -> f64 {
 /// The bounded query's answer ([`Table::margin_bounded`]) from the
 /// corrected blend less the absolute bound (`base`) and less both bounds
 /// (`pulled`): `pulled` when it is not negative, else `base` but at most
-/// `pulled / 2`. `base >= pulled`, so a negative answer lies in `[pulled, pulled /
-/// 2]`: negative exactly when `pulled` is.
+/// `pulled / 2`. `base >= pulled`, so a negative answer lies in
+/// `[pulled, pulled / 2]`: negative exactly when `pulled` is.
 fn outside_estimate(base: f64, pulled: f64) -> f64 {
     if pulled >= 0.0 {
         pulled

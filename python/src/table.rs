@@ -124,8 +124,9 @@ impl Table {
     /// The bounded blend between grid points: the corner margins by
     /// barycentric weight minus the grid box's calibrated error bound
     /// (conservative, and closer than `margin_simplex`), as `margin`. A
-    /// non-negative value is a lower bound of the margin; a negative one
-    /// estimates how far outside the force is.
+    /// non-negative value is a lower bound of the margin (as far as the
+    /// calibration measured); a negative one estimates how far outside the
+    /// force is.
     fn margin_bounded<'py>(
         &self,
         py: Python<'py>,

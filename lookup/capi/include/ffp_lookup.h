@@ -169,8 +169,8 @@ enum FfpStatus ffp_table_axis(const struct FfpTable *t,
 // points (`Table::margin_bounded`: the corners' margins by barycentric
 // weight minus the box's calibrated error bound, a lower bound when not
 // negative and an estimate of how far outside when negative;
-// `FFP_STATUS_NO_BOUND` where the box has none); any other value: the smallest margin over the
-// grid simplex's corner cells. `*clamped` (may be NULL) is set to 1
+// `FFP_STATUS_NO_BOUND` where the box has none); any other value: the
+// smallest margin over the grid simplex's corner cells. `*clamped` (may be NULL) is set to 1
 // when the key was outside the grid.
 //
 // # Safety
