@@ -447,6 +447,30 @@ fn the_throughput_benchmark_spec_has_a_million_cells() {
     assert_eq!(ranges(&big), ranges(&small));
 }
 
+#[test]
+fn the_anymal_c_spec_sweeps_every_cell_ok() {
+    // data/sweeps/anymal_c_lf.toml: the bundled grid for the other robot.
+    // Every cell reachable and a full polytope (61 of them with the zero
+    // force outside: standing on three feet needs a push there).
+    let spec = Spec::load(&util::root().join("data/sweeps/anymal_c_lf.toml")).unwrap();
+    assert!(
+        spec.urdf_path.ends_with("anymal_c.urdf"),
+        "{}",
+        spec.urdf_path.display()
+    );
+    assert_eq!(spec.n_cells(), 1350);
+    let r = sweep::run(&spec, &Tolerances::default(), &|_| {});
+    assert_eq!(r.fallbacks, 0);
+    let ok = r
+        .cells
+        .iter()
+        .filter(|c| c.status == ffp_lookup::CellStatus::Ok)
+        .count();
+    assert_eq!(ok, 1350);
+    let b = Spec::load(&util::root().join("data/sweeps/anymal_b_lf.toml")).unwrap();
+    assert_ne!(b.urdf_sha256, spec.urdf_sha256);
+}
+
 /// Issue #16: the README's "no false-feasible answer" for the simplex
 /// query, as `ffp check` measures it on the bundled default table.
 #[test]
