@@ -225,8 +225,10 @@ fn interpolated_margin_is_the_worst_corner_and_check_reports_rates() {
             "{}",
             e.mode
         );
-        // The overstatement where the answer said feasible is part of all.
+        // The overstatement where the answer said feasible, and the
+        // error inside the FFP, are parts of all.
         assert!(e.optimism_feasible <= e.optimism, "{e:?}");
+        assert!(e.worst_inside <= e.worst && e.worst_inside > 0.0, "{e:?}");
     }
     // The simplex query never called a force feasible with a margin its
     // exact FFP does not have (beyond rounding).

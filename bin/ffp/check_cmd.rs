@@ -39,7 +39,8 @@ pub fn run(args: &CheckArgs) -> Result<()> {
             .margin_errors
             .iter()
             .map(|e| {
-                serde_json::json!({"mode": e.mode, "worst_abs_n": e.worst, "worst_optimism_n": e.optimism,
+                serde_json::json!({"mode": e.mode, "worst_abs_n": e.worst, "worst_abs_inside_n": e.worst_inside,
+                    "worst_optimism_n": e.optimism,
                     "worst_optimism_feasible_n": e.optimism_feasible.is_finite().then_some(e.optimism_feasible),
                     "worst_at": {"key": e.key, "force_n": e.force, "exact_margin_n": e.exact,
                         "table_margin_n": e.table}})
@@ -73,8 +74,8 @@ pub fn run(args: &CheckArgs) -> Result<()> {
             "none".to_string()
         };
         println!(
-            "  {:<12} worst margin error {:.3} N, worst overstatement {:+.3} N ({feasible} where the answer is >= 0)",
-            e.mode, e.worst, e.optimism
+            "  {:<12} worst margin error {:.3} N ({:.3} N inside the FFP), worst overstatement {:+.3} N ({feasible} where the answer is >= 0)",
+            e.mode, e.worst, e.worst_inside, e.optimism
         );
     }
     // Where the worst errors were, to look at again (`ffp dump --at`).

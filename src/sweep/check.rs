@@ -44,6 +44,9 @@ pub struct MarginError {
     pub mode: String,
     /// Worst |table margin - exact margin| (N).
     pub worst: f64,
+    /// Worst |table margin - exact margin| among the forces inside the
+    /// exact FFP (N; 0 when there were none): where a margin is headroom.
+    pub worst_inside: f64,
     /// Worst optimism: the largest `table margin - exact margin` (N; <= 0
     /// means the mode never overstated the margin).
     pub optimism: f64,
@@ -107,6 +110,7 @@ pub fn check_seeded(
             .map(|mode| MarginError {
                 mode: mode.to_string(),
                 worst: 0.0,
+                worst_inside: 0.0,
                 optimism: f64::NEG_INFINITY,
                 optimism_feasible: f64::NEG_INFINITY,
                 key: Vec::new(),
@@ -171,6 +175,9 @@ pub fn check_seeded(
                         (e.force, e.exact, e.table) = (f, exact_margin, m.value);
                     }
                     e.optimism = e.optimism.max(d);
+                    if exact_margin >= 0.0 {
+                        e.worst_inside = e.worst_inside.max(d.abs());
+                    }
                     if m.value >= 0.0 {
                         e.optimism_feasible = e.optimism_feasible.max(d);
                     }
