@@ -274,6 +274,13 @@ struct Sampler<'s, 'w> {
     /// The axes of two or more points.
     moving: Vec<usize>,
     key: Vec<f64>,
+    /// Whether every corner of the box holds a full polytope.
+    full: bool,
+}
+
+/// Whether cell `i` of `table` holds a full polytope.
+fn full_cell(table: &Table<'_>, i: u64) -> bool {
+    table.cell(i).map(|c| c.status) == Some(CellStatus::Ok)
 }
 
 impl<'s, 'w> Sampler<'s, 'w> {
@@ -282,14 +289,17 @@ impl<'s, 'w> Sampler<'s, 'w> {
         let mut idx = [0u32; ffp_lookup::format::MAX_AXES];
         // An index past the end is caught by `corners_full`.
         let _ = ffp_lookup::grid::grid_index(axes, lower, &mut idx);
-        Sampler {
+        let mut at = Sampler {
             cx,
             w,
             lower,
             idx,
             moving: (0..axes.len()).filter(|&k| axes[k].count >= 2).collect(),
             key: vec![0.0; axes.len()],
-        }
+            full: false,
+        };
+        at.full = at.corners_full();
+        at
     }
 
     /// The box's corner cells' indices.
@@ -305,10 +315,7 @@ impl<'s, 'w> Sampler<'s, 'w> {
 
     /// Whether every corner of the box holds a full polytope.
     fn corners_full(&self) -> bool {
-        self.lower < self.cx.table.n_cells()
-            && self
-                .corners()
-                .all(|i| self.cx.table.cell(i).map(|c| c.status) == Some(CellStatus::Ok))
+        self.lower < self.cx.table.n_cells() && self.corners().all(|i| full_cell(self.cx.table, i))
     }
 
     /// Solve at the key of fractions `fracs` (one per moving axis) and,
@@ -333,13 +340,13 @@ impl<'s, 'w> Sampler<'s, 'w> {
             };
         }
         // A key whose blend needs a corner without a full polytope (which
-        // the query refuses) is not solved.
+        // the query refuses) is not solved; in a box whose corners are all
+        // full (the simplex's corners are among them) there is none.
         let sc = cx
             .table
             .simplex_cells(&self.key)
             .map_err(|_| Unbounded::Corner)?;
-        let full = |i: &u64| cx.table.cell(*i).map(|c| c.status) == Some(CellStatus::Ok);
-        if !sc.cells().iter().all(full) {
+        if !self.full && !sc.cells().iter().all(|&i| full_cell(cx.table, i)) {
             return Err(Unbounded::Corner);
         }
         let w = &mut *self.w;
@@ -373,7 +380,7 @@ fn edge_keys(b: usize, n: usize) -> [Vec<f64>; 2] {
 /// candidates; `None` for a box with a corner or a key without a full
 /// polytope.
 fn edge_overstatements(at: &mut Sampler, moving: usize) -> Option<Vec<f64>> {
-    if !at.corners_full() {
+    if !at.full {
         return None;
     }
     let even = even_shares(moving);
@@ -455,7 +462,7 @@ fn calibrate_box(
 ) -> BoxBounds {
     // A box with a corner without a full polytope is calibrated on the
     // keys whose simplex avoids that corner (the query refuses the others).
-    let full = at.corners_full();
+    let full = at.full;
     let n = at.moving.len();
     // Per candidate relative bound, the absolute bound it needs.
     let mut need = [0.0f64; RELATIVE_CANDIDATES.len()];
