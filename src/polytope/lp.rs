@@ -214,11 +214,12 @@ impl Simplex {
     /// the fewest negative multipliers tends to need the fewest pivots.
     pub fn negative_multipliers(&self, bank: &Bank, id: usize, c: &[f64]) -> (usize, f64) {
         match self.k {
-            6 => self.negative_multipliers_k::<6>(bank, id, c),
+            6 => negative_multipliers_6(self, bank, id, c),
             _ => self.negative_multipliers_k::<0>(bank, id, c),
         }
     }
 
+    #[inline(always)]
     fn negative_multipliers_k<const K: usize>(
         &self,
         bank: &Bank,
@@ -403,7 +404,7 @@ impl Simplex {
 
     fn crash_moves(&mut self, c: Option<&[f64]>) -> Result<(), LpError> {
         match self.k {
-            6 => self.crash_moves_k::<6>(c),
+            6 => crash_moves_6(self, c),
             3 => self.crash_moves_k::<3>(c),
             _ => self.crash_moves_k::<0>(c),
         }
@@ -412,6 +413,7 @@ impl Simplex {
     /// The moves of [`Simplex::crash`] with `k == K` known at compile time
     /// (`K = 0`: any `k`), on buffers of the simplex (no allocation), from
     /// the state `reset` left (origin, no row in the basis).
+    #[inline(always)]
     fn crash_moves_k<const K: usize>(&mut self, c: Option<&[f64]>) -> Result<(), LpError> {
         let k = if K > 0 { K } else { self.k };
         let m = self.m;
@@ -668,17 +670,18 @@ impl Simplex {
         // phase-1 problems one more; a constant k lets the compiler unroll
         // the k-loops of every pivot.
         match self.k {
-            6 => self.maximize_k::<6>(c),
-            12 => self.maximize_k::<12>(c),
-            7 => self.maximize_k::<7>(c),
-            3 => self.maximize_k::<3>(c),
-            4 => self.maximize_k::<4>(c),
-            _ => self.maximize_k::<0>(c),
+            6 => maximize_6(self, c),
+            12 => maximize_12(self, c),
+            7 => maximize_7(self, c),
+            3 => maximize_3(self, c),
+            4 => maximize_4(self, c),
+            _ => maximize_any(self, c),
         }
     }
 
     /// [`Simplex::maximize`] with `k == K` known at compile time (`K = 0`:
     /// any `k`).
+    #[inline(always)]
     fn maximize_k<const K: usize>(&mut self, c: &[f64]) -> Result<f64, LpError> {
         let k = if K > 0 { K } else { self.k };
         let m = self.m;
@@ -827,6 +830,9 @@ impl Simplex {
     /// Replace basis row `j` by row `ie`, moving `t` along `d`. Returns
     /// `-1 / den` of the Sherman-Morrison update (`r` then holds its
     /// vector), or `None` after a refactorisation.
+    // Inlined so that it is compiled with its caller's instruction set
+    // (`maximize_6`).
+    #[inline(always)]
     fn pivot<const K: usize>(
         &mut self,
         j: usize,
@@ -884,11 +890,50 @@ impl Simplex {
     }
 }
 
+/// The solver's LP (`k = 6`, three stance legs), also compiled for AVX2
+/// and chosen at run time (the `multiversion` crate: one feature check,
+/// then a cached function pointer). Its row loops (`a_i . d` over all rows,
+/// the slack update, the inverse's update) run four lanes wide instead of
+/// SSE2's two: a quarter fewer instructions in the LP, 8% fewer per cold
+/// solve (BENCHMARKS.md, session 23). Only AVX2, not FMA: the same
+/// operations in the same order (Rust never contracts `a * b + c` into a
+/// fused multiply-add, nor reorders a sum), so the same bits on either
+/// path (a unit test compares them).
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn maximize_6(s: &mut Simplex, c: &[f64]) -> Result<f64, LpError> {
+    s.maximize_k::<6>(c)
+}
+
+/// [`maximize_6`] for the other `k` (phase 1's 7, two stance legs' 3,
+/// the calibration's LPs in any `k`).
+macro_rules! maximize_for {
+    ($($name:ident: $k:literal),*) => {$(
+        #[multiversion::multiversion(targets("x86_64+avx2"))]
+        fn $name(s: &mut Simplex, c: &[f64]) -> Result<f64, LpError> {
+            s.maximize_k::<$k>(c)
+        }
+    )*};
+}
+maximize_for!(maximize_3: 3, maximize_4: 4, maximize_7: 7, maximize_12: 12, maximize_any: 0);
+
+/// [`Simplex::negative_multipliers`] for `k = 6`, compiled as [`maximize_6`].
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn negative_multipliers_6(s: &Simplex, bank: &Bank, id: usize, c: &[f64]) -> (usize, f64) {
+    s.negative_multipliers_k::<6>(bank, id, c)
+}
+
+/// The crash start's moves for `k = 6`, compiled as [`maximize_6`].
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn crash_moves_6(s: &mut Simplex, c: Option<&[f64]>) -> Result<(), LpError> {
+    s.crash_moves_k::<6>(c)
+}
+
 /// `ad[i] = a_i . d` for the columns `at` (column-major, `ad.len()` rows
 /// each, `d.len()` columns). Six columns, the solver's case, run as slices
 /// of the rows' length, so the row loop vectorises (indexing
 /// `at[j * m + i]` kept a bounds check per term and ran scalar, a tenth of
 /// a cold solve). Both paths sum in the same order, so the same bits.
+#[inline(always)]
 fn column_products(ad: &mut [f64], at: &[f64], d: &[f64]) {
     let m = ad.len();
     if let (Some(c), &[d0, d1, d2, d3, d4, d5]) = (at.get(..6 * m), d) {
@@ -1082,6 +1127,58 @@ mod tests {
             let v2 = s2.maximize(&c).unwrap();
             let moved: f64 = c.iter().zip(&shift).map(|(x, y)| x * y).sum();
             assert!((v1 + moved - v2).abs() < 1e-9, "{v1} {v2}");
+        }
+    }
+
+    #[test]
+    fn dispatched_and_portable_paths_agree_bit_for_bit() {
+        // `maximize_6` and its kin run AVX2 code where the CPU has it; the
+        // same bodies called here are compiled for the baseline (SSE2). A
+        // random-ish 6-D polytope (crash start, ~2 pivots per objective):
+        // every optimum, vertex, basis and pivot count must match bit for
+        // bit, as must the multipliers at every saved vertex.
+        let k = 6;
+        let (mut a, mut b) = cube(k);
+        let mut x = 0.17f64;
+        let mut next = || {
+            x = (x * 3.7 + 0.1).fract();
+            x - 0.5
+        };
+        for _ in 0..40 {
+            a.extend((0..k).map(|_| next()));
+            b.push(1.0 + next());
+        }
+        let objectives: Vec<[f64; 6]> = (0..60).map(|_| [(); 6].map(|()| next())).collect();
+        let (mut fast, mut plain) = (Simplex::default(), Simplex::default());
+        fast.start(k, &a, &b, 1e3).unwrap();
+        plain.reset(k, b.len());
+        plain.a.copy_from_slice(&a);
+        plain.b.copy_from_slice(&b);
+        plain.transpose_rows();
+        plain.crash_moves_k::<6>(None).unwrap();
+        assert_eq!(fast.basis(), plain.basis());
+        let (mut fast_bank, mut plain_bank) = (Bank::default(), Bank::default());
+        for c in &objectives {
+            let vf = fast.maximize(c).unwrap();
+            let vp = plain.maximize_k::<6>(c).unwrap();
+            assert_eq!(vf.to_bits(), vp.to_bits());
+            assert_eq!(fast.basis(), plain.basis());
+            assert_eq!(fast.pivots, plain.pivots);
+            for (zf, zp) in fast.vertex().iter().zip(plain.vertex()) {
+                assert_eq!(zf.to_bits(), zp.to_bits());
+            }
+            fast.save(&mut fast_bank);
+            plain.save(&mut plain_bank);
+        }
+        assert!(
+            fast.pivots > objectives.len(),
+            "the LPs pivot: {}",
+            fast.pivots
+        );
+        for (id, c) in objectives.iter().enumerate() {
+            let (nf, lf) = fast.negative_multipliers(&fast_bank, id, c);
+            let (np, lp) = plain.negative_multipliers_k::<6>(&plain_bank, id, c);
+            assert_eq!((nf, lf.to_bits()), (np, lp.to_bits()));
         }
     }
 }

@@ -295,15 +295,7 @@ impl HRep {
             let (x0, rest) = xt.split_at(nv);
             let (x1, x2) = rest.split_at(nv);
             // Zipped columns: no bounds checks, so the loop vectorises.
-            for (a, &b) in self.a.chunks_exact(3).zip(&self.b) {
-                let (a0, a1, a2) = (a[0], a[1], a[2]);
-                for (((w, p), q), r) in worst.iter_mut().zip(x0).zip(x1).zip(x2) {
-                    // A compare, not `f64::max` (whose NaN rule costs a
-                    // compare and a blend per lane): `w` is never NaN.
-                    let v = a0 * p + a1 * q + a2 * r - b;
-                    *w = if v > *w { v } else { *w };
-                }
-            }
+            worst_3(&self.a, &self.b, [x0, x1, x2], worst);
             for (e, &f) in self.eq_a.chunks_exact(3).zip(&self.eq_b) {
                 let (e0, e1, e2) = (e[0], e[1], e[2]);
                 for (((w, p), q), r) in worst.iter_mut().zip(x0).zip(x1).zip(x2) {
@@ -604,6 +596,23 @@ pub(crate) fn total_key(x: f64) -> i64 {
 }
 
 /// SplitMix64 in [-0.5, 0.5), for repeatable random points in unit tests.
+/// `worst[k] = max(worst[k], max_i a_i . x_k - b_i)` over the 3-D rows
+/// `a` (row-major) for the points by coordinate column: the result checks'
+/// pass over every facet and vertex. Also compiled for AVX2 and chosen at
+/// run time (as `lp::maximize_6`; the same bits on either path).
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn worst_3(a: &[f64], b: &[f64], [x0, x1, x2]: [&[f64]; 3], worst: &mut [f64]) {
+    for (a, &b) in a.chunks_exact(3).zip(b) {
+        let (a0, a1, a2) = (a[0], a[1], a[2]);
+        for (((w, p), q), r) in worst.iter_mut().zip(x0).zip(x1).zip(x2) {
+            // A compare, not `f64::max` (whose NaN rule costs a
+            // compare and a blend per lane): `w` is never NaN.
+            let v = a0 * p + a1 * q + a2 * r - b;
+            *w = if v > *w { v } else { *w };
+        }
+    }
+}
+
 #[cfg(test)]
 pub(crate) fn test_rng(seed: &mut u64) -> f64 {
     *seed = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);
@@ -616,6 +625,32 @@ pub(crate) fn test_rng(seed: &mut u64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `worst_3` (AVX2 where the CPU has it) against the same loop compiled
+    /// here for the baseline: the same bits.
+    #[test]
+    fn worst_3_dispatched_matches_plain_bit_for_bit() {
+        let mut x = 0.41f64;
+        let mut next = || {
+            x = (x * 3.7 + 0.1).fract();
+            200.0 * (x - 0.5)
+        };
+        let a: Vec<f64> = (0..3 * 29).map(|_| next() / 100.0).collect();
+        let b: Vec<f64> = (0..29).map(|_| next()).collect();
+        let cols: Vec<Vec<f64>> = (0..3).map(|_| (0..23).map(|_| next()).collect()).collect();
+        let mut fast = vec![f64::NEG_INFINITY; 23];
+        worst_3(&a, &b, [&cols[0], &cols[1], &cols[2]], &mut fast);
+        for (p, w) in fast.iter().enumerate() {
+            let plain = a
+                .chunks_exact(3)
+                .zip(&b)
+                .fold(f64::NEG_INFINITY, |m, (r, &bi)| {
+                    let v = r[0] * cols[0][p] + r[1] * cols[1][p] + r[2] * cols[2][p] - bi;
+                    if v > m { v } else { m }
+                });
+            assert_eq!(w.to_bits(), plain.to_bits(), "point {p}");
+        }
+    }
 
     /// `violations` (both its sparse and its dense path) against one
     /// `violation` per point: random rows with a given share of zeros,

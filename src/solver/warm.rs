@@ -755,39 +755,19 @@ impl Warm {
         self.least.clear();
         self.least.resize(nb, f64::INFINITY);
         let [z0, z1, z2, z3, z4, z5] = &self.zt;
-        let (z0, z1, z2, z3, z4, z5) = (
-            &z0[..nb],
-            &z1[..nb],
-            &z2[..nb],
-            &z3[..nb],
-            &z4[..nb],
-            &z5[..nb],
+        least_slacks(
+            normals,
+            offsets,
+            [
+                &z0[..nb],
+                &z1[..nb],
+                &z2[..nb],
+                &z3[..nb],
+                &z4[..nb],
+                &z5[..nb],
+            ],
+            &mut self.least[..nb],
         );
-        let least = &mut self.least[..nb];
-        let (arows, _) = normals.as_chunks::<K>();
-        // Two rows per pass over the points: each point's coordinates are
-        // loaded once for both (the pass is a sixth of a warm solve).
-        let (pairs, last) = arows.as_chunks::<2>();
-        let (bpairs, blast) = offsets.as_chunks::<2>();
-        for ([r, q], [br, bq]) in pairs.iter().zip(bpairs) {
-            let cols = z0.iter().zip(z1).zip(z2).zip(z3).zip(z4).zip(z5);
-            for (l, (((((x0, x1), x2), x3), x4), x5)) in least.iter_mut().zip(cols) {
-                let sr =
-                    br - (r[0] * x0 + r[1] * x1 + r[2] * x2 + r[3] * x3 + r[4] * x4 + r[5] * x5);
-                let sq =
-                    bq - (q[0] * x0 + q[1] * x1 + q[2] * x2 + q[3] * x3 + q[4] * x4 + q[5] * x5);
-                let m = if sq < sr { sq } else { sr };
-                *l = if m < *l { m } else { *l };
-            }
-        }
-        for (r, &bi) in last.iter().zip(blast) {
-            let cols = z0.iter().zip(z1).zip(z2).zip(z3).zip(z4).zip(z5);
-            for (l, (((((x0, x1), x2), x3), x4), x5)) in least.iter_mut().zip(cols) {
-                let slack =
-                    bi - (r[0] * x0 + r[1] * x1 + r[2] * x2 + r[3] * x3 + r[4] * x4 + r[5] * x5);
-                *l = if slack < *l { slack } else { *l };
-            }
-        }
         for (n, (b, lu)) in self.bases.iter_mut().zip(self.lu.iter_mut()).enumerate() {
             if self.least[n] >= -rows.feasible {
                 continue;
@@ -926,9 +906,75 @@ impl Warm {
     }
 }
 
+/// `least[n] = min(least[n], min_i b_i - a_i . z_n)` over the unit rows
+/// `normals z <= offsets` for the points by coordinate column: the warm
+/// solve's primal feasibility of every basis at once. Also compiled for
+/// AVX2 and chosen at run time (as `lp::maximize_6`; the same bits).
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn least_slacks(normals: &[f64], offsets: &[f64], zt: [&[f64]; K], least: &mut [f64]) {
+    let [z0, z1, z2, z3, z4, z5] = zt;
+    let (arows, _) = normals.as_chunks::<K>();
+    // Two rows per pass over the points: each point's coordinates are
+    // loaded once for both (the pass is a sixth of a warm solve).
+    let (pairs, last) = arows.as_chunks::<2>();
+    let (bpairs, blast) = offsets.as_chunks::<2>();
+    for ([r, q], [br, bq]) in pairs.iter().zip(bpairs) {
+        let cols = z0.iter().zip(z1).zip(z2).zip(z3).zip(z4).zip(z5);
+        for (l, (((((x0, x1), x2), x3), x4), x5)) in least.iter_mut().zip(cols) {
+            let sr = br - (r[0] * x0 + r[1] * x1 + r[2] * x2 + r[3] * x3 + r[4] * x4 + r[5] * x5);
+            let sq = bq - (q[0] * x0 + q[1] * x1 + q[2] * x2 + q[3] * x3 + q[4] * x4 + q[5] * x5);
+            let m = if sq < sr { sq } else { sr };
+            *l = if m < *l { m } else { *l };
+        }
+    }
+    for (r, &bi) in last.iter().zip(blast) {
+        let cols = z0.iter().zip(z1).zip(z2).zip(z3).zip(z4).zip(z5);
+        for (l, (((((x0, x1), x2), x3), x4), x5)) in least.iter_mut().zip(cols) {
+            let slack =
+                bi - (r[0] * x0 + r[1] * x1 + r[2] * x2 + r[3] * x3 + r[4] * x4 + r[5] * x5);
+            *l = if slack < *l { slack } else { *l };
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `least_slacks` (AVX2 where the CPU has it) against a plain loop
+    /// compiled for the baseline, on an odd row count (the pairs and the
+    /// last row): the same bits.
+    #[test]
+    fn least_slacks_dispatched_matches_plain_bit_for_bit() {
+        let mut x = 0.29f64;
+        let mut next = || {
+            x = (x * 3.7 + 0.1).fract();
+            x - 0.5
+        };
+        let (m, nb) = (45, 37);
+        let normals: Vec<f64> = (0..K * m).map(|_| next()).collect();
+        let offsets: Vec<f64> = (0..m).map(|_| 1.0 + next()).collect();
+        let zt: Vec<Vec<f64>> = (0..K)
+            .map(|_| (0..nb).map(|_| 3.0 * next()).collect())
+            .collect();
+        let mut fast = vec![f64::INFINITY; nb];
+        let cols: [&[f64]; K] = std::array::from_fn(|j| &zt[j][..]);
+        least_slacks(&normals, &offsets, cols, &mut fast);
+        for (n, l) in fast.iter().enumerate() {
+            let mut plain = f64::INFINITY;
+            for (r, bi) in normals.chunks_exact(K).zip(&offsets) {
+                let dot = r[0] * zt[0][n]
+                    + r[1] * zt[1][n]
+                    + r[2] * zt[2][n]
+                    + r[3] * zt[3][n]
+                    + r[4] * zt[4][n]
+                    + r[5] * zt[5][n];
+                let slack = bi - dot;
+                plain = if slack < plain { slack } else { plain };
+            }
+            assert_eq!(l.to_bits(), plain.to_bits(), "point {n}");
+        }
+    }
 
     #[test]
     fn distinct_lists_tells_equal_sets_from_equal_sums() {
