@@ -171,18 +171,38 @@ impl Mesh {
     }
 
     /// Exact orientation of point `q` relative to face `f`.
+    // The float filter inline (it decides nearly every test, ~340 per cold
+    // solve, and the call cost a fifth of each), the other stages out of
+    // line.
+    #[inline(always)]
     pub fn orient(&self, f: usize, q: usize) -> Sign {
+        if self.grid > 0.0 {
+            let [a, b, c] = self.faces[f].v;
+            let g = &self.g;
+            if let Some(s) = predicates::orient3_filter(&g[a], &g[b], &g[c], &g[q]) {
+                return s;
+            }
+        }
+        self.orient_exact(f, q)
+    }
+
+    /// [`Mesh::orient`] past the float filter.
+    #[cold]
+    #[inline(never)]
+    fn orient_exact(&self, f: usize, q: usize) -> Sign {
         let [a, b, c] = self.faces[f].v;
         let p = self.predicate_points();
         if self.grid > 0.0 {
-            // The float filter, then the cached indices, then (off the
-            // grid) the adaptive predicate: `orient3_on_grid`'s stages.
-            predicates::orient3_filter(&p[a], &p[b], &p[c], &p[q])
-                .or_else(|| {
-                    let g = &self.gi;
-                    Some(predicates::orient3_indices(g[a]?, g[b]?, g[c]?, g[q]?))
-                })
-                .unwrap_or_else(|| predicates::orient3(&p[a], &p[b], &p[c], &p[q]))
+            // `orient3_on_grid`'s later stages (its float filter has just
+            // failed in `orient`): the cached indices, then (off the grid)
+            // the adaptive predicate.
+            let g = &self.gi;
+            match (g[a], g[b], g[c], g[q]) {
+                (Some(ia), Some(ib), Some(ic), Some(iq)) => {
+                    predicates::orient3_indices(ia, ib, ic, iq)
+                }
+                _ => predicates::orient3(&p[a], &p[b], &p[c], &p[q]),
+            }
         } else {
             predicates::orient3(&p[a], &p[b], &p[c], &p[q])
         }
@@ -222,6 +242,7 @@ impl Mesh {
     }
 
     /// Whether face `f` is visible from point `q`.
+    #[inline]
     pub fn visible(&self, f: usize, q: usize) -> bool {
         match self.orient(f, q) {
             Sign::Positive => true,
