@@ -86,10 +86,11 @@ fn the_solver_gives_the_free_solve_s_polytope_on_every_reference_case() {
 
 /// 10^5 random configurations of ANYmal B and C (any leg manipulating,
 /// tilted bases, mu and pyramid faces varied): not one heap allocation in
-/// `Solver::solve` after construction but in the rare solves whose
-/// projection failed its checks and was redone by vertex enumeration, or
-/// whose facets needed merging (both counted apart), and every 100th
-/// answer checked against the free solve (1000 configurations, 1e-9).
+/// `Solver::solve` after construction, merges of near-coplanar facets
+/// included (the sequence has one, of a 117-vertex FFP), but in the rare
+/// solves whose projection failed its checks and was redone by vertex
+/// enumeration (counted apart), and every 100th answer checked against
+/// the free solve (1000 configurations, 1e-9).
 #[test]
 fn no_allocation_in_1e5_random_solves_and_the_same_polytopes() {
     let tol = Tolerances::default();
@@ -118,12 +119,12 @@ fn no_allocation_in_1e5_random_solves_and_the_same_polytopes() {
         let status = s.solve(&cases[r].config, out);
         allocated += allocations() - before;
         counts[status as usize] += 1;
-        if out.fallback || out.merged {
+        fallbacks += usize::from(out.fallback);
+        merges += usize::from(out.merged);
+        if out.fallback {
             // The projection's checks failed and the vertex enumeration
-            // redid it, or near-coplanar facets were merged (both checked,
-            // both allocating): counted apart.
-            fallbacks += usize::from(out.fallback);
-            merges += usize::from(out.merged);
+            // redid it (checked, allocating; a controller turns it off):
+            // counted apart. Merges of near-coplanar facets count.
             allocated -= allocations() - before;
         }
         if n % 100 == 0 {
@@ -152,6 +153,7 @@ fn no_allocation_in_1e5_random_solves_and_the_same_polytopes() {
     assert_eq!(counts[Status::Failed as usize], 0, "{counts:?}");
     assert_eq!(counts[Status::Overflow as usize], 0, "{counts:?}");
     assert!(counts[Status::Ok as usize] > 50_000, "{counts:?}");
+    assert!(merges >= 1, "the sequence exercises a merge");
     // Rare: a planar grouping the checks reject (issue #21's note).
     assert!(
         fallbacks + merges <= 100,

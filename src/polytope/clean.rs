@@ -8,23 +8,96 @@
 //! than the merge distance).
 
 use super::assemble::{self, Prune, Row};
-use super::{Polytope, VRep};
+use super::{Polytope, VRep, linalg};
 use crate::tolerance::Tolerances;
 
 /// `p` with near-coplanar facets and near-coincident vertices merged (`p`
 /// itself when nothing merges).
 pub fn merge_close(p: Polytope, tol: &Tolerances) -> Polytope {
-    merged(&p, tol, &mut Default::default()).unwrap_or(p)
+    merged(&p, tol, &mut MergeBuffers::default()).unwrap_or(p)
 }
 
 /// The merged polytope, `None` when nothing merges (then `p` is the
-/// answer; no allocation once `sorted` is large enough). `sorted` holds
-/// the facets' and the vertices' sort orders of the last call, the start
-/// of this call's sorts: a polytope that moved a little since (a warm
-/// solve) sorts in linear time. The answer does not depend on them.
-pub fn merged(p: &Polytope, tol: &Tolerances, sorted: &mut [Vec<u128>; 2]) -> Option<Polytope> {
+/// answer). [`merged_into`] into a new polytope.
+pub fn merged(p: &Polytope, tol: &Tolerances, b: &mut MergeBuffers) -> Option<Polytope> {
+    let mut out = Polytope::empty(p.dim);
+    merged_into(p, tol, b, &mut out).then_some(out)
+}
+
+/// The merge's working memory, kept between calls: no heap allocation once
+/// it has grown to the polytopes it sees, whether anything merges or not,
+/// for a full-dimensional 3-D polytope of up to 64 merged vertices (the
+/// FFP of a real-time solve); other polytopes take the general assembly,
+/// which allocates.
+#[derive(Debug, Clone, Default)]
+pub struct MergeBuffers {
+    /// The facets' and the vertices' sort orders of the last call, the
+    /// start of this call's sorts: a polytope that moved a little since (a
+    /// warm solve) sorts in linear time. The answer does not depend on them.
+    pub sorted: [Vec<u128>; 2],
+    facets: Groups,
+    vertices: Groups,
+    /// The merged vertices (the clusters' representatives).
+    pts: VRep,
+    /// `0..` the merged vertices' count (their affine rank's selection).
+    all: Vec<usize>,
+    /// Merged vertex `k` is on the merged facets `lists[start[k]..start[k + 1]]`
+    /// (increasing).
+    start: Vec<usize>,
+    lists: Vec<usize>,
+    /// Per merged facet: the representative's normal, and the largest
+    /// offset over its vertices.
+    normals: Vec<f64>,
+    offsets: Vec<f64>,
+    /// The merged vertices kept as vertices.
+    keep: Vec<usize>,
+    /// Per merged facet, the kept vertices on it: `on[on_start[g]..on_start[g + 1]]`.
+    on_start: Vec<usize>,
+    on: Vec<usize>,
+    fill: Vec<usize>,
+    /// The merged facets kept as facets.
+    keep_rows: Vec<usize>,
+    /// One vertex's facet normals in the affine hull's basis.
+    proj: Vec<f64>,
+    independent: linalg::IndependentRows<f64>,
+}
+
+impl MergeBuffers {
+    /// Room for polytopes of up to `vertices` vertices, `facets` facets and
+    /// `entries` vertex-facet incidences.
+    pub fn reserve(&mut self, vertices: usize, facets: usize, entries: usize) {
+        self.sorted[0].reserve(facets);
+        self.sorted[1].reserve(vertices);
+        self.facets.reserve(facets);
+        self.vertices.reserve(vertices);
+        // (A point set's room counts points of its dimension.)
+        self.pts.reset(3);
+        self.pts.reserve(vertices);
+        self.all.reserve(vertices);
+        self.start.reserve(vertices + 1);
+        self.lists.reserve(entries);
+        self.normals.reserve(3 * facets);
+        self.offsets.reserve(facets);
+        self.keep.reserve(vertices);
+        self.on_start.reserve(facets + 1);
+        self.on.reserve(entries);
+        self.fill.reserve(facets.max(vertices) + 1);
+        self.keep_rows.reserve(facets);
+        self.proj.reserve(3 * facets);
+        self.independent.reserve(3, 3);
+    }
+}
+
+/// [`merged`] into `out` (whose memory it reuses); `false`, with `out`
+/// untouched, when nothing merges.
+pub fn merged_into(
+    p: &Polytope,
+    tol: &Tolerances,
+    b: &mut MergeBuffers,
+    out: &mut Polytope,
+) -> bool {
     if p.is_empty() || p.aff_dim == 0 {
-        return None;
+        return false;
     }
     let scale = p.scale();
     let d = p.dim;
@@ -54,50 +127,216 @@ pub fn merged(p: &Polytope, tol: &Tolerances, sorted: &mut [Vec<u128>; 2]) -> Op
     // so, without building the groups.
     let facet_key = |f: usize| p.h.normal(f)[0];
     let vertex_key = |v: usize| p.v.point(v)[0];
-    let [by_facet, by_vertex] = sorted;
+    let [by_facet, by_vertex] = &mut b.sorted;
     if !any_pair(nf, facet_key, tol.facet_normal, same_facet, by_facet)
         && !any_pair(nv, vertex_key, close, same_vertex, by_vertex)
     {
-        return None;
+        return false;
     }
-    let (group, nreps) = greedy_groups(nf, facet_key, tol.facet_normal, same_facet);
-    let (cluster, nvreps) = greedy_groups(nv, vertex_key, close, same_vertex);
+    let nreps = b.facets.build(nf, facet_key, tol.facet_normal, same_facet);
+    let nvreps = b.vertices.build(nv, vertex_key, close, same_vertex);
     if nreps == nf && nvreps == nv {
         // Nothing to merge.
-        return None;
+        return false;
     }
-    let reps = representatives(&group, nreps);
-    let vreps = representatives(&cluster, nvreps);
-    let pts = VRep::from_points(d, vreps.iter().map(|&v| p.v.point(v)));
-    let mut inc: Vec<Vec<usize>> = vec![Vec::new(); vreps.len()];
-    for v in 0..nv {
-        for &f in &p.incidence[v] {
-            inc[cluster[v]].push(group[f]);
+    let (group, cluster) = (&b.facets.group, &b.vertices.group);
+    b.pts.reset(d);
+    for &v in &b.vertices.reps {
+        b.pts.push(p.v.point(v));
+    }
+    // Each merged vertex's merged facets: its members' facets' groups,
+    // sorted, without repeats (one flat list, in the members' order before
+    // the sort).
+    let members =
+        || (0..nv).flat_map(|v| p.incidence[v].iter().map(move |&f| (cluster[v], group[f])));
+    buckets(nvreps, members, &mut b.start, &mut b.lists, &mut b.fill);
+    let mut kept = 0;
+    for k in 0..nvreps {
+        let (from, to) = (b.start[k], b.start[k + 1]);
+        b.lists[from..to].sort_unstable();
+        b.start[k] = kept;
+        for i in from..to {
+            if i == from || b.lists[i] != b.lists[i - 1] {
+                b.lists[kept] = b.lists[i];
+                kept += 1;
+            }
         }
     }
-    for list in inc.iter_mut() {
-        list.sort_unstable();
-        list.dedup();
-    }
+    b.start[nvreps] = kept;
+    b.lists.truncate(kept);
     // Each merged facet: the representative's normal, the largest offset
     // over its vertices (so every vertex satisfies it).
-    let rows: Vec<Row> = reps
+    b.normals.clear();
+    b.offsets.clear();
+    for &r in &b.facets.reps {
+        b.normals.extend_from_slice(p.h.normal(r));
+        b.offsets.push(p.h.offset(r));
+    }
+    for k in 0..nvreps {
+        let x = b.pts.point(k);
+        for &g in &b.lists[b.start[k]..b.start[k + 1]] {
+            let v = linalg::dot(&b.normals[g * d..(g + 1) * d], x);
+            b.offsets[g] = b.offsets[g].max(v);
+        }
+    }
+    // Full-dimensional in 3-D (the merged vertices' affine rank by the
+    // result checks' test): no affine hull to find, and the facet normals'
+    // ranks need no projection onto it.
+    let full_3d = d == 3 && p.aff_dim == 3 && p.h.n_eq() == 0 && {
+        b.all.clear();
+        b.all.extend(0..nvreps);
+        assemble::affine_rank(&b.pts, &b.all, largest(&b.pts), 3, tol) == 3
+    };
+    if full_3d {
+        assemble_full_3d(b, tol, out);
+    } else {
+        assemble_general(b, p, tol, out);
+    }
+    out.exact = p.exact;
+    true
+}
+
+/// The merged polytope's vertices and facets when its affine hull is all
+/// of 3-D, on the buffers: the general assembly's rules
+/// ([`assemble::assemble`] with points and rows pruned) without its heap
+/// memory. A merged vertex stays when its facets' normals span 3-D and no
+/// earlier kept vertex is on the same facets; a merged facet stays when
+/// its kept vertices span a plane, are not all of them, and no earlier kept
+/// facet has the same. (The general assembly tests the normals' rank in
+/// the SVD basis of the points' affine hull: a rotation, the same rank but
+/// for rounding at the tolerance.)
+fn assemble_full_3d(b: &mut MergeBuffers, tol: &Tolerances, out: &mut Polytope) {
+    let nvreps = b.start.len() - 1;
+    let nreps = b.offsets.len();
+    let t = Tolerances {
+        rank: tol.rank.max(1e-12) * 100.0,
+        ..*tol
+    };
+    let scale = largest(&b.pts);
+    let list = |b: &MergeBuffers, k: usize| b.start[k]..b.start[k + 1];
+    b.keep.clear();
+    for k in 0..nvreps {
+        let z = list(b, k);
+        if z.len() < 3 {
+            continue;
+        }
+        b.proj.clear();
+        for &g in &b.lists[z.clone()] {
+            b.proj.extend_from_slice(&b.normals[3 * g..3 * g + 3]);
+        }
+        if b.independent.find(&b.proj, 3, 0..z.len(), 3, &t).len() < 3 {
+            continue;
+        }
+        let same = |&j: &usize| b.lists[list(b, j)] == b.lists[z.clone()];
+        if !b.keep.iter().any(same) {
+            b.keep.push(k);
+        }
+    }
+    let nv = b.keep.len();
+    out.dim = 3;
+    out.aff_dim = 3;
+    out.v.reset(3);
+    for &k in &b.keep {
+        out.v.push(b.pts.point(k));
+    }
+    // Per merged facet, the kept vertices on it (in kept order).
+    let (keep, lists, start) = (&b.keep, &b.lists, &b.start);
+    let kept_on = || {
+        keep.iter()
+            .enumerate()
+            .flat_map(|(i, &k)| lists[start[k]..start[k + 1]].iter().map(move |&g| (g, i)))
+    };
+    buckets(nreps, kept_on, &mut b.on_start, &mut b.on, &mut b.fill);
+    let on = |b: &MergeBuffers, g: usize| b.on_start[g]..b.on_start[g + 1];
+    b.keep_rows.clear();
+    for g in 0..nreps {
+        let verts = on(b, g);
+        if verts.len() < 3 || verts.len() == nv {
+            continue; // redundant, or tight everywhere (an implicit equality)
+        }
+        if assemble::affine_rank(&out.v, &b.on[verts.clone()], scale, 2, tol) + 1 < 3 {
+            continue;
+        }
+        let same = |&h: &usize| b.on[on(b, h)] == b.on[verts.clone()];
+        if !b.keep_rows.iter().any(same) {
+            b.keep_rows.push(g);
+        }
+    }
+    out.h.reset(3);
+    for &g in &b.keep_rows {
+        out.h.push(&b.normals[3 * g..3 * g + 3], b.offsets[g]);
+    }
+    // Each kept vertex's kept facets, increasing.
+    b.fill.clear();
+    b.fill.resize(nv, 0);
+    for &g in &b.keep_rows {
+        for &i in &b.on[on(b, g)] {
+            b.fill[i] += 1;
+        }
+    }
+    out.incidence.reset_with_counts(b.fill.iter().copied());
+    b.fill.iter_mut().for_each(|c| *c = 0);
+    for (f, &g) in b.keep_rows.iter().enumerate() {
+        for &i in &b.on[b.on_start[g]..b.on_start[g + 1]] {
+            out.incidence.set(i, b.fill[i], f);
+            b.fill[i] += 1;
+        }
+    }
+}
+
+/// A counting sort of the `(bucket, item)` pairs into `n` buckets:
+/// bucket `k`'s items are `items[start[k]..start[k + 1]]`, in the pairs'
+/// order (`pairs` is read twice: to count, then to place).
+fn buckets<I: Iterator<Item = (usize, usize)>>(
+    n: usize,
+    pairs: impl Fn() -> I,
+    start: &mut Vec<usize>,
+    items: &mut Vec<usize>,
+    fill: &mut Vec<usize>,
+) {
+    start.clear();
+    start.resize(n + 1, 0);
+    for (k, _) in pairs() {
+        start[k + 1] += 1;
+    }
+    for k in 0..n {
+        start[k + 1] += start[k];
+    }
+    items.clear();
+    items.resize(start[n], 0);
+    fill.clear();
+    fill.extend_from_slice(&start[..n]);
+    for (k, x) in pairs() {
+        items[fill[k]] = x;
+        fill[k] += 1;
+    }
+}
+
+/// The points' largest absolute coordinate, at least 1 (the general
+/// assembly's scale).
+fn largest(v: &VRep) -> f64 {
+    v.flat().iter().fold(1.0f64, |m, x| m.max(x.abs()))
+}
+
+/// The merged polytope by the general assembly (any dimension, affine
+/// hull by SVD; allocates).
+fn assemble_general(b: &MergeBuffers, p: &Polytope, tol: &Tolerances, out: &mut Polytope) {
+    let d = p.dim;
+    let nvreps = b.start.len() - 1;
+    let inc: Vec<&[usize]> = (0..nvreps)
+        .map(|k| &b.lists[b.start[k]..b.start[k + 1]])
+        .collect();
+    let rows: Vec<Row> = b
+        .offsets
         .iter()
         .enumerate()
-        .map(|(g, &r)| {
-            let normal = p.h.normal(r).to_vec();
-            let off = (0..vreps.len())
-                .filter(|&k| inc[k].binary_search(&g).is_ok())
-                .map(|k| super::linalg::dot(&normal, pts.point(k)))
-                .fold(p.h.offset(r), f64::max);
-            Row {
-                normal,
-                offset: off,
-            }
+        .map(|(g, &offset)| Row {
+            normal: b.normals[g * d..(g + 1) * d].to_vec(),
+            offset,
         })
         .collect();
-    let mut out = assemble::assemble(
-        &pts,
+    let assembled = assemble::assemble(
+        &b.pts,
         &rows,
         &inc,
         Prune {
@@ -107,10 +346,9 @@ pub fn merged(p: &Polytope, tol: &Tolerances, sorted: &mut [Vec<u128>; 2]) -> Op
         },
         tol,
     );
-    out.exact = p.exact;
+    out.copy_from(&assembled);
     // Keep the input's affine hull description (same set).
-    out.h = rebuild_with_eqs(&out, p);
-    Some(out)
+    out.h = rebuild_with_eqs(&assembled, p);
 }
 
 /// Whether `same` accepts any two of the items `0..n` (`key` as in
@@ -178,68 +416,97 @@ fn sort_nearly_sorted(v: &mut [u128]) {
 
 /// Greedy grouping of items `0..n` in order: an item joins the first
 /// earlier representative `same` accepts, else it starts a group. `key`
-/// must differ by at most `window` between items `same` accepts. Returns
-/// each item's group (numbered in order of their representatives) and the
-/// number of groups.
-fn greedy_groups(
-    n: usize,
-    key: impl Fn(usize) -> f64,
-    window: f64,
-    same: impl Fn(usize, usize) -> bool,
-) -> (Vec<usize>, usize) {
-    let keys: Vec<f64> = (0..n).map(&key).collect();
-    let mut sorted: Vec<(i64, usize)> = (0..n).map(|i| (super::total_key(keys[i]), i)).collect();
-    sorted.sort_unstable();
-    let order: Vec<usize> = sorted.iter().map(|&(_, i)| i).collect();
-    let mut group = vec![usize::MAX; n];
-    // Representatives' group numbers, by item; the earliest matching
-    // representative is the one of lowest item index.
-    let mut rep_group = vec![usize::MAX; n];
-    let mut ngroups = 0;
-    let mut pos = vec![0usize; n];
-    for (at, &i) in order.iter().enumerate() {
-        pos[i] = at;
-    }
-    for i in 0..n {
-        let at = pos[i];
-        let ki = keys[i];
-        let mut best = usize::MAX;
-        for &j in order[..at].iter().rev() {
-            if ki - keys[j] > window {
-                break;
-            }
-            if j < i && j < best && rep_group[j] != usize::MAX && same(i, j) {
-                best = j;
-            }
-        }
-        for &j in &order[at + 1..] {
-            if keys[j] - ki > window {
-                break;
-            }
-            if j < i && j < best && rep_group[j] != usize::MAX && same(i, j) {
-                best = j;
-            }
-        }
-        if best == usize::MAX {
-            rep_group[i] = ngroups;
-            group[i] = ngroups;
-            ngroups += 1;
-        } else {
-            group[i] = rep_group[best];
-        }
-    }
-    (group, ngroups)
+/// must differ by at most `window` between items `same` accepts.
+#[derive(Debug, Clone, Default)]
+struct Groups {
+    keys: Vec<f64>,
+    sorted: Vec<(i64, usize)>,
+    pos: Vec<usize>,
+    /// Representatives' group numbers, by item (`usize::MAX`: none).
+    rep_group: Vec<usize>,
+    /// Each item's group, numbered in order of their representatives.
+    group: Vec<usize>,
+    /// Each group's representative (its first item).
+    reps: Vec<usize>,
 }
 
-/// The representative (first item) of each group.
-fn representatives(group: &[usize], n: usize) -> Vec<usize> {
-    let mut reps = vec![usize::MAX; n];
-    for (i, &g) in group.iter().enumerate() {
-        if reps[g] == usize::MAX {
-            reps[g] = i;
+impl Groups {
+    fn reserve(&mut self, n: usize) {
+        self.keys.reserve(n);
+        self.sorted.reserve(n);
+        for v in [
+            &mut self.pos,
+            &mut self.rep_group,
+            &mut self.group,
+            &mut self.reps,
+        ] {
+            v.reserve(n);
         }
     }
-    reps
+
+    /// Group items `0..n`; returns the number of groups.
+    fn build(
+        &mut self,
+        n: usize,
+        key: impl Fn(usize) -> f64,
+        window: f64,
+        same: impl Fn(usize, usize) -> bool,
+    ) -> usize {
+        let Groups {
+            keys,
+            sorted,
+            pos,
+            rep_group,
+            group,
+            reps,
+        } = self;
+        keys.clear();
+        keys.extend((0..n).map(&key));
+        sorted.clear();
+        sorted.extend((0..n).map(|i| (super::total_key(keys[i]), i)));
+        sorted.sort_unstable();
+        group.clear();
+        group.resize(n, usize::MAX);
+        // The earliest matching representative is the one of lowest item
+        // index.
+        rep_group.clear();
+        rep_group.resize(n, usize::MAX);
+        pos.clear();
+        pos.resize(n, 0);
+        for (at, &(_, i)) in sorted.iter().enumerate() {
+            pos[i] = at;
+        }
+        reps.clear();
+        for i in 0..n {
+            let at = pos[i];
+            let ki = keys[i];
+            let mut best = usize::MAX;
+            for &(_, j) in sorted[..at].iter().rev() {
+                if ki - keys[j] > window {
+                    break;
+                }
+                if j < i && j < best && rep_group[j] != usize::MAX && same(i, j) {
+                    best = j;
+                }
+            }
+            for &(_, j) in &sorted[at + 1..] {
+                if keys[j] - ki > window {
+                    break;
+                }
+                if j < i && j < best && rep_group[j] != usize::MAX && same(i, j) {
+                    best = j;
+                }
+            }
+            if best == usize::MAX {
+                rep_group[i] = reps.len();
+                group[i] = reps.len();
+                reps.push(i);
+            } else {
+                group[i] = rep_group[best];
+            }
+        }
+        reps.len()
+    }
 }
 
 fn rebuild_with_eqs(out: &Polytope, p: &Polytope) -> super::HRep {
@@ -255,7 +522,93 @@ fn rebuild_with_eqs(out: &Polytope, p: &Polytope) -> super::HRep {
 
 #[cfg(test)]
 mod tests {
-    use super::sort_nearly_sorted;
+    use super::*;
+
+    /// A random polytope (the hull of 40 points) with a near-copy of one
+    /// facet and of one vertex in every pair of its vertices' lists: what
+    /// the merge must undo.
+    fn with_near_copies(seed: u64) -> (Polytope, Polytope) {
+        let tol = Tolerances::default();
+        let mut s = seed;
+        let pts: Vec<[f64; 3]> = (0..40)
+            .map(|_| [(); 3].map(|()| 100.0 * super::super::test_rng(&mut s)))
+            .collect();
+        let p = super::super::convert::v_to_h(&VRep::from_points(3, pts.iter()), &tol).unwrap();
+        let (nf, nv) = (p.n_facets(), p.n_vertices());
+        let f0 = (seed as usize) % nf;
+        let v0 = (seed as usize / 7) % nv;
+        let mut q = Polytope::empty(3);
+        q.aff_dim = 3;
+        q.h.reset(3);
+        for (a, b) in p.h.rows() {
+            q.h.push(a, b);
+        }
+        let n = p.h.normal(f0);
+        let e = 3e-9;
+        let m = [n[0] + e, n[1] - e, n[2] + 0.5 * e];
+        let len = linalg::dot(&m, &m).sqrt();
+        q.h.push(&m.map(|x| x / len), p.h.offset(f0) + 1e-8);
+        q.v.reset(3);
+        for v in 0..nv {
+            q.v.push(p.v.point(v));
+        }
+        let x = p.v.point(v0);
+        q.v.push(&[x[0] + 2e-8, x[1], x[2] - 1e-8]);
+        for v in 0..nv {
+            let mut list = p.incidence[v].to_vec();
+            if list.contains(&f0) {
+                list.push(nf);
+            }
+            q.incidence.push(list);
+        }
+        let mut list = q.incidence[v0].to_vec();
+        list.sort_unstable();
+        q.incidence.push(list);
+        (p, q)
+    }
+
+    /// The real-time merge (`assemble_full_3d`, on buffers) against the
+    /// general assembly on the same merged candidates: the same polytope,
+    /// and the one the near-copies were added to.
+    #[test]
+    fn buffered_merge_matches_the_general_assembly() {
+        let tol = Tolerances::default();
+        let mut b = MergeBuffers::default();
+        let mut merges = 0;
+        for seed in 1..=40u64 {
+            let (p, q) = with_near_copies(seed);
+            let mut fast = Polytope::default();
+            assert!(
+                merged_into(&q, &tol, &mut b, &mut fast),
+                "seed {seed}: merges"
+            );
+            merges += 1;
+            let mut general = Polytope::default();
+            assemble_general(&b, &q, &tol, &mut general);
+            general.exact = q.exact;
+            // The buffered assembly by name (so that the comparison cannot
+            // be the general path's with itself).
+            let mut buffered = Polytope::default();
+            assemble_full_3d(&mut b, &tol, &mut buffered);
+            buffered.exact = q.exact;
+            assert_eq!(buffered, general, "seed {seed}");
+            assert_eq!(fast, general, "seed {seed}");
+            assert_eq!(
+                (fast.n_facets(), fast.n_vertices()),
+                (p.n_facets(), p.n_vertices())
+            );
+            for u in [[1.0, 0.0, 0.0], [0.3, -0.2, 1.0], [-1.0, 0.5, 0.2]] {
+                assert!(
+                    (fast.support(&u) - p.support(&u)).abs() < 1e-6,
+                    "seed {seed}"
+                );
+            }
+            // Nothing left to merge, and nothing merges in the original.
+            assert!(!merged_into(&fast, &tol, &mut b, &mut general));
+            assert!(!merged_into(&p, &tol, &mut b, &mut general));
+        }
+        assert_eq!(merges, 40);
+    }
 
     #[test]
     fn nearly_sorted_sort_sorts_anything() {

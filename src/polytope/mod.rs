@@ -498,6 +498,13 @@ pub enum Status {
     Flat(usize),
 }
 
+/// The empty set in no dimension (a buffer to fill).
+impl Default for Polytope {
+    fn default() -> Self {
+        Polytope::empty(0)
+    }
+}
+
 impl Polytope {
     /// The empty set in dimension `dim`.
     pub fn empty(dim: usize) -> Self {
@@ -595,7 +602,6 @@ pub(crate) fn total_key(x: f64) -> i64 {
     bits ^ (((bits >> 63) as u64) >> 1) as i64
 }
 
-/// SplitMix64 in [-0.5, 0.5), for repeatable random points in unit tests.
 /// `worst[k] = max(worst[k], max_i a_i . x_k - b_i)` over the 3-D rows
 /// `a` (row-major) for the points by coordinate column: the result checks'
 /// pass over every facet and vertex. Also compiled for AVX2 and chosen at
@@ -613,6 +619,7 @@ fn worst_3(a: &[f64], b: &[f64], [x0, x1, x2]: [&[f64]; 3], worst: &mut [f64]) {
     }
 }
 
+/// SplitMix64 in [-0.5, 0.5), for repeatable random points in unit tests.
 #[cfg(test)]
 pub(crate) fn test_rng(seed: &mut u64) -> f64 {
     *seed = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);

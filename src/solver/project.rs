@@ -144,10 +144,11 @@ pub struct Scratch {
     /// The first support points and their bank indices.
     found: Vec<[f64; 3]>,
     found_ids: Vec<usize>,
-    /// The facet merge's sort buffers (facets, vertices).
-    sorted: [Vec<u128>; 2],
-    /// Whether the last projection merged near-coplanar facets (a path
-    /// that allocates).
+    /// The facet merge's buffers, and the merged polytope before it is
+    /// copied into the output.
+    merge: clean::MergeBuffers,
+    merge_out: Polytope,
+    /// Whether the last projection merged near-coplanar facets.
     merged: bool,
     /// The LP rows' keys ([`Problem::force_coordinate_rows_keyed`]).
     keys: Vec<u32>,
@@ -194,8 +195,9 @@ impl Scratch {
         self.lp_offsets.reserve(rows);
         self.found.reserve(16);
         self.found_ids.reserve(16);
-        self.sorted[0].reserve(facets);
-        self.sorted[1].reserve(vertices);
+        self.merge
+            .reserve(vertices, facets, 3 * (vertices + facets));
+        self.merge_out = Polytope::with_capacity(3, vertices, facets, 8);
         self.keys.reserve(rows);
         self.face_cert.reserve(faces);
         self.warm.reserve(vertices, facets);
@@ -204,7 +206,7 @@ impl Scratch {
 
 impl Scratch {
     /// Whether the last projection on these buffers merged near-coplanar
-    /// facets (the merge allocates).
+    /// facets.
     pub fn merged(&self) -> bool {
         self.merged
     }
@@ -408,11 +410,10 @@ fn solve_rows(
 }
 
 /// Near-coplanar facets merged for reporting, copied into `out` when any
-/// merge (which allocates the merged one), so that `out` keeps its memory
-/// for the next solve.
+/// merge, so that `out` keeps its memory for the next solve.
 fn merge_into(out: &mut Polytope, tol: &Tolerances, s: &mut Scratch) {
-    if let Some(m) = clean::merged(out, tol, &mut s.sorted) {
-        out.copy_from(&m);
+    if clean::merged_into(out, tol, &mut s.merge, &mut s.merge_out) {
+        out.copy_from(&s.merge_out);
         s.merged = true;
     }
 }

@@ -2,10 +2,12 @@
 //! needs, sized once by [`Capacity`], and writes into a caller-owned
 //! [`Output`]. After construction a solve of a full-dimensional FFP with
 //! three stance feet makes no heap allocation (the counting-allocator test
-//! covers 10^5 random configurations); the rare paths that still allocate
-//! say so in the output ([`Output::merged`], [`Output::fallback`]) or are
-//! named where they are (other stance sets than three feet spanning a
-//! triangle, flat FFPs, error messages).
+//! covers 10^5 random configurations, near-coplanar facets merged or not);
+//! the rare paths that still allocate say so in the output
+//! ([`Output::fallback`], which [`Solver::set_exact_fallback`] turns off)
+//! or are named where they are (other stance sets than three feet spanning
+//! a triangle, flat FFPs, a merge of more than 64 vertices, error
+//! messages).
 //!
 //! The same code as [`super::solve`]: both go through the crate's `lifted_into`,
 //! so the CLI, the sweep and this object give the same polytope.
@@ -92,8 +94,8 @@ pub struct Output {
     /// Whether the projection's checks failed and the polytope was
     /// recomputed by vertex enumeration (which allocates).
     pub fallback: bool,
-    /// Whether near-coplanar facets were merged (which allocates; about
-    /// one solve in 10^5 on random ANYmal configurations).
+    /// Whether near-coplanar facets were merged (about one solve in 10^5
+    /// on random ANYmal configurations).
     pub merged: bool,
     /// Whether the polytope came from the previous solve's structure (a
     /// warm start, [`Solver::set_warm_start`]) rather than a projection.
