@@ -25,16 +25,16 @@ pub fn merged(p: &Polytope, tol: &Tolerances, b: &mut MergeBuffers) -> Option<Po
 }
 
 /// The merge's working memory, kept between calls: no heap allocation once
-/// it has grown to the polytopes it sees, whether anything merges or not,
-/// for a full-dimensional 3-D polytope of up to 64 merged vertices (the
-/// FFP of a real-time solve); other polytopes take the general assembly,
-/// which allocates.
+/// it has grown to the polytopes it sees (or [`MergeBuffers::reserve`]
+/// made room), whether anything merges or not, for a full-dimensional 3-D
+/// polytope (the FFP of a real-time solve); other polytopes take the
+/// general assembly, which allocates.
 #[derive(Debug, Clone, Default)]
 pub struct MergeBuffers {
     /// The facets' and the vertices' sort orders of the last call, the
     /// start of this call's sorts: a polytope that moved a little since (a
     /// warm solve) sorts in linear time. The answer does not depend on them.
-    pub sorted: [Vec<u128>; 2],
+    sorted: [Vec<u128>; 2],
     facets: Groups,
     vertices: Groups,
     /// The merged vertices (the clusters' representatives).

@@ -259,8 +259,9 @@ pub fn solve_projection(problem: &Problem, tol: &Tolerances) -> Result<Polytope,
 /// [`solve_projection`] on the caller's buffers, into `out` (reusing its
 /// memory): once the buffers have grown to the problem's size, a
 /// full-dimensional FFP with three stance feet is computed without heap
-/// allocation (flat FFPs, other stance sets and merging near-coplanar
-/// facets still allocate; errors allocate their message). On an error
+/// allocation, near-coplanar facets merged or not (flat FFPs, other stance
+/// sets and merges of more than the buffers' room still allocate; errors
+/// allocate their message). On an error
 /// `out` holds no trustworthy polytope.
 pub fn solve_projection_in(
     problem: &Problem,

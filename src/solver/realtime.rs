@@ -6,8 +6,7 @@
 //! the rare paths that still allocate say so in the output
 //! ([`Output::fallback`], which [`Solver::set_exact_fallback`] turns off)
 //! or are named where they are (other stance sets than three feet spanning
-//! a triangle, flat FFPs, a merge of more than 64 vertices, error
-//! messages).
+//! a triangle, flat FFPs, error messages).
 //!
 //! The same code as [`super::solve`]: both go through the crate's `lifted_into`,
 //! so the CLI, the sweep and this object give the same polytope.
