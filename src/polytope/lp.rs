@@ -890,22 +890,17 @@ impl Simplex {
     }
 }
 
-/// The solver's LP (`k = 6`, three stance legs), also compiled for AVX2
-/// and chosen at run time (the `multiversion` crate: one feature check,
-/// then a cached function pointer). Its row loops (`a_i . d` over all rows,
-/// the slack update, the inverse's update) run four lanes wide instead of
-/// SSE2's two: a quarter fewer instructions in the LP, 8% fewer per cold
-/// solve (BENCHMARKS.md, session 23). Only AVX2, not FMA: the same
-/// operations in the same order (Rust never contracts `a * b + c` into a
-/// fused multiply-add, nor reorders a sum), so the same bits on either
-/// path (a unit test compares them).
-#[multiversion::multiversion(targets("x86_64+avx2"))]
-fn maximize_6(s: &mut Simplex, c: &[f64]) -> Result<f64, LpError> {
-    s.maximize_k::<6>(c)
-}
-
-/// [`maximize_6`] for the other `k` (phase 1's 7, two stance legs' 3,
-/// the calibration's LPs in any `k`).
+/// `Simplex::maximize_k` for each `k` it is compiled for (`maximize_6`
+/// the solver's, three stance legs; 7 phase 1's, 3 two legs', `any` the
+/// calibration's), each also compiled for AVX2 and chosen at run time (the
+/// `multiversion` crate: one feature check, then a cached function
+/// pointer). The row loops (`a_i . d` over all rows, the slack update, the
+/// inverse's update) run four lanes wide instead of SSE2's two: a fifth
+/// fewer instructions in the LP, 8% fewer per cold solve (BENCHMARKS.md,
+/// session 23). Only AVX2, not FMA: the same operations in the same order
+/// (Rust never contracts `a * b + c` into a fused multiply-add, nor
+/// reorders a sum), so the same bits on either path (a unit test compares
+/// them).
 macro_rules! maximize_for {
     ($($name:ident: $k:literal),*) => {$(
         #[multiversion::multiversion(targets("x86_64+avx2"))]
@@ -914,15 +909,22 @@ macro_rules! maximize_for {
         }
     )*};
 }
-maximize_for!(maximize_3: 3, maximize_4: 4, maximize_7: 7, maximize_12: 12, maximize_any: 0);
+maximize_for!(
+    maximize_6: 6,
+    maximize_3: 3,
+    maximize_4: 4,
+    maximize_7: 7,
+    maximize_12: 12,
+    maximize_any: 0
+);
 
-/// [`Simplex::negative_multipliers`] for `k = 6`, compiled as [`maximize_6`].
+/// [`Simplex::negative_multipliers`] for `k = 6`, compiled as the `maximize_*` (AVX2 too).
 #[multiversion::multiversion(targets("x86_64+avx2"))]
 fn negative_multipliers_6(s: &Simplex, bank: &Bank, id: usize, c: &[f64]) -> (usize, f64) {
     s.negative_multipliers_k::<6>(bank, id, c)
 }
 
-/// The crash start's moves for `k = 6`, compiled as [`maximize_6`].
+/// The crash start's moves for `k = 6`, compiled as the `maximize_*` (AVX2 too).
 #[multiversion::multiversion(targets("x86_64+avx2"))]
 fn crash_moves_6(s: &mut Simplex, c: Option<&[f64]>) -> Result<(), LpError> {
     s.crash_moves_k::<6>(c)
