@@ -961,15 +961,34 @@ fn column_products(ad: &mut [f64], at: &[f64], d: &[f64]) {
     column_products_any(ad, at, d);
 }
 
-/// `column_products` for any number of columns, out of line so the six
-/// columns' loop keeps its registers where it is inlined.
-#[inline(never)]
+/// `column_products` for any number of columns. Inlined too, so that the
+/// dispatched `maximize_*` compile it for their instruction set (for
+/// `k = 6` the call is known dead at compile time); the calibration's LPs
+/// (`k` 8-10, hundreds of rows) spend most of their time here.
+#[inline(always)]
 fn column_products_any(ad: &mut [f64], at: &[f64], d: &[f64]) {
     let m = ad.len();
-    // Column by column: each row's sum still runs over j in order from 0.0.
-    ad.fill(0.0);
+    // Eight rows at a time over every column, their sums in registers
+    // (a pass over `ad` per column loaded and stored each sum k times);
+    // each row's sum still runs over j in order from 0.0.
+    const B: usize = 8;
+    let (blocks, _) = ad.as_chunks_mut::<B>();
+    for (bi, block) in blocks.iter_mut().enumerate() {
+        let mut acc = [0.0f64; B];
+        for (col, &dj) in at.chunks_exact(m.max(1)).zip(d) {
+            if let Some(rows) = col.get(bi * B..).and_then(|c| c.first_chunk::<B>()) {
+                for (s, &a) in acc.iter_mut().zip(rows) {
+                    *s += dj * a;
+                }
+            }
+        }
+        *block = acc;
+    }
+    let done = blocks.len() * B;
+    let tail = &mut ad[done..];
+    tail.fill(0.0);
     for (col, &dj) in at.chunks_exact(m.max(1)).zip(d) {
-        for (v, &a) in ad.iter_mut().zip(col) {
+        for (v, &a) in tail.iter_mut().zip(&col[done..]) {
             *v += dj * a;
         }
     }
@@ -1136,51 +1155,65 @@ mod tests {
     fn dispatched_and_portable_paths_agree_bit_for_bit() {
         // `maximize_6` and its kin run AVX2 code where the CPU has it; the
         // same bodies called here are compiled for the baseline (SSE2). A
-        // random-ish 6-D polytope (crash start, ~2 pivots per objective):
+        // random-ish polytope (crash start, a few pivots per objective) in
+        // 6-D (the solver's) and 9-D (the general path, the calibration's):
         // every optimum, vertex, basis and pivot count must match bit for
         // bit, as must the multipliers at every saved vertex.
-        let k = 6;
-        let (mut a, mut b) = cube(k);
-        let mut x = 0.17f64;
-        let mut next = || {
-            x = (x * 3.7 + 0.1).fract();
-            x - 0.5
-        };
-        for _ in 0..40 {
-            a.extend((0..k).map(|_| next()));
-            b.push(1.0 + next());
-        }
-        let objectives: Vec<[f64; 6]> = (0..60).map(|_| [(); 6].map(|()| next())).collect();
-        let (mut fast, mut plain) = (Simplex::default(), Simplex::default());
-        fast.start(k, &a, &b, 1e3).unwrap();
-        plain.reset(k, b.len());
-        plain.a.copy_from_slice(&a);
-        plain.b.copy_from_slice(&b);
-        plain.transpose_rows();
-        plain.crash_moves_k::<6>(None).unwrap();
-        assert_eq!(fast.basis(), plain.basis());
-        let (mut fast_bank, mut plain_bank) = (Bank::default(), Bank::default());
-        for c in &objectives {
-            let vf = fast.maximize(c).unwrap();
-            let vp = plain.maximize_k::<6>(c).unwrap();
-            assert_eq!(vf.to_bits(), vp.to_bits());
-            assert_eq!(fast.basis(), plain.basis());
-            assert_eq!(fast.pivots, plain.pivots);
-            for (zf, zp) in fast.vertex().iter().zip(plain.vertex()) {
-                assert_eq!(zf.to_bits(), zp.to_bits());
+        for (k, rows) in [(6, 40), (9, 150)] {
+            let (mut a, mut b) = cube(k);
+            let mut x = 0.17f64;
+            let mut next = || {
+                x = (x * 3.7 + 0.1).fract();
+                x - 0.5
+            };
+            for _ in 0..rows {
+                a.extend((0..k).map(|_| next()));
+                b.push(1.0 + next());
             }
-            fast.save(&mut fast_bank);
-            plain.save(&mut plain_bank);
-        }
-        assert!(
-            fast.pivots > objectives.len(),
-            "the LPs pivot: {}",
-            fast.pivots
-        );
-        for (id, c) in objectives.iter().enumerate() {
-            let (nf, lf) = fast.negative_multipliers(&fast_bank, id, c);
-            let (np, lp) = plain.negative_multipliers_k::<6>(&plain_bank, id, c);
-            assert_eq!((nf, lf.to_bits()), (np, lp.to_bits()));
+            let objectives: Vec<Vec<f64>> =
+                (0..60).map(|_| (0..k).map(|_| next()).collect()).collect();
+            let (mut fast, mut plain) = (Simplex::default(), Simplex::default());
+            fast.start(k, &a, &b, 1e3).unwrap();
+            plain.reset(k, b.len());
+            plain.a.copy_from_slice(&a);
+            plain.b.copy_from_slice(&b);
+            plain.transpose_rows();
+            if k == 6 {
+                plain.crash_moves_k::<6>(None).unwrap();
+            } else {
+                plain.crash_moves_k::<0>(None).unwrap();
+            }
+            assert_eq!(fast.basis(), plain.basis());
+            let (mut fast_bank, mut plain_bank) = (Bank::default(), Bank::default());
+            for c in &objectives {
+                let vf = fast.maximize(c).unwrap();
+                let vp = if k == 6 {
+                    plain.maximize_k::<6>(c)
+                } else {
+                    plain.maximize_k::<0>(c)
+                }
+                .unwrap();
+                assert_eq!(vf.to_bits(), vp.to_bits(), "k {k}");
+                assert_eq!(fast.basis(), plain.basis());
+                assert_eq!(fast.pivots, plain.pivots);
+                for (zf, zp) in fast.vertex().iter().zip(plain.vertex()) {
+                    assert_eq!(zf.to_bits(), zp.to_bits());
+                }
+                fast.save(&mut fast_bank);
+                plain.save(&mut plain_bank);
+            }
+            assert!(
+                fast.pivots > objectives.len(),
+                "k {k}: the LPs pivot: {}",
+                fast.pivots
+            );
+            if k == 6 {
+                for (id, c) in objectives.iter().enumerate() {
+                    let (nf, lf) = fast.negative_multipliers(&fast_bank, id, c);
+                    let (np, lp) = plain.negative_multipliers_k::<6>(&plain_bank, id, c);
+                    assert_eq!((nf, lf.to_bits()), (np, lp.to_bits()));
+                }
+            }
         }
     }
 }
