@@ -968,10 +968,10 @@ fn column_products(ad: &mut [f64], at: &[f64], d: &[f64]) {
 #[inline(always)]
 fn column_products_any(ad: &mut [f64], at: &[f64], d: &[f64]) {
     let m = ad.len();
-    // Eight rows at a time over every column, their sums in registers
+    // Sixteen rows at a time over every column, their sums in registers
     // (a pass over `ad` per column loaded and stored each sum k times);
     // each row's sum still runs over j in order from 0.0.
-    const B: usize = 8;
+    const B: usize = 16;
     let (blocks, _) = ad.as_chunks_mut::<B>();
     for (bi, block) in blocks.iter_mut().enumerate() {
         let mut acc = [0.0f64; B];
