@@ -963,8 +963,9 @@ fn column_products(ad: &mut [f64], at: &[f64], d: &[f64]) {
 
 /// `column_products` for any number of columns. Inlined too, so that the
 /// dispatched `maximize_*` compile it for their instruction set (for
-/// `k = 6` the call is known dead at compile time); the calibration's LPs
-/// (`k` 8-10, hundreds of rows) spend most of their time here.
+/// `k = 6` the call is known dead at compile time): the calibration's LPs
+/// (`k` 8-10, hundreds of rows) spent half their instructions here when it
+/// ran out of line, column by column.
 #[inline(always)]
 fn column_products_any(ad: &mut [f64], at: &[f64], d: &[f64]) {
     let m = ad.len();
