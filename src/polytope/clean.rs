@@ -57,8 +57,6 @@ pub struct MergeBuffers {
     fill: Vec<usize>,
     /// The merged facets kept as facets.
     keep_rows: Vec<usize>,
-    /// One vertex's facet normals in the affine hull's basis.
-    proj: Vec<f64>,
     independent: linalg::IndependentRows<f64>,
 }
 
@@ -83,7 +81,6 @@ impl MergeBuffers {
         self.on.reserve(entries);
         self.fill.reserve(facets.max(vertices) + 1);
         self.keep_rows.reserve(facets);
-        self.proj.reserve(3 * facets);
         self.independent.reserve(3, 3);
     }
 }
@@ -220,11 +217,8 @@ fn assemble_full_3d(b: &mut MergeBuffers, tol: &Tolerances, out: &mut Polytope) 
         if z.len() < 3 {
             continue;
         }
-        b.proj.clear();
-        for &g in &b.lists[z.clone()] {
-            b.proj.extend_from_slice(&b.normals[3 * g..3 * g + 3]);
-        }
-        if b.independent.find(&b.proj, 3, 0..z.len(), 3, &t).len() < 3 {
+        let normals = b.lists[z.clone()].iter().copied();
+        if b.independent.find(&b.normals, 3, normals, 3, &t).len() < 3 {
             continue;
         }
         let same = |&j: &usize| b.lists[list(b, j)] == b.lists[z.clone()];
