@@ -767,41 +767,11 @@ impl Simplex {
             column_products(ad, at, d);
             // Ratio test; among ties (1e-15 relative) the larger |a . d|
             // (stability), or the lowest index under Bland's rule.
-            let (mut ie, mut bt, mut bad) = (usize::MAX, f64::INFINITY, 0.0f64);
-            // `bt + tie`, kept up to date where `bt` changes (rarely), so
-            // the common row costs one compare after its division.
-            let mut reach = f64::INFINITY;
-            // `reach` with the prefilter's factor, made where `reach` changes.
-            let mut reach_pre = f64::INFINITY;
+            let mut rt = RatioTest::new(eps_p, bland);
             let slack = &self.slack[..m];
             let in_basis = &self.in_basis[..m];
-            for i in 0..m {
-                let adi = ad[i];
-                if adi <= eps_p || in_basis[i] {
-                    continue;
-                }
-                // Most rows are far beyond the best ratio so far: a product
-                // rules them out without the division (whose throughput,
-                // not its instruction count, dominates this loop). The
-                // factor covers the product's and the quotient's rounding,
-                // so no row the quotient would keep is skipped. (A compare
-                // rather than `f64::max`: the same for every slack, NaN
-                // included, without the NaN rule's extra instructions.)
-                let s = if slack[i] > 0.0 { slack[i] } else { 0.0 };
-                if s > reach_pre * adi {
-                    continue;
-                }
-                let t = s / adi;
-                if t > reach {
-                    continue;
-                }
-                let tie = TIE * (1.0 + bt);
-                if ie == usize::MAX || t < bt - tie || (!bland && adi > bad) {
-                    (ie, bt, bad) = (i, t, adi);
-                    reach = bt + TIE * (1.0 + bt);
-                    reach_pre = reach * (1.0 + TIE);
-                }
-            }
+            rt.rows(ad, slack, in_basis);
+            let RatioTest { ie, bt, bad, .. } = rt;
             if ie == usize::MAX {
                 return Err(LpError::Unbounded);
             }
@@ -887,6 +857,105 @@ impl Simplex {
             }
         }
         Ok(Some(inv_den))
+    }
+}
+
+/// The ratio test's state over the rows: the blocking row so far (`ie`,
+/// `usize::MAX` for none), its step `bt` and its `a . d` (`bad`).
+struct RatioTest {
+    ie: usize,
+    bt: f64,
+    bad: f64,
+    /// `bt + tie`, kept up to date where `bt` changes (rarely), so the
+    /// common row costs one compare after its division.
+    reach: f64,
+    /// `reach` with the prefilter's factor, made where `reach` changes.
+    reach_pre: f64,
+    eps_p: f64,
+    bland: bool,
+}
+
+impl RatioTest {
+    #[inline(always)]
+    fn new(eps_p: f64, bland: bool) -> RatioTest {
+        RatioTest {
+            ie: usize::MAX,
+            bt: f64::INFINITY,
+            bad: 0.0,
+            reach: f64::INFINITY,
+            reach_pre: f64::INFINITY,
+            eps_p,
+            bland,
+        }
+    }
+
+    /// Whether any of four rows passes the first two tests of
+    /// [`RatioTest::visit`] (the basis test left out: a superset). Written
+    /// as the negated compares, so a NaN passes as it does there.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)] // the NaN rule above
+    #[inline(always)]
+    fn any_may_block(&self, ad: &[f64; 4], slack: &[f64; 4]) -> bool {
+        let mut pass = false;
+        for (&adi, &sl) in ad.iter().zip(slack) {
+            let s = if sl > 0.0 { sl } else { 0.0 };
+            pass |= !(adi <= self.eps_p) & !(s > self.reach_pre * adi);
+        }
+        pass
+    }
+
+    /// Every row, in index order: the same choice as [`RatioTest::visit`]
+    /// on each, bit for bit. Four rows at a time, first through the two
+    /// cheap tests alone (no division, no branch per row): a group none of
+    /// whose rows passes them is skipped whole. Each row of such a group
+    /// would be skipped by `visit` too, with the same `reach_pre` (nothing
+    /// in the group changes it). 1.5% fewer instructions per cold solve
+    /// and per sweep (BENCHMARKS.md, session 24).
+    #[inline(always)]
+    fn rows(&mut self, ad: &[f64], slack: &[f64], in_basis: &[bool]) {
+        let (ad4, ad_tail) = ad.as_chunks::<4>();
+        let (sl4, _) = slack.as_chunks::<4>();
+        for (g, (a4, s4)) in ad4.iter().zip(sl4).enumerate() {
+            if self.any_may_block(a4, s4) {
+                for l in 0..4 {
+                    let i = 4 * g + l;
+                    self.visit(i, a4[l], slack[i], in_basis[i]);
+                }
+            }
+        }
+        let done = 4 * ad4.len();
+        for (l, &adi) in ad_tail.iter().enumerate() {
+            let i = done + l;
+            self.visit(i, adi, slack[i], in_basis[i]);
+        }
+    }
+
+    /// Row `i` with `a_i . d = adi` and slack `slack`.
+    #[inline(always)]
+    fn visit(&mut self, i: usize, adi: f64, slack: f64, in_basis: bool) {
+        if adi <= self.eps_p || in_basis {
+            return;
+        }
+        // Most rows are far beyond the best ratio so far: a product rules
+        // them out without the division (whose throughput, not its
+        // instruction count, dominates this loop). The factor covers the
+        // product's and the quotient's rounding, so no row the quotient
+        // would keep is skipped. (A compare rather than `f64::max`: the
+        // same for every slack, NaN included, without the NaN rule's extra
+        // instructions.)
+        let s = if slack > 0.0 { slack } else { 0.0 };
+        if s > self.reach_pre * adi {
+            return;
+        }
+        let t = s / adi;
+        if t > self.reach {
+            return;
+        }
+        let tie = TIE * (1.0 + self.bt);
+        if self.ie == usize::MAX || t < self.bt - tie || (!self.bland && adi > self.bad) {
+            (self.ie, self.bt, self.bad) = (i, t, adi);
+            self.reach = self.bt + TIE * (1.0 + self.bt);
+            self.reach_pre = self.reach * (1.0 + TIE);
+        }
     }
 }
 
@@ -1014,6 +1083,47 @@ fn orthogonalise(v: &mut [f64], basis: &[f64]) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn grouped_ratio_test_chooses_as_the_row_loop() {
+        // Random rows with ties, zero and negative slacks, rows in the
+        // basis, tiny and negative `a . d`, and NaNs: the grouped pass and
+        // the row-by-row one must pick the same row with the same step.
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        for case in 0..4000 {
+            let m = 1 + (next() % 61) as usize;
+            let pick = |r: u64| -> f64 {
+                match r % 9 {
+                    0 => 0.0,
+                    1 => -1.0,
+                    2 => 1e-12,
+                    3 => 0.5,
+                    4 if case % 7 == 0 => f64::NAN,
+                    _ => (r % 1000) as f64 / 250.0 - 1.0,
+                }
+            };
+            let ad: Vec<f64> = (0..m).map(|_| pick(next())).collect();
+            let slack: Vec<f64> = (0..m).map(|_| pick(next()).abs() * 2.0 - 0.1).collect();
+            let in_basis: Vec<bool> = (0..m).map(|_| next() % 5 == 0).collect();
+            for bland in [false, true] {
+                let mut grouped = RatioTest::new(1e-11, bland);
+                grouped.rows(&ad, &slack, &in_basis);
+                let mut plain = RatioTest::new(1e-11, bland);
+                for i in 0..m {
+                    plain.visit(i, ad[i], slack[i], in_basis[i]);
+                }
+                assert_eq!(grouped.ie, plain.ie, "case {case}");
+                assert_eq!(grouped.bt.to_bits(), plain.bt.to_bits(), "case {case}");
+                assert_eq!(grouped.bad.to_bits(), plain.bad.to_bits(), "case {case}");
+            }
+        }
+    }
 
     #[test]
     fn column_products_paths_agree_bit_for_bit() {
