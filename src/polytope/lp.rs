@@ -294,7 +294,20 @@ impl Simplex {
                 Err(LpError::Stalled) => {}
                 r => return r,
             }
+        } else {
+            let mut p1 = std::mem::take(&mut self.phase1);
+            let result = self.phase1_from_inside(k, a, b, &mut p1);
+            self.phase1 = p1;
+            match result {
+                Err(LpError::Stalled | LpError::Unbounded) => {}
+                r => return r,
+            }
         }
+        self.phase1_box(k, a, b, radius)
+    }
+
+    /// The general phase 1, from a corner of the box `|z_j| <= radius`.
+    fn phase1_box(&mut self, k: usize, a: &[f64], b: &[f64], radius: f64) -> Result<(), LpError> {
         let m = b.len();
         // Phase 1 in (z, s): a_i . z - s <= b_i, |z_j| <= R, -s <= 0; max -s.
         let n = k + 1;
@@ -337,6 +350,53 @@ impl Simplex {
         result
     }
 
+    /// Phase 1 when the origin is outside: in `(z, s)` the rows
+    /// `a_i . z - s <= b_i` and `s >= 0` hold strictly at `z = 0`,
+    /// `s = s0` (twice the worst violation), so the crash's moves down `s`
+    /// from there (coordinates `(z, s - s0)`, whose origin is that point)
+    /// reach a vertex near `min s`; the simplex ends it, and the optimum's
+    /// original rows are a vertex of the polytope. The box corner of the
+    /// general phase 1 is its `k` box rows and many pivots away from there
+    /// (a third of the bundled sweep's cells start this way; BENCHMARKS.md,
+    /// session 24). `Stalled` or `Unbounded`: the caller takes the general
+    /// phase 1.
+    fn phase1_from_inside(
+        &mut self,
+        k: usize,
+        a: &[f64],
+        b: &[f64],
+        p1: &mut Phase1,
+    ) -> Result<(), LpError> {
+        let (m, n) = (b.len(), k + 1);
+        let s0 = 2.0 * b.iter().fold(0.0f64, |w, &x| w.max(-x));
+        if !(s0 > 0.0 && s0.is_finite()) {
+            return Err(LpError::Stalled);
+        }
+        self.reset(n, m + 1);
+        for i in 0..m {
+            self.a[i * n..i * n + k].copy_from_slice(&a[i * k..(i + 1) * k]);
+            self.a[i * n + k] = -1.0;
+            self.b[i] = b[i] + s0;
+        }
+        self.a[m * n + k] = -1.0;
+        self.b[m] = s0;
+        self.transpose_rows();
+        p1.c.clear();
+        p1.c.resize(n, 0.0);
+        p1.c[k] = -1.0;
+        self.crash_moves(Some(&p1.c))?;
+        // The optimum of -(s - s0), so s = s0 - it.
+        let s = s0 - self.maximize(&p1.c)?;
+        let scale = b.iter().fold(1.0f64, |x, v| x.max(v.abs()));
+        if s > self.tol.zero * scale {
+            return Err(LpError::Infeasible);
+        }
+        p1.cand.clear();
+        p1.cand
+            .extend(self.basis.iter().copied().filter(|&i| i < m));
+        self.vertex_from_rows(k, a, b, p1)
+    }
+
     /// The rest of phase 1 from the corner basis: maximise `-s`, then a
     /// vertex of the original rows from the optimum's basis.
     fn phase1_vertex(
@@ -369,6 +429,19 @@ impl Simplex {
         if self.basis.iter().any(|&i| i >= m && i < s_row) {
             return Err(LpError::Unbounded);
         }
+        self.vertex_from_rows(k, a, b, p1)
+    }
+
+    /// The vertex of the original rows on `k` independent rows among the
+    /// phase-1 optimum's original basis rows `p1.cand`.
+    fn vertex_from_rows(
+        &mut self,
+        k: usize,
+        a: &[f64],
+        b: &[f64],
+        p1: &mut Phase1,
+    ) -> Result<(), LpError> {
+        let m = b.len();
         p1.rows.clear();
         p1.rows.extend(
             p1.cand
@@ -405,6 +478,7 @@ impl Simplex {
     fn crash_moves(&mut self, c: Option<&[f64]>) -> Result<(), LpError> {
         match self.k {
             6 => crash_moves_6(self, c),
+            7 => crash_moves_7(self, c),
             3 => self.crash_moves_k::<3>(c),
             _ => self.crash_moves_k::<0>(c),
         }
@@ -999,6 +1073,12 @@ fn crash_moves_6(s: &mut Simplex, c: Option<&[f64]>) -> Result<(), LpError> {
     s.crash_moves_k::<6>(c)
 }
 
+/// The same for `k = 7`, phase 1 from inside ([`Simplex::phase1_from_inside`]).
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn crash_moves_7(s: &mut Simplex, c: Option<&[f64]>) -> Result<(), LpError> {
+    s.crash_moves_k::<7>(c)
+}
+
 /// `ad[i] = a_i . d` for the columns `at` (column-major, `ad.len()` rows
 /// each, `d.len()` columns). Six columns, the solver's case, run as slices
 /// of the rows' length, so the row loop vectorises (indexing
@@ -1259,6 +1339,61 @@ mod tests {
             let v2 = s2.maximize(&c).unwrap();
             let moved: f64 = c.iter().zip(&shift).map(|(x, y)| x * y).sum();
             assert!((v1 + moved - v2).abs() < 1e-9, "{v1} {v2}");
+        }
+    }
+
+    #[test]
+    fn phase_one_from_inside_and_from_the_box_agree() {
+        // Random polytopes around a point far from the origin (so the origin
+        // is outside): the inside route of `start` and the box corner's
+        // phase 1 must both give a feasible vertex and the same optima; and
+        // both call an emptied copy (one row moved past its opposite) empty.
+        let k = 6;
+        let mut x = 0.71f64;
+        let mut next = move || {
+            x = (x * 3.7 + 0.13).fract();
+            x - 0.5
+        };
+        for case in 0..40 {
+            let (mut a, mut b) = cube(k);
+            for _ in 0..(10 + case) {
+                let row: Vec<f64> = (0..k).map(|_| next()).collect();
+                a.extend(&row);
+                b.push(0.5 + next().abs());
+            }
+            let shift: Vec<f64> = (0..k).map(|_| 20.0 * next()).collect();
+            let bs: Vec<f64> = (0..b.len())
+                .map(|i| b[i] + (0..k).map(|j| a[i * k + j] * shift[j]).sum::<f64>())
+                .collect();
+            assert!(bs.iter().any(|&v| v < 0.0), "case {case}: origin outside");
+            // Called directly: `start` would hide a fall back to the box.
+            let (mut inside, mut corner) = (Simplex::default(), Simplex::default());
+            let mut p1 = Phase1::default();
+            inside.phase1_from_inside(k, &a, &bs, &mut p1).unwrap();
+            corner.phase1_box(k, &a, &bs, 1e3).unwrap();
+            for s in [&inside, &corner] {
+                assert!(s.slack.iter().all(|&v| v >= -1e-9), "case {case}");
+            }
+            for _ in 0..3 {
+                let c: Vec<f64> = (0..k).map(|_| next()).collect();
+                let (v1, v2) = (inside.maximize(&c).unwrap(), corner.maximize(&c).unwrap());
+                assert!(
+                    (v1 - v2).abs() <= 1e-9 * (1.0 + v1.abs()),
+                    "case {case}: {v1} {v2}"
+                );
+            }
+            // Row 0 is z_0 <= 1 (moved); row 1, -z_0 <= 1, now demands more.
+            let mut empty = bs.clone();
+            empty[1] = -empty[0] - 1e-3;
+            let (mut inside, mut corner) = (Simplex::default(), Simplex::default());
+            assert_eq!(
+                inside.phase1_from_inside(k, &a, &empty, &mut p1),
+                Err(LpError::Infeasible)
+            );
+            assert_eq!(
+                corner.phase1_box(k, &a, &empty, 1e3),
+                Err(LpError::Infeasible)
+            );
         }
     }
 
