@@ -105,6 +105,15 @@ struct Phase1 {
     independent: crate::polytope::linalg::IndependentRows<f64>,
 }
 
+impl Phase1 {
+    /// `c` the objective of phase 1 in `n` variables: `-s`, the last.
+    fn minimise_s(&mut self, n: usize) {
+        self.c.clear();
+        self.c.resize(n, 0.0);
+        self.c[n - 1] = -1.0;
+    }
+}
+
 /// The simplex state on one polytope.
 #[derive(Debug, Clone, Default)]
 pub struct Simplex {
@@ -381,20 +390,27 @@ impl Simplex {
         self.a[m * n + k] = -1.0;
         self.b[m] = s0;
         self.transpose_rows();
-        p1.c.clear();
-        p1.c.resize(n, 0.0);
-        p1.c[k] = -1.0;
+        p1.minimise_s(n);
         self.crash_moves(Some(&p1.c))?;
-        // The optimum of -(s - s0), so s = s0 - it.
-        let s = s0 - self.maximize(&p1.c)?;
+        self.least_violation(b, s0, p1)?;
+        self.vertex_from_rows(k, a, b, p1)
+    }
+
+    /// Phase 1's simplex from the current vertex, `s` (`shift` plus the
+    /// variable's value, whose negative `p1.c` maximises) down to its
+    /// least: `Infeasible` when that is above zero, else the optimum's
+    /// original basis rows (index below `b.len()`) into `p1.cand`.
+    fn least_violation(&mut self, b: &[f64], shift: f64, p1: &mut Phase1) -> Result<(), LpError> {
+        let s = shift - self.maximize(&p1.c)?;
         let scale = b.iter().fold(1.0f64, |x, v| x.max(v.abs()));
         if s > self.tol.zero * scale {
             return Err(LpError::Infeasible);
         }
+        let m = b.len();
         p1.cand.clear();
         p1.cand
             .extend(self.basis.iter().copied().filter(|&i| i < m));
-        self.vertex_from_rows(k, a, b, p1)
+        Ok(())
     }
 
     /// The rest of phase 1 from the corner basis: maximise `-s`, then a
@@ -413,19 +429,10 @@ impl Simplex {
         p1.basis.extend((0..k).map(|j| m + 2 * j));
         p1.basis.push(first);
         self.set_basis(&p1.basis)?;
-        p1.c.clear();
-        p1.c.resize(n, 0.0);
-        p1.c[k] = -1.0;
-        let s = -self.maximize(&p1.c)?;
-        let scale = b.iter().fold(1.0f64, |x, v| x.max(v.abs()));
-        if s > self.tol.zero * scale {
-            return Err(LpError::Infeasible);
-        }
+        p1.minimise_s(n);
+        self.least_violation(b, 0.0, p1)?;
         // A vertex of the original polytope: k independent original rows of
         // the phase-1 basis (box rows there mean the box is too small).
-        p1.cand.clear();
-        p1.cand
-            .extend(self.basis.iter().copied().filter(|&i| i < m));
         if self.basis.iter().any(|&i| i >= m && i < s_row) {
             return Err(LpError::Unbounded);
         }
