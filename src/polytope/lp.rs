@@ -279,7 +279,8 @@ impl Simplex {
 
     /// Set up `{z in R^k : a_i . z <= b_i}` (rows row-major) and find a first
     /// vertex. `radius` must exceed the polytope's extent from the origin
-    /// (phase 1 starts at a corner of the box `|z_j| <= radius`).
+    /// (when the origin is outside and phase 1 from inside stalls, the
+    /// general phase 1 starts at a corner of the box `|z_j| <= radius`).
     pub fn start(&mut self, k: usize, a: &[f64], b: &[f64], radius: f64) -> Result<(), LpError> {
         self.start_towards(k, a, b, radius, None)
     }
@@ -1352,9 +1353,10 @@ mod tests {
     #[test]
     fn phase_one_from_inside_and_from_the_box_agree() {
         // Random polytopes around a point far from the origin (so the origin
-        // is outside): the inside route of `start` and the box corner's
-        // phase 1 must both give a feasible vertex and the same optima; and
-        // both call an emptied copy (one row moved past its opposite) empty.
+        // is outside): phase 1 from inside (`start`'s route there) and the
+        // box corner's must both give a feasible vertex and the same optima;
+        // and both call an emptied copy (one row moved past its opposite)
+        // empty.
         let k = 6;
         let mut x = 0.71f64;
         let mut next = move || {
