@@ -430,6 +430,15 @@ fn bench_random_times_the_real_time_solver() {
         .sum();
     assert_eq!(total, 300, "{v}");
     assert!(count("ok") > 200, "{v}");
+    // The refused ones are listed by index, each once, in order.
+    let refused: Vec<u64> = v["failed_indices"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|i| i.as_u64().unwrap())
+        .collect();
+    assert_eq!(refused.len() as u64, count("failed"), "{v}");
+    assert!(refused.windows(2).all(|w| w[0] < w[1]) && refused.iter().all(|&i| i < 300));
     let (median, max) = (
         v["median_us"].as_f64().unwrap(),
         v["max_us"].as_f64().unwrap(),

@@ -147,8 +147,10 @@ fn random(cases: &[ffp::Case], n: usize, sample: Sample, json: bool, fallback: b
         let mut statuses = [0usize; 5];
         let (mut fallbacks, mut merges) = (0usize, 0usize);
         let (mut plain_max, mut slowest) = (0.0f64, 0usize);
-        // Refused configurations: counted, the first one's reason shown.
+        // Refused configurations: counted and listed (to replay one with
+        // `--only`), the first one's reason shown.
         let mut first_failure: Option<String> = None;
+        let mut refused: Vec<usize> = Vec::new();
         for i in 0..n {
             for (k, q) in c.q.iter_mut().enumerate() {
                 let [lo, hi] = model.joints()[k].position_limits;
@@ -188,8 +190,11 @@ fn random(cases: &[ffp::Case], n: usize, sample: Sample, json: bool, fallback: b
             statuses[status as usize] += 1;
             fallbacks += usize::from(result.fallback);
             merges += usize::from(result.merged);
-            if status == Status::Failed && first_failure.is_none() {
-                first_failure = solver.error().map(|e| e.to_string());
+            if status == Status::Failed {
+                if first_failure.is_none() {
+                    first_failure = solver.error().map(|e| e.to_string());
+                }
+                refused.push(i);
             }
         }
         if let Some(o) = only {
@@ -229,6 +234,7 @@ fn random(cases: &[ffp::Case], n: usize, sample: Sample, json: bool, fallback: b
                 "p999_us": p999, "max_us": max, "max_over_median": max / median,
                 "ok": statuses[0], "empty": statuses[1], "degenerate": statuses[2],
                 "overflow": statuses[3], "failed": statuses[4], "first_failure": first_failure,
+                "failed_indices": refused,
                 "fallbacks": fallbacks, "merges": merges, "repeat": repeat,
                 "plain_max_us": plain_max, "plain_max_over_median": plain_max / median,
                 "median_index": median_index, "slowest_plain_index": slowest,
@@ -254,6 +260,18 @@ fn random(cases: &[ffp::Case], n: usize, sample: Sample, json: bool, fallback: b
             )?;
             if let Some(why) = &first_failure {
                 writeln!(out, "  first refusal: {why}")?;
+                const SHOWN: usize = 20;
+                let list: Vec<String> = refused
+                    .iter()
+                    .take(SHOWN)
+                    .map(|i| format!("#{i}"))
+                    .collect();
+                writeln!(
+                    out,
+                    "  refused (replay one with --only I): {}{}",
+                    list.join(", "),
+                    if refused.len() > SHOWN { ", ..." } else { "" }
+                )?;
             }
         }
     }
