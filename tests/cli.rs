@@ -724,3 +724,34 @@ fn control_hold_prints_torques_and_stance_forces() {
         "{text}"
     );
 }
+
+/// Issue #21: random ANYmal C configurations whose projections the result
+/// checks refused (the grouping of near-coplanar triangles at the LP's
+/// coarser tolerance put vertices 1e-4 N off their facet), solved since
+/// the grouping stays within the checks' tolerance; with the exact
+/// fallback off, so that a refusal shows.
+#[test]
+fn once_refused_random_configurations_solve() {
+    let case = util::root().join("tests/cases/c01_nominal_LF.json");
+    for i in ["8416", "15462", "17232", "55503"] {
+        let args = [
+            "bench",
+            case.to_str().unwrap(),
+            "--random",
+            "100000",
+            "--no-fallback",
+            "--only",
+            i,
+            "--json",
+        ];
+        let out = util::ffp(&util::root(), &args);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(v["status"], "ok", "#{i}: {v}");
+        assert_eq!(v["fallback"], false, "#{i}: {v}");
+    }
+}

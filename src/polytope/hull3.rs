@@ -436,6 +436,18 @@ impl Mesh {
     ) -> Result<(), PolytopeError> {
         // Taken out for the build, which reads the mesh beside them.
         let mut b = std::mem::take(&mut self.buffers);
+        // A group's vertices lie within `2 thresh` of its plane (within
+        // `thresh` of its seed triangle's), and the checks below allow
+        // `feasibility` times the vertices' scale (which the points' is:
+        // every point lies in the vertices' hull). The projection's `thresh`
+        // follows the LP's offsets, which can be a hundred times the FFP's
+        // extent: uncapped, it grouped triangles whose far vertices the
+        // checks then found off the plane, and the solve was refused (7 of
+        // 10^5 random ANYmal C configurations, 6 of ANYmal B; 0 of each
+        // with the cap: BENCHMARKS.md, session 24). Triangles the cap keeps
+        // apart stay facets of their own (the report's merge may join them).
+        let pscale = self.p.iter().flatten().fold(1.0f64, |m, x| m.max(x.abs()));
+        let thresh = thresh.min(0.25 * tol.feasibility * pscale);
         self.build_polytope(thresh, &mut b, out);
         // The triangulation is exact but the grouping into planes uses a
         // tolerance: check the result where that is cheap (all pairs up to
@@ -727,5 +739,60 @@ pub fn hull(v: &VRep, tol: &Tolerances) -> Result<Option<Polytope>, PolytopeErro
         Ok(p) => Ok(Some(p)),
         Err(PolytopeError::Numerical(_)) => Ok(None),
         Err(e) => Err(e),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The mesh of `pts` by insertion in order (each point outside the
+    /// hull so far goes in), as the projection builds it.
+    fn mesh_of(pts: &[[f64; 3]]) -> Mesh {
+        let mut mesh = Mesh::default();
+        for &x in pts {
+            mesh.push_point(x);
+        }
+        let t = initial_tetrahedron(mesh.predicate_points()).unwrap();
+        mesh.tetrahedron(t);
+        for q in 0..pts.len() {
+            if t.contains(&q) {
+                continue;
+            }
+            if let Some(f) = (0..mesh.faces.len())
+                .find(|&f| mesh.faces[f].alive && mesh.orient(f, q) == Sign::Positive)
+            {
+                mesh.insert(q, f);
+            }
+        }
+        mesh
+    }
+
+    /// A cube of side 100 with its top face raised into a flat pyramid,
+    /// 3e-5 high: three times what the result checks allow a vertex off
+    /// its facet (1e-7 of the scale 100). Grouped at a coarse threshold
+    /// (1e-3, a projection's when the LP's offsets are large) the top
+    /// triangles would make one facet that the checks refuse; the cap keeps
+    /// them four facets, exact, and the polytope passes its checks.
+    #[test]
+    fn grouping_stays_within_what_the_checks_allow() {
+        let tol = Tolerances::default();
+        let mut pts: Vec<[f64; 3]> = (0..8)
+            .map(|i| [0, 1, 2].map(|k| if i >> k & 1 == 1 { 100.0 } else { 0.0 }))
+            .collect();
+        pts.push([50.0, 50.0, 100.0 + 3e-5]);
+        let mut mesh = mesh_of(&pts);
+        let p = mesh.polytope(1e-3, &tol).expect("the checks pass");
+        assert_eq!((p.n_vertices(), p.n_facets()), (9, 9), "{p:?}");
+        // Every listed incidence within the checks' tolerance.
+        for (v, inc) in p.incidence.iter().enumerate() {
+            for &f in inc {
+                let gap = p.h.offset(f) - super::super::linalg::dot(p.h.normal(f), p.v.point(v));
+                assert!(gap.abs() <= tol.feasibility * p.scale(), "{v} {f} {gap:e}");
+            }
+        }
+        // At a threshold below the bump the same polytope.
+        let q = mesh.polytope(1e-9, &tol).unwrap();
+        assert_eq!((q.n_vertices(), q.n_facets()), (9, 9));
     }
 }
