@@ -476,6 +476,26 @@ fn bench_random_times_the_real_time_solver() {
     let o: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(o["status"] == "ok" || o["status"] == "empty", "{o}");
     assert_eq!(o["fallback"], false, "{o}");
+    // --case writes that configuration as a case file, which `ffp solve`
+    // reads and solves the same way.
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("one.json");
+    let mut export = one.clone();
+    export.extend(["--case", file.to_str().unwrap()]);
+    let out = util::ffp(&util::root(), &export);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = util::ffp(&util::root(), &["solve", file.to_str().unwrap(), "--json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let solved = String::from_utf8_lossy(&out.stdout);
+    assert!(solved.contains(o["status"].as_str().unwrap()), "{solved}");
 }
 
 /// Issue #21: `ffp bench --walk N` solves the same N walk steps warm and

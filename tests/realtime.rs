@@ -207,9 +207,11 @@ fn overflow_and_misfit_are_statuses_not_panics() {
     ));
 }
 
-/// A configuration whose projection fails its checks (found by the random
-/// test): by default the solver redoes it by vertex enumeration, as the
-/// free solve does; with the exact fallback off it refuses at once.
+/// A configuration whose projection fails its checks (one of 7 in 2 x 10^6
+/// of `ffp bench --random`, exported with `--case`; the one before this is
+/// solved since the mesh's grouping stays within the checks' tolerance): by
+/// default the solver redoes it by vertex enumeration, as the free solve
+/// does; with the exact fallback off it refuses at once.
 #[test]
 fn without_the_exact_fallback_a_failed_projection_is_refused() {
     let case = Case::load(&util::root().join("tests/configs/random_fallback.json")).unwrap();

@@ -461,6 +461,12 @@ pub struct BenchArgs {
     /// callgrind can count that one solve's instructions.
     #[arg(long, value_name = "I", requires = "random")]
     pub only: Option<usize>,
+    /// With --only (one case): also write that configuration as a case
+    /// file (`ffp-case/1`, every field written out), to re-solve it with
+    /// `ffp solve` or keep it as a test input. Written to a temporary file,
+    /// then renamed.
+    #[arg(long, value_name = "FILE", requires = "only")]
+    pub case: Option<std::path::PathBuf>,
     /// Instead: time the real-time solver along a walk of this many small
     /// steps from each case (each step moves the base 1 mm and turns it
     /// 0.01 rad, random direction and axis, and every joint by up to 0.01

@@ -32,6 +32,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             Sample {
                 repeat: args.repeat,
                 only: args.only,
+                case: args.case.clone(),
             },
             args.json,
             !args.no_fallback,
@@ -116,11 +117,17 @@ struct Sample {
     repeat: usize,
     /// Only this configuration.
     only: Option<usize>,
+    /// Where to write it as a case file.
+    case: Option<std::path::PathBuf>,
 }
 
 /// `--random N`: the real-time solver on N random configurations per case.
 fn random(cases: &[ffp::Case], n: usize, sample: Sample, json: bool, fallback: bool) -> Result<()> {
-    let Sample { repeat, only } = sample;
+    let Sample {
+        repeat,
+        only,
+        case: export,
+    } = sample;
     use ffp::solver::realtime::{Capacity, Output, Solver, Status};
     use nalgebra::{Isometry3, Translation3, UnitQuaternion};
     if !(1..=10_000_000).contains(&n) {
@@ -131,6 +138,9 @@ fn random(cases: &[ffp::Case], n: usize, sample: Sample, json: bool, fallback: b
     }
     if let Some(i) = only.filter(|&i| i >= n) {
         anyhow::bail!("--only: must be below --random's {n}, got {i}");
+    }
+    if export.is_some() && cases.len() != 1 {
+        anyhow::bail!("--case: needs exactly one case file, got {}", cases.len());
     }
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
@@ -151,6 +161,8 @@ fn random(cases: &[ffp::Case], n: usize, sample: Sample, json: bool, fallback: b
         // `--only`), the first one's reason shown.
         let mut first_failure: Option<String> = None;
         let mut refused: Vec<usize> = Vec::new();
+        // With --only: the configuration solved (for --case).
+        let mut c_only = c.clone();
         for i in 0..n {
             for (k, q) in c.q.iter_mut().enumerate() {
                 let [lo, hi] = model.joints()[k].position_limits;
@@ -170,6 +182,9 @@ fn random(cases: &[ffp::Case], n: usize, sample: Sample, json: bool, fallback: b
             c.pyramid_faces = [4, 6, 8][((unit() * 3.0) as usize).min(2)];
             if only.is_some_and(|o| o != i) {
                 continue;
+            }
+            if only.is_some() {
+                c_only = c.clone();
             }
             let mut fastest = f64::INFINITY;
             let mut status = Status::Failed;
@@ -198,6 +213,22 @@ fn random(cases: &[ffp::Case], n: usize, sample: Sample, json: bool, fallback: b
             }
         }
         if let Some(o) = only {
+            if let Some(path) = &export {
+                let dir = path.parent().unwrap_or(std::path::Path::new("."));
+                let urdf = crate::dump_cmd::relative_to(&case.urdf_path, dir);
+                let stem = path
+                    .file_stem()
+                    .and_then(|s| s.to_str())
+                    .unwrap_or("random");
+                let desc = format!(
+                    "Random configuration #{o} of {n} around {} (ffp bench --random {n} --only {o}), exported by ffp bench --case",
+                    case.name
+                );
+                let v = ffp::config::case_json(model, &c_only, &urdf, stem, &desc);
+                let text = serde_json::to_string_pretty(&v)? + "\n";
+                ffp::table::write_atomic(path, text.as_bytes())
+                    .map_err(|e| anyhow::anyhow!("{}: cannot write: {e}", path.display()))?;
+            }
             let (time, _) = times.first().copied().unwrap_or((f64::NAN, o));
             let status = statuses.iter().position(|&k| k > 0).unwrap_or(4);
             if json {

@@ -342,7 +342,7 @@ fn show_cell(args: &DumpArgs, t: &Table<'_>, idx: &[u32]) -> Result<()> {
 }
 
 /// `path` relative to `dir` when both resolve, else `path` absolute.
-fn relative_to(path: &Path, dir: &Path) -> String {
+pub(crate) fn relative_to(path: &Path, dir: &Path) -> String {
     let abs = |p: &Path| std::fs::canonicalize(p).ok();
     let (Some(p), Some(d)) = (
         abs(path),
