@@ -103,9 +103,9 @@ impl Oracle {
 
     fn objective(&mut self, u: [f64; 3]) {
         let k = self.lp.dim();
-        // Three stance legs (k = 6) as fixed-size arrays: the same sums, a
-        // fifth of the slice version's instructions (its iterator chain
-        // and bounds checks; 1% of a cold solve).
+        // Three stance legs (k = 6) as fixed-size arrays: the same sums at
+        // about half the slice version's instructions (its iterator chain
+        // and bounds checks; 0.7% of a cold solve, BENCHMARKS.md).
         if let (Some(c), Some(m)) = (self.c.first_chunk_mut::<6>(), self.fmap.first_chunk::<18>())
             && k == 6
         {
