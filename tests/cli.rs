@@ -775,3 +775,73 @@ fn once_refused_random_configurations_solve() {
         assert_eq!(v["fallback"], false, "#{i}: {v}");
     }
 }
+
+/// Random configurations whose FFP has a facet thinner than the rank test's
+/// slack (three corners within ~1e-5 N of a line, 6 in 2 x 10^6): each was
+/// refused by every lifted route ("facet holds too few independent
+/// vertices") until the checks measured such a facet's face. Each solves
+/// now by the projection alone; two, exported, solve by all three methods,
+/// which agree, and an independent LP (Clarabel) confirms the result.
+#[test]
+fn thin_facet_random_configurations_solve_by_every_method() {
+    let dir = tempfile::tempdir().unwrap();
+    let runs = [
+        ("b01_nominal_LF", "262616"),
+        ("b01_nominal_LF", "504620"),
+        ("b01_nominal_LF", "537454"),
+        ("c01_nominal_LF", "208211"),
+        ("c01_nominal_LF", "612478"),
+        ("c01_nominal_LF", "970886"),
+    ];
+    for (k, (base, i)) in runs.into_iter().enumerate() {
+        let case = util::root().join(format!("tests/cases/{base}.json"));
+        let export = dir.path().join(format!("thin_{i}.json"));
+        let mut args = vec![
+            "bench",
+            case.to_str().unwrap(),
+            "--random",
+            "1000000",
+            "--no-fallback",
+            "--only",
+            i,
+            "--json",
+        ];
+        if k % 3 == 0 {
+            args.extend(["--case", export.to_str().unwrap()]);
+        }
+        let out = util::ffp(&util::root(), &args);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(v["status"], "ok", "{base} #{i}: {v}");
+        assert_eq!(v["fallback"], false, "{base} #{i}: {v}");
+        if k % 3 == 0 {
+            let out = util::ffp(
+                &util::root(),
+                &[
+                    "solve",
+                    "--method",
+                    "both",
+                    "--verify",
+                    export.to_str().unwrap(),
+                ],
+            );
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert!(out.status.success(), "{base} #{i}: {err}");
+            assert!(err.contains("lifted and per-leg agree"), "{err}");
+            assert!(err.contains("verified"), "{err}");
+            let out = util::ffp(
+                &util::root(),
+                &["solve", "--method", "lifted-dd", export.to_str().unwrap()],
+            );
+            assert!(
+                out.status.success(),
+                "{base} #{i} by vertex enumeration: {}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+    }
+}

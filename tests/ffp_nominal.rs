@@ -49,33 +49,6 @@ fn near_edge(case: &mut Case, rng: &mut Rng, offset: Option<f64>) {
     c.gravity = (target - problem.com).normalize() * 9.81;
 }
 
-/// [`solver::agree`], or, where only the counts differ, the same support
-/// along every facet normal of either polytope (1e-7 of the scale): two
-/// vertices closer than the report's merge threshold (1e-7 of the scale)
-/// may be merged in one method's rounding and kept in the other's, and
-/// such a pair is one corner of the same polytope.
-fn same_polytope(a: &solver::Solution, b: &solver::Solution) -> Result<(), String> {
-    let strict = solver::agree(a, b);
-    if strict.is_ok() || a.status != b.status || a.polytope.is_empty() {
-        return strict;
-    }
-    let (p, q) = (&a.polytope, &b.polytope);
-    let eps = 1e-7 * p.scale().max(q.scale());
-    for (x, y) in [(p, q), (q, p)] {
-        for (n, off) in x.h.rows() {
-            let u = [n[0], n[1], n[2]];
-            if (y.support(&u) - off).abs() > eps {
-                return Err(format!(
-                    "{} (facet {u:?}: {off} vs {})",
-                    strict.unwrap_err(),
-                    y.support(&u)
-                ));
-            }
-        }
-    }
-    Ok(())
-}
-
 #[test]
 fn every_method_is_right_or_refuses_on_1000_nominal_like_stances() {
     let mut rng = Rng::new(16);
@@ -136,7 +109,7 @@ fn every_method_is_right_or_refuses_on_1000_nominal_like_stances() {
         for (k, r) in [&a, &b, &c].into_iter().enumerate() {
             match r {
                 Ok(s) => {
-                    if let Err(why) = same_polytope(reference, s) {
+                    if let Err(why) = solver::agree(reference, s) {
                         wrong.push(format!("config {n} ({}): method {k}: {why}", case.name));
                     }
                 }

@@ -286,29 +286,28 @@ fn cdd_round_trip() {
 fn doubtful_float_result_is_recomputed_exactly() {
     // A corner of the cube cut off by a plane 1e-4 from the corner. With a
     // sign threshold of 1e-2 the floating-point DD cannot see the cut: the
-    // checks notice, and the exact path gives the right polytope.
+    // checks notice, and the exact path gives the right polytope. Such a
+    // threshold (above the feasibility slack) is refused by the checked
+    // conversion, so the float enumeration is run alone here.
     let mut h = cube_h(3, 1.0);
     h.push(&[1.0, 1.0, 1.0], 3.0 - 1e-4);
     let sloppy = Tolerances {
         zero: 1e-2,
         ..Tolerances::default()
     };
-    let p = h_to_v(&h, &sloppy).unwrap();
-    assert!(p.exact, "the float result should have failed its checks");
+    assert!(matches!(
+        h_to_v(&h, &sloppy),
+        Err(PolytopeError::InvalidTolerance(_))
+    ));
+    let float = ffp::polytope::enumerate::h_to_v_float(&h, &sloppy).unwrap();
+    assert!(ffp::polytope::checks::verify(&float, Some(&h), &tol()).is_err());
+    let p = ffp::polytope::enumerate::h_to_v_exact(&h, &tol()).unwrap();
+    assert!(p.exact);
     assert_eq!(p.n_vertices(), 10);
     assert_eq!(p.n_facets(), 7);
     for x in p.v.points() {
         assert!(h.violation(x) < 1e-12);
     }
-    // Without the fallback the doubt is an error, never a silent answer.
-    let no_fallback = Tolerances {
-        exact_fallback: false,
-        ..sloppy
-    };
-    assert!(matches!(
-        h_to_v(&h, &no_fallback),
-        Err(PolytopeError::Numerical(_))
-    ));
     // With the default tolerances the float path is right by itself.
     let q = h_to_v(&h, &tol()).unwrap();
     assert!(!q.exact);

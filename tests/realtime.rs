@@ -207,31 +207,108 @@ fn overflow_and_misfit_are_statuses_not_panics() {
     ));
 }
 
-/// A configuration whose projection fails its checks (one of 7 in 2 x 10^6
-/// of `ffp bench --random`, exported with `--case`; the one before this is
-/// solved since the mesh's grouping stays within the checks' tolerance): by
-/// default the solver redoes it by vertex enumeration, as the free solve
-/// does; with the exact fallback off it refuses at once.
+/// Tolerances the checks cannot vouch for are refused by name at every
+/// entry (the real-time solver, the free solve, the engine's conversions),
+/// never used: with `feasibility = 0` the vertex enumeration called the
+/// ANYmal FFP empty.
 #[test]
-fn without_the_exact_fallback_a_failed_projection_is_refused() {
+fn tolerances_out_of_range_are_refused_by_name() {
+    let case = util::case("b01_nominal_LF");
+    let zero = Tolerances {
+        feasibility: 0.0,
+        ..Tolerances::default()
+    };
+    let mut s = Solver::with_tolerances(&case.model, Capacity::default(), zero);
+    let mut out = Output::new(s.capacity());
+    assert_eq!(s.solve(&case.config, &mut out), Status::Failed);
+    let why = s.error().unwrap().to_string();
+    assert!(why.contains("invalid tolerances: feasibility = 0"), "{why}");
+    let nan = Tolerances {
+        rank: f64::NAN,
+        ..Tolerances::default()
+    };
+    let mut ws = Workspace::new(&case.model);
+    for m in [Method::Lifted, Method::LiftedDd, Method::PerLeg] {
+        let e = solver::solve(&case.model, &mut ws, &case.config, m, &nan).unwrap_err();
+        assert!(e.to_string().contains("rank = NaN"), "{m:?}: {e}");
+    }
+    let mut h = ffp::polytope::HRep::new(1);
+    h.push(&[1.0], 1.0);
+    h.push(&[-1.0], 1.0);
+    let e = ffp::polytope::convert::h_to_v(&h, &zero).unwrap_err();
+    assert!(
+        matches!(e, ffp::polytope::PolytopeError::InvalidTolerance(_)),
+        "{e}"
+    );
+    // The defaults solve.
+    let mut s = Solver::new(&case.model, Capacity::default());
+    assert_eq!(s.solve(&case.config, &mut out), Status::Ok);
+    // The loosest sign threshold allowed (the feasibility slack) gives the
+    // defaults' polytopes by the LP routes and by the per-leg route: the
+    // LPs' slack stays a hundredth of the checks' (`Tolerances::lp_slack`;
+    // the LPs used `zero` itself, and 1e-2 made b01 12 facets of its 24).
+    let e = solver::solve(
+        &case.model,
+        &mut ws,
+        &case.config,
+        Method::Lifted,
+        &Tolerances {
+            zero: 1e-2,
+            ..Tolerances::default()
+        },
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("exceeds feasibility"), "{e}");
+    for name in ["b01_nominal_LF", "b17_roll_p02_LF", "c01_nominal_LF"] {
+        let case = util::case(name);
+        let sloppy = Tolerances {
+            zero: 1e-7,
+            ..Tolerances::default()
+        };
+        let mut ws = Workspace::new(&case.model);
+        let want = solver::solve(
+            &case.model,
+            &mut ws,
+            &case.config,
+            Method::Lifted,
+            &Tolerances::default(),
+        )
+        .unwrap();
+        for m in [Method::Lifted, Method::PerLeg] {
+            let got = solver::solve(&case.model, &mut ws, &case.config, m, &sloppy).unwrap();
+            assert_eq!(
+                got.polytope.n_facets(),
+                want.polytope.n_facets(),
+                "{name} {m:?}"
+            );
+            solver::agree(&got, &want).unwrap_or_else(|why| panic!("{name} {m:?}: {why}"));
+        }
+    }
+}
+
+/// The last configuration known to fail the projection's checks (C #287713
+/// of 10^6 of `ffp bench --random`, exported with `--case`; refused with
+/// the fallback off until a thin facet's face was measured, BENCHMARKS.md,
+/// session 25): the projection solves it alone now, with or without the
+/// exact fallback, and the same polytope as vertex enumeration. (The
+/// fallback itself is tested on an injected failure, `solver::tests`.)
+#[test]
+fn the_last_failing_projection_solves_without_the_fallback() {
     let case = Case::load(&util::root().join("tests/configs/random_fallback.json")).unwrap();
     let mut s = Solver::new(&case.model, Capacity::default());
     let mut out = Output::new(s.capacity());
     assert_eq!(s.solve(&case.config, &mut out), Status::Ok);
-    assert!(out.fallback && s.fallback_reason().is_some());
+    assert!(!out.fallback && s.fallback_reason().is_none());
     let n = out.polytope.n_facets();
     assert!(n > 0);
     s.set_exact_fallback(false);
-    assert_eq!(s.solve(&case.config, &mut out), Status::Failed);
-    assert!(
-        s.error().unwrap().to_string().contains("numerical trouble"),
-        "{:?}",
-        s.error()
-    );
-    // Back on: the same answer as before.
-    s.set_exact_fallback(true);
     assert_eq!(s.solve(&case.config, &mut out), Status::Ok);
     assert_eq!(out.polytope.n_facets(), n);
+    let mut ws = Workspace::new(&case.model);
+    let tol = Tolerances::default();
+    let dd = solver::solve(&case.model, &mut ws, &case.config, Method::LiftedDd, &tol).unwrap();
+    let lifted = solver::solve(&case.model, &mut ws, &case.config, Method::Lifted, &tol).unwrap();
+    solver::agree(&lifted, &dd).unwrap();
 }
 
 /// Facet planes and vertices equal within `eps` (relative to max(1, |x|))

@@ -235,13 +235,13 @@ fn random(cases: &[ffp::Case], n: usize, sample: Sample, json: bool, fallback: b
                 let v = serde_json::json!({
                     "case": case.name, "random": n, "only": o, "us": time,
                     "status": STATUS_NAMES[status], "fallback": fallbacks > 0,
-                    "merged": merges > 0,
+                    "merged": merges > 0, "error": first_failure,
                 });
                 writeln!(out, "{v}")?;
             } else {
                 writeln!(
                     out,
-                    "{}: random configuration #{o} of {n}: {} in {time:.1} us{}{}",
+                    "{}: random configuration #{o} of {n}: {} in {time:.1} us{}{}{}",
                     case.name,
                     STATUS_NAMES[status],
                     if fallbacks > 0 {
@@ -250,6 +250,10 @@ fn random(cases: &[ffp::Case], n: usize, sample: Sample, json: bool, fallback: b
                         ""
                     },
                     if merges > 0 { ", facets merged" } else { "" },
+                    first_failure
+                        .as_deref()
+                        .map(|e| format!(": {e}"))
+                        .unwrap_or_default(),
                 )?;
             }
             continue;

@@ -167,7 +167,9 @@ fn verify_checks(
     }
     let verts = verts_of;
     for (f, vs) in verts.rows().enumerate() {
-        if vs.len() < r || (facet_rank && affine_rank(&p.v, vs, scale, r - 1, tol) + 1 < r) {
+        if (vs.len() < r || (facet_rank && affine_rank(&p.v, vs, scale, r - 1, tol) + 1 < r))
+            && !(r == 3 && p.v.dim() == 3 && thin_face_is_tight(p, f, vs, tol.feasibility * scale))
+        {
             return fail(format!(
                 "facet {f} holds too few independent vertices ({})",
                 vs.len()
@@ -494,6 +496,110 @@ fn vertex_degrees_one_word(
     Ok(())
 }
 
+/// Whether a 3-D facet whose vertices are (nearly) collinear is still
+/// tight: the part of its plane inside every other facet (the face of the
+/// H-polytope the result states) lies within `reach` of the hull of the
+/// facet's vertices. The rank test alone refuses such a face, because
+/// vertex-to-plane distances cannot pin a plane through a near line: it
+/// could turn about that line and leave an H-polytope larger than the
+/// vertices' hull. This computes that face directly (the plane clipped by
+/// every other facet, in the plane's coordinates) and measures it. Genuine
+/// slivers are rare (three vertices within 1e-5 N of a line: 6 in 2 x 10^6
+/// random ANYmal configurations, BENCHMARKS.md, session 25), so the
+/// quadratic cost does not matter; the allocation happens only here.
+fn thin_face_is_tight(p: &Polytope, f: usize, vs: &[usize], reach: f64) -> bool {
+    use linalg::{cross3, dot3};
+    let Some(&first) = vs.first() else {
+        return false;
+    };
+    let at = |i: usize| -> [f64; 3] {
+        let x = p.v.point(i);
+        [x[0], x[1], x[2]]
+    };
+    let unit = |x: [f64; 3]| {
+        let l = dot3(x, x).sqrt();
+        x.map(|c| c / l)
+    };
+    let nf = p.h.normal(f);
+    let len = dot3([nf[0], nf[1], nf[2]], [nf[0], nf[1], nf[2]]).sqrt();
+    if !(len > 0.0 && len.is_finite()) {
+        return false;
+    }
+    let n = [nf[0] / len, nf[1] / len, nf[2] / len];
+    let b = p.h.offset(f) / len;
+    // The plane's frame: an origin on it (the first vertex, projected) and
+    // two unit directions in it.
+    let x0 = at(first);
+    let gap = dot3(n, x0) - b;
+    let o = [x0[0] - gap * n[0], x0[1] - gap * n[1], x0[2] - gap * n[2]];
+    let helper = if n[0].abs() < 0.6 {
+        [1.0, 0.0, 0.0]
+    } else {
+        [0.0, 1.0, 0.0]
+    };
+    let u = unit(cross3(n, helper));
+    let w = cross3(n, u);
+    // A square that holds every point within the result's scale of the
+    // origin (the vertices lie in the cube of half-side `scale`).
+    let half = 4.0 * p.scale();
+    let mut poly: Vec<[f64; 2]> = vec![[-half, -half], [half, -half], [half, half], [-half, half]];
+    let mut next: Vec<[f64; 2]> = Vec::with_capacity(p.n_facets() + 4);
+    for g in (0..p.n_facets()).filter(|&g| g != f) {
+        let ng = p.h.normal(g);
+        let ng = [ng[0], ng[1], ng[2]];
+        let (a1, a2) = (dot3(ng, u), dot3(ng, w));
+        let c = p.h.offset(g) - dot3(ng, o);
+        next.clear();
+        for (k, &q) in poly.iter().enumerate() {
+            let r = poly[(k + 1) % poly.len()];
+            let (vq, vr) = (a1 * q[0] + a2 * q[1] - c, a1 * r[0] + a2 * r[1] - c);
+            if vq <= 0.0 {
+                next.push(q);
+            }
+            if (vq <= 0.0) != (vr <= 0.0) {
+                let t = vq / (vq - vr);
+                next.push([q[0] + t * (r[0] - q[0]), q[1] + t * (r[1] - q[1])]);
+            }
+        }
+        std::mem::swap(&mut poly, &mut next);
+        if poly.is_empty() {
+            // The plane misses the H-polytope: the facet would be
+            // redundant, not tight.
+            return false;
+        }
+    }
+    // Each corner of that face near the vertices' hull: within `reach` of
+    // a segment between two of them (the hull of a near line lies within
+    // its width of those segments, so this is the stricter test).
+    poly.iter().all(|q| {
+        let x = [
+            o[0] + q[0] * u[0] + q[1] * w[0],
+            o[1] + q[0] * u[1] + q[1] * w[1],
+            o[2] + q[0] * u[2] + q[1] * w[2],
+        ];
+        vs.iter().enumerate().any(|(k, &i)| {
+            vs[k..]
+                .iter()
+                .any(|&j| segment_distance(x, at(i), at(j)) <= reach)
+        })
+    })
+}
+
+/// The distance from `x` to the segment from `a` to `b`.
+fn segment_distance(x: [f64; 3], a: [f64; 3], b: [f64; 3]) -> f64 {
+    use linalg::dot3;
+    let ab = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+    let ax = [x[0] - a[0], x[1] - a[1], x[2] - a[2]];
+    let l2 = dot3(ab, ab);
+    let t = if l2 > 0.0 {
+        (dot3(ax, ab) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let d = [ax[0] - t * ab[0], ax[1] - t * ab[1], ax[2] - t * ab[2]];
+    dot3(d, d).sqrt()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -605,5 +711,89 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// A genuine sliver facet: `z >= 0` holds only `a`, `b` and `m`, which
+    /// lies 6e-8 off the line `ab`: below the rank test's 1e-7 (so that test
+    /// alone refuses it), above the 3-D hull's grouping threshold (2.5e-8,
+    /// so the sliver is not folded into its neighbour), the gap where the
+    /// refused random configurations' slivers lay. Its face of the
+    /// H-polytope is the sliver itself, and the result passes.
+    #[test]
+    fn a_thin_facet_passes_when_its_face_is_tight() {
+        let h = 6e-8;
+        let pts = [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.5, -h, 0.0],
+            [0.0, 0.5, 1.0],
+            [1.0, 0.5, 1.0],
+            [0.5, -0.5, 1.0],
+        ];
+        let v = VRep::from_points(3, pts.iter().map(|p| &p[..]));
+        let tol = Tolerances::default();
+        let p = super::super::hull3::hull(&v, &tol)
+            .expect("hull")
+            .expect("3-D hull");
+        let bottom = (0..p.n_facets())
+            .find(|&f| p.h.normal(f)[2] < -0.999)
+            .expect("a bottom facet");
+        let on: Vec<usize> = (0..p.n_vertices())
+            .filter(|&k| p.incidence[k].contains(&bottom))
+            .collect();
+        assert!(
+            on.len() < 3 || affine_rank(&p.v, &on, p.scale(), 2, &tol) < 2,
+            "the rank test must see a thin facet: {on:?}"
+        );
+        verify_checks(&p, None, &tol, true, &mut Buffers::default())
+            .expect("a tight sliver passes");
+    }
+
+    /// A facet whose face is large but whose listed vertices are two (a
+    /// vertex missing from the result): the thin-face test must not let it
+    /// through. The wedge `0 <= x, y <= 1, z >= 0, y + z <= 1` stated with
+    /// `z <= 1 + 0.5 y` instead of its slanted facet: the top facet holds
+    /// the two vertices at `y = 0`, `z = 1`, and the face reaches `y = 1`.
+    #[test]
+    fn a_thin_vertex_set_on_a_wide_face_is_refused() {
+        let mut h = HRep::new(3);
+        for (n, off) in [
+            ([-1.0, 0.0, 0.0], 0.0),
+            ([1.0, 0.0, 0.0], 1.0),
+            ([0.0, -1.0, 0.0], 0.0),
+            ([0.0, 1.0, 0.0], 1.0),
+            ([0.0, 0.0, -1.0], 0.0),
+        ] {
+            h.push(&n, off);
+        }
+        let l = (1.0f64 + 0.25).sqrt();
+        h.push(&[0.0, -0.5 / l, 1.0 / l], 1.0 / l);
+        let pts = [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [1.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+            [1.0, 0.0, 1.0],
+        ];
+        let incidence: Vec<Vec<usize>> = pts
+            .iter()
+            .map(|x| {
+                (0..h.len())
+                    .filter(|&f| (linalg::dot(h.normal(f), x) - h.offset(f)).abs() < 1e-12)
+                    .collect()
+            })
+            .collect();
+        let flat: Vec<f64> = pts.iter().flatten().copied().collect();
+        let p = full_dimensional(h, &flat, incidence);
+        let err = verify_checks(
+            &p,
+            None,
+            &Tolerances::default(),
+            true,
+            &mut Buffers::default(),
+        )
+        .expect_err("a face with a missing vertex is refused");
+        assert!(err.0.contains("too few independent vertices"), "{err}");
     }
 }

@@ -35,9 +35,12 @@ use crate::tolerance::Tolerances;
 /// Errors: [`PolytopeError::Unbounded`] for an unbounded set (checked by
 /// LPs first in 7-D and up or from 100 rows), [`PolytopeError::TooLarge`]
 /// past [`super::dd::MAX_RAYS`] intermediate rays,
-/// [`PolytopeError::NonFinite`] for NaN or infinite input. An empty set is
-/// not an error (`aff_dim == -1`).
+/// [`PolytopeError::NonFinite`] for NaN or infinite input,
+/// [`PolytopeError::InvalidTolerance`] for tolerances outside
+/// [`Tolerances::check`]'s ranges. An empty set is not an error
+/// (`aff_dim == -1`).
 pub fn h_to_v(h: &HRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
+    tol.check().map_err(PolytopeError::InvalidTolerance)?;
     if h.has_non_finite() {
         return Err(PolytopeError::NonFinite);
     }
@@ -159,8 +162,10 @@ pub fn enumeration_complete(p: &Polytope, tol: &Tolerances) -> Result<(), CheckE
 ///
 /// Duplicate points, points inside and points in the relative interior of a
 /// face are dropped from the vertices; coplanar points give one facet per
-/// plane. Errors: [`PolytopeError::NonFinite`]. No points give the empty set.
+/// plane. Errors: [`PolytopeError::NonFinite`],
+/// [`PolytopeError::InvalidTolerance`]. No points give the empty set.
 pub fn v_to_h(v: &VRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
+    tol.check().map_err(PolytopeError::InvalidTolerance)?;
     if v.has_non_finite() {
         return Err(PolytopeError::NonFinite);
     }

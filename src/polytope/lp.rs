@@ -404,7 +404,7 @@ impl Simplex {
     fn least_violation(&mut self, b: &[f64], shift: f64, p1: &mut Phase1) -> Result<(), LpError> {
         let s = shift - self.maximize(&p1.c)?;
         let scale = b.iter().fold(1.0f64, |x, v| x.max(v.abs()));
-        if s > self.tol.zero * scale {
+        if s > self.tol.lp_slack() * scale {
             return Err(LpError::Infeasible);
         }
         let m = b.len();
@@ -600,7 +600,7 @@ impl Simplex {
         // The basis's vertex must be feasible (it is, up to rounding, the
         // point the moves reached).
         let scale = self.b.iter().fold(1.0f64, |x, v| x.max(v.abs()));
-        if self.slack.iter().any(|&s| s < -self.tol.zero * scale) {
+        if self.slack.iter().any(|&s| s < -self.tol.lp_slack() * scale) {
             return Err(LpError::Stalled);
         }
         Ok(())

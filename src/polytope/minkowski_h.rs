@@ -139,7 +139,7 @@ pub fn minkowski_images_h(
         .iter()
         .flat_map(|(p, _)| p.v.flat().iter())
         .fold(1.0f64, |a, x| a.max(x.abs()));
-    let slack = tol.zero * scale * 100.0;
+    let slack = tol.lp_slack() * scale * 100.0;
     let support = |i: usize, u: &DVector<f64>| -> (f64, Vec<f64>) {
         let (p, m) = parts[i];
         let t = m.transpose() * u;

@@ -68,6 +68,10 @@ pub enum PolytopeError {
     /// (the message says the bound and what to use instead).
     #[error("too large: {0}")]
     TooLarge(String),
+    /// The tolerances passed are outside the range the checks can vouch
+    /// for ([`crate::tolerance::Tolerances::check`]; the message names which).
+    #[error("invalid tolerances: {0}")]
+    InvalidTolerance(String),
 }
 
 /// H-representation `{x : a_i . x <= b_i, e_j . x = f_j}` in dimension `dim`.

@@ -106,6 +106,7 @@ pub fn solve(
     method: Method,
     tol: &Tolerances,
 ) -> Result<Solution, PolytopeError> {
+    tol.check().map_err(PolytopeError::InvalidTolerance)?;
     statics::evaluate(model, ws, config);
     let problem = Problem::new(model, ws, config);
     solve_problem(&problem, method, tol, model)
@@ -118,6 +119,7 @@ pub fn solve_problem(
     tol: &Tolerances,
     model: &Model,
 ) -> Result<Solution, PolytopeError> {
+    tol.check().map_err(PolytopeError::InvalidTolerance)?;
     let done = |polytope: Polytope, reason: Option<String>, fallback: Option<String>| {
         let status = SolveStatus::of(&polytope);
         let reason = reason.or_else(|| {
@@ -187,41 +189,164 @@ pub(crate) fn lifted_into(
     out: &mut Polytope,
     fallback: bool,
 ) -> Result<Option<String>, PolytopeError> {
-    match project::solve_projection_in(problem, tol, s, out) {
+    let projected = project::solve_projection_in(problem, tol, s, out);
+    let feasible = s.found_feasible();
+    fall_back(projected, problem, tol, feasible, out, fallback)
+}
+
+/// What [`lifted_into`] makes of the projection's outcome `projected`:
+/// nothing to do, or (for numerical trouble, `fallback` on) the polytope
+/// by vertex enumeration into `out` and the projection's trouble as the
+/// reason; other errors pass. `feasible`: the projection's LPs found
+/// feasible forces (see [`unless_contradicted`]). Apart from the
+/// projection so that a unit test can feed it a failure: no input the
+/// projection fails on is known any more (0 of 6 x 10^6 random ANYmal
+/// configurations, BENCHMARKS.md, session 25).
+fn fall_back(
+    projected: Result<(), PolytopeError>,
+    problem: &Problem,
+    tol: &Tolerances,
+    feasible: bool,
+    out: &mut Polytope,
+    fallback: bool,
+) -> Result<Option<String>, PolytopeError> {
+    match projected {
         Ok(()) => Ok(None),
         Err(PolytopeError::Numerical(why)) if fallback => {
-            out.copy_from(&lifted::solve_dd(problem, tol)?);
+            let p = unless_contradicted(lifted::solve_dd(problem, tol)?, feasible, &why)?;
+            out.copy_from(&p);
             Ok(Some(why))
         }
         Err(e) => Err(e),
     }
 }
 
-/// Whether two solutions describe the same polytope: same status, facet and
-/// vertex counts, and support values within 1e-6 relative (of max(1 N, value))
-/// on the report's 64 directions. `Err` says what differs.
+/// The exact fallback's polytope `p`, unless it is empty where the
+/// projection's LPs found feasible forces (`feasible`): a floating-point
+/// "empty" that contradicts them is refused. A guard: it has been seen only
+/// with tolerances that [`Tolerances::check`] refuses (feasibility 0, where
+/// the enumeration's reduction of the equalities met rounding and called
+/// the ANYmal lifts empty).
+fn unless_contradicted(p: Polytope, feasible: bool, why: &str) -> Result<Polytope, PolytopeError> {
+    if feasible && p.is_empty() {
+        return Err(PolytopeError::Numerical(format!(
+            "{why}; vertex enumeration then found no feasible force where the projection's \
+             LPs found some"
+        )));
+    }
+    Ok(p)
+}
+
+/// Whether two solutions describe the same polytope: the same status, and
+/// support values within 1e-6 relative (of max(1 N, value)) on the
+/// report's 64 directions. Where the facet or vertex counts differ, the
+/// supports must also agree along every facet normal of either polytope,
+/// all within 1e-7 of the scale (the result checks' feasibility slack): two
+/// corners or facets closer than that may be resolved by one method and
+/// merged by the other (6 of 2 x 10^6 random ANYmal configurations hold
+/// such a cluster, BENCHMARKS.md, session 25), and are one corner of the
+/// same polytope. `Err` says what differs.
 pub fn agree(a: &Solution, b: &Solution) -> Result<(), String> {
     if a.status != b.status {
         return Err(format!("status {:?} vs {:?}", a.status, b.status));
     }
     let (p, q) = (&a.polytope, &b.polytope);
-    if p.n_facets() != q.n_facets() || p.n_vertices() != q.n_vertices() {
-        return Err(format!(
-            "{} facets / {} vertices vs {} / {}",
-            p.n_facets(),
-            p.n_vertices(),
-            q.n_facets(),
-            q.n_vertices()
-        ));
+    if p.is_empty() || q.is_empty() {
+        return if p.is_empty() == q.is_empty() {
+            Ok(())
+        } else {
+            Err(format!("{} vertices vs {}", p.n_vertices(), q.n_vertices()))
+        };
     }
-    if p.is_empty() {
-        return Ok(());
-    }
+    let counts = format!(
+        "{} facets / {} vertices vs {} / {}",
+        p.n_facets(),
+        p.n_vertices(),
+        q.n_facets(),
+        q.n_vertices()
+    );
+    let same_counts = p.n_facets() == q.n_facets() && p.n_vertices() == q.n_vertices();
+    let eps = 1e-7 * p.scale().max(q.scale());
     for u in report::fibonacci_directions() {
         let (x, y) = (p.support(&u), q.support(&u));
-        if (x - y).abs() > 1e-6 * y.abs().max(1.0) {
-            return Err(format!("support along {u:?}: {x} vs {y}"));
+        let off = (x - y).abs();
+        if off > 1e-6 * y.abs().max(1.0) || (!same_counts && off > eps) {
+            let why = format!("support along {u:?}: {x} vs {y}");
+            return Err(if same_counts {
+                why
+            } else {
+                format!("{counts}, {why}")
+            });
+        }
+    }
+    if same_counts {
+        return Ok(());
+    }
+    for (x, y) in [(p, q), (q, p)] {
+        for (n, off) in x.h.rows() {
+            let u = [n[0], n[1], n[2]];
+            let s = y.support(&u);
+            if (s - off).abs() > eps {
+                return Err(format!("{counts}, facet {u:?}: {off} vs {s}"));
+            }
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_empty_fallback_that_contradicts_the_lps_is_refused() {
+        let mut h = crate::polytope::HRep::new(3);
+        for j in 0..3 {
+            for sign in [1.0, -1.0] {
+                let mut a = [0.0; 3];
+                a[j] = sign;
+                h.push(&a, 1.0);
+            }
+        }
+        let cube = crate::polytope::convert::h_to_v(&h, &Tolerances::default()).unwrap();
+        let e = unless_contradicted(Polytope::empty(3), true, "checks").unwrap_err();
+        assert!(e.to_string().contains("found no feasible force"), "{e}");
+        assert!(unless_contradicted(Polytope::empty(3), false, "checks").is_ok());
+        let kept = unless_contradicted(cube.clone(), true, "checks").unwrap();
+        assert_eq!(kept.n_vertices(), 8);
+    }
+
+    /// A projection that failed its checks: the polytope comes from vertex
+    /// enumeration and the trouble is the reason; with the fallback off it
+    /// is the error; other errors pass either way.
+    #[test]
+    fn a_failed_projection_falls_back_to_vertex_enumeration_or_is_refused() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/cases/b01_nominal_LF.json");
+        let case = crate::Case::load(&path).unwrap();
+        let mut ws = Workspace::new(&case.model);
+        statics::evaluate(&case.model, &mut ws, &case.config);
+        let problem = Problem::new(&case.model, &ws, &case.config);
+        let tol = Tolerances::default();
+        let want = lifted::solve_dd(&problem, &tol).unwrap();
+        let trouble = || Err(PolytopeError::Numerical("injected".into()));
+        let mut out = Polytope::empty(3);
+        let why = fall_back(trouble(), &problem, &tol, true, &mut out, true).unwrap();
+        assert_eq!(why.as_deref(), Some("injected"));
+        assert_eq!(out.n_facets(), want.n_facets());
+        assert_eq!(out.n_vertices(), want.n_vertices());
+        assert!(out.n_facets() > 10);
+        let mut out = Polytope::empty(3);
+        let e = fall_back(trouble(), &problem, &tol, true, &mut out, false).unwrap_err();
+        assert_eq!(e, PolytopeError::Numerical("injected".into()));
+        let big = || Err(PolytopeError::TooLarge("rows".into()));
+        for on in [true, false] {
+            let e = fall_back(big(), &problem, &tol, true, &mut out, on).unwrap_err();
+            assert!(matches!(e, PolytopeError::TooLarge(_)));
+        }
+        assert_eq!(
+            fall_back(Ok(()), &problem, &tol, true, &mut out, true).unwrap(),
+            None
+        );
+    }
 }

@@ -161,6 +161,9 @@ pub struct Scratch {
     merge_out: Polytope,
     /// Whether the last projection merged near-coplanar facets.
     merged: bool,
+    /// Whether the last projection's LPs found a feasible point of the lift
+    /// (a cold projection's first support query returned).
+    found_feasible: bool,
     /// The LP rows' keys ([`Problem::force_coordinate_rows_keyed`]).
     keys: Vec<u32>,
     /// Per mesh face: the bank index that confirmed its plane (`NONE`: none).
@@ -222,6 +225,13 @@ impl Scratch {
         self.merged
     }
 
+    /// Whether the last projection on these buffers found a feasible point
+    /// of the lift (by a cold start's support query), even if it failed
+    /// later: the FFP is then not empty.
+    pub fn found_feasible(&self) -> bool {
+        self.found_feasible
+    }
+
     /// Whether solves on these buffers start from the last one's structure
     /// when it still holds (off by default; see [`super::warm`]). The
     /// polytope is the cold solve's, within its tolerances, with facets in
@@ -281,6 +291,7 @@ pub fn solve_projection_in(
     out: &mut Polytope,
 ) -> Result<(), PolytopeError> {
     s.merged = false;
+    s.found_feasible = false;
     s.warm_used = false;
     s.warm_miss = None;
     s.from_3d = false;
@@ -481,13 +492,15 @@ fn project_from(
         pts.push(x);
         ids.push(id);
     }
+    s.found_feasible = true;
+    let o = &mut s.oracle;
     // A query beyond the current span by more than this widens it.
     let fscale = pts
         .iter()
         .flatten()
         .fold(1.0f64, |m, x| m.max(x.abs()))
         .max(scale.min(1e6));
-    let conf = tol.zero * fscale * 10.0;
+    let conf = tol.lp_slack() * fscale * 10.0;
     // Four points that are far from coplanar (normalised volume 1e-6, a
     // thousand times the rank tolerance) span 3-D: no SVD needed. When the
     // tetrahedron's queries met in few points (two along one vertex, say),

@@ -254,6 +254,10 @@ impl Solver {
     }
 
     fn solve_into(&mut self, config: &Config, out: &mut Output) -> Status {
+        if let Err(why) = self.tol.check() {
+            self.error = Some(PolytopeError::InvalidTolerance(why));
+            return Status::Failed;
+        }
         if let Err(why) = fits(&self.model, config) {
             self.error = Some(PolytopeError::Numerical(why));
             return Status::Failed;

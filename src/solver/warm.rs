@@ -711,7 +711,7 @@ impl Warm {
         let rows = Rows {
             a: normals,
             b: offsets,
-            feasible: tol.zero * scale,
+            feasible: tol.lp_slack() * scale,
         };
         let in_z = |u: &[f64; 3]| -> [f64; K] {
             std::array::from_fn(|j| (0..3).map(|r| u[r] * fmap[r * K + j]).sum())
@@ -806,7 +806,7 @@ impl Warm {
             .flatten()
             .fold(1.0f64, |m, x| m.max(x.abs()));
         let fscale = pscale.max(scale.min(1e6));
-        let conf = tol.zero * fscale * 10.0;
+        let conf = tol.lp_slack() * fscale * 10.0;
         let margin = MARGIN * conf;
         // How near a plane a vertex may come for the merge (see
         // `merge_free`); the count below runs with the wider of the two
