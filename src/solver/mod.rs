@@ -200,7 +200,7 @@ pub(crate) fn lifted_into(
 /// reason; other errors pass. `feasible`: the projection's LPs found
 /// feasible forces (see [`unless_contradicted`]). Apart from the
 /// projection so that a unit test can feed it a failure: no input the
-/// projection fails on is known any more (0 of 6 x 10^6 random ANYmal
+/// projection fails on is known any more (0 of 4 x 10^6 random ANYmal
 /// configurations, BENCHMARKS.md, session 25).
 fn fall_back(
     projected: Result<(), PolytopeError>,
