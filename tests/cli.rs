@@ -752,28 +752,38 @@ fn control_hold_prints_torques_and_stance_forces() {
 /// fallback off, so that a refusal shows.
 #[test]
 fn once_refused_random_configurations_solve() {
-    let case = util::root().join("tests/cases/c01_nominal_LF.json");
     for i in ["8416", "15462", "17232", "55503"] {
-        let args = [
-            "bench",
-            case.to_str().unwrap(),
-            "--random",
-            "100000",
-            "--no-fallback",
-            "--only",
-            i,
-            "--json",
-        ];
-        let out = util::ffp(&util::root(), &args);
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-        assert_eq!(v["status"], "ok", "#{i}: {v}");
-        assert_eq!(v["fallback"], false, "#{i}: {v}");
+        solves_alone("c01_nominal_LF", 100_000, i, None);
     }
+}
+
+/// `ffp bench --random N --no-fallback --only I` around the case `base`
+/// (exported to `export` if given) must solve by the projection alone.
+fn solves_alone(base: &str, n: usize, i: &str, export: Option<&std::path::Path>) {
+    let case = util::root().join(format!("tests/cases/{base}.json"));
+    let n = n.to_string();
+    let mut args = vec![
+        "bench",
+        case.to_str().unwrap(),
+        "--random",
+        &n,
+        "--no-fallback",
+        "--only",
+        i,
+        "--json",
+    ];
+    if let Some(path) = export {
+        args.extend(["--case", path.to_str().unwrap()]);
+    }
+    let out = util::ffp(&util::root(), &args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["status"], "ok", "{base} #{i}: {v}");
+    assert_eq!(v["fallback"], false, "{base} #{i}: {v}");
 }
 
 /// Random configurations whose FFP has a facet thinner than the rank test's
@@ -794,30 +804,8 @@ fn thin_facet_random_configurations_solve_by_every_method() {
         ("c01_nominal_LF", "970886"),
     ];
     for (k, (base, i)) in runs.into_iter().enumerate() {
-        let case = util::root().join(format!("tests/cases/{base}.json"));
         let export = dir.path().join(format!("thin_{i}.json"));
-        let mut args = vec![
-            "bench",
-            case.to_str().unwrap(),
-            "--random",
-            "1000000",
-            "--no-fallback",
-            "--only",
-            i,
-            "--json",
-        ];
-        if k % 3 == 0 {
-            args.extend(["--case", export.to_str().unwrap()]);
-        }
-        let out = util::ffp(&util::root(), &args);
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-        assert_eq!(v["status"], "ok", "{base} #{i}: {v}");
-        assert_eq!(v["fallback"], false, "{base} #{i}: {v}");
+        solves_alone(base, 1_000_000, i, (k % 3 == 0).then_some(&*export));
         if k % 3 == 0 {
             let out = util::ffp(
                 &util::root(),

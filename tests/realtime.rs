@@ -207,6 +207,24 @@ fn overflow_and_misfit_are_statuses_not_panics() {
     ));
 }
 
+/// A configuration whose FFP has a thin facet (B #504620 of 10^6 random,
+/// exported with `ffp bench --random --only --case`; refused until the
+/// checks measured such a facet's face): its check's working memory is the
+/// solver's too, so a cold solve of it allocates nothing either.
+#[test]
+fn a_thin_facet_solve_does_not_allocate() {
+    let case = Case::load(&util::root().join("tests/configs/thin_facet.json")).unwrap();
+    let mut s = Solver::new(&case.model, Capacity::default());
+    s.set_exact_fallback(false);
+    s.set_warm_start(false);
+    let mut out = Output::new(s.capacity());
+    assert_eq!(s.solve(&case.config, &mut out), Status::Ok);
+    assert!(!out.merged, "the merge's path allocates; this input must not merge");
+    let before = allocations();
+    assert_eq!(s.solve(&case.config, &mut out), Status::Ok);
+    assert_eq!(allocations() - before, 0);
+}
+
 /// Tolerances the checks cannot vouch for are refused by name at every
 /// entry (the real-time solver, the free solve, the engine's conversions),
 /// never used: with `feasibility = 0` the vertex enumeration called the

@@ -60,6 +60,9 @@ pub struct Buffers {
     masks: Vec<u64>,
     shared: Vec<u32>,
     touched: Vec<usize>,
+    /// The thin-facet test's polygon and its clipped copy.
+    poly: Vec<[f64; 2]>,
+    next: Vec<[f64; 2]>,
 }
 
 impl Buffers {
@@ -74,6 +77,8 @@ impl Buffers {
         self.masks.reserve(vertices);
         self.shared.reserve(facets);
         self.touched.reserve(facets);
+        self.poly.reserve(facets + 4);
+        self.next.reserve(facets + 4);
     }
 }
 
@@ -168,7 +173,9 @@ fn verify_checks(
     let verts = verts_of;
     for (f, vs) in verts.rows().enumerate() {
         if (vs.len() < r || (facet_rank && affine_rank(&p.v, vs, scale, r - 1, tol) + 1 < r))
-            && !(r == 3 && p.v.dim() == 3 && thin_face_is_tight(p, f, vs, tol.feasibility * scale))
+            && !(r == 3
+                && p.v.dim() == 3
+                && thin_face_is_tight(p, f, vs, tol.feasibility * scale, &mut b.poly, &mut b.next))
         {
             return fail(format!(
                 "facet {f} holds too few independent vertices ({})",
@@ -506,8 +513,16 @@ fn vertex_degrees_one_word(
 /// every other facet, in the plane's coordinates) and measures it. Genuine
 /// slivers are rare (three vertices within 1e-5 N of a line: 6 in 2 x 10^6
 /// random ANYmal configurations, BENCHMARKS.md, session 25), so the
-/// quadratic cost does not matter; the allocation happens only here.
-fn thin_face_is_tight(p: &Polytope, f: usize, vs: &[usize], reach: f64) -> bool {
+/// quadratic cost does not matter. `poly` and `next` are working memory
+/// (room for the facets and four more: no allocation then).
+fn thin_face_is_tight(
+    p: &Polytope,
+    f: usize,
+    vs: &[usize],
+    reach: f64,
+    poly: &mut Vec<[f64; 2]>,
+    next: &mut Vec<[f64; 2]>,
+) -> bool {
     use linalg::{cross3, dot3};
     let Some(&first) = vs.first() else {
         return false;
@@ -542,8 +557,8 @@ fn thin_face_is_tight(p: &Polytope, f: usize, vs: &[usize], reach: f64) -> bool 
     // A square that holds every point within the result's scale of the
     // origin (the vertices lie in the cube of half-side `scale`).
     let half = 4.0 * p.scale();
-    let mut poly: Vec<[f64; 2]> = vec![[-half, -half], [half, -half], [half, half], [-half, half]];
-    let mut next: Vec<[f64; 2]> = Vec::with_capacity(p.n_facets() + 4);
+    poly.clear();
+    poly.extend([[-half, -half], [half, -half], [half, half], [-half, half]]);
     for g in (0..p.n_facets()).filter(|&g| g != f) {
         let ng = p.h.normal(g);
         let ng = [ng[0], ng[1], ng[2]];
@@ -561,7 +576,7 @@ fn thin_face_is_tight(p: &Polytope, f: usize, vs: &[usize], reach: f64) -> bool 
                 next.push([q[0] + t * (r[0] - q[0]), q[1] + t * (r[1] - q[1])]);
             }
         }
-        std::mem::swap(&mut poly, &mut next);
+        std::mem::swap(poly, next);
         if poly.is_empty() {
             // The plane misses the H-polytope: the facet would be
             // redundant, not tight.

@@ -106,7 +106,6 @@ pub fn solve(
     method: Method,
     tol: &Tolerances,
 ) -> Result<Solution, PolytopeError> {
-    tol.check().map_err(PolytopeError::InvalidTolerance)?;
     statics::evaluate(model, ws, config);
     let problem = Problem::new(model, ws, config);
     solve_problem(&problem, method, tol, model)

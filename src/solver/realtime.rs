@@ -128,6 +128,8 @@ pub struct Solver {
     problem: Problem,
     scratch: Box<Scratch>,
     tol: Tolerances,
+    /// `tol.check()`'s verdict, made once (every solve refuses with it).
+    tol_invalid: Option<String>,
     capacity: Capacity,
     error: Option<PolytopeError>,
     fallback: Option<String>,
@@ -157,6 +159,7 @@ impl Solver {
             problem,
             scratch,
             tol,
+            tol_invalid: tol.check().err(),
             capacity,
             error: None,
             fallback: None,
@@ -254,8 +257,8 @@ impl Solver {
     }
 
     fn solve_into(&mut self, config: &Config, out: &mut Output) -> Status {
-        if let Err(why) = self.tol.check() {
-            self.error = Some(PolytopeError::InvalidTolerance(why));
+        if let Some(why) = &self.tol_invalid {
+            self.error = Some(PolytopeError::InvalidTolerance(why.clone()));
             return Status::Failed;
         }
         if let Err(why) = fits(&self.model, config) {
