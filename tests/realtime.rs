@@ -219,7 +219,10 @@ fn a_thin_facet_solve_does_not_allocate() {
     s.set_warm_start(false);
     let mut out = Output::new(s.capacity());
     assert_eq!(s.solve(&case.config, &mut out), Status::Ok);
-    assert!(!out.merged, "the merge's path allocates; this input must not merge");
+    assert!(
+        !out.merged,
+        "the merge's path allocates; this input must not merge"
+    );
     let before = allocations();
     assert_eq!(s.solve(&case.config, &mut out), Status::Ok);
     assert_eq!(allocations() - before, 0);
