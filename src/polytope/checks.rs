@@ -536,11 +536,12 @@ fn thin_face_is_tight(
         x.map(|c| c / l)
     };
     let nf = p.h.normal(f);
-    let len = dot3([nf[0], nf[1], nf[2]], [nf[0], nf[1], nf[2]]).sqrt();
+    let nf = [nf[0], nf[1], nf[2]];
+    let len = dot3(nf, nf).sqrt();
     if !(len > 0.0 && len.is_finite()) {
         return false;
     }
-    let n = [nf[0] / len, nf[1] / len, nf[2] / len];
+    let n = nf.map(|c| c / len);
     let b = p.h.offset(f) / len;
     // The plane's frame: an origin on it (the first vertex, projected) and
     // two unit directions in it.
@@ -602,9 +603,8 @@ fn thin_face_is_tight(
 
 /// The distance from `x` to the segment from `a` to `b`.
 fn segment_distance(x: [f64; 3], a: [f64; 3], b: [f64; 3]) -> f64 {
-    use linalg::dot3;
-    let ab = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-    let ax = [x[0] - a[0], x[1] - a[1], x[2] - a[2]];
+    use linalg::{dot3, sub3};
+    let (ab, ax) = (sub3(b, a), sub3(x, a));
     let l2 = dot3(ab, ab);
     let t = if l2 > 0.0 {
         (dot3(ax, ab) / l2).clamp(0.0, 1.0)
