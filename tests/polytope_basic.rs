@@ -3,7 +3,7 @@
 //! cospherical points, flat and empty sets, nearly parallel planes, tiny rows).
 
 use ffp::polytope::convert::{h_to_v, v_to_h, v_to_h_dd};
-use ffp::polytope::enumerate::{h_to_v_exact, h_to_v_float};
+use ffp::polytope::enumerate::{certified_empty, h_to_v_exact, h_to_v_float};
 use ffp::polytope::{HRep, PolytopeError, Status, VRep, cdd, ops};
 use ffp::tolerance::Tolerances;
 
@@ -208,6 +208,56 @@ fn empty_and_unbounded() {
     h.push(&[1.0, 0.0], -1.0);
     h.push(&[-1.0, 0.0], -1.0);
     assert!(h_to_v(&h, &tol()).unwrap().is_empty());
+}
+
+#[test]
+fn empty_verdicts_carry_certificates() {
+    // A cube's corner cut off by x + y + z <= -3 -+ 1e-6: empty by a sliver,
+    // or a tiny simplex left.
+    for (cut, empty) in [(-3.0 - 1e-6, true), (-3.0 + 1e-6, false)] {
+        let mut h = cube_h(3, 1.0);
+        h.push(&[1.0, 1.0, 1.0], cut);
+        assert_eq!(certified_empty(&h, &tol()), empty, "cut {cut}");
+        assert_eq!(h_to_v(&h, &tol()).unwrap().is_empty(), empty, "cut {cut}");
+    }
+    // Empty by inconsistent equalities, by a line's two sides, by a single
+    // point off a row; not empty: a half-space, a point on its rows.
+    let mut h = cube_h(2, 1.0);
+    h.push_eq(&[1.0, 0.0], 0.0);
+    h.push_eq(&[1.0, 0.0], 0.5);
+    assert!(certified_empty(&h, &tol()));
+    let mut h = HRep::new(2);
+    h.push(&[1.0, 0.0], -1.0);
+    h.push(&[-1.0, 0.0], -1.0);
+    assert!(certified_empty(&h, &tol()));
+    for (b, empty) in [(-0.5, true), (0.5, false)] {
+        let mut h = HRep::new(2);
+        h.push_eq(&[1.0, 0.0], 0.0);
+        h.push_eq(&[0.0, 1.0], 0.0);
+        h.push(&[1.0, 1.0], b);
+        assert_eq!(certified_empty(&h, &tol()), empty, "b {b}");
+    }
+    let mut h = HRep::new(2);
+    h.push(&[1.0, 0.0], 1.0);
+    assert!(!certified_empty(&h, &tol()));
+    // Random sets in 3-6 D, about half empty: the certificate agrees with
+    // the exact enumeration's verdict, and so does the checked conversion.
+    let mut rng = Rng::new(91);
+    let (mut empties, mut others) = (0, 0);
+    for case in 0..300 {
+        let d = 3 + case % 4;
+        let mut h = cube_h(d, 1.0);
+        for _ in 0..(2 * d) {
+            let a: Vec<f64> = (0..d).map(|_| rng.range(-1.0, 1.0)).collect();
+            let norm = a.iter().map(|x| x * x).sum::<f64>().sqrt();
+            h.push(&a, rng.range(-0.9, 0.6) * norm);
+        }
+        let exact = h_to_v_exact(&h, &tol()).unwrap().is_empty();
+        assert_eq!(certified_empty(&h, &tol()), exact, "case {case}");
+        assert_eq!(h_to_v(&h, &tol()).unwrap().is_empty(), exact, "case {case}");
+        if exact { empties += 1 } else { others += 1 }
+    }
+    assert!(empties > 50 && others > 50, "{empties} empty, {others} not");
 }
 
 #[test]

@@ -63,7 +63,18 @@ pub fn h_to_v(h: &HRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {
     match enumerate::float_enumeration(h, tol, h_to_v) {
         // Assembled with row pruning (the facet rank test is made there).
         Ok((p, doubtful)) => match checks::verify_assembled(&p, Some(h), tol).and_then(|()| {
-            if doubtful {
+            if p.is_empty() {
+                // Nothing to verify a vertex against: the verdict needs a
+                // certificate of its own.
+                if enumerate::certified_empty(h, tol) {
+                    Ok(())
+                } else {
+                    Err(checks::CheckError(
+                        "the enumeration found no vertex, but no certificate shows the set empty"
+                            .into(),
+                    ))
+                }
+            } else if doubtful {
                 enumeration_complete(&p, tol)
             } else {
                 Ok(())

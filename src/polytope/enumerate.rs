@@ -79,6 +79,37 @@ fn recedes(red: &reduce::Reduced, k: usize, scale: f64, tol: &Tolerances) -> boo
     )
 }
 
+/// Whether `h` is certified empty: by its reduction (inconsistent
+/// equalities or a violated constant row, each decided beyond
+/// `feasibility`), by the single point left violating a row, or by the
+/// simplex's phase 1, whose empty verdict stands on a checked Farkas
+/// certificate (no point within 1e6 times the offsets' scale, the radius of
+/// [`recedes`]'s first point). The floating-point enumeration's "no
+/// vertex" is otherwise unchecked: its rays' signs are rounding decisions.
+pub fn certified_empty(h: &HRep, tol: &Tolerances) -> bool {
+    let Ok(red) = reduce::reduce(h, tol) else {
+        return false;
+    };
+    let Some(red) = red else {
+        return true;
+    };
+    let k = red.basis.ncols();
+    if k == 0 {
+        let x0 = &red.x0;
+        return h.violation(x0) > tol.feasibility * x0.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+    }
+    if red.is_empty() {
+        return false;
+    }
+    let scale = red.offsets.iter().fold(1.0f64, |m, r| m.max(r.abs()));
+    let m = red.len();
+    let mut lp = super::lp::Simplex::new(tol);
+    matches!(
+        lp.start(k, &red.normals[..m * k], &red.offsets, 1e6 * scale),
+        Err(super::lp::LpError::Infeasible)
+    )
+}
+
 /// The floating-point path alone, without checks or fallback (for tests and
 /// for callers that verify by other means).
 pub fn h_to_v_float(h: &HRep, tol: &Tolerances) -> Result<Polytope, PolytopeError> {

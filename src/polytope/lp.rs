@@ -140,6 +140,12 @@ pub struct Simplex {
     pub pivots: usize,
     /// Phase 1's working memory.
     phase1: Phase1,
+    /// The start's radius (see [`Simplex::start`]): an empty verdict is
+    /// proved for the points within it.
+    radius: f64,
+    /// The least violation of the last empty verdict's certificate (see
+    /// [`Simplex::certified_violation`]).
+    violation: f64,
     /// The caller's tolerances: `zero` for phase 1's infeasibility and a
     /// start's feasibility (relative to the offsets), `rank` for a start's
     /// independent rows.
@@ -179,6 +185,14 @@ impl Simplex {
         p1.cand.reserve(n1);
         p1.rows.reserve(n1 * k);
         p1.independent.reserve(k, k);
+    }
+
+    /// After a start that returned [`LpError::Infeasible`]: the amount
+    /// by which every point within the start's radius violates at least
+    /// one row (a Farkas certificate checked in floating point, rounding
+    /// bounded). Zero otherwise.
+    pub fn certified_violation(&self) -> f64 {
+        self.violation
     }
 
     /// Dimension of `z`.
@@ -296,6 +310,8 @@ impl Simplex {
         radius: f64,
         c: Option<&[f64]>,
     ) -> Result<(), LpError> {
+        self.radius = radius;
+        self.violation = 0.0;
         // The origin is feasible in most FFP lifts (it is the least-norm
         // force distribution); a vertex is then k ratio tests away, where
         // phase 1 costs ~15 pivots of a larger problem.
@@ -404,8 +420,24 @@ impl Simplex {
     fn least_violation(&mut self, b: &[f64], shift: f64, p1: &mut Phase1) -> Result<(), LpError> {
         let s = shift - self.maximize(&p1.c)?;
         let scale = b.iter().fold(1.0f64, |x, v| x.max(v.abs()));
-        if s > self.tol.lp_slack() * scale {
-            return Err(LpError::Infeasible);
+        let slack = self.tol.lp_slack() * scale;
+        if s > slack {
+            // The verdict stands only on a Farkas certificate from the
+            // optimum's multipliers, checked on the original rows: else it
+            // is numerical trouble, not an empty polytope.
+            let n = self.k;
+            let (a, basis, y) = (&self.a, &self.basis, &self.y);
+            let rows = basis
+                .iter()
+                .zip(y)
+                .filter(|&(&i, _)| i < b.len())
+                .map(|(&i, &w)| (&a[i * n..i * n + n - 1], b[i], w));
+            let v = certified_violation(rows, self.radius, &mut self.r[..n - 1]);
+            if v > 0.5 * slack {
+                self.violation = v;
+                return Err(LpError::Infeasible);
+            }
+            return Err(LpError::Stalled);
         }
         let m = b.len();
         p1.cand.clear();
@@ -942,6 +974,52 @@ impl Simplex {
     }
 }
 
+/// Farkas' lemma for `{z : a_q . z <= b_q}`, checked in floating point:
+/// weights `w_q` (negative ones count as zero) scaled to sum 1 give
+/// `r = sum w_q a_q` and `g = sum w_q b_q`, and every `z` with
+/// `|z_j| <= radius` then has `sum w_q (a_q . z - b_q) >= -g - radius |r|_1`,
+/// so it violates some row by at least that. Returns that bound less the
+/// rounding of the sums (`n` terms: at most `n` eps of their absolute
+/// values, doubled), or `-inf` when no weight is positive or one is not
+/// finite. `r` is scratch
+/// with one entry per column.
+fn certified_violation<'a>(
+    rows: impl Iterator<Item = (&'a [f64], f64, f64)> + Clone,
+    radius: f64,
+    r: &mut [f64],
+) -> f64 {
+    let (mut total, mut terms) = (0.0f64, 0usize);
+    for (_, _, w) in rows.clone() {
+        if !w.is_finite() {
+            return f64::NEG_INFINITY;
+        }
+        if w > 0.0 {
+            total += w;
+            terms += 1;
+        }
+    }
+    if !(total > 0.0 && total.is_finite()) {
+        return f64::NEG_INFINITY;
+    }
+    r.fill(0.0);
+    let (mut g, mut size_a, mut size_b) = (0.0f64, 0.0f64, 0.0f64);
+    for (a, b, w) in rows {
+        if w > 0.0 {
+            let w = w / total;
+            for (rj, aj) in r.iter_mut().zip(a) {
+                *rj += w * aj;
+            }
+            size_a += w * a.iter().map(|x| x.abs()).sum::<f64>();
+            g += w * b;
+            size_b += w * b.abs();
+        }
+    }
+    let rounding = 2.0 * (terms + 2) as f64 * f64::EPSILON * (radius * size_a + size_b);
+    let r1: f64 = r.iter().map(|x| x.abs()).sum();
+    let v = -g - radius * r1 - rounding;
+    if v.is_finite() { v } else { f64::NEG_INFINITY }
+}
+
 /// The ratio test's state over the rows: the blocking row so far (`ie`,
 /// `usize::MAX` for none), its step `bt` and its `a . d` (`bad`).
 struct RatioTest {
@@ -1270,6 +1348,9 @@ mod tests {
             s.start(1, &[1.0, -1.0], &[-1.0, -1.0], 1e3),
             Err(LpError::Infeasible)
         );
+        // Half the two rows' sum is 0 <= -1: every point violates one by 1.
+        let v = s.certified_violation();
+        assert!((v - 1.0).abs() < 1e-9, "{v}");
         // A pyramid apex where many rows meet (degenerate vertex).
         let m = 12;
         let mut a = Vec::new();
@@ -1395,15 +1476,56 @@ mod tests {
             let mut empty = bs.clone();
             empty[1] = -empty[0] - 1e-3;
             let (mut inside, mut corner) = (Simplex::default(), Simplex::default());
+            inside.radius = 1e3;
             assert_eq!(
                 inside.phase1_from_inside(k, &a, &empty, &mut p1),
                 Err(LpError::Infeasible)
             );
+            corner.radius = 1e3;
             assert_eq!(
                 corner.phase1_box(k, &a, &empty, 1e3),
                 Err(LpError::Infeasible)
             );
+            // Rows 0 and 1 sum to 0 <= -1e-3: each point violates one by
+            // half that.
+            for s in [&inside, &corner] {
+                let v = s.certified_violation();
+                assert!((v - 5e-4).abs() < 1e-9, "case {case}: {v}");
+            }
         }
+    }
+
+    #[test]
+    fn farkas_certificates_are_checked_not_trusted() {
+        // z <= -1 and -z <= -1 in one column (z0), a free second column.
+        let (r1, r2) = ([1.0, 0.0], [-1.0, 0.0]);
+        let mut r = [0.0; 2];
+        let rows = |w1: f64, w2: f64| [(&r1[..], -1.0, w1), (&r2[..], -1.0, w2)].into_iter();
+        // Equal weights (any scale): the sum is 0 <= -1; violation 1, less
+        // the rounding bound (~1e3 eps here).
+        let v = certified_violation(rows(3.0, 3.0), 1e3, &mut r);
+        assert!((v - 1.0).abs() < 1e-11, "{v}");
+        // Weights 3/4 and 1/4 leave r = (1/2, 0), g = -1: the bound
+        // 1 - radius / 2 holds for small radii only.
+        assert!(certified_violation(rows(3.0, 1.0), 1.0, &mut r) > 0.0);
+        assert!(certified_violation(rows(3.0, 1.0), 10.0, &mut r) < 0.0);
+        // No positive weight, or a non-finite one: no certificate.
+        assert_eq!(
+            certified_violation(rows(0.0, -1.0), 1.0, &mut r),
+            f64::NEG_INFINITY
+        );
+        assert_eq!(
+            certified_violation(rows(f64::NAN, 1.0), 1.0, &mut r),
+            f64::NEG_INFINITY
+        );
+        assert_eq!(
+            certified_violation(rows(f64::INFINITY, 1.0), 1.0, &mut r),
+            f64::NEG_INFINITY
+        );
+        // A feasible pair (z <= 1, -z <= 1) has no certificate whatever the
+        // weights.
+        let feasible = [(&r1[..], 1.0, 1.0), (&r2[..], 1.0, 1.0)];
+        assert!(certified_violation(feasible.into_iter(), 1.0, &mut r) < 0.0);
     }
 
     #[test]
