@@ -348,6 +348,7 @@ pub fn cell_solution(
         status,
         polytope: p,
         reason: None,
+        certificate: None,
         mass: f64::NAN,
         com: nalgebra::Vector3::from_element(f64::NAN),
         tol: *tol,

@@ -833,3 +833,65 @@ fn thin_facet_random_configurations_solve_by_every_method() {
         }
     }
 }
+
+#[test]
+fn an_empty_ffp_names_the_constraints_that_cannot_hold_together() {
+    // B random configuration #112 of 400 (`ffp bench --random 400 --only
+    // 112`): no balance; its certificate leans on LH's friction, LF's knee
+    // torque and the manipulating RF's hip torques.
+    let case = util::root().join("tests/configs/empty_no_balance.json");
+    let out = util::ffp(&util::root(), &["solve", case.to_str().unwrap()]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    for want in [
+        "status    empty",
+        "why       no stance forces balance the robot",
+        "conflict  these cannot hold together",
+        "stance leg LH: friction pyramid faces",
+        "stance leg LF: LF_KFE upper torque limit",
+        "manipulating leg RF: RF_HAA upper torque limit",
+    ] {
+        assert!(text.contains(want), "{want:?} missing:\n{text}");
+    }
+    let out = util::ffp(&util::root(), &["solve", case.to_str().unwrap(), "--json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["status"], "empty");
+    assert!(
+        v["reason"]
+            .as_str()
+            .unwrap()
+            .contains("cannot hold together")
+    );
+    let cert = &v["certificate"];
+    assert!(cert["violation"].as_f64().unwrap() > 1.0, "{cert}");
+    let rows = cert["rows"].as_array().unwrap();
+    let total: f64 = rows.iter().map(|r| r["weight"].as_f64().unwrap()).sum();
+    assert!((total - 1.0).abs() < 1e-9, "{cert}");
+    assert!(
+        rows.iter()
+            .any(|r| r["kind"] == "torque_upper" && r["joint"] == "LF_KFE"),
+        "{cert}"
+    );
+    assert!(
+        rows.iter()
+            .all(|r| r["leg"].is_string() && r["role"].is_string() && r["weight"].is_number()),
+        "{cert}"
+    );
+    // A solvable case carries neither.
+    let case = util::root().join("tests/cases/b01_nominal_LF.json");
+    let out = util::ffp(&util::root(), &["solve", case.to_str().unwrap(), "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(
+        v.get("certificate").is_none() && v.get("reason").is_none(),
+        "{v}"
+    );
+}

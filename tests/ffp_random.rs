@@ -221,3 +221,92 @@ fn force_coordinates_give_the_lifts_vertices() {
     }
     assert!(used >= 100, "{used} configurations with three stance feet");
 }
+
+#[test]
+fn empty_ffps_name_constraints_that_cannot_hold_together() {
+    // Each empty FFP of the default method carries the phase-1 certificate,
+    // named by leg and constraint; those rows alone, with the balance
+    // equalities, must make an empty set in exact arithmetic (a wrongly
+    // named row leaves a set that is not empty, or unbounded).
+    let mut rng = Rng::new(1224);
+    let tol = Tolerances::default();
+    let bases = [util::case("b01_nominal_LF"), util::case("c01_nominal_LF")];
+    let (mut empties, mut torque_rows, mut two_legs) = (0, 0, 0);
+    for n in 0..800 {
+        let mut case = bases[n % 2].clone();
+        random_config(&mut case, &mut rng);
+        // Every fourth on two stance legs: the general elimination's path.
+        if n % 4 == 3 {
+            case.config.stance_legs.remove(n / 4 % 3);
+        }
+        let mut ws = Workspace::new(&case.model);
+        let s = solver::solve(&case.model, &mut ws, &case.config, Method::Lifted, &tol).unwrap();
+        if s.status != SolveStatus::Empty {
+            assert!(s.certificate.is_none(), "config {n}");
+            continue;
+        }
+        empties += 1;
+        two_legs += usize::from(case.config.stance_legs.len() == 2);
+        let cert = s.certificate.as_ref().expect("an empty FFP's certificate");
+        assert!(
+            cert.violation > 0.0 && !cert.rows.is_empty(),
+            "config {n}: {cert:?}"
+        );
+        let total: f64 = cert.rows.iter().map(|c| c.weight).sum();
+        assert!(
+            (total - 1.0).abs() < 1e-9,
+            "config {n}: weights sum to {total}"
+        );
+        torque_rows += cert
+            .rows
+            .iter()
+            .filter(|c| {
+                !matches!(
+                    c.constraint,
+                    ffp::solver::certificate::Constraint::FrictionFace { .. }
+                )
+            })
+            .count();
+        let reason = s.reason.as_deref().unwrap();
+        for c in &cert.rows {
+            let leg = &case.model.legs()[c.leg].name;
+            assert!(reason.contains(leg.as_str()), "config {n}: {reason}");
+        }
+        let problem = solver::Problem::new(&case.model, &ws, &case.config);
+        let mut sub = cert.subsystem(&problem).expect("rows of the problem");
+        // A few rows need not span the lift (the free directions make the
+        // enumeration's cone a non-pointed one): boxed at 10^6 N, far
+        // beyond any force of the robot.
+        let d = sub.dim();
+        for j in 0..d {
+            for sign in [1.0, -1.0] {
+                let mut a = vec![0.0; d];
+                a[j] = sign;
+                sub.push(&a, 1e6);
+            }
+        }
+        // An independent LP (Clarabel's interior point) on every one, exact
+        // enumeration on the first few (0.5 s each in a debug build).
+        let lp = ffp::solver::verify::lp_support(&sub, &vec![0.0; d]);
+        assert_eq!(
+            lp,
+            Some(ffp::solver::verify::LpAnswer::Infeasible),
+            "config {n}: Clarabel on the certificate's rows: {reason}"
+        );
+        if empties <= 8 {
+            let exact = ffp::polytope::enumerate::h_to_v_exact(&sub, &tol)
+                .unwrap_or_else(|e| panic!("config {n}: the certificate's rows: {e}; {reason}"));
+            assert!(
+                exact.is_empty(),
+                "config {n}: the certificate's rows are feasible: {reason}"
+            );
+        }
+    }
+    assert!(
+        empties >= 30 && two_legs >= 5,
+        "{empties} empty FFPs, {two_legs} on two legs"
+    );
+    eprintln!(
+        "{empties} empty FFPs ({two_legs} on two stance legs), {torque_rows} non-friction rows in their certificates"
+    );
+}

@@ -228,6 +228,38 @@ fn a_thin_facet_solve_does_not_allocate() {
     assert_eq!(allocations() - before, 0);
 }
 
+/// An empty FFP's certificate comes out of the real-time solver without an
+/// allocation, and names what the free solve names.
+#[test]
+fn an_empty_solve_keeps_its_certificate_without_allocating() {
+    let case = Case::load(&util::root().join("tests/configs/empty_no_balance.json")).unwrap();
+    let mut s = Solver::new(&case.model, Capacity::default());
+    let mut out = Output::new(s.capacity());
+    assert_eq!(s.solve(&case.config, &mut out), Status::Empty);
+    let before = allocations();
+    assert_eq!(s.solve(&case.config, &mut out), Status::Empty);
+    let (keys, violation) = s.empty_certificate_keys();
+    assert!(!keys.is_empty() && violation > 0.0);
+    assert_eq!(allocations() - before, 0);
+    let cert = s.empty_certificate().unwrap();
+    let mut ws = ffp::Workspace::new(&case.model);
+    let free = ffp::solver::solve(
+        &case.model,
+        &mut ws,
+        &case.config,
+        ffp::solver::Method::Lifted,
+        &Tolerances::default(),
+    )
+    .unwrap();
+    assert_eq!(free.certificate.as_ref(), Some(&cert));
+    // A solvable configuration next leaves no certificate behind.
+    let ok = util::case("b01_nominal_LF");
+    let mut s = Solver::new(&ok.model, Capacity::default());
+    assert_eq!(s.solve(&case.config, &mut out), Status::Empty);
+    assert_eq!(s.solve(&ok.config, &mut out), Status::Ok);
+    assert!(s.empty_certificate().is_none());
+}
+
 /// Tolerances the checks cannot vouch for are refused by name at every
 /// entry (the real-time solver, the free solve, the engine's conversions),
 /// never used: with `feasibility = 0` the vertex enumeration called the

@@ -294,6 +294,7 @@ fn show_cell(args: &DumpArgs, t: &Table<'_>, idx: &[u32]) -> Result<()> {
                     status: SolveStatus::Empty,
                     polytope: ffp::polytope::Polytope::empty(3),
                     reason: None,
+                    certificate: None,
                     mass: f64::NAN,
                     com: nalgebra::Vector3::from_element(f64::NAN),
                     tol,
@@ -325,7 +326,9 @@ fn show_cell(args: &DumpArgs, t: &Table<'_>, idx: &[u32]) -> Result<()> {
         key_text(t, idx)
     )?;
     match &sol {
-        Some(s) => solve_cmd::write_solution(&mut out, s, &[], "from the table: quantised rows")?,
+        Some(s) => {
+            solve_cmd::write_solution(&mut out, s, &[], "from the table: quantised rows", None)?
+        }
         None => writeln!(
             out,
             "status    {}: {}",

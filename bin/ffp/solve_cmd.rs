@@ -106,6 +106,12 @@ pub fn run(args: &SolveArgs) -> Result<()> {
         }
         if args.json {
             let mut v = report::ffp_json(&s);
+            if let Some(why) = &s.reason {
+                v["reason"] = serde_json::json!(why);
+            }
+            if let Some(c) = &s.certificate {
+                v["certificate"] = report::certificate_json(c, &case.model);
+            }
             for u in &args.ray {
                 let key = format!("{},{},{}", u[0], u[1], u[2]);
                 let n = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt();
@@ -137,17 +143,20 @@ fn write_text(
             format!("lifted-dd method after the projection's checks failed ({why}), {ms:.2} ms")
         }
     };
-    write_solution(out, s, &args.ray, &note)
+    write_solution(out, s, &args.ray, &note, Some(&case.model))
 }
 
 /// A solution as text: status (with `note`), robot (when known), the flat
 /// plane, zero, smallest infeasible force, largest forces along the axes and
-/// `rays`, facets and vertices. Shared by `ffp solve` and `ffp dump --cell`.
+/// `rays`, facets and vertices; for an empty one why, with the constraints
+/// of its certificate named by `model`'s legs and joints. Shared by
+/// `ffp solve` and `ffp dump --cell`.
 pub fn write_solution(
     out: &mut impl Write,
     s: &Solution,
     rays_in: &[[f64; 3]],
     note: &str,
+    model: Option<&ffp::robot::Model>,
 ) -> Result<()> {
     let p = &s.polytope;
     let status = match s.status {
@@ -170,7 +179,20 @@ pub fn write_solution(
         )?;
     }
     if s.status == SolveStatus::Empty {
-        writeln!(out, "why       {}", s.reason.as_deref().unwrap_or("empty"))?;
+        match s.certificate.as_ref().zip(model) {
+            Some((c, model)) => {
+                writeln!(out, "why       {}", solver::NO_BALANCE)?;
+                writeln!(
+                    out,
+                    "conflict  these cannot hold together ({}):",
+                    c.violation_words()
+                )?;
+                for part in c.describe_by_leg(model) {
+                    writeln!(out, "    {part}")?;
+                }
+            }
+            None => writeln!(out, "why       {}", s.reason.as_deref().unwrap_or("empty"))?,
+        }
         return Ok(());
     }
     for (a, b) in p.h.eq_rows() {

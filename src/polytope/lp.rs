@@ -146,6 +146,8 @@ pub struct Simplex {
     /// The least violation of the last empty verdict's certificate (see
     /// [`Simplex::certified_violation`]).
     violation: f64,
+    /// That certificate's rows and weights (see [`Simplex::certificate`]).
+    cert: Vec<(usize, f64)>,
     /// The caller's tolerances: `zero` for phase 1's infeasibility and a
     /// start's feasibility (relative to the offsets), `rank` for a start's
     /// independent rows.
@@ -177,6 +179,7 @@ impl Simplex {
             v.reserve(n1);
         }
         self.basis.reserve(n1);
+        self.cert.reserve(n1);
         self.binv.reserve(n1 * n1);
         self.work.reserve(2 * n1 * n1);
         let p1 = &mut self.phase1;
@@ -193,6 +196,14 @@ impl Simplex {
     /// bounded). Zero otherwise.
     pub fn certified_violation(&self) -> f64 {
         self.violation
+    }
+
+    /// After a start that returned [`LpError::Infeasible`]: the rows of
+    /// its certificate (indices into the start's rows) with their weights,
+    /// which sum to 1. No point within the start's radius satisfies these
+    /// rows together. Empty otherwise.
+    pub fn certificate(&self) -> &[(usize, f64)] {
+        &self.cert
     }
 
     /// Dimension of `z`.
@@ -312,6 +323,7 @@ impl Simplex {
     ) -> Result<(), LpError> {
         self.radius = radius;
         self.violation = 0.0;
+        self.cert.clear();
         // The origin is feasible in most FFP lifts (it is the least-norm
         // force distribution); a vertex is then k ratio tests away, where
         // phase 1 costs ~15 pivots of a larger problem.
@@ -424,17 +436,29 @@ impl Simplex {
         if s > slack {
             // The verdict stands only on a Farkas certificate from the
             // optimum's multipliers, checked on the original rows: else it
-            // is numerical trouble, not an empty polytope.
+            // is numerical trouble, not an empty polytope. Weights at
+            // rounding level (below 1e-12 of the largest) are dropped, so
+            // that the certificate names the rows it stands on.
             let n = self.k;
             let (a, basis, y) = (&self.a, &self.basis, &self.y);
+            let wmax = y.iter().fold(0.0f64, |x, &w| x.max(w));
             let rows = basis
                 .iter()
                 .zip(y)
-                .filter(|&(&i, _)| i < b.len())
+                .filter(move |&(&i, &w)| i < b.len() && w > 1e-12 * wmax)
                 .map(|(&i, &w)| (&a[i * n..i * n + n - 1], b[i], w));
-            let v = certified_violation(rows, self.radius, &mut self.r[..n - 1]);
+            let v = certified_violation(rows.clone(), self.radius, &mut self.r[..n - 1]);
             if v > 0.5 * slack {
                 self.violation = v;
+                let total: f64 = rows.clone().map(|(_, _, w)| w).sum();
+                self.cert.clear();
+                self.cert.extend(
+                    basis
+                        .iter()
+                        .zip(y)
+                        .filter(|&(&i, &w)| i < b.len() && w > 1e-12 * wmax)
+                        .map(|(&i, &w)| (i, w / total)),
+                );
                 return Err(LpError::Infeasible);
             }
             return Err(LpError::Stalled);
@@ -1487,10 +1511,17 @@ mod tests {
                 Err(LpError::Infeasible)
             );
             // Rows 0 and 1 sum to 0 <= -1e-3: each point violates one by
-            // half that.
+            // half that, and they are the certificate.
             for s in [&inside, &corner] {
                 let v = s.certified_violation();
                 assert!((v - 5e-4).abs() < 1e-9, "case {case}: {v}");
+                let mut rows = s.certificate().to_vec();
+                rows.sort_by_key(|r| r.0);
+                assert_eq!(rows.len(), 2, "case {case}: {rows:?}");
+                for (r, i) in rows.iter().zip([0, 1]) {
+                    assert_eq!(r.0, i, "case {case}: {rows:?}");
+                    assert!((r.1 - 0.5).abs() < 1e-9, "case {case}: {rows:?}");
+                }
             }
         }
     }

@@ -5,6 +5,7 @@
 //! status (`ok`, `empty`, `degenerate`), never a crash. Named `solver`
 //! rather than `ffp` so that paths read `ffp::solver::solve`.
 
+pub mod certificate;
 pub mod lifted;
 pub mod per_leg;
 pub mod problem;
@@ -29,6 +30,10 @@ use crate::tolerance::Tolerances;
 /// Most pyramid faces the cross-check methods ([`Method::LiftedDd`],
 /// [`Method::PerLeg`]) take.
 pub const CROSS_CHECK_MAX_FACES: usize = 16;
+
+/// Why an FFP is empty when its stance legs cannot balance the robot.
+pub const NO_BALANCE: &str =
+    "no stance forces balance the robot within the torque limits and friction cones";
 
 /// How to compute the FFP.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -78,6 +83,9 @@ pub struct Solution {
     pub polytope: Polytope,
     /// Why it is empty, when it is.
     pub reason: Option<String>,
+    /// When it is empty by the default method's LP: the constraints that
+    /// cannot hold together, checked (see [`certificate`]).
+    pub certificate: Option<certificate::Certificate>,
     /// Total mass (kg).
     pub mass: f64,
     /// Centre of mass, world (m).
@@ -119,18 +127,27 @@ pub fn solve_problem(
     model: &Model,
 ) -> Result<Solution, PolytopeError> {
     tol.check().map_err(PolytopeError::InvalidTolerance)?;
-    let done = |polytope: Polytope, reason: Option<String>, fallback: Option<String>| {
+    let done = |polytope: Polytope,
+                reason: Option<String>,
+                fallback: Option<String>,
+                certificate: Option<certificate::Certificate>| {
         let status = SolveStatus::of(&polytope);
+        let certificate = certificate.filter(|_| status == SolveStatus::Empty);
         let reason = reason.or_else(|| {
-            (status == SolveStatus::Empty).then(|| {
-                "no stance forces balance the robot within the torque limits and friction cones"
-                    .to_string()
+            (status == SolveStatus::Empty).then(|| match &certificate {
+                Some(c) => format!(
+                    "{NO_BALANCE}: these cannot hold together: {} ({})",
+                    c.describe(model),
+                    c.violation_words()
+                ),
+                None => NO_BALANCE.to_string(),
             })
         });
         Solution {
             status,
             polytope,
             reason,
+            certificate,
             mass: problem.mass,
             com: problem.com,
             tol: *tol,
@@ -144,6 +161,7 @@ pub fn solve_problem(
                 "leg {} neither stands nor manipulates and cannot hold its own weight within its torque limits",
                 model.legs()[l].name
             )),
+            None,
             None,
         ));
     }
@@ -163,17 +181,23 @@ pub fn solve_problem(
             crate::config::limits::MAX_PYRAMID_FACES
         )));
     }
-    let (p, fallback) = match method {
+    let (p, fallback, cert) = match method {
         Method::Lifted => {
             let mut p = Polytope::empty(3);
-            let fallback =
-                project::with_thread_scratch(|s| lifted_into(problem, tol, s, &mut p, true))?;
-            (p, fallback)
+            let (fallback, cert) = project::with_thread_scratch(|s| {
+                let fallback = lifted_into(problem, tol, s, &mut p, true)?;
+                let (keys, violation) = s.empty_certificate();
+                let cert = (fallback.is_none() && !keys.is_empty())
+                    .then(|| certificate::Certificate::from_keys(problem, keys, violation))
+                    .flatten();
+                Ok::<_, PolytopeError>((fallback, cert))
+            })?;
+            (p, fallback, cert)
         }
-        Method::LiftedDd => (lifted::solve_dd(problem, tol)?, None),
-        Method::PerLeg => (per_leg::solve_per_leg(problem, tol)?, None),
+        Method::LiftedDd => (lifted::solve_dd(problem, tol)?, None, None),
+        Method::PerLeg => (per_leg::solve_per_leg(problem, tol)?, None, None),
     };
-    Ok(done(p, None, fallback))
+    Ok(done(p, None, fallback, cert))
 }
 
 /// The default method into `out` on the buffers `s`: the projection, and

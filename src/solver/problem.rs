@@ -392,6 +392,19 @@ impl Problem {
         }
     }
 
+    /// The keys of [`Problem::lifted_hrep_pruned`]'s inequality rows, in
+    /// its order (the scheme of [`Problem::force_coordinate_rows_keyed`]).
+    pub fn lifted_pruned_keys(&self) -> Vec<u32> {
+        let mut keys: Vec<u32> = (0..(6 + self.extra.len()) as u32).collect();
+        for (slot, s) in self.stance.iter().enumerate() {
+            let base = (slot as u32 + 1) << 16;
+            s.for_each_fcp_row_pruned_indexed(self.pyramid_faces, |i, _, _| {
+                keys.push(base + i as u32)
+            });
+        }
+        keys
+    }
+
     fn lift(&self, pruned: bool) -> HRep {
         let k = self.stance.len();
         let d = 3 + 3 * k;

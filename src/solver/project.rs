@@ -179,6 +179,10 @@ pub struct Scratch {
     warm_used: bool,
     /// Why the last solve was not warm, when it tried.
     warm_miss: Option<Miss>,
+    /// The keys and weights of the rows of the last empty verdict's
+    /// certificate, and its violation (see [`Scratch::empty_certificate`]).
+    conflict: Vec<(u32, f64)>,
+    conflict_violation: f64,
 }
 
 impl Scratch {
@@ -209,6 +213,7 @@ impl Scratch {
         self.lp_offsets.reserve(rows);
         self.found.reserve(16);
         self.found_ids.reserve(16);
+        self.conflict.reserve(8);
         self.merge
             .reserve(vertices, facets, 3 * (vertices + facets));
         self.merge_out = Polytope::with_capacity(3, vertices, facets, 8);
@@ -249,6 +254,16 @@ impl Scratch {
     /// Why the last projection tried a warm start and made the cold solve.
     pub fn warm_miss(&self) -> Option<Miss> {
         self.warm_miss
+    }
+
+    /// When the last projection found the FFP empty by the simplex's phase
+    /// 1 on the force-coordinate rows: its certificate's rows (keys as
+    /// [`Problem::force_coordinate_rows_keyed`] gives them, with weights
+    /// summing to 1) and the violation it proves (see
+    /// [`crate::polytope::lp::Simplex::certified_violation`]). Empty
+    /// otherwise.
+    pub fn empty_certificate(&self) -> (&[(u32, f64)], f64) {
+        (&self.conflict, self.conflict_violation)
     }
 
     /// Forget the last solve's structure: the next solve is cold.
@@ -292,6 +307,8 @@ pub fn solve_projection_in(
 ) -> Result<(), PolytopeError> {
     s.merged = false;
     s.found_feasible = false;
+    s.conflict.clear();
+    s.conflict_violation = 0.0;
     s.warm_used = false;
     s.warm_miss = None;
     s.from_3d = false;
@@ -384,6 +401,11 @@ fn solve_lift(
         out.copy_from(&assemble::assemble(&p, &[], &[Vec::new()], no_prune(), tol));
         return Ok(());
     }
+    // The rows' keys, for an empty verdict's certificate (this path
+    // allocates anyway).
+    let lifted_keys = problem.lifted_pruned_keys();
+    s.keys.clear();
+    s.keys.extend(red.source.iter().map(|&i| lifted_keys[i]));
     let o = &mut s.oracle;
     let basis = &red.basis;
     o.fmap.clear();
@@ -422,6 +444,13 @@ fn solve_rows(
     {
         Ok(()) => {}
         Err(LpError::Infeasible) => {
+            // Named by the rows' keys (both paths write one per row).
+            if s.keys.len() == offsets.len() {
+                let keys = &s.keys;
+                s.conflict
+                    .extend(o.lp.certificate().iter().map(|&(i, w)| (keys[i], w)));
+                s.conflict_violation = o.lp.certified_violation();
+            }
             out.reset_empty(3);
             return Ok(());
         }

@@ -220,6 +220,25 @@ impl Solver {
         self.scratch.warm_miss()
     }
 
+    /// When the last solve was [`Status::Empty`] for [`EmptyReason::NoBalance`]
+    /// by the projection's LP: the rows of its checked Farkas certificate
+    /// as LP row keys with weights (see
+    /// [`super::project::Scratch::empty_certificate`]); allocation-free.
+    /// Empty otherwise.
+    pub fn empty_certificate_keys(&self) -> (&[(u32, f64)], f64) {
+        self.scratch.empty_certificate()
+    }
+
+    /// [`Solver::empty_certificate_keys`] named by leg and constraint (this
+    /// allocates: for reports, not the control loop).
+    pub fn empty_certificate(&self) -> Option<super::certificate::Certificate> {
+        let (keys, violation) = self.scratch.empty_certificate();
+        if keys.is_empty() {
+            return None;
+        }
+        super::certificate::Certificate::from_keys(&self.problem, keys, violation)
+    }
+
     /// Why the last solve's projection failed its checks, when
     /// [`Output::fallback`] is set.
     pub fn fallback_reason(&self) -> Option<&str> {

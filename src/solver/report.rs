@@ -146,3 +146,49 @@ pub fn ffp_json(s: &Solution) -> Value {
     }
     v
 }
+
+/// An empty FFP's certificate as JSON: `{"violation": N, "rows": [{"leg",
+/// "role" ("stance" or "manipulating"), "kind" ("torque_upper",
+/// "torque_lower", "friction_face", "unilateral", "force_halfspace"),
+/// "joint" (its URDF name, torque rows), "face" or "index", "weight"}]}`,
+/// largest weight first.
+pub fn certificate_json(c: &super::certificate::Certificate, model: &crate::robot::Model) -> Value {
+    use super::certificate::Constraint;
+    let rows: Vec<Value> = c
+        .rows
+        .iter()
+        .map(|r| {
+            let leg = model.legs().get(r.leg);
+            let joint = |j: usize| {
+                leg.and_then(|l| model.joints().get(l.joints[j]))
+                    .map(|j| j.name.clone())
+            };
+            let mut v = json!({
+                "leg": leg.map(|l| l.name.clone()),
+                "role": if r.stance { "stance" } else { "manipulating" },
+                "weight": r.weight,
+            });
+            match r.constraint {
+                Constraint::TorqueUpper { joint: j } => {
+                    v["kind"] = json!("torque_upper");
+                    v["joint"] = json!(joint(j));
+                }
+                Constraint::TorqueLower { joint: j } => {
+                    v["kind"] = json!("torque_lower");
+                    v["joint"] = json!(joint(j));
+                }
+                Constraint::FrictionFace { face } => {
+                    v["kind"] = json!("friction_face");
+                    v["face"] = json!(face);
+                }
+                Constraint::Unilateral => v["kind"] = json!("unilateral"),
+                Constraint::ForceHalfspace { index } => {
+                    v["kind"] = json!("force_halfspace");
+                    v["index"] = json!(index);
+                }
+            }
+            v
+        })
+        .collect();
+    json!({"violation": c.violation, "rows": rows})
+}
