@@ -61,8 +61,17 @@ class Solution:
         """min_k (b_k - a_k . f) (N); negative outside, -inf when empty."""
     def contains(self, f: _Vec3, tol: float = 1e-9) -> bool:
         """Whether margin(f) >= -tol."""
+    @property
+    def reason(self) -> Optional[str]:
+        """Why it is empty; None when it is not."""
+    @property
+    def certificate(self) -> Optional[dict[str, Any]]:
+        """An empty FFP's certificate: {"violation": N, "rows": [{"leg", "role",
+        "kind", "joint" | "face" | "index", "weight"}]}, the constraints that
+        cannot hold together; None when not empty."""
     def to_dict(self) -> dict[str, Any]:
-        """The `expected.ffp` object of docs/case-format.md."""
+        """The `expected.ffp` object of docs/case-format.md (with reason and
+        certificate when empty)."""
 
 class Model:
     """A robot's model numbers at one configuration (`ffp model`)."""

@@ -67,6 +67,8 @@ fn solve_config(
 #[pyclass(module = "ffp", frozen)]
 pub struct Solution {
     inner: solver::Solution,
+    /// The robot, to name an empty FFP's certificate by legs and joints.
+    model: Arc<ffp::robot::Model>,
 }
 
 #[pymethods]
@@ -182,9 +184,36 @@ impl Solution {
         Ok(margin_of(&self.inner.polytope, &f) >= -tol)
     }
 
-    /// The `expected.ffp` object of `docs/case-format.md` as Python values.
+    /// Why it is empty (None when it is not).
+    #[getter]
+    fn reason(&self) -> Option<String> {
+        self.inner.reason.clone()
+    }
+
+    /// An empty FFP's certificate: the constraints that cannot hold
+    /// together, `{"violation": N, "rows": [{"leg", "role", "kind",
+    /// "joint" or "face" or "index", "weight"}]}` (None when not empty,
+    /// or for the cross-check methods).
+    #[getter]
+    fn certificate<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        self.inner
+            .certificate
+            .as_ref()
+            .map(|c| from_json(py, &report::certificate_json(c, &self.model)))
+            .transpose()
+    }
+
+    /// The `expected.ffp` object of `docs/case-format.md` as Python values
+    /// (with `reason` and `certificate` when empty, as `ffp solve --json`).
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        from_json(py, &report::ffp_json(&self.inner))
+        let mut v = report::ffp_json(&self.inner);
+        if let Some(why) = &self.inner.reason {
+            v["reason"] = serde_json::json!(why);
+        }
+        if let Some(c) = &self.inner.certificate {
+            v["certificate"] = report::certificate_json(c, &self.model);
+        }
+        from_json(py, &v)
     }
 
     fn __repr__(&self) -> String {
@@ -291,7 +320,10 @@ impl Configuration {
         let inner = py
             .detach(|| solve_config(&self.model, &self.config, m, &self.origin))
             .map_err(err)?;
-        Ok(Solution { inner })
+        Ok(Solution {
+            inner,
+            model: self.model.clone(),
+        })
     }
 
     /// Its model numbers (mass, CoM, contacts, Jacobians, gravity torques).
@@ -492,7 +524,11 @@ fn solve_many(
     Ok(results
         .map_err(err)?
         .into_iter()
-        .map(|inner| Solution { inner })
+        .zip(&items)
+        .map(|(inner, c)| Solution {
+            inner,
+            model: c.model.clone(),
+        })
         .collect())
 }
 

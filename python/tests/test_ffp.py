@@ -133,6 +133,22 @@ def test_the_solution_answers_like_its_facets():
     assert abs(value - np.min(s.b)) <= 1e-9 and abs(np.linalg.norm(direction) - 1) < 1e-12
 
 
+def test_an_empty_ffp_names_what_cannot_hold_together():
+    # B random configuration #112 of 400: no balance (tests/cli.rs has the
+    # same file through the CLI).
+    s = ffp.solve_case(os.path.join(ROOT, "tests", "configs", "empty_no_balance.json"))
+    assert s.status == "empty" and s.dim == -1
+    assert "cannot hold together" in s.reason and "LF_KFE" in s.reason
+    c = s.certificate
+    assert c["violation"] > 1.0
+    assert abs(sum(r["weight"] for r in c["rows"]) - 1.0) < 1e-9
+    assert any(r["kind"] == "torque_upper" and r["joint"] == "LF_KFE" for r in c["rows"])
+    d = s.to_dict()
+    assert d["status"] == "empty" and d["certificate"] == c and d["reason"] == s.reason
+    ok = ffp.solve_case(CASES[0])
+    assert ok.reason is None and ok.certificate is None and "certificate" not in ok.to_dict()
+
+
 def test_solve_many_equals_one_by_one_in_any_thread_count():
     configs = [ffp.Configuration.load(p) for p in CASES] * 5
     one = [c.solve().to_dict() for c in configs]

@@ -84,7 +84,7 @@ fn recedes(red: &reduce::Reduced, k: usize, scale: f64, tol: &Tolerances) -> boo
 /// `feasibility`), by the single point left violating a row, or by the
 /// simplex's phase 1, whose empty verdict stands on a checked Farkas
 /// certificate (no point within 1e6 times the offsets' scale, the radius of
-/// [`recedes`]'s first point). The floating-point enumeration's "no
+/// `recedes`'s first point). The floating-point enumeration's "no
 /// vertex" is otherwise unchecked: its rays' signs are rounding decisions.
 pub fn certified_empty(h: &HRep, tol: &Tolerances) -> bool {
     let Ok(red) = reduce::reduce(h, tol) else {
