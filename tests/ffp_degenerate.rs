@@ -132,3 +132,61 @@ fn cross_check_methods_refuse_large_pyramids() {
     assert_eq!(s.status, SolveStatus::Ok);
     assert!(s.fallback.is_none());
 }
+
+#[test]
+fn knees_too_weak_to_stand_are_named() {
+    // 2 Nm at every knee: ANYmal B cannot stand on three legs, whatever
+    // the manipulating foot does; the certificate names stance knees.
+    let mut case = util::case("b01_nominal_LF");
+    for leg in ["LF", "RF", "LH", "RH"] {
+        let kfe = case.model.joint_index(&format!("{leg}_KFE")).unwrap();
+        case.config.torque_limits[kfe] = [-2.0, 2.0];
+    }
+    let s = solve_all(&case);
+    assert_eq!(s.status, SolveStatus::Empty);
+    let cert = s.certificate.as_ref().expect("a certificate");
+    let knees = cert
+        .rows
+        .iter()
+        .filter(|c| {
+            use ffp::solver::certificate::Constraint::*;
+            c.stance
+                && matches!(
+                    c.constraint,
+                    TorqueUpper { joint: 2 } | TorqueLower { joint: 2 }
+                )
+        })
+        .count();
+    assert!(knees >= 1, "{cert:?}");
+    let why = s.reason.as_deref().unwrap();
+    assert!(
+        why.contains("_KFE") && why.contains("torque limit"),
+        "{why}"
+    );
+}
+
+#[test]
+fn a_violated_row_that_no_force_moves_is_its_own_certificate() {
+    // The manipulating leg's first joint made blind to the foot force (a
+    // zero Jacobian column) with its gravity torque above the limit: the
+    // row 0 <= hi - g is violated whatever the forces, before any LP.
+    let case = util::case("b01_nominal_LF");
+    let mut ws = Workspace::new(&case.model);
+    ffp::statics::evaluate(&case.model, &mut ws, &case.config);
+    let mut problem = solver::Problem::new(&case.model, &ws, &case.config);
+    problem.manip.jac.set_column(0, &Vector3::zeros());
+    problem.manip.hi[0] = problem.manip.g[0] - 5.0;
+    let tol = Tolerances::default();
+    let s = solver::solve_problem(&problem, Method::Lifted, &tol, &case.model).unwrap();
+    assert_eq!(s.status, SolveStatus::Empty);
+    let cert = s.certificate.as_ref().expect("a certificate");
+    assert_eq!(cert.rows.len(), 1, "{cert:?}");
+    let row = cert.rows[0];
+    assert!(!row.stance && row.leg == problem.manip.leg && row.weight == 1.0);
+    assert_eq!(
+        row.constraint,
+        ffp::solver::certificate::Constraint::TorqueUpper { joint: 0 }
+    );
+    assert!((cert.violation - 5.0).abs() < 1e-9, "{}", cert.violation);
+    assert!(s.reason.unwrap().contains("LF_HAA upper torque limit"));
+}

@@ -186,7 +186,7 @@ fn force_coordinates_give_the_lifts_vertices() {
             tol.feasibility,
         ) {
             ForceRows::NotServed => continue,
-            ForceRows::Empty => false,
+            ForceRows::Empty { .. } => false,
             ForceRows::Written => true,
         };
         used += 1;

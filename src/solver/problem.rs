@@ -150,12 +150,20 @@ fn cross_matrix(p: &Vector3<f64>) -> Matrix3<f64> {
 }
 
 /// What [`Problem::force_coordinate_rows`] did.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ForceRows {
     /// The rows and the map are written.
     Written,
     /// A row constant in the coordinates is violated: the set is empty.
-    Empty,
+    /// The first such row's key (as [`Problem::force_coordinate_rows_keyed`]
+    /// names rows) and by how much it is violated (N: the row's offset
+    /// over its normal's length in the force).
+    Empty {
+        /// The violated row's key.
+        key: u32,
+        /// Its violation (N).
+        violation: f64,
+    },
     /// Not three stance legs spanning a triangle: the general elimination
     /// serves this problem.
     NotServed,
@@ -353,13 +361,18 @@ impl Problem {
                 fmap[r * 6 + j] = cinv[(j, r)];
             }
         }
+        let mut violated: Option<(u32, f64)> = None;
         let mut push = |key: u32, n: Vector6<f64>, off: f64, an: f64, scale: f64| {
             let n = cinv * n;
             let nz = n.norm();
             if nz.partial_cmp(&(1e-12 * an)) != Some(std::cmp::Ordering::Greater) {
                 // Constant on the coordinates: 0 <= off.
                 let slack = if an > 0.0 { off / an } else { off };
-                return slack >= -feasibility * (1.0 + scale);
+                let holds = slack >= -feasibility * (1.0 + scale);
+                if !holds && violated.is_none() {
+                    violated = Some((key, -slack));
+                }
+                return holds;
             }
             let inv = 1.0 / nz;
             normals.extend(n.iter().map(|x| x * inv));
@@ -385,10 +398,9 @@ impl Problem {
                 feasible &= push(base + i as u32, n, off, a.norm(), lambda0.norm());
             });
         }
-        if feasible {
-            ForceRows::Written
-        } else {
-            ForceRows::Empty
+        match violated {
+            Some((key, violation)) if !feasible => ForceRows::Empty { key, violation },
+            _ => ForceRows::Written,
         }
     }
 

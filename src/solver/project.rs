@@ -337,7 +337,10 @@ fn solve_lift(
         tol.feasibility,
         &mut s.keys,
     ) {
-        ForceRows::Empty => {
+        ForceRows::Empty { key, violation } => {
+            // A row no force moves, violated: its own certificate.
+            s.conflict.push((key, 1.0));
+            s.conflict_violation = violation;
             out.reset_empty(3);
             return Ok(());
         }
