@@ -156,12 +156,13 @@ pub enum ForceRows {
     Written,
     /// A row constant in the coordinates is violated: the set is empty.
     /// The first such row's key (as [`Problem::force_coordinate_rows_keyed`]
-    /// names rows) and by how much it is violated (N: the row's offset
-    /// over its normal's length in the force).
+    /// names rows) and by how much it is violated: its offset over its
+    /// normal's length in the force (N), or the offset itself (the row's
+    /// unit, N m for a torque row) when that normal is zero.
     Empty {
         /// The violated row's key.
         key: u32,
-        /// Its violation (N).
+        /// Its violation.
         violation: f64,
     },
     /// Not three stance legs spanning a triangle: the general elimination
