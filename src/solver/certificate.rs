@@ -69,7 +69,8 @@ pub struct Certificate {
     /// the LP's search radius) lies at least this far outside one of the
     /// rows, measured in the stacked forces `(f, lambda_1, ...)` (N): the
     /// LP's rows are unit-normal in coordinates where that is the
-    /// Euclidean distance.
+    /// Euclidean distance. For a single row that no force moves, its own
+    /// violation in its unit ([`super::problem::ForceRows::Empty`]).
     pub violation: f64,
     /// The constraints, largest weight first.
     pub rows: Vec<Conflict>,
