@@ -22,7 +22,7 @@ use std::ffi::{CStr, c_char, c_int};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use ffp::Case;
-use ffp::solver::realtime::{Capacity, Output, Solver, Status};
+use ffp::solver::realtime::{Capacity, EmptyReason, Output, Solver, Status};
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 
 /// The look-up and bound API, linked into this library.
@@ -382,10 +382,25 @@ pub unsafe extern "C" fn ffp_solver_solve(
         match status {
             Status::Ok => {}
             Status::Empty => {
-                return fail(
-                    FfpSolverStatus::Empty,
-                    format_args!("the FFP is empty: {:?}", s.out.empty_reason),
-                );
+                // Named without allocating: the leg that cannot hold
+                // itself, or the certificate's rows.
+                return match (s.out.empty_reason, s.solver.empty_certificate_words()) {
+                    (Some(EmptyReason::FreeLegCannotHold(l)), _) => fail(
+                        FfpSolverStatus::Empty,
+                        format_args!(
+                            "the FFP is empty: leg {} neither stands nor manipulates and cannot hold its own weight within its torque limits",
+                            s.case.model.legs().get(l).map_or("?", |l| l.name.as_str())
+                        ),
+                    ),
+                    (_, Some(words)) => fail(
+                        FfpSolverStatus::Empty,
+                        format_args!("the FFP is empty: {words}"),
+                    ),
+                    _ => fail(
+                        FfpSolverStatus::Empty,
+                        format_args!("the FFP is empty: {}", ffp::solver::NO_BALANCE),
+                    ),
+                };
             }
             Status::Degenerate => {
                 return fail(

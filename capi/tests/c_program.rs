@@ -302,7 +302,19 @@ fn errors_are_codes_with_messages() {
     unsafe {
         let st = ffp_solver_solve(weak, n.as_mut_ptr(), o.as_mut_ptr(), 64, &mut info);
         assert_eq!(st, FfpSolverStatus::Empty);
-        assert!(last_error().contains("empty"), "{}", last_error());
+        // The message names what cannot hold together, without allocating.
+        let before = ALLOCATIONS.with(|c| c.get());
+        let st = ffp_solver_solve(weak, n.as_mut_ptr(), o.as_mut_ptr(), 64, &mut info);
+        assert_eq!(ALLOCATIONS.with(|c| c.get()) - before, 0);
+        assert_eq!(st, FfpSolverStatus::Empty);
+        let msg = last_error();
+        for want in [
+            "the FFP is empty: no stance forces balance",
+            "heaviest first: ",
+            "torque limit",
+        ] {
+            assert!(msg.contains(want), "{want:?} missing: {msg}");
+        }
         ffp_solver_free(weak);
     }
 }

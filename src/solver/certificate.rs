@@ -8,6 +8,8 @@
 //! are the reason, and a user wants them named ("RF's KFE torque upper
 //! limit and LH's friction face 2"), not counted.
 
+use std::fmt;
+
 use serde::Serialize;
 
 use super::problem::Problem;
@@ -239,6 +241,14 @@ fn decode(problem: &Problem, key: u32) -> Option<(usize, bool, Constraint)> {
 
 /// One constraint in words, without its leg: "RF_KFE upper torque limit".
 pub fn constraint_words(c: &Conflict, model: &Model) -> String {
+    let mut s = String::new();
+    // Writing to a String cannot fail.
+    let _ = write_constraint(&mut s, c, model);
+    s
+}
+
+/// [`constraint_words`] into `out`, without allocating.
+fn write_constraint(out: &mut impl fmt::Write, c: &Conflict, model: &Model) -> fmt::Result {
     let joint = |j: usize| {
         model
             .legs()
@@ -247,10 +257,72 @@ pub fn constraint_words(c: &Conflict, model: &Model) -> String {
             .map_or("?", |j| j.name.as_str())
     };
     match c.constraint {
-        Constraint::TorqueUpper { joint: j } => format!("{} upper torque limit", joint(j)),
-        Constraint::TorqueLower { joint: j } => format!("{} lower torque limit", joint(j)),
-        Constraint::FrictionFace { face } => format!("friction pyramid face {face}"),
-        Constraint::Unilateral => "contact (the foot cannot pull)".to_string(),
-        Constraint::ForceHalfspace { index } => format!("extra force half-space {index}"),
+        Constraint::TorqueUpper { joint: j } => write!(out, "{} upper torque limit", joint(j)),
+        Constraint::TorqueLower { joint: j } => write!(out, "{} lower torque limit", joint(j)),
+        Constraint::FrictionFace { face } => write!(out, "friction pyramid face {face}"),
+        Constraint::Unilateral => write!(out, "contact (the foot cannot pull)"),
+        Constraint::ForceHalfspace { index } => write!(out, "extra force half-space {index}"),
+    }
+}
+
+/// An empty FFP's certificate in words straight from the real-time
+/// solver's row keys, without allocating (for a fixed buffer: the C API's
+/// error message). The bound first, then the rows one by one, heaviest
+/// first, so that a cut message loses the least.
+#[derive(Debug, Clone, Copy)]
+pub struct KeysInWords<'a> {
+    /// The problem the keys name rows of.
+    pub problem: &'a Problem,
+    /// Its robot, for leg and joint names.
+    pub model: &'a Model,
+    /// Row keys and weights ([`super::project::Scratch::empty_certificate`]).
+    pub keys: &'a [(u32, f64)],
+    /// The certificate's bound ([`Certificate::violation`]).
+    pub violation: f64,
+}
+
+impl fmt::Display for KeysInWords<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{} (any balancing forces on the feet lie at least {:.4} N outside one of these); heaviest first:",
+            super::NO_BALANCE,
+            self.violation
+        )?;
+        // Selection by weight over a bit mask: no buffer to sort in.
+        let n = self.keys.len().min(64);
+        let mut done = 0u64;
+        for _ in 0..n {
+            let Some(i) = (0..n)
+                .filter(|&i| done >> i & 1 == 0)
+                .max_by(|&a, &b| self.keys[a].1.total_cmp(&self.keys[b].1))
+            else {
+                break;
+            };
+            done |= 1 << i;
+            let (key, weight) = self.keys[i];
+            let Some((leg, stance, constraint)) = decode(self.problem, key) else {
+                continue;
+            };
+            let c = Conflict {
+                leg,
+                stance,
+                constraint,
+                weight,
+            };
+            let role = if stance {
+                "stance leg"
+            } else {
+                "manipulating leg"
+            };
+            let name = self.model.legs().get(leg).map_or("?", |l| l.name.as_str());
+            write!(
+                f,
+                "{} {role} {name}: ",
+                if done.count_ones() == 1 { "" } else { ";" }
+            )?;
+            write_constraint(f, &c, self.model)?;
+        }
+        Ok(())
     }
 }

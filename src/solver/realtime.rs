@@ -239,6 +239,18 @@ impl Solver {
         super::certificate::Certificate::from_keys(&self.problem, keys, violation)
     }
 
+    /// [`Solver::empty_certificate`] in words, without allocating (see
+    /// [`super::certificate::KeysInWords`]); `None` when there is none.
+    pub fn empty_certificate_words(&self) -> Option<super::certificate::KeysInWords<'_>> {
+        let (keys, violation) = self.scratch.empty_certificate();
+        (!keys.is_empty()).then_some(super::certificate::KeysInWords {
+            problem: &self.problem,
+            model: &self.model,
+            keys,
+            violation,
+        })
+    }
+
     /// Why the last solve's projection failed its checks, when
     /// [`Output::fallback`] is set.
     pub fn fallback_reason(&self) -> Option<&str> {
