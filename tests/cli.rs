@@ -895,3 +895,50 @@ fn an_empty_ffp_names_the_constraints_that_cannot_hold_together() {
         "{v}"
     );
 }
+
+#[test]
+fn limits_name_what_caps_each_facet() {
+    let case = util::root().join("data/cases/anymal_b_nominal_LF.json");
+    let out = util::ffp(
+        &util::root(),
+        &["solve", case.to_str().unwrap(), "--limits"],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    let section = text
+        .split("limits    what caps each facet")
+        .nth(1)
+        .unwrap_or("");
+    assert_eq!(
+        section.lines().filter(|l| l.contains("stance leg")).count(),
+        24,
+        "{text}"
+    );
+    assert!(!section.contains("unknown"), "{text}");
+    let out = util::ffp(
+        &util::root(),
+        &["solve", case.to_str().unwrap(), "--limits", "--json"],
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let (facets, limits) = (
+        v["facets"].as_array().unwrap(),
+        v["limits"].as_array().unwrap(),
+    );
+    assert_eq!(facets.len(), limits.len());
+    for (f, l) in facets.iter().zip(limits) {
+        let (b, s) = (
+            f["offset"].as_f64().unwrap(),
+            l["support"].as_f64().unwrap(),
+        );
+        assert!((b - s).abs() <= 1e-6 * b.abs().max(1.0), "{f} {l}");
+        let rows = l["rows"].as_array().unwrap();
+        assert!(
+            !rows.is_empty() && rows.iter().all(|r| r["kind"].is_string()),
+            "{l}"
+        );
+    }
+}

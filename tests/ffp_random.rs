@@ -310,3 +310,75 @@ fn empty_ffps_name_constraints_that_cannot_hold_together() {
         "{empties} empty FFPs ({two_legs} on two stance legs), {torque_rows} non-friction rows in their certificates"
     );
 }
+
+#[test]
+fn each_facet_names_the_limits_that_cap_it() {
+    // For every facet of the reference cases and of random configurations
+    // (a quarter on two stance legs): the support LP along its normal gives
+    // its offset, and its binding rows alone (with the balance equalities)
+    // cap the force there too, by Clarabel: those are the limits.
+    let mut rng = Rng::new(77);
+    let tol = Tolerances::default();
+    let mut cases = vec![
+        util::case("b01_nominal_LF"),
+        util::case("b17_roll_p02_LF"),
+        util::case("c01_nominal_LF"),
+    ];
+    for n in 0..40 {
+        let mut case = cases[n % 3].clone();
+        random_config(&mut case, &mut rng);
+        if n % 4 == 3 {
+            case.config.stance_legs.remove(n / 4 % 3);
+        }
+        cases.push(case);
+    }
+    let (mut facets, mut torque) = (0, 0);
+    for (n, case) in cases.iter().enumerate() {
+        let mut ws = Workspace::new(&case.model);
+        let s = solver::solve(&case.model, &mut ws, &case.config, Method::Lifted, &tol).unwrap();
+        if s.status != SolveStatus::Ok {
+            continue;
+        }
+        let problem = solver::Problem::new(&case.model, &ws, &case.config);
+        for (a, b) in s.polytope.h.rows() {
+            let a = [a[0], a[1], a[2]];
+            let l = ffp::solver::limits::limits_along(&problem, &a, &tol)
+                .unwrap_or_else(|e| panic!("case {n}: {e}"));
+            assert!(
+                (l.support - b).abs() <= 1e-6 * b.abs().max(1.0),
+                "case {n}: {} vs {b}",
+                l.support
+            );
+            assert!(!l.rows.is_empty(), "case {n}");
+            let total: f64 = l.rows.iter().map(|c| c.weight).sum();
+            assert!((total - 1.0).abs() < 1e-9, "case {n}");
+            let sub = ffp::solver::certificate::subsystem(&l.rows, &problem).unwrap();
+            let mut c = vec![0.0; sub.dim()];
+            c[..3].copy_from_slice(&a);
+            match ffp::solver::verify::lp_support(&sub, &c) {
+                Some(ffp::solver::verify::LpAnswer::Optimal(v)) => assert!(
+                    (v - b).abs() <= 1e-5 * b.abs().max(1.0),
+                    "case {n}: the binding rows alone give {v}, the facet {b}: {}",
+                    l.describe(&case.model)
+                ),
+                other => panic!("case {n}: Clarabel on the binding rows: {other:?}"),
+            }
+            facets += 1;
+            torque += l
+                .rows
+                .iter()
+                .filter(|c| {
+                    !matches!(
+                        c.constraint,
+                        ffp::solver::certificate::Constraint::FrictionFace { .. }
+                    )
+                })
+                .count();
+        }
+    }
+    assert!(
+        facets > 500 && torque > 0,
+        "{facets} facets, {torque} torque rows"
+    );
+    eprintln!("{facets} facets, {torque} non-friction binding rows");
+}

@@ -415,6 +415,12 @@ pub struct SolveArgs {
     /// (`scripts/cdd_side_by_side.py`).
     #[arg(long, value_name = "LIFT.ine")]
     pub write_lift: Option<PathBuf>,
+    /// Also name what caps each facet: the support LP's binding
+    /// constraints along its normal (friction faces, torque limits by
+    /// joint, stance feet that unload), from LP duality. JSON: a `limits`
+    /// array, one entry per facet.
+    #[arg(long)]
+    pub limits: bool,
 }
 
 /// Arguments of `ffp bench`.

@@ -104,8 +104,21 @@ pub fn run(args: &SolveArgs) -> Result<()> {
             ffp::plot::write(&path, &ffp::plot::svg(&case.name, &s, &problem))
                 .map_err(|e| anyhow::anyhow!("--plot: {e}"))?;
         }
+        let limits = args.limits.then(|| facet_limits(case, &ws, &s, &tol));
         if args.json {
             let mut v = report::ffp_json(&s);
+            if let Some(limits) = &limits {
+                v["limits"] = limits
+                    .iter()
+                    .map(|l| match l {
+                        Ok(l) => serde_json::json!({
+                            "support": l.support,
+                            "rows": report::rows_json(&l.rows, &case.model),
+                        }),
+                        Err(e) => serde_json::json!({"error": e}),
+                    })
+                    .collect();
+            }
             if let Some(why) = &s.reason {
                 v["reason"] = serde_json::json!(why);
             }
@@ -124,9 +137,48 @@ pub fn run(args: &SolveArgs) -> Result<()> {
                 writeln!(out)?;
             }
             write_text(&mut out, case, &s, args, elapsed.as_secs_f64() * 1e3)?;
+            if let Some(limits) = &limits {
+                writeln!(
+                    out,
+                    "limits    what caps each facet (the support LP's binding constraints)"
+                )?;
+                for (k, l) in limits.iter().enumerate() {
+                    match l {
+                        Ok(l) => writeln!(out, "  {:>3}  {}", k + 1, l.describe(&case.model))?,
+                        Err(e) => writeln!(out, "  {:>3}  unknown: {e}", k + 1)?,
+                    }
+                }
+            }
         }
     }
     Ok(())
+}
+
+/// [`ffp::solver::limits::limits_along`] for every facet of `s`, each
+/// checked against the facet's offset (1e-6 of `max(1 N, |b|)`: merged
+/// facets' normals are averages).
+fn facet_limits(
+    case: &Case,
+    ws: &Workspace,
+    s: &Solution,
+    tol: &Tolerances,
+) -> Vec<std::result::Result<ffp::solver::limits::Limits, String>> {
+    let problem = solver::Problem::new(&case.model, ws, &case.config);
+    s.polytope
+        .h
+        .rows()
+        .map(|(a, b)| {
+            let l = ffp::solver::limits::limits_along(&problem, &[a[0], a[1], a[2]], tol)
+                .map_err(|e| e.to_string())?;
+            if (l.support - b).abs() > 1e-6 * b.abs().max(1.0) {
+                return Err(format!(
+                    "the support LP gives {} N, the facet {b} N",
+                    l.support
+                ));
+            }
+            Ok(l)
+        })
+        .collect()
 }
 
 fn write_text(

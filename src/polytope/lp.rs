@@ -221,6 +221,20 @@ impl Simplex {
         &self.basis
     }
 
+    /// The multipliers of objective `c` at the current vertex, one per
+    /// basis row (`A_B^T y = c`; all `>= 0` at an optimum of `c`): into
+    /// `y`, in [`Simplex::basis`]'s order.
+    pub fn multipliers(&self, c: &[f64], y: &mut Vec<f64>) {
+        let k = self.k;
+        y.clear();
+        y.resize(k, 0.0);
+        for (row, &cr) in self.binv[..k * k].chunks_exact(k).zip(c) {
+            for (yq, bq) in y.iter_mut().zip(row) {
+                *yq += bq * cr;
+            }
+        }
+    }
+
     /// Save the current vertex and basis in `bank`; returns its index there.
     pub fn save(&self, bank: &mut Bank) -> usize {
         bank.basis.extend_from_slice(&self.basis);

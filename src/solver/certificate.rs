@@ -106,36 +106,7 @@ impl Certificate {
     /// LP). A few rows need not span the lift: an enumeration needs a box
     /// around them. `None` when a constraint names no row of `problem`.
     pub fn subsystem(&self, problem: &Problem) -> Option<HRep> {
-        let lift = problem.lifted_hrep();
-        let d = lift.dim();
-        let mut h = HRep::new(d);
-        let (manip, m) = (problem.manip_rows(), problem.pyramid_faces);
-        let mut row = vec![0.0; d];
-        for c in &self.rows {
-            let index = match c.constraint {
-                Constraint::TorqueUpper { joint } => joint,
-                Constraint::TorqueLower { joint } => 3 + joint,
-                Constraint::FrictionFace { face } => 6 + face,
-                Constraint::Unilateral => 6 + m,
-                Constraint::ForceHalfspace { index } => 6 + index,
-            };
-            row.fill(0.0);
-            let b = if c.stance {
-                let slot = problem.stance.iter().position(|s| s.leg == c.leg)?;
-                let (a, b) = *problem.stance[slot].fcp_rows(m).get(index)?;
-                row[3 + 3 * slot..6 + 3 * slot].copy_from_slice(a.as_slice());
-                b
-            } else {
-                let (a, b) = *manip.get(index)?;
-                row[..3].copy_from_slice(a.as_slice());
-                b
-            };
-            h.push(&row, b);
-        }
-        for (a, b) in lift.eq_rows() {
-            h.push_eq(a, b);
-        }
-        Some(h)
+        subsystem(&self.rows, problem)
     }
 
     /// The constraints in words, by leg (the leg with the largest total
@@ -147,54 +118,7 @@ impl Certificate {
 
     /// [`Certificate::describe`]'s parts, one per leg.
     pub fn describe_by_leg(&self, model: &Model) -> Vec<String> {
-        let mut legs: Vec<(usize, bool, f64)> = Vec::new();
-        for c in &self.rows {
-            match legs.iter_mut().find(|l| l.0 == c.leg && l.1 == c.stance) {
-                Some(l) => l.2 += c.weight,
-                None => legs.push((c.leg, c.stance, c.weight)),
-            }
-        }
-        legs.sort_by(|a, b| b.2.total_cmp(&a.2));
-        legs.iter()
-            .map(|&(leg, stance, _)| {
-                let mine: Vec<&Conflict> = self
-                    .rows
-                    .iter()
-                    .filter(|c| c.leg == leg && c.stance == stance)
-                    .collect();
-                let mut faces: Vec<usize> = mine
-                    .iter()
-                    .filter_map(|c| match c.constraint {
-                        Constraint::FrictionFace { face } => Some(face),
-                        _ => None,
-                    })
-                    .collect();
-                faces.sort_unstable();
-                let mut what: Vec<String> = mine
-                    .iter()
-                    .filter(|c| !matches!(c.constraint, Constraint::FrictionFace { .. }))
-                    .map(|c| constraint_words(c, model))
-                    .collect();
-                match faces.as_slice() {
-                    [] => {}
-                    [f] => what.push(format!("friction pyramid face {f}")),
-                    fs => what.push(format!(
-                        "friction pyramid faces {}",
-                        fs.iter()
-                            .map(|f| f.to_string())
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    )),
-                }
-                let role = if stance {
-                    "stance leg"
-                } else {
-                    "manipulating leg"
-                };
-                let name = model.legs().get(leg).map_or("?", |l| l.name.as_str());
-                format!("{role} {name}: {}", what.join(", "))
-            })
-            .collect()
+        describe_by_leg(&self.rows, model)
     }
 
     /// The certificate's bound in words.
@@ -206,8 +130,98 @@ impl Certificate {
     }
 }
 
+/// Constraints alone, as rows of the lift in
+/// `x = (f, lambda_1, ...)` ([`Problem::lifted_hrep`]'s coordinates and
+/// row forms) with its six balance equalities, for an independent check (exact enumeration, another
+/// LP). A few rows need not span the lift: an enumeration needs a box
+/// around them. `None` when a constraint names no row of `problem`.
+pub fn subsystem(rows: &[Conflict], problem: &Problem) -> Option<HRep> {
+    let lift = problem.lifted_hrep();
+    let d = lift.dim();
+    let mut h = HRep::new(d);
+    let (manip, m) = (problem.manip_rows(), problem.pyramid_faces);
+    let mut row = vec![0.0; d];
+    for c in rows {
+        let index = match c.constraint {
+            Constraint::TorqueUpper { joint } => joint,
+            Constraint::TorqueLower { joint } => 3 + joint,
+            Constraint::FrictionFace { face } => 6 + face,
+            Constraint::Unilateral => 6 + m,
+            Constraint::ForceHalfspace { index } => 6 + index,
+        };
+        row.fill(0.0);
+        let b = if c.stance {
+            let slot = problem.stance.iter().position(|s| s.leg == c.leg)?;
+            let (a, b) = *problem.stance[slot].fcp_rows(m).get(index)?;
+            row[3 + 3 * slot..6 + 3 * slot].copy_from_slice(a.as_slice());
+            b
+        } else {
+            let (a, b) = *manip.get(index)?;
+            row[..3].copy_from_slice(a.as_slice());
+            b
+        };
+        h.push(&row, b);
+    }
+    for (a, b) in lift.eq_rows() {
+        h.push_eq(a, b);
+    }
+    Some(h)
+}
+
+/// Rows in words by leg, the leg with the largest total weight first (see
+/// [`Certificate::describe`]).
+pub fn describe_by_leg(rows: &[Conflict], model: &Model) -> Vec<String> {
+    let mut legs: Vec<(usize, bool, f64)> = Vec::new();
+    for c in rows {
+        match legs.iter_mut().find(|l| l.0 == c.leg && l.1 == c.stance) {
+            Some(l) => l.2 += c.weight,
+            None => legs.push((c.leg, c.stance, c.weight)),
+        }
+    }
+    legs.sort_by(|a, b| b.2.total_cmp(&a.2));
+    legs.iter()
+        .map(|&(leg, stance, _)| {
+            let mine: Vec<&Conflict> = rows
+                .iter()
+                .filter(|c| c.leg == leg && c.stance == stance)
+                .collect();
+            let mut faces: Vec<usize> = mine
+                .iter()
+                .filter_map(|c| match c.constraint {
+                    Constraint::FrictionFace { face } => Some(face),
+                    _ => None,
+                })
+                .collect();
+            faces.sort_unstable();
+            let mut what: Vec<String> = mine
+                .iter()
+                .filter(|c| !matches!(c.constraint, Constraint::FrictionFace { .. }))
+                .map(|c| constraint_words(c, model))
+                .collect();
+            match faces.as_slice() {
+                [] => {}
+                [f] => what.push(format!("friction pyramid face {f}")),
+                fs => what.push(format!(
+                    "friction pyramid faces {}",
+                    fs.iter()
+                        .map(|f| f.to_string())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )),
+            }
+            let role = if stance {
+                "stance leg"
+            } else {
+                "manipulating leg"
+            };
+            let name = model.legs().get(leg).map_or("?", |l| l.name.as_str());
+            format!("{role} {name}: {}", what.join(", "))
+        })
+        .collect()
+}
+
 /// What LP row `key` limits: its leg, whether it stands, the constraint.
-fn decode(problem: &Problem, key: u32) -> Option<(usize, bool, Constraint)> {
+pub(crate) fn decode(problem: &Problem, key: u32) -> Option<(usize, bool, Constraint)> {
     let (slot, i) = ((key >> 16) as usize, (key & 0xffff) as usize);
     // Torque rows 0-2 are the upper limits of joints 0-2, 3-5 the lower
     // ([`super::problem::LegStatics::torque_rows`]).

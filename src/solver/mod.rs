@@ -7,6 +7,7 @@
 
 pub mod certificate;
 pub mod lifted;
+pub mod limits;
 pub mod per_leg;
 pub mod problem;
 pub mod project;

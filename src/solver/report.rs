@@ -153,9 +153,13 @@ pub fn ffp_json(s: &Solution) -> Value {
 /// "joint" (its URDF name, torque rows), "face" or "index", "weight"}]}`,
 /// largest weight first.
 pub fn certificate_json(c: &super::certificate::Certificate, model: &crate::robot::Model) -> Value {
+    json!({"violation": c.violation, "rows": rows_json(&c.rows, model)})
+}
+
+/// Named rows as [`certificate_json`]'s `rows`.
+pub fn rows_json(rows: &[super::certificate::Conflict], model: &crate::robot::Model) -> Value {
     use super::certificate::Constraint;
-    let rows: Vec<Value> = c
-        .rows
+    let rows: Vec<Value> = rows
         .iter()
         .map(|r| {
             let leg = model.legs().get(r.leg);
@@ -190,5 +194,5 @@ pub fn certificate_json(c: &super::certificate::Certificate, model: &crate::robo
             v
         })
         .collect();
-    json!({"violation": c.violation, "rows": rows})
+    json!(rows)
 }
