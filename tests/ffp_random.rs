@@ -222,6 +222,14 @@ fn force_coordinates_give_the_lifts_vertices() {
     assert!(used >= 100, "{used} configurations with three stance feet");
 }
 
+/// How many of `rows` are not friction faces (torque limits and the rest).
+fn non_friction(rows: &[ffp::solver::certificate::Conflict]) -> usize {
+    use ffp::solver::certificate::Constraint;
+    rows.iter()
+        .filter(|c| !matches!(c.constraint, Constraint::FrictionFace { .. }))
+        .count()
+}
+
 #[test]
 fn empty_ffps_name_constraints_that_cannot_hold_together() {
     // Each empty FFP of the default method carries the phase-1 certificate,
@@ -257,16 +265,7 @@ fn empty_ffps_name_constraints_that_cannot_hold_together() {
             (total - 1.0).abs() < 1e-9,
             "config {n}: weights sum to {total}"
         );
-        torque_rows += cert
-            .rows
-            .iter()
-            .filter(|c| {
-                !matches!(
-                    c.constraint,
-                    ffp::solver::certificate::Constraint::FrictionFace { .. }
-                )
-            })
-            .count();
+        torque_rows += non_friction(&cert.rows);
         let reason = s.reason.as_deref().unwrap();
         for c in &cert.rows {
             let leg = &case.model.legs()[c.leg].name;
@@ -364,16 +363,7 @@ fn each_facet_names_the_limits_that_cap_it() {
                 other => panic!("case {n}: Clarabel on the binding rows: {other:?}"),
             }
             facets += 1;
-            torque += l
-                .rows
-                .iter()
-                .filter(|c| {
-                    !matches!(
-                        c.constraint,
-                        ffp::solver::certificate::Constraint::FrictionFace { .. }
-                    )
-                })
-                .count();
+            torque += non_friction(&l.rows);
         }
     }
     assert!(
