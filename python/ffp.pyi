@@ -90,6 +90,9 @@ class Configuration:
         """The configuration of a case file."""
     def solve(self, method: str = "lifted") -> Solution:
         """Its FFP: method "lifted" (default), "lifted-dd" or "per-leg"."""
+    def limits(self, a: _Vec3) -> dict[str, Any]:
+        """What caps the force along a: {"support": N, "rows": [...]}, the
+        support LP's binding constraints (ffp solve --limits)."""
     def model(self) -> Model:
         """Its model numbers."""
     def dynamics(self) -> dict[str, Any]:

@@ -326,6 +326,27 @@ impl Configuration {
         })
     }
 
+    /// What caps the force along direction `a`: the support LP's binding
+    /// constraints (`ffp solve --limits`), `{"support": N, "rows": [{"leg",
+    /// "role", "kind", "joint" or "face" or "index", "weight"}]}`.
+    fn limits<'py>(&self, py: Python<'py>, a: &Bound<'_, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        let a = vec3_arg(a, "a")?;
+        let n = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+        if !(n > 0.0 && n.is_finite()) {
+            return Err(err("a: must be a non-zero finite direction"));
+        }
+        let a = [a[0] / n, a[1] / n, a[2] / n];
+        let mut ws = Workspace::new(&self.model);
+        statics::evaluate(&self.model, &mut ws, &self.config);
+        let problem = solver::Problem::new(&self.model, &ws, &self.config);
+        let l = solver::limits::limits_along(&problem, &a, &Tolerances::default())
+            .map_err(|e| err(format!("{}: {e}", self.origin)))?;
+        from_json(
+            py,
+            &serde_json::json!({"support": l.support, "rows": report::rows_json(&l.rows, &self.model)}),
+        )
+    }
+
     /// Its model numbers (mass, CoM, contacts, Jacobians, gravity torques).
     fn model(&self) -> Model {
         model_of(&self.model, &self.config)

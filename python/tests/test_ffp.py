@@ -149,6 +149,17 @@ def test_an_empty_ffp_names_what_cannot_hold_together():
     assert ok.reason is None and ok.certificate is None and "certificate" not in ok.to_dict()
 
 
+def test_limits_give_each_facet_and_name_it():
+    c = ffp.Configuration.load(CASES[0])
+    s = c.solve()
+    for a, b in zip(s.A, s.b):
+        lim = c.limits(a)
+        assert rel(lim["support"], b) <= 1e-6
+        assert lim["rows"] and abs(sum(r["weight"] for r in lim["rows"]) - 1.0) < 1e-9
+    with pytest.raises(ffp.FfpError):
+        c.limits([0.0, 0.0, 0.0])
+
+
 def test_solve_many_equals_one_by_one_in_any_thread_count():
     configs = [ffp.Configuration.load(p) for p in CASES] * 5
     one = [c.solve().to_dict() for c in configs]
