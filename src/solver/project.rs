@@ -404,18 +404,24 @@ fn solve_lift(
         out.copy_from(&assemble::assemble(&p, &[], &[Vec::new()], no_prune(), tol));
         return Ok(());
     }
-    // The rows' keys, for an empty verdict's certificate (this path
-    // allocates anyway).
-    let lifted_keys = problem.lifted_pruned_keys();
-    s.keys.clear();
-    s.keys.extend(red.source.iter().map(|&i| lifted_keys[i]));
     let o = &mut s.oracle;
     let basis = &red.basis;
     o.fmap.clear();
     o.fmap
         .extend((0..3).flat_map(|r| (0..k).map(move |j| basis[(r, j)])));
     o.f0 = f0;
-    solve_rows(k, &red.normals, &red.offsets, tol, s, out)
+    let result = solve_rows(k, &red.normals, &red.offsets, tol, s, out);
+    // An empty verdict's certificate rows named through the reduction's
+    // sources, only when there is one (the keys cost a pass over the
+    // pruned rows).
+    let cert = s.oracle.lp.certificate();
+    if result.is_ok() && out.is_empty() && !cert.is_empty() {
+        let lifted = problem.lifted_pruned_keys();
+        s.conflict
+            .extend(cert.iter().map(|&(i, w)| (lifted[red.source[i]], w)));
+        s.conflict_violation = s.oracle.lp.certified_violation();
+    }
+    result
 }
 
 /// The projection of `{z in R^k : normals z <= offsets}` under the map the
@@ -447,7 +453,8 @@ fn solve_rows(
     {
         Ok(()) => {}
         Err(LpError::Infeasible) => {
-            // Named by the rows' keys (both paths write one per row).
+            // Named by the force-coordinate rows' keys (the general
+            // elimination's rows are named by `solve_lift`).
             if s.keys.len() == offsets.len() {
                 let keys = &s.keys;
                 s.conflict
