@@ -456,23 +456,19 @@ impl Simplex {
             let n = self.k;
             let (a, basis, y) = (&self.a, &self.basis, &self.y);
             let wmax = y.iter().fold(0.0f64, |x, &w| x.max(w));
-            let rows = basis
+            let kept = basis
                 .iter()
                 .zip(y)
-                .filter(move |&(&i, &w)| i < b.len() && w > 1e-12 * wmax)
+                .filter(move |&(&i, &w)| i < b.len() && w > 1e-12 * wmax);
+            let rows = kept
+                .clone()
                 .map(|(&i, &w)| (&a[i * n..i * n + n - 1], b[i], w));
             let v = certified_violation(rows.clone(), self.radius, &mut self.r[..n - 1]);
             if v > 0.5 * slack {
                 self.violation = v;
-                let total: f64 = rows.clone().map(|(_, _, w)| w).sum();
+                let total: f64 = rows.map(|(_, _, w)| w).sum();
                 self.cert.clear();
-                self.cert.extend(
-                    basis
-                        .iter()
-                        .zip(y)
-                        .filter(|&(&i, &w)| i < b.len() && w > 1e-12 * wmax)
-                        .map(|(&i, &w)| (i, w / total)),
-                );
+                self.cert.extend(kept.map(|(&i, &w)| (i, w / total)));
                 return Err(LpError::Infeasible);
             }
             return Err(LpError::Stalled);

@@ -83,19 +83,7 @@ impl Certificate {
     /// [`Problem::force_coordinate_rows_keyed`]) and weights, or `None`
     /// when a key names no row of `problem`.
     pub fn from_keys(problem: &Problem, keys: &[(u32, f64)], violation: f64) -> Option<Self> {
-        let mut rows = keys
-            .iter()
-            .map(|&(key, weight)| {
-                let (leg, stance, constraint) = decode(problem, key)?;
-                Some(Conflict {
-                    leg,
-                    stance,
-                    constraint,
-                    weight,
-                })
-            })
-            .collect::<Option<Vec<_>>>()?;
-        rows.sort_by(|a, b| b.weight.total_cmp(&a.weight));
+        let rows = named_rows(problem, keys.iter().copied())?;
         Some(Certificate { violation, rows })
     }
 
@@ -218,6 +206,27 @@ pub fn describe_by_leg(rows: &[Conflict], model: &Model) -> Vec<String> {
             format!("{role} {name}: {}", what.join(", "))
         })
         .collect()
+}
+
+/// LP rows given by key and weight, named and sorted largest weight first;
+/// `None` when a key names no row of `problem`.
+pub(crate) fn named_rows(
+    problem: &Problem,
+    keys: impl Iterator<Item = (u32, f64)>,
+) -> Option<Vec<Conflict>> {
+    let mut rows = keys
+        .map(|(key, weight)| {
+            let (leg, stance, constraint) = decode(problem, key)?;
+            Some(Conflict {
+                leg,
+                stance,
+                constraint,
+                weight,
+            })
+        })
+        .collect::<Option<Vec<_>>>()?;
+    rows.sort_by(|a, b| b.weight.total_cmp(&a.weight));
+    Some(rows)
 }
 
 /// What LP row `key` limits: its leg, whether it stands, the constraint.

@@ -149,20 +149,14 @@ pub fn limits_along(
         )));
     }
     let total: f64 = y.iter().filter(|&&w| w > 1e-12 * ymax).sum();
-    let mut rows: Vec<Conflict> = basis
-        .iter()
-        .zip(&y)
-        .filter(|&(_, &w)| w > 1e-12 * ymax)
-        .filter_map(|(&i, &w)| {
-            let (leg, stance, constraint) = certificate::decode(problem, r.keys[i])?;
-            Some(Conflict {
-                leg,
-                stance,
-                constraint,
-                weight: w / total,
-            })
-        })
-        .collect();
-    rows.sort_by(|p, q| q.weight.total_cmp(&p.weight));
+    let rows = certificate::named_rows(
+        problem,
+        basis
+            .iter()
+            .zip(&y)
+            .filter(|&(_, &w)| w > 1e-12 * ymax)
+            .map(|(&i, &w)| (r.keys[i], w / total)),
+    )
+    .ok_or_else(|| numerical("a binding row names no constraint of the problem".into()))?;
     Ok(Limits { support, rows })
 }
