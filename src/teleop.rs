@@ -329,61 +329,23 @@ fn online<'a>(
     })
 }
 
-/// Which limits make facet `a . f <= b`: relax each stance foot's friction,
-/// then each leg's torque limits, one at a time, and see which relaxations
-/// raise the support value along `a` (the facet moves out). Those are the
-/// limits the force crossed.
+/// What a force crossing facet `a . f <= b` does to the robot ("the RH
+/// foot would slip", "LF_KFE would reach its upper torque limit"): the
+/// effects of the support LP's binding limits along `a`
+/// ([`solver::limits::limits_along`], one LP checked by duality). `None`
+/// when `a` is no direction or the LP refuses (an empty FFP, numerical
+/// trouble).
 pub fn cause(model: &Model, cfg: &Config, a: &[f64], tol: &Tolerances) -> Option<String> {
+    let [x, y, z] = *a else { return None };
+    let n = (x * x + y * y + z * z).sqrt();
+    if !(n > 0.0 && n.is_finite()) {
+        return None;
+    }
     let mut ws = Workspace::new(model);
-    let support = |c: &Config, ws: &mut Workspace| {
-        solver::solve(model, ws, c, Method::Lifted, tol)
-            .ok()
-            .filter(|s| !s.polytope.is_empty())
-            .map(|s| s.polytope.support(a))
-    };
-    let h0 = support(cfg, &mut ws)?;
-    let moved = |h: Option<f64>| h.is_none_or(|h| h > h0 + 1e-3 * h0.abs().max(1.0));
-    let mut slipping = Vec::new();
-    for &l in &cfg.stance_legs {
-        let mut c = cfg.clone();
-        c.mu[l] = 1e3;
-        if moved(support(&c, &mut ws)) {
-            slipping.push(model.legs()[l].name.clone());
-        }
-    }
-    let mut torque = Vec::new();
-    for (l, leg) in model.legs().iter().enumerate() {
-        let mut c = cfg.clone();
-        for &j in &leg.joints {
-            c.torque_limits[j][0] *= 100.0;
-            c.torque_limits[j][1] *= 100.0;
-        }
-        if moved(support(&c, &mut ws)) {
-            torque.push(model.legs()[l].name.clone());
-        }
-    }
-    let mut parts = Vec::new();
-    if !slipping.is_empty() {
-        parts.push(if slipping.len() == 1 {
-            format!("the {} foot would slip", slipping[0])
-        } else {
-            format!(
-                "a stance foot would slip (friction at {})",
-                slipping.join(", ")
-            )
-        });
-    }
-    if !torque.is_empty() {
-        parts.push(format!(
-            "a {} joint would reach its torque limit",
-            torque.join(" / ")
-        ));
-    }
-    Some(if parts.is_empty() {
-        "no single limit: several together".into()
-    } else {
-        parts.join(", ")
-    })
+    crate::statics::evaluate(model, &mut ws, cfg);
+    let problem = solver::Problem::new(model, &ws, cfg);
+    let limits = solver::limits::limits_along(&problem, &[x / n, y / n, z / n], tol).ok()?;
+    Some(limits.effect_words(model))
 }
 
 /// The haptic bound's fixed-capacity copy of an FFP: its facets, and each

@@ -919,6 +919,14 @@ fn limits_name_what_caps_each_facet() {
         "{text}"
     );
     assert!(!section.contains("unknown"), "{text}");
+    // Facet 1 (lifting the foot) unloads RH: faces 0, 2 and 5 of its
+    // pyramid meet only at the apex.
+    assert!(
+        section.lines().nth(1).is_some_and(|l| l.ends_with(
+            "stance leg RH: friction pyramid faces 0, 2, 5 -> the RH foot would unload (lift: the robot tips)"
+        )),
+        "{text}"
+    );
     let out = util::ffp(
         &util::root(),
         &["solve", case.to_str().unwrap(), "--limits", "--json"],
@@ -940,5 +948,21 @@ fn limits_name_what_caps_each_facet() {
             !rows.is_empty() && rows.iter().all(|r| r["kind"].is_string()),
             "{l}"
         );
+        let effects = l["effects"].as_array().unwrap();
+        assert!(
+            !effects.is_empty()
+                && effects.iter().all(|e| ["slips", "unloads"]
+                    .contains(&e["effect"].as_str().unwrap_or(""))
+                    && e["leg"].is_string()),
+            "{l}"
+        );
+        assert!(
+            l["cause"].as_str().is_some_and(|c| c.contains("would")),
+            "{l}"
+        );
     }
+    assert_eq!(
+        limits[0]["effects"],
+        serde_json::json!([{"effect": "unloads", "leg": "RH"}])
+    );
 }

@@ -372,3 +372,103 @@ fn each_facet_names_the_limits_that_cap_it() {
     );
     eprintln!("{facets} facets, {torque} non-friction binding rows");
 }
+
+#[test]
+fn each_facets_effects_are_what_the_balancing_forces_do() {
+    // The physical reading of a facet's limits, checked on the whole lift
+    // by Clarabel with the manipulating force fixed at the facet's centre
+    // (a point of its relative interior): a foot said to unload carries
+    // nothing under any balancing forces there (complementary slackness
+    // pins every optimum to the rows of positive weight); a foot said to
+    // slip carries load under some of them (else it would unload).
+    let mut rng = Rng::new(78);
+    let tol = Tolerances::default();
+    let mut cases = vec![
+        util::case("b01_nominal_LF"),
+        util::case("b17_roll_p02_LF"),
+        util::case("c01_nominal_LF"),
+    ];
+    for n in 0..24 {
+        let mut case = cases[n % 3].clone();
+        random_config(&mut case, &mut rng);
+        if n % 4 == 3 {
+            case.config.stance_legs.remove(n / 4 % 3);
+        }
+        cases.push(case);
+    }
+    let (mut slips, mut unloads, mut torques) = (0, 0, 0);
+    let (mut most_unloaded, mut least_slipping) = (f64::NEG_INFINITY, f64::INFINITY);
+    for (n, case) in cases.iter().enumerate() {
+        let mut ws = Workspace::new(&case.model);
+        let s = solver::solve(&case.model, &mut ws, &case.config, Method::Lifted, &tol).unwrap();
+        if s.status != SolveStatus::Ok || s.polytope.aff_dim < 3 {
+            continue;
+        }
+        let problem = solver::Problem::new(&case.model, &ws, &case.config);
+        for (k, (a, _)) in s.polytope.h.rows().enumerate() {
+            let a = [a[0], a[1], a[2]];
+            let l = ffp::solver::limits::limits_along(&problem, &a, &tol)
+                .unwrap_or_else(|e| panic!("case {n}: {e}"));
+            assert!(!l.effects.is_empty(), "case {n} facet {k}");
+            let on = s.polytope.facet_vertices(k);
+            let mut fc = [0.0; 3];
+            for &v in &on {
+                for (c, x) in fc.iter_mut().zip(s.polytope.v.point(v)) {
+                    *c += x / on.len() as f64;
+                }
+            }
+            let mut lift = problem.lifted_hrep();
+            let d = lift.dim();
+            for (i, &x) in fc.iter().enumerate() {
+                let mut e = vec![0.0; d];
+                e[i] = 1.0;
+                lift.push_eq(&e, x);
+            }
+            let normal_force = |leg: usize| {
+                let slot = problem.stance.iter().position(|st| st.leg == leg).unwrap();
+                let mut c = vec![0.0; d];
+                for (i, nc) in problem.stance[slot].normal.iter().enumerate() {
+                    c[3 + 3 * slot + i] = *nc;
+                }
+                match ffp::solver::verify::lp_support(&lift, &c) {
+                    Some(ffp::solver::verify::LpAnswer::Optimal(v)) => v,
+                    other => panic!("case {n} facet {k}: Clarabel: {other:?}"),
+                }
+            };
+            for e in &l.effects {
+                match *e {
+                    ffp::solver::limits::Effect::Unloads { leg } => {
+                        let most = normal_force(leg);
+                        assert!(
+                            most <= 1e-3,
+                            "case {n} facet {k}: {} said to unload, carries up to {most} N: {}",
+                            case.model.legs()[leg].name,
+                            l.describe(&case.model)
+                        );
+                        unloads += 1;
+                        most_unloaded = most_unloaded.max(most);
+                    }
+                    ffp::solver::limits::Effect::Slips { leg } => {
+                        let most = normal_force(leg);
+                        assert!(
+                            most > 1e-3,
+                            "case {n} facet {k}: {} said to slip, carries at most {most} N: {}",
+                            case.model.legs()[leg].name,
+                            l.describe(&case.model)
+                        );
+                        slips += 1;
+                        least_slipping = least_slipping.min(most);
+                    }
+                    _ => torques += 1,
+                }
+            }
+        }
+    }
+    assert!(
+        slips > 50 && unloads > 10 && torques > 50,
+        "{slips} slips, {unloads} unloads, {torques} torque limits"
+    );
+    eprintln!(
+        "{slips} slips, {unloads} unloads, {torques} torque limits; an unloading foot carries at most {most_unloaded:.2e} N, a slipping one at least {least_slipping:.3} N"
+    );
+}

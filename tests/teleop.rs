@@ -73,6 +73,54 @@ fn the_bound_keeps_the_contact_force_inside_the_shrunk_ffp() {
 }
 
 #[test]
+fn the_cause_names_what_the_force_does_to_the_robot() {
+    // Where the free run leaves the FFP, the cause is the support LP's
+    // binding limits read physically: pushing the bundled ANYmal B forward
+    // slides the stance feet, pushing b17's foot up and aside unloads RH
+    // (MuJoCo lifts it, README), and on the weak case the manipulating
+    // hip's torque gives out first.
+    let tol = Tolerances::default();
+    let run = |file: &str, push: [f64; 3]| {
+        let case = ffp::Case::load(&util::root().join(file)).unwrap();
+        let sc = Scenario {
+            push,
+            duration: 12.0,
+            ..Scenario::default()
+        };
+        let settings = Settings {
+            scaling: 8.0,
+            ..Settings::default()
+        };
+        teleop::replay(&case.model, &case.config, &sc, &settings, &tol)
+            .unwrap()
+            .cause
+            .unwrap_or_else(|| panic!("{file}: no cause"))
+    };
+    assert_eq!(
+        run("data/cases/anymal_b_nominal_LF.json", [1.0, 0.0, 0.0]),
+        "the LH, RH and RF feet would slip"
+    );
+    assert_eq!(
+        run("tests/cases/b17_roll_p02_LF.json", [0.0, -1.0, 1.0]),
+        "the RH foot would unload (lift: the robot tips)"
+    );
+    assert_eq!(
+        run("data/cases/anymal_b_weak_LF.json", [1.0, 0.0, 0.0]),
+        "LF_HFE would reach its lower torque limit"
+    );
+    // Not a direction: no cause rather than a guess.
+    let case = ffp::Case::load(&util::root().join("data/cases/anymal_b_nominal_LF.json")).unwrap();
+    assert_eq!(
+        teleop::cause(&case.model, &case.config, &[0.0, 0.0, 0.0], &tol),
+        None
+    );
+    assert_eq!(
+        teleop::cause(&case.model, &case.config, &[1.0, 0.0], &tol),
+        None
+    );
+}
+
+#[test]
 fn cli_writes_csv_and_picture() {
     let dir = tempfile::tempdir().unwrap();
     let case = util::root().join("data/cases/anymal_b_nominal_LF.json");

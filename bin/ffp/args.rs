@@ -86,8 +86,9 @@ pub enum Command {
     /// a scripted operator pushes the foot against a stiff wall and keeps
     /// pushing, at 400 Hz control and 100 Hz device, once without the haptic
     /// bound (the contact force leaves the FFP: when, across which facet,
-    /// and which limit a re-solve says it crossed) and once with it (the
-    /// force stays within shrink * FFP and the device renders the wall).
+    /// and what the facet's binding limits do: a foot slips or unloads, a
+    /// joint reaches its torque limit) and once with it (the force stays
+    /// within shrink * FFP and the device renders the wall).
     /// Writes a CSV and a picture of forces against time.
     ///
     /// Example: ffp teleop data/cases/anymal_b_nominal_LF.json --csv run.csv --plot run.png

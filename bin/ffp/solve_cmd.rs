@@ -114,6 +114,8 @@ pub fn run(args: &SolveArgs) -> Result<()> {
                         Ok(l) => serde_json::json!({
                             "support": l.support,
                             "rows": report::rows_json(&l.rows, &case.model),
+                            "effects": report::effects_json(&l.effects, &case.model),
+                            "cause": l.effect_words(&case.model),
                         }),
                         Err(e) => serde_json::json!({"error": e}),
                     })
@@ -144,7 +146,13 @@ pub fn run(args: &SolveArgs) -> Result<()> {
                 )?;
                 for (k, l) in limits.iter().enumerate() {
                     match l {
-                        Ok(l) => writeln!(out, "  {:>3}  {}", k + 1, l.describe(&case.model))?,
+                        Ok(l) => writeln!(
+                            out,
+                            "  {:>3}  {} -> {}",
+                            k + 1,
+                            l.describe(&case.model),
+                            l.effect_words(&case.model)
+                        )?,
                         Err(e) => writeln!(out, "  {:>3}  unknown: {e}", k + 1)?,
                     }
                 }

@@ -12,7 +12,7 @@
 
 use serde::Serialize;
 
-use super::certificate::{self, Conflict};
+use super::certificate::{self, Conflict, Constraint};
 use super::problem::{ForceRows, Problem};
 use crate::polytope::lp::{LpError, Simplex};
 use crate::polytope::{PolytopeError, reduce};
@@ -30,6 +30,9 @@ pub struct Limits {
     /// between them, down to its normal force (the foot unloads and the
     /// robot tips) when they surround the normal.
     pub rows: Vec<Conflict>,
+    /// What the rows mean for the robot, the leg with the largest total
+    /// weight first ([`effects`]).
+    pub effects: Vec<Effect>,
 }
 
 impl Limits {
@@ -38,6 +41,183 @@ impl Limits {
     pub fn describe(&self, model: &Model) -> String {
         certificate::describe_by_leg(&self.rows, model).join("; ")
     }
+
+    /// What a force along the direction does at the FFP's boundary, in
+    /// words, feet of one kind together ("the LH and RH feet would slip,
+    /// LF_KFE would reach its upper torque limit").
+    pub fn effect_words(&self, model: &Model) -> String {
+        let name = |l: usize| model.legs().get(l).map_or("?", |l| l.name.as_str());
+        let feet = |slips: bool| -> Vec<&str> {
+            self.effects
+                .iter()
+                .filter_map(|e| match *e {
+                    Effect::Slips { leg } if slips => Some(name(leg)),
+                    Effect::Unloads { leg } if !slips => Some(name(leg)),
+                    _ => None,
+                })
+                .collect()
+        };
+        let group = |legs: Vec<&str>, verb: &str| match legs.as_slice() {
+            [one] => format!("the {one} foot would {verb}"),
+            [rest @ .., last] => format!("the {} and {last} feet would {verb}", rest.join(", ")),
+            [] => String::new(),
+        };
+        let mut parts = Vec::new();
+        let (mut slipped, mut unloaded) = (false, false);
+        for e in &self.effects {
+            match e {
+                Effect::Slips { .. } if !slipped => {
+                    slipped = true;
+                    parts.push(group(feet(true), "slip"));
+                }
+                Effect::Unloads { .. } if !unloaded => {
+                    unloaded = true;
+                    parts.push(group(feet(false), "unload (lift: the robot tips)"));
+                }
+                Effect::Slips { .. } | Effect::Unloads { .. } => {}
+                e => parts.push(e.words(model)),
+            }
+        }
+        parts.join(", ")
+    }
+}
+
+/// What binding limits do to the robot: the physical reading of
+/// [`Limits::rows`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(tag = "effect", rename_all = "snake_case")]
+pub enum Effect {
+    /// A stance foot slips: one face of its friction pyramid binds, or two
+    /// adjacent ones (its force on the pyramid's edge between them).
+    Slips {
+        /// Model leg index.
+        leg: usize,
+    },
+    /// A stance foot unloads, so the robot tips about the others: its
+    /// contact row binds, or friction faces that only the pyramid's apex
+    /// lies on together (two faces not adjacent, or three or more): its
+    /// force is held at zero.
+    Unloads {
+        /// Model leg index.
+        leg: usize,
+    },
+    /// A joint reaches a torque limit.
+    Torque {
+        /// Model leg index.
+        leg: usize,
+        /// The joint's place in its leg, 0-2 from the base outwards.
+        joint: usize,
+        /// The upper limit (else the lower).
+        upper: bool,
+    },
+    /// The configuration's extra force half-space `index` binds.
+    Halfspace {
+        /// Index among the configuration's extra half-spaces.
+        index: usize,
+    },
+}
+
+impl Effect {
+    /// In words: "the RH foot would slip", "the RH foot would unload (lift:
+    /// the robot tips)", "LF_KFE would reach its upper torque limit".
+    pub fn words(&self, model: &Model) -> String {
+        let leg = |l: usize| model.legs().get(l).map_or("?", |l| l.name.as_str());
+        match *self {
+            Effect::Slips { leg: l } => format!("the {} foot would slip", leg(l)),
+            Effect::Unloads { leg: l } => {
+                format!("the {} foot would unload (lift: the robot tips)", leg(l))
+            }
+            Effect::Torque {
+                leg: l,
+                joint,
+                upper,
+            } => {
+                let name = model
+                    .legs()
+                    .get(l)
+                    .and_then(|g| model.joints().get(g.joints[joint]))
+                    .map_or("?", |j| j.name.as_str());
+                let side = if upper { "upper" } else { "lower" };
+                format!("{name} would reach its {side} torque limit")
+            }
+            Effect::Halfspace { index } => format!("extra force half-space {index} binds"),
+        }
+    }
+
+    /// The leg it happens at (`None` for an extra half-space).
+    pub fn leg(&self) -> Option<usize> {
+        match *self {
+            Effect::Slips { leg } | Effect::Unloads { leg } | Effect::Torque { leg, .. } => {
+                Some(leg)
+            }
+            Effect::Halfspace { .. } => None,
+        }
+    }
+}
+
+/// The weight below which a binding row is read as rounding, not physics
+/// ([`effects`]): the simplex leaves multipliers of 1e-11 on rows that are
+/// active at its vertex but not at every optimum (measured on the nominal
+/// ANYmal C stance, where such a row made a loaded foot read as unloading).
+pub const EFFECT_WEIGHT: f64 = 1e-6;
+
+/// The effects of binding `rows` (positive weights, so every one is active
+/// at every optimum; those below [`EFFECT_WEIGHT`] are left out) on
+/// pyramids of `faces` faces, the leg with the largest total weight first. Two faces of a pyramid hold a force together on
+/// their common edge when they are adjacent (the foot slides along it),
+/// and only at the apex otherwise: there the foot carries nothing.
+pub fn effects(rows: &[Conflict], faces: usize) -> Vec<Effect> {
+    let rows = || rows.iter().filter(|c| c.weight >= EFFECT_WEIGHT);
+    let mut legs: Vec<(usize, bool, f64)> = Vec::new();
+    for c in rows() {
+        match legs.iter_mut().find(|l| l.0 == c.leg && l.1 == c.stance) {
+            Some(l) => l.2 += c.weight,
+            None => legs.push((c.leg, c.stance, c.weight)),
+        }
+    }
+    legs.sort_by(|a, b| b.2.total_cmp(&a.2));
+    let mut out = Vec::new();
+    for &(leg, stance, _) in &legs {
+        let mine = || rows().filter(|c| c.leg == leg && c.stance == stance);
+        let mut on: Vec<usize> = mine()
+            .filter_map(|c| match c.constraint {
+                Constraint::FrictionFace { face } => Some(face),
+                _ => None,
+            })
+            .collect();
+        on.sort_unstable();
+        on.dedup();
+        let adjacent =
+            |a: usize, b: usize| faces > 0 && ((a + 1) % faces == b || (b + 1) % faces == a);
+        let unilateral = mine().any(|c| c.constraint == Constraint::Unilateral);
+        let apex = match on.as_slice() {
+            [] | [_] => false,
+            [a, b] => !adjacent(*a, *b),
+            _ => true,
+        };
+        if unilateral || apex {
+            out.push(Effect::Unloads { leg });
+        } else if !on.is_empty() {
+            out.push(Effect::Slips { leg });
+        }
+        for c in mine() {
+            match c.constraint {
+                Constraint::TorqueUpper { joint } => out.push(Effect::Torque {
+                    leg,
+                    joint,
+                    upper: true,
+                }),
+                Constraint::TorqueLower { joint } => out.push(Effect::Torque {
+                    leg,
+                    joint,
+                    upper: false,
+                }),
+                Constraint::ForceHalfspace { index } => out.push(Effect::Halfspace { index }),
+                Constraint::FrictionFace { .. } | Constraint::Unilateral => {}
+            }
+        }
+    }
+    out
 }
 
 /// The lift's rows in LP coordinates `z`, with keys and the map
@@ -158,5 +338,82 @@ pub fn limits_along(
             .map(|(&i, &w)| (r.keys[i], w / total)),
     )
     .ok_or_else(|| numerical("a binding row names no constraint of the problem".into()))?;
-    Ok(Limits { support, rows })
+    let effects = effects(&rows, problem.pyramid_faces);
+    Ok(Limits {
+        support,
+        rows,
+        effects,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(leg: usize, stance: bool, constraint: Constraint, weight: f64) -> Conflict {
+        Conflict {
+            leg,
+            stance,
+            constraint,
+            weight,
+        }
+    }
+
+    fn face(leg: usize, face: usize, weight: f64) -> Conflict {
+        row(leg, true, Constraint::FrictionFace { face }, weight)
+    }
+
+    #[test]
+    fn one_face_or_an_edge_slips_and_faces_meeting_only_at_the_apex_unload() {
+        // One face, and the two faces on either side of face 0's wrap.
+        assert_eq!(effects(&[face(3, 2, 1.0)], 8), [Effect::Slips { leg: 3 }]);
+        assert_eq!(
+            effects(&[face(3, 7, 0.6), face(3, 0, 0.4)], 8),
+            [Effect::Slips { leg: 3 }]
+        );
+        // Faces 0 and 2 share only the apex; so do any three.
+        assert_eq!(
+            effects(&[face(3, 0, 0.5), face(3, 2, 0.5)], 8),
+            [Effect::Unloads { leg: 3 }]
+        );
+        assert_eq!(
+            effects(&[face(3, 0, 0.3), face(3, 1, 0.3), face(3, 2, 0.4)], 8),
+            [Effect::Unloads { leg: 3 }]
+        );
+        // On a 3-face pyramid every pair is adjacent: two faces slip.
+        assert_eq!(
+            effects(&[face(1, 0, 0.5), face(1, 2, 0.5)], 3),
+            [Effect::Slips { leg: 1 }]
+        );
+        assert_eq!(
+            effects(&[row(1, true, Constraint::Unilateral, 1.0)], 8),
+            [Effect::Unloads { leg: 1 }]
+        );
+    }
+
+    #[test]
+    fn torques_and_legs_come_heaviest_leg_first() {
+        let rows = [
+            row(0, false, Constraint::TorqueUpper { joint: 2 }, 0.2),
+            face(3, 4, 0.5),
+            row(2, true, Constraint::TorqueLower { joint: 1 }, 0.3),
+        ];
+        assert_eq!(
+            effects(&rows, 8),
+            [
+                Effect::Slips { leg: 3 },
+                Effect::Torque {
+                    leg: 2,
+                    joint: 1,
+                    upper: false
+                },
+                Effect::Torque {
+                    leg: 0,
+                    joint: 2,
+                    upper: true
+                },
+            ]
+        );
+        assert_eq!(effects(&[], 8), []);
+    }
 }

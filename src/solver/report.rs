@@ -156,6 +156,38 @@ pub fn certificate_json(c: &super::certificate::Certificate, model: &crate::robo
     json!({"violation": c.violation, "rows": rows_json(&c.rows, model)})
 }
 
+/// What binding limits do to the robot ([`super::limits::Effect`]) as
+/// JSON: `[{"effect": "slips" | "unloads", "leg"}, {"effect":
+/// "torque_limit", "leg", "joint", "limit": "upper" | "lower"}, {"effect":
+/// "force_halfspace", "index"}]`, legs and joints by name.
+pub fn effects_json(effects: &[super::limits::Effect], model: &crate::robot::Model) -> Value {
+    use super::limits::Effect;
+    let leg = |l: usize| model.legs().get(l).map(|l| l.name.clone());
+    let effects: Vec<Value> = effects
+        .iter()
+        .map(|e| match *e {
+            Effect::Slips { leg: l } => json!({"effect": "slips", "leg": leg(l)}),
+            Effect::Unloads { leg: l } => json!({"effect": "unloads", "leg": leg(l)}),
+            Effect::Torque {
+                leg: l,
+                joint,
+                upper,
+            } => json!({
+                "effect": "torque_limit",
+                "leg": leg(l),
+                "joint": model
+                    .legs()
+                    .get(l)
+                    .and_then(|g| model.joints().get(g.joints[joint]))
+                    .map(|j| j.name.clone()),
+                "limit": if upper { "upper" } else { "lower" },
+            }),
+            Effect::Halfspace { index } => json!({"effect": "force_halfspace", "index": index}),
+        })
+        .collect();
+    json!(effects)
+}
+
 /// Named rows as [`certificate_json`]'s `rows`.
 pub fn rows_json(rows: &[super::certificate::Conflict], model: &crate::robot::Model) -> Value {
     use super::certificate::Constraint;
