@@ -328,7 +328,9 @@ impl Configuration {
 
     /// What caps the force along direction `a`: the support LP's binding
     /// constraints (`ffp solve --limits`), `{"support": N, "rows": [{"leg",
-    /// "role", "kind", "joint" or "face" or "index", "weight"}]}`.
+    /// "role", "kind", "joint" or "face" or "index", "weight"}], "effects":
+    /// [{"effect": "slips" | "unloads" | "torque_limit" | "force_halfspace",
+    /// ...}], "cause": "the RH foot would slip"}`.
     fn limits<'py>(&self, py: Python<'py>, a: &Bound<'_, PyAny>) -> PyResult<Bound<'py, PyAny>> {
         let a = vec3_arg(a, "a")?;
         let n = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
@@ -343,7 +345,12 @@ impl Configuration {
             .map_err(|e| err(format!("{}: {e}", self.origin)))?;
         from_json(
             py,
-            &serde_json::json!({"support": l.support, "rows": report::rows_json(&l.rows, &self.model)}),
+            &serde_json::json!({
+                "support": l.support,
+                "rows": report::rows_json(&l.rows, &self.model),
+                "effects": report::effects_json(&l.effects, &self.model),
+                "cause": l.effect_words(&self.model),
+            }),
         )
     }
 

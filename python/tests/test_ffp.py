@@ -156,6 +156,9 @@ def test_limits_give_each_facet_and_name_it():
         lim = c.limits(a)
         assert rel(lim["support"], b) <= 1e-6
         assert lim["rows"] and abs(sum(r["weight"] for r in lim["rows"]) - 1.0) < 1e-9
+        kinds = {"slips", "unloads", "torque_limit", "force_halfspace"}
+        assert lim["effects"] and all(e["effect"] in kinds for e in lim["effects"])
+        assert "would" in lim["cause"]
     with pytest.raises(ffp.FfpError):
         c.limits([0.0, 0.0, 0.0])
 

@@ -16,10 +16,10 @@
 //! the base turned by more than 0.35 rad or 10 cm lower (`tipped`), a motor
 //! at its limit while the foot gives way by more than 2 cm (`saturated`).
 
+use ffp::Case;
 use ffp::kinematics::{self, Workspace};
 use ffp::solver::{self, Method, report};
 use ffp::tolerance::Tolerances;
-use ffp::{Case, Config};
 use ffp_control::{Controller, Output, Settings, State, Status};
 use nalgebra::{Point3, Vector3};
 
@@ -247,6 +247,7 @@ fn fail(outcome: Outcome, foot: Option<String>, slip: f64, t: f64) -> RunResult 
 pub struct Boundary {
     /// The solution.
     pub solution: solver::Solution,
+    case: Case,
     tol: Tolerances,
 }
 
@@ -257,7 +258,11 @@ impl Boundary {
         let mut ws = Workspace::new(&case.model);
         let solution = solver::solve(&case.model, &mut ws, &case.config, Method::Lifted, &tol)
             .map_err(|e| e.to_string())?;
-        Ok(Boundary { solution, tol })
+        Ok(Boundary {
+            solution,
+            case: case.clone(),
+            tol,
+        })
     }
 
     /// `r(u) = max { t : t u in FFP }`.
@@ -265,58 +270,116 @@ impl Boundary {
         report::ray_max(&self.solution.polytope, u, self.solution.slack())
     }
 
-    /// Which limit bounds the ray along `u` in `case` (whose pyramids may
-    /// differ from this FFP's: the relaxed solves are far cheaper with the
-    /// case's own): relax each stance foot's
-    /// friction, then each leg's torque limits, and see which relaxation
-    /// lengthens the ray; none: a stance foot's normal force reaching zero
-    /// (the robot would lift a foot and tip).
-    pub fn binding(&self, case: &Case, u: &[f64; 3]) -> String {
-        let (model, cfg) = (&case.model, &case.config);
-        let mut ws = Workspace::new(model);
-        let ray = |c: &Config, ws: &mut Workspace| {
-            solver::solve(model, ws, c, Method::Lifted, &self.tol)
-                .ok()
-                .and_then(|s| report::ray_max(&s.polytope, u, s.slack()))
-        };
-        let Some(r0) = ray(cfg, &mut ws) else {
+    /// Which limits bound the ray along `u`: the support LP's binding
+    /// limits ([`ffp::solver::limits::limits_along`]) along the normal of
+    /// the facet the ray leaves through, read physically
+    /// ([`ffp::solver::limits::Effect`]): "friction RF" (the foot slips),
+    /// "unilateral RH" (it unloads: the robot lifts it and tips), "torque
+    /// LF_HFE lower". "empty" or "unknown: why" when there is no answer.
+    pub fn binding(&self, u: &[f64; 3]) -> String {
+        use ffp::solver::limits::{Effect, limits_along};
+        let (model, cfg) = (&self.case.model, &self.case.config);
+        let p = &self.solution.polytope;
+        if p.is_empty() {
             return "empty".into();
+        }
+        // The facet the ray leaves through: the least b / (a . u) over
+        // facets facing u.
+        let exit =
+            p.h.rows()
+                .filter(|(a, _)| a[0] * u[0] + a[1] * u[1] + a[2] * u[2] > 1e-12)
+                .map(|(a, b)| {
+                    (
+                        [a[0], a[1], a[2]],
+                        b / (a[0] * u[0] + a[1] * u[1] + a[2] * u[2]),
+                    )
+                })
+                .min_by(|x, y| x.1.total_cmp(&y.1));
+        let Some((a, _)) = exit else {
+            return "unknown: the ray along u leaves through no facet".into();
         };
-        let longer = |r: Option<f64>| r.is_none_or(|r| r > r0 * (1.0 + 1e-3) + 1e-6);
-        let mut found = Vec::new();
-        for &l in &cfg.stance_legs {
-            let mut c = cfg.clone();
-            c.mu[l] = 1e3;
-            if longer(ray(&c, &mut ws)) {
-                found.push(format!("friction {}", model.legs()[l].name));
-            }
-        }
-        for leg in model.legs() {
-            let mut c = cfg.clone();
-            for &j in &leg.joints {
-                c.torque_limits[j][0] *= 100.0;
-                c.torque_limits[j][1] *= 100.0;
-            }
-            if longer(ray(&c, &mut ws)) {
-                found.push(format!("torque {}", leg.name));
-            }
-        }
-        if found.is_empty() {
-            "unilateral (a stance foot unloads)".into()
-        } else {
-            found.join(", ")
-        }
+        let mut ws = Workspace::new(model);
+        ffp::statics::evaluate(model, &mut ws, cfg);
+        let problem = solver::Problem::new(model, &ws, cfg);
+        let limits = match limits_along(&problem, &a, &self.tol) {
+            Ok(l) => l,
+            Err(e) => return format!("unknown: {e}"),
+        };
+        let leg = |l: usize| model.legs().get(l).map_or("?", |l| l.name.as_str());
+        limits
+            .effects
+            .iter()
+            .map(|e| match *e {
+                Effect::Slips { leg: l } => format!("friction {}", leg(l)),
+                Effect::Unloads { leg: l } => format!("unilateral {}", leg(l)),
+                Effect::Torque {
+                    leg: l,
+                    joint,
+                    upper,
+                } => format!(
+                    "torque {} {}",
+                    model
+                        .legs()
+                        .get(l)
+                        .and_then(|g| model.joints().get(g.joints[joint]))
+                        .map_or("?", |j| j.name.as_str()),
+                    if upper { "upper" } else { "lower" }
+                ),
+                Effect::Halfspace { index } => format!("half-space {index}"),
+            })
+            .collect::<Vec<_>>()
+            .join(", ")
     }
 }
 
-/// Whether a failure is the kind the binding limit predicts: friction ->
-/// slipped, torque -> saturated, a stance foot unloading -> lifted or
-/// tipped.
+/// Whether a failure is the kind the binding limits predict: friction ->
+/// slipped, torque -> saturated, a stance foot unloading ("unilateral") ->
+/// lifted or tipped.
 pub fn agrees(outcome: Outcome, binding: &str) -> bool {
     match outcome {
         Outcome::Held => false,
         Outcome::Slipped => binding.contains("friction"),
         Outcome::Saturated => binding.contains("torque"),
-        Outcome::Lifted | Outcome::Tipped => binding.starts_with("unilateral"),
+        Outcome::Lifted | Outcome::Tipped => binding.contains("unilateral"),
+    }
+}
+
+/// [`agrees`], and the foot that failed is one the binding limits name:
+/// a foot that slipped is under "friction", one that lifted under
+/// "unilateral" (a tipped or saturated run has no foot to match).
+pub fn agrees_at(outcome: Outcome, foot: Option<&str>, binding: &str) -> bool {
+    let named = |kind: &str| {
+        foot.is_some_and(|f| {
+            binding
+                .split(", ")
+                .any(|part| part.strip_prefix(kind).is_some_and(|rest| rest.trim() == f))
+        })
+    };
+    agrees(outcome, binding)
+        && match outcome {
+            Outcome::Slipped => named("friction "),
+            Outcome::Lifted => named("unilateral "),
+            _ => true,
+        }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_failure_agrees_at_a_foot_only_when_the_limits_name_that_foot() {
+        let b = "friction RF, unilateral RH, torque LF_HFE lower";
+        assert!(agrees_at(Outcome::Slipped, Some("RF"), b));
+        assert!(!agrees_at(Outcome::Slipped, Some("RH"), b));
+        assert!(agrees_at(Outcome::Lifted, Some("RH"), b));
+        assert!(!agrees_at(Outcome::Lifted, Some("RF"), b));
+        assert!(!agrees_at(Outcome::Lifted, None, b));
+        assert!(agrees_at(Outcome::Tipped, None, b));
+        assert!(agrees_at(Outcome::Saturated, None, b));
+        assert!(!agrees_at(Outcome::Held, None, b));
+        // A leg name is matched whole, not as a prefix.
+        assert!(!agrees_at(Outcome::Slipped, Some("R"), "friction RF"));
+        assert!(!agrees(Outcome::Saturated, "friction RF"));
     }
 }

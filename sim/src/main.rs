@@ -200,9 +200,6 @@ fn run(cli: Cli) -> Result<()> {
                 bail!("--scales: {s} is not a scale (finite, >= 0)");
             }
             let mut c = Case::load(&case).with_context(|| format!("{}", case.display()))?;
-            // The binding limits from the case's own pyramids (the relaxed
-            // solves with 32 faces take seconds each).
-            let as_given = c.clone();
             if let Some(n) = pyramid_faces {
                 if !(3..=ffp::config::limits::MAX_PYRAMID_FACES).contains(&n) {
                     bail!(
@@ -221,13 +218,14 @@ fn run(cli: Cli) -> Result<()> {
             }
             let stdout = std::io::stdout();
             let mut out = stdout.lock();
-            // Per scale: runs, held, failures of the kind ffp's binding limit predicts.
-            let mut tally: Vec<(f64, usize, usize, usize)> =
-                scales.iter().map(|&s| (s, 0, 0, 0)).collect();
+            // Per scale: runs, held, failures of the kind ffp's binding
+            // limits predict, and of those at a foot they name.
+            let mut tally: Vec<(f64, usize, usize, usize, usize)> =
+                scales.iter().map(|&s| (s, 0, 0, 0, 0)).collect();
             let mut dots = Vec::new();
             for u in ffp::solver::report::fibonacci_sphere(directions) {
                 let Some(r) = b.ray(&u) else { continue };
-                let binding = b.binding(&as_given, &u);
+                let binding = b.binding(&u);
                 for (k, &s) in scales.iter().enumerate() {
                     let mut world = World::new(&c, &Physics::default())?;
                     let f = Vector3::from(u) * (s * r);
@@ -242,6 +240,9 @@ fn run(cli: Cli) -> Result<()> {
                         tally[k].2 += 1;
                     } else if boundary::agrees(res.outcome, &binding) {
                         tally[k].3 += 1;
+                        if boundary::agrees_at(res.outcome, res.foot.as_deref(), &binding) {
+                            tally[k].4 += 1;
+                        }
                     }
                     if json {
                         writeln!(
@@ -282,10 +283,10 @@ fn run(cli: Cli) -> Result<()> {
                     .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
             }
             if !json {
-                for (s, n, held, agree) in tally {
+                for (s, n, held, agree, at) in tally {
                     writeln!(
                         out,
-                        "scale {s:.2}: {held}/{n} held; of the {} failures {agree} of the kind ffp's binding limit predicts",
+                        "scale {s:.2}: {held}/{n} held; of the {} failures {agree} of the kind ffp's binding limits predict, {at} of them at a foot they name",
                         n - held
                     )?;
                 }

@@ -3,8 +3,9 @@
 //! scripted operator on a 100 Hz device. Without the haptic bound the
 //! contact force MuJoCo measures leaves the FFP and a stance foot fails
 //! shortly after (slips when pushing forward, lifts when pushing up and
-//! sideways); with the bound (shrink 0.8) nothing fails and the measured
-//! force stays within 0.85 of the FFP. The controller's estimate `K e`
+//! sideways), the foot and the failure ffp's binding limits name; with the
+//! bound (shrink 0.8) nothing fails and the measured force stays within
+//! 0.85 of the FFP. The controller's estimate `K e`
 //! follows MuJoCo's contact force while the foot is held.
 
 use std::path::Path;
@@ -36,6 +37,20 @@ fn check(file: &str, push: [f64; 3], failure: &str) {
         "{file}: failed at {failed} s, crossed at {crossed} s"
     );
     assert!(free.max_force_ratio > 1.0);
+    // ffp's reading of the facet crossed names the foot MuJoCo saw fail,
+    // and how: the support LP's binding limits (a foot that slips, a foot
+    // that unloads and lifts).
+    let (_, _, why) = free.crossed.as_ref().expect("the facet crossed");
+    let foot = free.foot.as_deref().expect("the foot that failed");
+    let verb = if failure == "slipped" {
+        "slip"
+    } else {
+        "unload"
+    };
+    assert!(
+        why.contains(foot) && why.contains(verb),
+        "{file}: {foot} {failure}, ffp says {why}"
+    );
     assert_eq!(
         bounded.failure, None,
         "{file}: {:?} at {:?}",
