@@ -310,20 +310,16 @@ fn empty_ffps_name_constraints_that_cannot_hold_together() {
     );
 }
 
-#[test]
-fn each_facet_names_the_limits_that_cap_it() {
-    // For every facet of the reference cases and of random configurations
-    // (a quarter on two stance legs): the support LP along its normal gives
-    // its offset, and its binding rows alone (with the balance equalities)
-    // cap the force there too, by Clarabel: those are the limits.
-    let mut rng = Rng::new(77);
-    let tol = Tolerances::default();
+/// b01, b17 and c01, then `n` random configurations of them (seed
+/// `seed`), a quarter on two stance legs.
+fn reference_and_random_cases(seed: u64, n: usize) -> Vec<ffp::Case> {
+    let mut rng = Rng::new(seed);
     let mut cases = vec![
         util::case("b01_nominal_LF"),
         util::case("b17_roll_p02_LF"),
         util::case("c01_nominal_LF"),
     ];
-    for n in 0..40 {
+    for n in 0..n {
         let mut case = cases[n % 3].clone();
         random_config(&mut case, &mut rng);
         if n % 4 == 3 {
@@ -331,6 +327,17 @@ fn each_facet_names_the_limits_that_cap_it() {
         }
         cases.push(case);
     }
+    cases
+}
+
+#[test]
+fn each_facet_names_the_limits_that_cap_it() {
+    // For every facet of the reference cases and of random configurations
+    // (a quarter on two stance legs): the support LP along its normal gives
+    // its offset, and its binding rows alone (with the balance equalities)
+    // cap the force there too, by Clarabel: those are the limits.
+    let tol = Tolerances::default();
+    let cases = reference_and_random_cases(77, 40);
     let (mut facets, mut torque) = (0, 0);
     for (n, case) in cases.iter().enumerate() {
         let mut ws = Workspace::new(&case.model);
@@ -381,21 +388,8 @@ fn each_facets_effects_are_what_the_balancing_forces_do() {
     // nothing under any balancing forces there (complementary slackness
     // pins every optimum to the rows of positive weight); a foot said to
     // slip carries load under some of them (else it would unload).
-    let mut rng = Rng::new(78);
     let tol = Tolerances::default();
-    let mut cases = vec![
-        util::case("b01_nominal_LF"),
-        util::case("b17_roll_p02_LF"),
-        util::case("c01_nominal_LF"),
-    ];
-    for n in 0..24 {
-        let mut case = cases[n % 3].clone();
-        random_config(&mut case, &mut rng);
-        if n % 4 == 3 {
-            case.config.stance_legs.remove(n / 4 % 3);
-        }
-        cases.push(case);
-    }
+    let cases = reference_and_random_cases(78, 24);
     let (mut slips, mut unloads, mut torques) = (0, 0, 0);
     let (mut most_unloaded, mut least_slipping) = (f64::NEG_INFINITY, f64::INFINITY);
     for (n, case) in cases.iter().enumerate() {
