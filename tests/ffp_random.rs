@@ -466,3 +466,37 @@ fn each_facets_effects_are_what_the_balancing_forces_do() {
         "{slips} slips, {unloads} unloads, {torques} torque limits; an unloading foot carries at most {most_unloaded:.2e} N, a slipping one at least {least_slipping:.3} N"
     );
 }
+
+#[test]
+fn an_extra_half_space_that_caps_a_facet_is_named_as_such() {
+    // A fragile surface: the foot may press down with at most 20 N. The
+    // facet with normal -z is then that bound alone, and its reading says
+    // so (not a foot or a joint).
+    let tol = Tolerances::default();
+    let mut case = util::case("b01_nominal_LF");
+    case.config
+        .extra_force_halfspaces
+        .push(ffp::config::Halfspace {
+            normal: nalgebra::Vector3::new(0.0, 0.0, -1.0),
+            offset: 20.0,
+        });
+    let mut ws = Workspace::new(&case.model);
+    let s = solver::solve(&case.model, &mut ws, &case.config, Method::Lifted, &tol).unwrap();
+    let problem = solver::Problem::new(&case.model, &ws, &case.config);
+    let k = (0..s.polytope.n_facets())
+        .find(|&k| s.polytope.h.normal(k)[2] < -1.0 + 1e-9)
+        .expect("a -z facet");
+    assert!((s.polytope.h.offset(k) - 20.0).abs() < 1e-6);
+    let l = ffp::solver::limits::limits_along(&problem, &[0.0, 0.0, -1.0], &tol).unwrap();
+    assert!((l.support - 20.0).abs() < 1e-6, "{}", l.support);
+    assert_eq!(
+        l.effects,
+        [ffp::solver::limits::Effect::Halfspace { index: 0 }],
+        "{}",
+        l.describe(&case.model)
+    );
+    assert_eq!(
+        l.effect_words(&case.model),
+        "the force would leave extra force half-space 0"
+    );
+}

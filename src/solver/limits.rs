@@ -119,7 +119,8 @@ pub enum Effect {
 
 impl Effect {
     /// In words: "the RH foot would slip", "the RH foot would unload (lift:
-    /// the robot tips)", "LF_KFE would reach its upper torque limit".
+    /// the robot tips)", "LF_KFE would reach its upper torque limit", "the
+    /// force would leave extra force half-space 0".
     pub fn words(&self, model: &Model) -> String {
         let leg = |l: usize| model.legs().get(l).map_or("?", |l| l.name.as_str());
         match *self {
@@ -140,7 +141,9 @@ impl Effect {
                 let side = if upper { "upper" } else { "lower" };
                 format!("{name} would reach its {side} torque limit")
             }
-            Effect::Halfspace { index } => format!("extra force half-space {index} binds"),
+            Effect::Halfspace { index } => {
+                format!("the force would leave extra force half-space {index}")
+            }
         }
     }
 
