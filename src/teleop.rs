@@ -332,7 +332,7 @@ fn online<'a>(
 /// What a force crossing facet `a . f <= b` does to the robot ("the RH
 /// foot would slip", "LF_KFE would reach its upper torque limit"): the
 /// effects of the support LP's binding limits along `a`
-/// ([`solver::limits::limits_along`], one LP checked by duality). `None`
+/// ([`solver::limits::limits_of`], one LP checked by duality). `None`
 /// when `a` is no direction or the LP refuses (an empty FFP, numerical
 /// trouble).
 pub fn cause(model: &Model, cfg: &Config, a: &[f64], tol: &Tolerances) -> Option<String> {
@@ -341,10 +341,7 @@ pub fn cause(model: &Model, cfg: &Config, a: &[f64], tol: &Tolerances) -> Option
     if !(n > 0.0 && n.is_finite()) {
         return None;
     }
-    let mut ws = Workspace::new(model);
-    crate::statics::evaluate(model, &mut ws, cfg);
-    let problem = solver::Problem::new(model, &ws, cfg);
-    let limits = solver::limits::limits_along(&problem, &[x / n, y / n, z / n], tol).ok()?;
+    let limits = solver::limits::limits_of(model, cfg, &[x / n, y / n, z / n], tol).ok()?;
     Some(limits.effect_words(model))
 }
 

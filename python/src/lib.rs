@@ -338,10 +338,7 @@ impl Configuration {
             return Err(err("a: must be a non-zero finite direction"));
         }
         let a = [a[0] / n, a[1] / n, a[2] / n];
-        let mut ws = Workspace::new(&self.model);
-        statics::evaluate(&self.model, &mut ws, &self.config);
-        let problem = solver::Problem::new(&self.model, &ws, &self.config);
-        let l = solver::limits::limits_along(&problem, &a, &Tolerances::default())
+        let l = solver::limits::limits_of(&self.model, &self.config, &a, &Tolerances::default())
             .map_err(|e| err(format!("{}: {e}", self.origin)))?;
         from_json(
             py,

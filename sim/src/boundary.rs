@@ -277,7 +277,7 @@ impl Boundary {
     /// "unilateral RH" (it unloads: the robot lifts it and tips), "torque
     /// LF_HFE lower". "empty" or "unknown: why" when there is no answer.
     pub fn binding(&self, u: &[f64; 3]) -> String {
-        use ffp::solver::limits::{Effect, limits_along};
+        use ffp::solver::limits::{Effect, limits_of};
         let (model, cfg) = (&self.case.model, &self.case.config);
         let p = &self.solution.polytope;
         if p.is_empty() {
@@ -298,14 +298,11 @@ impl Boundary {
         let Some((a, _)) = exit else {
             return "unknown: the ray along u leaves through no facet".into();
         };
-        let mut ws = Workspace::new(model);
-        ffp::statics::evaluate(model, &mut ws, cfg);
-        let problem = solver::Problem::new(model, &ws, cfg);
-        let limits = match limits_along(&problem, &a, &self.tol) {
+        let limits = match limits_of(model, cfg, &a, &self.tol) {
             Ok(l) => l,
             Err(e) => return format!("unknown: {e}"),
         };
-        let leg = |l: usize| model.legs().get(l).map_or("?", |l| l.name.as_str());
+        let leg = |l: usize| model.leg_name(l).unwrap_or("?");
         limits
             .effects
             .iter()
@@ -318,11 +315,7 @@ impl Boundary {
                     upper,
                 } => format!(
                     "torque {} {}",
-                    model
-                        .legs()
-                        .get(l)
-                        .and_then(|g| model.joints().get(g.joints[joint]))
-                        .map_or("?", |j| j.name.as_str()),
+                    model.leg_joint_name(l, joint).unwrap_or("?"),
                     if upper { "upper" } else { "lower" }
                 ),
                 Effect::Halfspace { index } => format!("half-space {index}"),

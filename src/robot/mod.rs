@@ -156,6 +156,17 @@ impl Model {
         self.legs.iter().position(|l| l.name == name)
     }
 
+    /// The name of leg `leg`, `None` past the last leg.
+    pub fn leg_name(&self, leg: usize) -> Option<&str> {
+        self.legs.get(leg).map(|l| l.name.as_str())
+    }
+
+    /// The name of joint `j` (0-2, base outwards) of leg `leg`.
+    pub fn leg_joint_name(&self, leg: usize, j: usize) -> Option<&str> {
+        let k = *self.legs.get(leg)?.joints.get(j)?;
+        self.joints.get(k).map(|j| j.name.as_str())
+    }
+
     /// Index of the frame (link) named `name`.
     pub fn frame_index(&self, name: &str) -> Option<usize> {
         self.frames.iter().position(|f| f.name == name)

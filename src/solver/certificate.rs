@@ -159,16 +159,9 @@ pub fn subsystem(rows: &[Conflict], problem: &Problem) -> Option<HRep> {
 /// Rows in words by leg, the leg with the largest total weight first (see
 /// [`Certificate::describe`]).
 pub fn describe_by_leg(rows: &[Conflict], model: &Model) -> Vec<String> {
-    let mut legs: Vec<(usize, bool, f64)> = Vec::new();
-    for c in rows {
-        match legs.iter_mut().find(|l| l.0 == c.leg && l.1 == c.stance) {
-            Some(l) => l.2 += c.weight,
-            None => legs.push((c.leg, c.stance, c.weight)),
-        }
-    }
-    legs.sort_by(|a, b| b.2.total_cmp(&a.2));
-    legs.iter()
-        .map(|&(leg, stance, _)| {
+    legs_by_weight(rows.iter())
+        .into_iter()
+        .map(|(leg, stance)| {
             let mine: Vec<&Conflict> = rows
                 .iter()
                 .filter(|c| c.leg == leg && c.stance == stance)
@@ -202,10 +195,24 @@ pub fn describe_by_leg(rows: &[Conflict], model: &Model) -> Vec<String> {
             } else {
                 "manipulating leg"
             };
-            let name = model.legs().get(leg).map_or("?", |l| l.name.as_str());
+            let name = model.leg_name(leg).unwrap_or("?");
             format!("{role} {name}: {}", what.join(", "))
         })
         .collect()
+}
+
+/// The legs (index, whether it stands) that `rows` belong to, the largest
+/// total weight first, the first met among equals.
+pub(crate) fn legs_by_weight<'a>(rows: impl Iterator<Item = &'a Conflict>) -> Vec<(usize, bool)> {
+    let mut legs: Vec<(usize, bool, f64)> = Vec::new();
+    for c in rows {
+        match legs.iter_mut().find(|l| l.0 == c.leg && l.1 == c.stance) {
+            Some(l) => l.2 += c.weight,
+            None => legs.push((c.leg, c.stance, c.weight)),
+        }
+    }
+    legs.sort_by(|a, b| b.2.total_cmp(&a.2));
+    legs.into_iter().map(|(l, s, _)| (l, s)).collect()
 }
 
 /// LP rows given by key and weight, named and sorted largest weight first;
@@ -272,13 +279,7 @@ pub fn constraint_words(c: &Conflict, model: &Model) -> String {
 
 /// [`constraint_words`] into `out`, without allocating.
 fn write_constraint(out: &mut impl fmt::Write, c: &Conflict, model: &Model) -> fmt::Result {
-    let joint = |j: usize| {
-        model
-            .legs()
-            .get(c.leg)
-            .and_then(|l| model.joints().get(l.joints[j]))
-            .map_or("?", |j| j.name.as_str())
-    };
+    let joint = |j: usize| model.leg_joint_name(c.leg, j).unwrap_or("?");
     match c.constraint {
         Constraint::TorqueUpper { joint: j } => write!(out, "{} upper torque limit", joint(j)),
         Constraint::TorqueLower { joint: j } => write!(out, "{} lower torque limit", joint(j)),

@@ -46,7 +46,7 @@ impl Limits {
     /// words, feet of one kind together ("the LH and RH feet would slip,
     /// LF_KFE would reach its upper torque limit").
     pub fn effect_words(&self, model: &Model) -> String {
-        let name = |l: usize| model.legs().get(l).map_or("?", |l| l.name.as_str());
+        let name = |l: usize| model.leg_name(l).unwrap_or("?");
         let feet = |slips: bool| -> Vec<&str> {
             self.effects
                 .iter()
@@ -122,7 +122,7 @@ impl Effect {
     /// the robot tips)", "LF_KFE would reach its upper torque limit", "the
     /// force would leave extra force half-space 0".
     pub fn words(&self, model: &Model) -> String {
-        let leg = |l: usize| model.legs().get(l).map_or("?", |l| l.name.as_str());
+        let leg = |l: usize| model.leg_name(l).unwrap_or("?");
         match *self {
             Effect::Slips { leg: l } => format!("the {} foot would slip", leg(l)),
             Effect::Unloads { leg: l } => {
@@ -133,11 +133,7 @@ impl Effect {
                 joint,
                 upper,
             } => {
-                let name = model
-                    .legs()
-                    .get(l)
-                    .and_then(|g| model.joints().get(g.joints[joint]))
-                    .map_or("?", |j| j.name.as_str());
+                let name = model.leg_joint_name(l, joint).unwrap_or("?");
                 let side = if upper { "upper" } else { "lower" };
                 format!("{name} would reach its {side} torque limit")
             }
@@ -171,16 +167,8 @@ pub const EFFECT_WEIGHT: f64 = 1e-6;
 /// and only at the apex otherwise: there the foot carries nothing.
 pub fn effects(rows: &[Conflict], faces: usize) -> Vec<Effect> {
     let rows = || rows.iter().filter(|c| c.weight >= EFFECT_WEIGHT);
-    let mut legs: Vec<(usize, bool, f64)> = Vec::new();
-    for c in rows() {
-        match legs.iter_mut().find(|l| l.0 == c.leg && l.1 == c.stance) {
-            Some(l) => l.2 += c.weight,
-            None => legs.push((c.leg, c.stance, c.weight)),
-        }
-    }
-    legs.sort_by(|a, b| b.2.total_cmp(&a.2));
     let mut out = Vec::new();
-    for &(leg, stance, _) in &legs {
+    for (leg, stance) in certificate::legs_by_weight(rows()) {
         let mine = || rows().filter(|c| c.leg == leg && c.stance == stance);
         let mut on: Vec<usize> = mine()
             .filter_map(|c| match c.constraint {
@@ -274,6 +262,19 @@ fn rows(problem: &Problem, tol: &Tolerances) -> Result<Option<Rows>, PolytopeErr
         normals: red.normals,
         offsets: red.offsets,
     }))
+}
+
+/// [`limits_along`] for a configuration of `model`: its statics evaluated
+/// and its problem built here (for a caller with no solve at hand).
+pub fn limits_of(
+    model: &Model,
+    config: &crate::config::Config,
+    a: &[f64; 3],
+    tol: &Tolerances,
+) -> Result<Limits, PolytopeError> {
+    let mut ws = crate::kinematics::Workspace::new(model);
+    crate::statics::evaluate(model, &mut ws, config);
+    limits_along(&Problem::new(model, &ws, config), a, tol)
 }
 
 /// The limits that cap the force along unit `a`: the support LP's binding

@@ -162,7 +162,7 @@ pub fn certificate_json(c: &super::certificate::Certificate, model: &crate::robo
 /// "force_halfspace", "index"}]`, legs and joints by name.
 pub fn effects_json(effects: &[super::limits::Effect], model: &crate::robot::Model) -> Value {
     use super::limits::Effect;
-    let leg = |l: usize| model.legs().get(l).map(|l| l.name.clone());
+    let leg = |l: usize| model.leg_name(l);
     let effects: Vec<Value> = effects
         .iter()
         .map(|e| match *e {
@@ -175,11 +175,7 @@ pub fn effects_json(effects: &[super::limits::Effect], model: &crate::robot::Mod
             } => json!({
                 "effect": "torque_limit",
                 "leg": leg(l),
-                "joint": model
-                    .legs()
-                    .get(l)
-                    .and_then(|g| model.joints().get(g.joints[joint]))
-                    .map(|j| j.name.clone()),
+                "joint": model.leg_joint_name(l, joint),
                 "limit": if upper { "upper" } else { "lower" },
             }),
             Effect::Halfspace { index } => json!({"effect": "force_halfspace", "index": index}),
@@ -194,13 +190,9 @@ pub fn rows_json(rows: &[super::certificate::Conflict], model: &crate::robot::Mo
     let rows: Vec<Value> = rows
         .iter()
         .map(|r| {
-            let leg = model.legs().get(r.leg);
-            let joint = |j: usize| {
-                leg.and_then(|l| model.joints().get(l.joints[j]))
-                    .map(|j| j.name.clone())
-            };
+            let joint = |j: usize| model.leg_joint_name(r.leg, j);
             let mut v = json!({
-                "leg": leg.map(|l| l.name.clone()),
+                "leg": model.leg_name(r.leg),
                 "role": if r.stance { "stance" } else { "manipulating" },
                 "weight": r.weight,
             });
