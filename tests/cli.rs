@@ -919,6 +919,14 @@ fn limits_name_what_caps_each_facet() {
         "{text}"
     );
     assert!(!section.contains("unknown"), "{text}");
+    // The smallest infeasible force (lifting the foot) comes with what
+    // stops it.
+    assert!(
+        text.contains(
+            "smallest infeasible force: 0.8240 N along (0.000, -0.000, 1.000)\nbecause   the RH foot would unload (lift: the robot tips)\n"
+        ),
+        "{text}"
+    );
     // Facet 1 (lifting the foot) unloads RH: faces 0, 2 and 5 of its
     // pyramid meet only at the apex.
     assert!(
@@ -964,5 +972,9 @@ fn limits_name_what_caps_each_facet() {
     assert_eq!(
         limits[0]["effects"],
         serde_json::json!([{"effect": "unloads", "leg": "RH"}])
+    );
+    assert_eq!(
+        v["min_force_cause"],
+        serde_json::json!("the RH foot would unload (lift: the robot tips)")
     );
 }

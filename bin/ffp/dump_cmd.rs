@@ -326,9 +326,14 @@ fn show_cell(args: &DumpArgs, t: &Table<'_>, idx: &[u32]) -> Result<()> {
         key_text(t, idx)
     )?;
     match &sol {
-        Some(s) => {
-            solve_cmd::write_solution(&mut out, s, &[], "from the table: quantised rows", None)?
-        }
+        Some(s) => solve_cmd::write_solution(
+            &mut out,
+            s,
+            &[],
+            "from the table: quantised rows",
+            None,
+            None,
+        )?,
         None => writeln!(
             out,
             "status    {}: {}",

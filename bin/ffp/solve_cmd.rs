@@ -105,8 +105,12 @@ pub fn run(args: &SolveArgs) -> Result<()> {
                 .map_err(|e| anyhow::anyhow!("--plot: {e}"))?;
         }
         let limits = args.limits.then(|| facet_limits(case, &ws, &s, &tol));
+        let weakest = weakest_cause(case, &ws, &s, &tol);
         if args.json {
             let mut v = report::ffp_json(&s);
+            if let Some(why) = &weakest {
+                v["min_force_cause"] = serde_json::json!(why);
+            }
             if let Some(limits) = &limits {
                 v["limits"] = limits
                     .iter()
@@ -138,7 +142,14 @@ pub fn run(args: &SolveArgs) -> Result<()> {
             if i > 0 {
                 writeln!(out)?;
             }
-            write_text(&mut out, case, &s, args, elapsed.as_secs_f64() * 1e3)?;
+            write_text(
+                &mut out,
+                case,
+                &s,
+                args,
+                elapsed.as_secs_f64() * 1e3,
+                weakest.as_deref(),
+            )?;
             if let Some(limits) = &limits {
                 writeln!(
                     out,
@@ -189,12 +200,33 @@ fn facet_limits(
         .collect()
 }
 
+/// What the smallest-offset facet's limits do to the robot (see
+/// [`ffp::solver::limits::Limits::effect_words`]), or why that is unknown;
+/// `None` for an empty FFP.
+fn weakest_cause(case: &Case, ws: &Workspace, s: &Solution, tol: &Tolerances) -> Option<String> {
+    let (b, d) = report::min_offset(&s.polytope)?;
+    let problem = solver::Problem::new(&case.model, ws, &case.config);
+    Some(
+        match ffp::solver::limits::limits_along(&problem, &[d.x, d.y, d.z], tol) {
+            Ok(l) if (l.support - b).abs() <= 1e-6 * b.abs().max(1.0) => {
+                l.effect_words(&case.model)
+            }
+            Ok(l) => format!(
+                "unknown: the support LP gives {} N, the facet {b} N",
+                l.support
+            ),
+            Err(e) => format!("unknown: {e}"),
+        },
+    )
+}
+
 fn write_text(
     out: &mut impl Write,
     case: &Case,
     s: &Solution,
     args: &SolveArgs,
     ms: f64,
+    weakest: Option<&str>,
 ) -> Result<()> {
     writeln!(out, "case      {} ({})", case.name, case.path.display())?;
     let note = match &s.fallback {
@@ -203,13 +235,14 @@ fn write_text(
             format!("lifted-dd method after the projection's checks failed ({why}), {ms:.2} ms")
         }
     };
-    write_solution(out, s, &args.ray, &note, Some(&case.model))
+    write_solution(out, s, &args.ray, &note, Some(&case.model), weakest)
 }
 
 /// A solution as text: status (with `note`), robot (when known), the flat
 /// plane, zero, smallest infeasible force, largest forces along the axes and
 /// `rays`, facets and vertices; for an empty one why, with the constraints
-/// of its certificate named by `model`'s legs and joints. Shared by
+/// of its certificate named by `model`'s legs and joints; `weakest`, when
+/// given, after the smallest force (what its facet's limits do). Shared by
 /// `ffp solve` and `ffp dump --cell`.
 pub fn write_solution(
     out: &mut impl Write,
@@ -217,6 +250,7 @@ pub fn write_solution(
     rays_in: &[[f64; 3]],
     note: &str,
     model: Option<&ffp::robot::Model>,
+    weakest: Option<&str>,
 ) -> Result<()> {
     let p = &s.polytope;
     let status = match s.status {
@@ -284,6 +318,9 @@ pub fn write_solution(
             d.y + 0.0,
             d.z + 0.0
         )?;
+        if let Some(why) = weakest {
+            writeln!(out, "because   {why}")?;
+        }
     }
     let mut rays: Vec<(String, [f64; 3])> = report::AXIS_RAYS
         .iter()
