@@ -74,8 +74,9 @@ pub fn run(args: &SolveArgs) -> Result<()> {
                 eprintln!("{}: lifted and per-leg agree", case.path.display());
             }
         }
+        // One problem for the checks, the picture and the limits below.
+        let problem = solver::Problem::new(&case.model, &ws, &case.config);
         if args.verify {
-            let problem = solver::Problem::new(&case.model, &ws, &case.config);
             let v = solver::verify::against_lp(&problem, &s, 32);
             if !v.failures.is_empty() {
                 anyhow::bail!(
@@ -93,7 +94,6 @@ pub fn run(args: &SolveArgs) -> Result<()> {
             );
         }
         if let Some(plot) = &args.plot {
-            let problem = solver::Problem::new(&case.model, &ws, &case.config);
             let path = if cases.len() > 1 {
                 let stem = plot.file_stem().and_then(|x| x.to_str()).unwrap_or("ffp");
                 let ext = plot.extension().and_then(|x| x.to_str()).unwrap_or("svg");
@@ -104,8 +104,8 @@ pub fn run(args: &SolveArgs) -> Result<()> {
             ffp::plot::write(&path, &ffp::plot::svg(&case.name, &s, &problem))
                 .map_err(|e| anyhow::anyhow!("--plot: {e}"))?;
         }
-        let limits = args.limits.then(|| facet_limits(case, &ws, &s, &tol));
-        let weakest = weakest_cause(case, &ws, &s, &tol);
+        let limits = args.limits.then(|| facet_limits(&problem, &s, &tol));
+        let weakest = weakest_cause(&problem, &case.model, &s, &tol, limits.as_deref());
         if args.json {
             let mut v = report::ffp_json(&s);
             if let Some(why) = &weakest {
@@ -173,51 +173,63 @@ pub fn run(args: &SolveArgs) -> Result<()> {
     Ok(())
 }
 
-/// [`ffp::solver::limits::limits_along`] for every facet of `s`, each
-/// checked against the facet's offset (1e-6 of `max(1 N, |b|)`: merged
-/// facets' normals are averages).
+/// [`ffp::solver::limits::limits_along`] along unit `a`, checked against
+/// the facet offset `b` it should reproduce (1e-6 of `max(1 N, |b|)`:
+/// merged facets' normals are averages).
+fn checked_limits(
+    problem: &solver::Problem,
+    a: [f64; 3],
+    b: f64,
+    tol: &Tolerances,
+) -> std::result::Result<ffp::solver::limits::Limits, String> {
+    let l = ffp::solver::limits::limits_along(problem, &a, tol).map_err(|e| e.to_string())?;
+    if (l.support - b).abs() > 1e-6 * b.abs().max(1.0) {
+        return Err(format!(
+            "the support LP gives {} N, the facet {b} N",
+            l.support
+        ));
+    }
+    Ok(l)
+}
+
+/// [`checked_limits`] for every facet of `s`.
 fn facet_limits(
-    case: &Case,
-    ws: &Workspace,
+    problem: &solver::Problem,
     s: &Solution,
     tol: &Tolerances,
 ) -> Vec<std::result::Result<ffp::solver::limits::Limits, String>> {
-    let problem = solver::Problem::new(&case.model, ws, &case.config);
     s.polytope
         .h
         .rows()
-        .map(|(a, b)| {
-            let l = ffp::solver::limits::limits_along(&problem, &[a[0], a[1], a[2]], tol)
-                .map_err(|e| e.to_string())?;
-            if (l.support - b).abs() > 1e-6 * b.abs().max(1.0) {
-                return Err(format!(
-                    "the support LP gives {} N, the facet {b} N",
-                    l.support
-                ));
-            }
-            Ok(l)
-        })
+        .map(|(a, b)| checked_limits(problem, [a[0], a[1], a[2]], b, tol))
         .collect()
 }
 
 /// What the smallest-offset facet's limits do to the robot (see
 /// [`ffp::solver::limits::Limits::effect_words`]), or why that is unknown;
-/// `None` for an empty FFP.
-fn weakest_cause(case: &Case, ws: &Workspace, s: &Solution, tol: &Tolerances) -> Option<String> {
-    let (b, d) = report::min_offset(&s.polytope)?;
-    let problem = solver::Problem::new(&case.model, ws, &case.config);
-    Some(
-        match ffp::solver::limits::limits_along(&problem, &[d.x, d.y, d.z], tol) {
-            Ok(l) if (l.support - b).abs() <= 1e-6 * b.abs().max(1.0) => {
-                l.effect_words(&case.model)
-            }
-            Ok(l) => format!(
-                "unknown: the support LP gives {} N, the facet {b} N",
-                l.support
-            ),
-            Err(e) => format!("unknown: {e}"),
-        },
-    )
+/// `None` for an empty FFP. Taken from `limits` (per facet) when given.
+fn weakest_cause(
+    problem: &solver::Problem,
+    model: &ffp::robot::Model,
+    s: &Solution,
+    tol: &Tolerances,
+    limits: Option<&[std::result::Result<ffp::solver::limits::Limits, String>]>,
+) -> Option<String> {
+    // The facet report::min_offset reports: the first of the least offsets.
+    let (k, (a, b)) = s
+        .polytope
+        .h
+        .rows()
+        .enumerate()
+        .min_by(|x, y| x.1.1.total_cmp(&y.1.1))?;
+    let l = match limits.and_then(|ls| ls.get(k)) {
+        Some(l) => l.clone(),
+        None => checked_limits(problem, [a[0], a[1], a[2]], b, tol),
+    };
+    Some(match l {
+        Ok(l) => l.effect_words(model),
+        Err(e) => format!("unknown: {e}"),
+    })
 }
 
 fn write_text(
